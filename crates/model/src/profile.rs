@@ -1,0 +1,672 @@
+//! Rotation profiles: the commanded azimuth rate ω(t) and the platform azimuth
+//! $A_t = \int_0^t \omega\,d\tau$, both in closed form.
+//!
+//! | profile | ω(t) | A(t) |
+//! |---|---|---|
+//! | constant (scheme I) | $\omega_0$ | $\omega_0 t$ |
+//! | ramp (scheme II) | $\omega_0 + \alpha t$ | $\omega_0 t + \tfrac12\alpha t^2$ |
+//! | piecewise constant | $\omega_k$ on $[t_k, t_{k+1})$ | piecewise linear |
+//! | sinusoidal | $\omega_0 + a\sin(2\pi t/T + \phi)$ | $\omega_0 t + \tfrac{aT}{2\pi}(\cos\phi - \cos(2\pi t/T + \phi))$ |
+//! | tabulated | linear between samples | piecewise quadratic (exact integral) |
+//!
+//! Scheme II of the paper is $\omega(t) = (0.5 + t/360)$ °/s, so $A_t = 0.5t + t^2/720$ degrees
+//! and one revolution ends at $t = 360$ s.
+//!
+//! Past their last sample or segment, piecewise and tabulated profiles hold their last rate.
+
+use crate::error::{ModelError, finite};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+/// One level of a piecewise-constant profile.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RateSegment {
+    /// How long the level is held, s (> 0).
+    pub duration_s: f64,
+    /// The commanded azimuth rate, rad/s.
+    pub rate: f64,
+}
+
+/// A commanded azimuth-rate profile. All fields SI (rad/s, rad/s², s, rad).
+///
+/// Construct through the validating constructors ([`RotationProfile::constant`],
+/// [`RotationProfile::ramp`], ...); the variants are public for matching and serialisation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RotationProfile {
+    /// ω(t) = ω0 (scheme I).
+    Constant {
+        /// ω0, rad/s.
+        rate: f64,
+    },
+    /// ω(t) = ω0 + α t (scheme II).
+    Ramp {
+        /// ω0, rad/s.
+        initial_rate: f64,
+        /// α, rad/s².
+        acceleration: f64,
+    },
+    /// Piecewise-constant rates; the last rate is held after the last segment.
+    Piecewise {
+        /// Levels in time order.
+        segments: Vec<RateSegment>,
+        /// Segment start times (derived), s.
+        #[serde(skip)]
+        starts: Vec<f64>,
+        /// Azimuth at each segment start (derived), rad.
+        #[serde(skip)]
+        azimuths: Vec<f64>,
+    },
+    /// ω(t) = ω0 + a sin(2π t / T + φ).
+    Sinusoidal {
+        /// ω0, rad/s.
+        mean_rate: f64,
+        /// a, rad/s.
+        amplitude: f64,
+        /// T, s (> 0).
+        period_s: f64,
+        /// φ, rad.
+        phase: f64,
+    },
+    /// Linear interpolation of (t, ω) samples; the last rate is held after the last sample.
+    Tabulated {
+        /// Sample times, s, strictly increasing, first = 0.
+        times_s: Vec<f64>,
+        /// Rates at the sample times, rad/s.
+        rates: Vec<f64>,
+        /// Azimuth at each sample (derived), rad.
+        #[serde(skip)]
+        azimuths: Vec<f64>,
+    },
+}
+
+impl RotationProfile {
+    /// Constant rate ω0 (rad/s).
+    ///
+    /// # Errors
+    /// A non-finite rate.
+    pub fn constant(rate: f64) -> Result<Self, ModelError> {
+        Ok(Self::Constant {
+            rate: finite("rate", rate)?,
+        })
+    }
+
+    /// Linear ramp ω0 + α t.
+    ///
+    /// # Errors
+    /// Non-finite arguments.
+    pub fn ramp(initial_rate: f64, acceleration: f64) -> Result<Self, ModelError> {
+        Ok(Self::Ramp {
+            initial_rate: finite("initial_rate", initial_rate)?,
+            acceleration: finite("acceleration", acceleration)?,
+        })
+    }
+
+    /// Piecewise-constant rates.
+    ///
+    /// # Errors
+    /// An empty list, a non-positive or non-finite duration, a non-finite rate.
+    pub fn piecewise(segments: Vec<RateSegment>) -> Result<Self, ModelError> {
+        if segments.is_empty() {
+            return Err(ModelError::InvalidTable {
+                name: "segments",
+                reason: "needs at least one segment".into(),
+            });
+        }
+        let mut starts = Vec::with_capacity(segments.len());
+        let mut azimuths = Vec::with_capacity(segments.len());
+        let (mut t, mut a) = (0.0, 0.0);
+        for seg in &segments {
+            finite("rate", seg.rate)?;
+            if !(seg.duration_s.is_finite() && seg.duration_s > 0.0) {
+                return Err(ModelError::InvalidParameter {
+                    name: "duration_s",
+                    value: seg.duration_s,
+                    expected: "a finite duration > 0 s",
+                });
+            }
+            starts.push(t);
+            azimuths.push(a);
+            t += seg.duration_s;
+            a += seg.rate * seg.duration_s;
+        }
+        Ok(Self::Piecewise {
+            segments,
+            starts,
+            azimuths,
+        })
+    }
+
+    /// Stop-and-go indexing, as in classic multi-position gyrocompassing: dwell at rest,
+    /// slew through 360°/`positions` at `slew_rate`, repeated `positions` times, then a
+    /// final dwell (so an n-position sequence ends back at the start).
+    ///
+    /// # Errors
+    /// `positions` < 2, non-positive dwell or slew rate.
+    pub fn indexing(positions: u32, dwell_s: f64, slew_rate: f64) -> Result<Self, ModelError> {
+        if positions < 2 {
+            return Err(ModelError::InvalidParameter {
+                name: "positions",
+                value: f64::from(positions),
+                expected: "at least 2 positions",
+            });
+        }
+        if !(slew_rate.is_finite() && slew_rate > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "slew_rate",
+                value: slew_rate,
+                expected: "a finite rate > 0",
+            });
+        }
+        let slew_s = TAU / f64::from(positions) / slew_rate;
+        let mut segs = Vec::new();
+        for _ in 0..positions {
+            segs.push(RateSegment {
+                duration_s: dwell_s,
+                rate: 0.0,
+            });
+            segs.push(RateSegment {
+                duration_s: slew_s,
+                rate: slew_rate,
+            });
+        }
+        segs.push(RateSegment {
+            duration_s: dwell_s,
+            rate: 0.0,
+        });
+        Self::piecewise(segs)
+    }
+
+    /// Sinusoidally modulated rate ω0 + a sin(2π t/T + φ).
+    ///
+    /// # Errors
+    /// Non-finite arguments or a non-positive period.
+    pub fn sinusoidal(
+        mean_rate: f64,
+        amplitude: f64,
+        period_s: f64,
+        phase: f64,
+    ) -> Result<Self, ModelError> {
+        if !(period_s.is_finite() && period_s > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "period_s",
+                value: period_s,
+                expected: "a finite period > 0 s",
+            });
+        }
+        Ok(Self::Sinusoidal {
+            mean_rate: finite("mean_rate", mean_rate)?,
+            amplitude: finite("amplitude", amplitude)?,
+            period_s,
+            phase: finite("phase", phase)?,
+        })
+    }
+
+    /// Tabulated (t, ω) samples, linearly interpolated.
+    ///
+    /// # Errors
+    /// Fewer than two samples, lengths that differ, a first time other than 0, times not
+    /// strictly increasing, non-finite values.
+    pub fn tabulated(times_s: Vec<f64>, rates: Vec<f64>) -> Result<Self, ModelError> {
+        let bad = |reason: String| ModelError::InvalidTable {
+            name: "tabulated profile",
+            reason,
+        };
+        if times_s.len() != rates.len() {
+            return Err(bad(format!(
+                "{} times but {} rates",
+                times_s.len(),
+                rates.len()
+            )));
+        }
+        if times_s.len() < 2 {
+            return Err(bad("needs at least two (t, rate) samples".into()));
+        }
+        if times_s[0] != 0.0 {
+            return Err(bad(format!("first time must be 0 s, found {}", times_s[0])));
+        }
+        for (i, (t, w)) in times_s.iter().zip(&rates).enumerate() {
+            if !t.is_finite() || !w.is_finite() {
+                return Err(bad(format!("sample {i} is not finite ({t}, {w})")));
+            }
+            if i > 0 && *t <= times_s[i - 1] {
+                return Err(bad(format!(
+                    "times must increase strictly: sample {i} at {t} s follows {} s",
+                    times_s[i - 1]
+                )));
+            }
+        }
+        let mut azimuths = Vec::with_capacity(times_s.len());
+        azimuths.push(0.0);
+        for i in 1..times_s.len() {
+            let dt = times_s[i] - times_s[i - 1];
+            azimuths.push(azimuths[i - 1] + 0.5 * (rates[i] + rates[i - 1]) * dt);
+        }
+        Ok(Self::Tabulated {
+            times_s,
+            rates,
+            azimuths,
+        })
+    }
+
+    /// Rebuild derived fields after deserialisation and validate.
+    ///
+    /// # Errors
+    /// As the constructors.
+    pub fn validated(self) -> Result<Self, ModelError> {
+        match self {
+            Self::Constant { rate } => Self::constant(rate),
+            Self::Ramp {
+                initial_rate,
+                acceleration,
+            } => Self::ramp(initial_rate, acceleration),
+            Self::Piecewise { segments, .. } => Self::piecewise(segments),
+            Self::Sinusoidal {
+                mean_rate,
+                amplitude,
+                period_s,
+                phase,
+            } => Self::sinusoidal(mean_rate, amplitude, period_s, phase),
+            Self::Tabulated { times_s, rates, .. } => Self::tabulated(times_s, rates),
+        }
+    }
+
+    /// The paper's scheme I: 1 °/s.
+    #[must_use]
+    pub fn scheme_i() -> Self {
+        Self::Constant {
+            rate: crate::units::DEG_PER_S,
+        }
+    }
+
+    /// The paper's scheme II: (0.5 + t/360) °/s.
+    #[must_use]
+    pub fn scheme_ii() -> Self {
+        Self::Ramp {
+            initial_rate: 0.5 * crate::units::DEG_PER_S,
+            acceleration: crate::units::DEG_PER_S2 / 360.0,
+        }
+    }
+
+    /// Commanded azimuth rate ω(t), rad/s.
+    #[must_use]
+    pub fn rate(&self, t: f64) -> f64 {
+        match self {
+            Self::Constant { rate } => *rate,
+            Self::Ramp {
+                initial_rate,
+                acceleration,
+            } => initial_rate + acceleration * t,
+            Self::Piecewise {
+                segments, starts, ..
+            } => segments[piece_index(starts, t)].rate,
+            Self::Sinusoidal {
+                mean_rate,
+                amplitude,
+                period_s,
+                phase,
+            } => mean_rate + amplitude * (TAU * t / period_s + phase).sin(),
+            Self::Tabulated { times_s, rates, .. } => {
+                let i = piece_index(times_s, t);
+                if i + 1 == times_s.len() {
+                    rates[i]
+                } else {
+                    let u = (t - times_s[i]) / (times_s[i + 1] - times_s[i]);
+                    rates[i] + u * (rates[i + 1] - rates[i])
+                }
+            }
+        }
+    }
+
+    /// Platform azimuth A(t) = ∫₀ᵗ ω dτ, rad (A(0) = 0).
+    #[must_use]
+    pub fn azimuth(&self, t: f64) -> f64 {
+        match self {
+            Self::Constant { rate } => rate * t,
+            Self::Ramp {
+                initial_rate,
+                acceleration,
+            } => initial_rate * t + 0.5 * acceleration * t * t,
+            Self::Piecewise {
+                segments,
+                starts,
+                azimuths,
+            } => {
+                let i = piece_index(starts, t);
+                azimuths[i] + segments[i].rate * (t - starts[i])
+            }
+            Self::Sinusoidal {
+                mean_rate,
+                amplitude,
+                period_s,
+                phase,
+            } => {
+                let k = TAU / period_s;
+                mean_rate * t + amplitude / k * (phase.cos() - (k * t + phase).cos())
+            }
+            Self::Tabulated {
+                times_s,
+                rates,
+                azimuths,
+            } => {
+                let i = piece_index(times_s, t);
+                let tau = t - times_s[i];
+                if i + 1 == times_s.len() {
+                    azimuths[i] + rates[i] * tau
+                } else {
+                    let slope = (rates[i + 1] - rates[i]) / (times_s[i + 1] - times_s[i]);
+                    azimuths[i] + rates[i] * tau + 0.5 * slope * tau * tau
+                }
+            }
+        }
+    }
+
+    /// Angular acceleration dω/dt at t, rad/s² (right derivative at breakpoints; the jumps
+    /// of a piecewise-constant profile are not represented).
+    #[must_use]
+    pub fn acceleration(&self, t: f64) -> f64 {
+        match self {
+            Self::Constant { .. } | Self::Piecewise { .. } => 0.0,
+            Self::Ramp { acceleration, .. } => *acceleration,
+            Self::Sinusoidal {
+                amplitude,
+                period_s,
+                phase,
+                ..
+            } => {
+                let k = TAU / period_s;
+                amplitude * k * (k * t + phase).cos()
+            }
+            Self::Tabulated { times_s, rates, .. } => {
+                let i = piece_index(times_s, t);
+                if i + 1 == times_s.len() {
+                    0.0
+                } else {
+                    (rates[i + 1] - rates[i]) / (times_s[i + 1] - times_s[i])
+                }
+            }
+        }
+    }
+
+    /// The first time at which the platform has turned through `revolutions` full turns
+    /// (A(t) = 2π·revolutions), searched on [0, `limit_s`].
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] for a non-positive count or limit;
+    /// [`ModelError::NeverCompletes`] when A(t) stays below the target up to `limit_s`.
+    pub fn time_to_revolutions(&self, revolutions: f64, limit_s: f64) -> Result<f64, ModelError> {
+        if !(revolutions.is_finite() && revolutions > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "revolutions",
+                value: revolutions,
+                expected: "a finite number of revolutions > 0",
+            });
+        }
+        if !(limit_s.is_finite() && limit_s > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "time_limit_s",
+                value: limit_s,
+                expected: "a finite time limit > 0 s",
+            });
+        }
+        let target = TAU * revolutions;
+        let found = match self {
+            Self::Constant { rate } => (*rate > 0.0).then(|| target / rate),
+            Self::Ramp {
+                initial_rate,
+                acceleration,
+            } => first_root_quadratic(0.5 * acceleration, *initial_rate, -target, 0.0, f64::MAX),
+            Self::Piecewise {
+                segments,
+                starts,
+                azimuths,
+            } => {
+                let mut found = None;
+                for (i, seg) in segments.iter().enumerate() {
+                    let end = if i + 1 < segments.len() {
+                        starts[i + 1]
+                    } else {
+                        f64::MAX
+                    };
+                    if let Some(tau) = first_root_quadratic(
+                        0.0,
+                        seg.rate,
+                        azimuths[i] - target,
+                        0.0,
+                        end - starts[i],
+                    ) {
+                        found = Some(starts[i] + tau);
+                        break;
+                    }
+                }
+                found
+            }
+            Self::Tabulated {
+                times_s,
+                rates,
+                azimuths,
+            } => {
+                let mut found = None;
+                for i in 0..times_s.len() {
+                    let (slope, len) = if i + 1 < times_s.len() {
+                        let dt = times_s[i + 1] - times_s[i];
+                        ((rates[i + 1] - rates[i]) / dt, dt)
+                    } else {
+                        (0.0, f64::MAX)
+                    };
+                    if let Some(tau) =
+                        first_root_quadratic(0.5 * slope, rates[i], azimuths[i] - target, 0.0, len)
+                    {
+                        found = Some(times_s[i] + tau);
+                        break;
+                    }
+                }
+                found
+            }
+            Self::Sinusoidal { period_s, .. } => {
+                // A(t) may go back and forth: scan on a grid fine against the period, then
+                // bisect the first bracket.
+                let step = (period_s / 64.0).min(limit_s / 64.0);
+                let mut t0 = 0.0;
+                let mut found = None;
+                while t0 < limit_s {
+                    let t1 = (t0 + step).min(limit_s);
+                    if self.azimuth(t1) >= target {
+                        found = Some(bisect(|t| self.azimuth(t) - target, t0, t1));
+                        break;
+                    }
+                    t0 = t1;
+                }
+                found
+            }
+        };
+        match found {
+            Some(t) if t <= limit_s => Ok(t),
+            _ => Err(ModelError::NeverCompletes {
+                revolutions,
+                limit_s,
+                reached_deg: self.max_azimuth(limit_s).to_degrees(),
+            }),
+        }
+    }
+
+    /// The largest azimuth reached on [0, limit], sampled finely (for error messages).
+    fn max_azimuth(&self, limit_s: f64) -> f64 {
+        (0..=4096)
+            .map(|i| self.azimuth(limit_s * f64::from(i) / 4096.0))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The largest |ω| on [0, limit], sampled at 1/4096 of the window and at breakpoints.
+    #[must_use]
+    pub fn max_abs_rate(&self, limit_s: f64) -> f64 {
+        (0..=4096)
+            .map(|i| self.rate(limit_s * f64::from(i) / 4096.0).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Index of the piece whose start is the last one ≤ t (0 for t before the first).
+fn piece_index(starts: &[f64], t: f64) -> usize {
+    starts.partition_point(|s| *s <= t).saturating_sub(1)
+}
+
+/// Smallest root τ ∈ [lo, hi] of a τ² + b τ + c = 0 where the polynomial goes from < 0 to
+/// ≥ 0, or None.
+fn first_root_quadratic(a: f64, b: f64, c: f64, lo: f64, hi: f64) -> Option<f64> {
+    if c >= 0.0 {
+        return Some(lo);
+    }
+    let mut roots = [f64::NAN; 2];
+    if a == 0.0 {
+        if b > 0.0 {
+            roots[0] = -c / b;
+        }
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            // Numerically stable pair of roots.
+            let q = -0.5 * (b + b.signum() * sq);
+            let (r1, r2) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
+            roots = [r1.min(r2), r1.max(r2)];
+        }
+    }
+    roots
+        .into_iter()
+        .filter(|r| r.is_finite() && *r >= lo && *r <= hi)
+        .reduce(f64::min)
+}
+
+fn bisect(g: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) >= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= 1e-12 * hi.abs().max(1.0) {
+            break;
+        }
+    }
+    hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::units::{DEG, DEG_PER_S};
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    #[test]
+    fn scheme_ii_turns_once_in_360_s() {
+        let p = RotationProfile::scheme_ii();
+        let t = p.time_to_revolutions(1.0, 3600.0).unwrap();
+        assert_relative_eq!(t, 360.0, max_relative = 1e-12);
+        assert_relative_eq!(p.rate(360.0), 1.5 * DEG_PER_S, max_relative = 1e-12);
+        assert_relative_eq!(
+            p.azimuth(100.0),
+            (50.0 + 1e4 / 720.0) * DEG,
+            max_relative = 1e-12
+        );
+    }
+
+    #[test]
+    fn scheme_i_turns_once_in_360_s() {
+        let t = RotationProfile::scheme_i()
+            .time_to_revolutions(1.0, 3600.0)
+            .unwrap();
+        assert_relative_eq!(t, 360.0, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn a_profile_that_stops_never_completes() {
+        let p = RotationProfile::ramp(1.0 * DEG_PER_S, -0.01 * DEG).unwrap();
+        // ω reaches zero at 100 s, A peaks at 50°.
+        let err = p.time_to_revolutions(1.0, 3600.0).unwrap_err();
+        assert!(matches!(err, ModelError::NeverCompletes { .. }), "{err}");
+        assert!(
+            RotationProfile::constant(0.0)
+                .unwrap()
+                .time_to_revolutions(1.0, 100.0)
+                .is_err()
+        );
+        assert!(
+            RotationProfile::constant(-1.0)
+                .unwrap()
+                .time_to_revolutions(1.0, 100.0)
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn indexing_four_positions() {
+        let p = RotationProfile::indexing(4, 30.0, 10.0 * DEG_PER_S).unwrap();
+        // 4 dwells of 30 s + 4 slews of 9 s, then the final dwell.
+        assert_relative_eq!(p.azimuth(30.0 + 9.0), 90.0 * DEG, max_relative = 1e-12);
+        assert_relative_eq!(p.azimuth(60.0), 90.0 * DEG, max_relative = 1e-12);
+        let t = p.time_to_revolutions(1.0, 1000.0).unwrap();
+        assert_relative_eq!(t, 4.0 * 39.0, max_relative = 1e-12);
+        assert_eq!(p.rate(10.0), 0.0);
+        assert_eq!(p.rate(35.0), 10.0 * DEG_PER_S);
+    }
+
+    #[test]
+    fn tabulated_reproduces_ramp() {
+        let times: Vec<f64> = (0..=36).map(|i| f64::from(i) * 10.0).collect();
+        let ramp = RotationProfile::scheme_ii();
+        let rates = times.iter().map(|t| ramp.rate(*t)).collect();
+        let tab = RotationProfile::tabulated(times, rates).unwrap();
+        for t in [0.0, 3.3, 100.0, 359.0] {
+            assert_relative_eq!(tab.azimuth(t), ramp.azimuth(t), max_relative = 1e-12);
+            assert_relative_eq!(tab.rate(t), ramp.rate(t), max_relative = 1e-12);
+        }
+        assert_relative_eq!(
+            tab.time_to_revolutions(1.0, 1e4).unwrap(),
+            360.0,
+            max_relative = 1e-12
+        );
+    }
+
+    #[test]
+    fn tabulated_rejects_bad_tables() {
+        assert!(RotationProfile::tabulated(vec![0.0], vec![1.0]).is_err());
+        assert!(RotationProfile::tabulated(vec![0.0, 1.0], vec![1.0]).is_err());
+        assert!(RotationProfile::tabulated(vec![1.0, 2.0], vec![1.0, 1.0]).is_err());
+        assert!(RotationProfile::tabulated(vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
+        assert!(RotationProfile::tabulated(vec![0.0, f64::NAN], vec![1.0, 1.0]).is_err());
+    }
+
+    proptest! {
+        /// dA/dt = ω for every profile kind (central differences away from breakpoints).
+        #[test]
+        fn azimuth_is_the_integral_of_rate(
+            w0 in 0.1f64..3.0, alpha in -0.002f64..0.01, amp in 0.0f64..0.5,
+            period in 20.0f64..200.0, phase in 0.0f64..6.0, t in 1.0f64..300.0,
+        ) {
+            let profiles = [
+                RotationProfile::constant(w0 * DEG).unwrap(),
+                RotationProfile::ramp(w0 * DEG, alpha * DEG).unwrap(),
+                RotationProfile::sinusoidal(w0 * DEG, amp * DEG, period, phase).unwrap(),
+            ];
+            for p in &profiles {
+                let h = 1e-4;
+                let d = (p.azimuth(t + h) - p.azimuth(t - h)) / (2.0 * h);
+                prop_assert!((d - p.rate(t)).abs() <= 1e-9 * (1.0 + p.rate(t).abs()));
+            }
+        }
+
+        /// The computed revolution time really is where A(t) = 2π, and the first such time.
+        #[test]
+        fn revolution_time_is_the_first_crossing(
+            w0 in 0.2f64..3.0, amp in 0.0f64..0.19, period in 20.0f64..200.0, phase in 0.0f64..6.0,
+        ) {
+            let p = RotationProfile::sinusoidal(w0 * DEG, amp * DEG, period, phase).unwrap();
+            let t = p.time_to_revolutions(1.0, 1e5).unwrap();
+            prop_assert!((p.azimuth(t) - TAU).abs() < 1e-9);
+            prop_assert!(p.azimuth(0.999 * t) < TAU);
+        }
+    }
+}
