@@ -82,8 +82,20 @@ proptest! {
             prop_assert!((ad - printed).abs() <= 1e-12 * printed.abs() + 1e-20, "H row {row} col {col}: ad {ad}, printed {printed}");
             h_seen[row][col.index()] = true;
         }
-        for i in 0..3 { for j in 0..N_STATES { if !f_seen[i][j] { prop_assert_eq!(lin.df[(i, j)], 0.0, "F[{},{}] should be 0", i, j); } } }
-        for i in 0..2 { for j in 0..N_STATES { if !h_seen[i][j] { prop_assert_eq!(lin.dh[(i, j)], 0.0, "H[{},{}] should be 0", i, j); } } }
+        for (i, row) in f_seen.iter().enumerate() {
+            for (j, seen) in row.iter().enumerate() {
+                if !seen {
+                    prop_assert_eq!(lin.df[(i, j)], 0.0, "F[{},{}] should be 0", i, j);
+                }
+            }
+        }
+        for (i, row) in h_seen.iter().enumerate() {
+            for (j, seen) in row.iter().enumerate() {
+                if !seen {
+                    prop_assert_eq!(lin.dh[(i, j)], 0.0, "H[{},{}] should be 0", i, j);
+                }
+            }
+        }
     }
 }
 
