@@ -94,7 +94,7 @@ mod tests {
         x[2] = -15.0 * ARCMIN;
         x[7] = 0.05 * DEG_PER_H;
         x[10] = 2.0 * ARCMIN;
-        x[13] = -1.0 * ARCMIN;
+        x[13] = -ARCMIN;
         x[4] = 3e-4;
         let s = propagate_step(&m, &x, 10.0, 40.0, 30);
         for j in 0..N_STATES {
