@@ -1,1 +1,38 @@
-//! placeholder
+//! # alignlab-filter
+//!
+//! Kalman-filter simulations of the paper's Section 4 (Table 3, Figs. 7-11): a truth
+//! simulation of the nonlinear platform model, an extended Kalman filter on any subset of the
+//! 15 states of Eq. 18, the schemes II-V as data ([`scheme`]), the virtual gyro-axes frame of
+//! scheme III ([`frame`]), a Fisher-information (Cramér-Rao) and consider (Schmidt) covariance
+//! analysis ([`information`]) and a seeded, thread-count-independent Monte Carlo with NEES
+//! consistency ([`analysis`]).
+//!
+//! - [`scenario`]: the configuration and its stated defaults.
+//! - [`truth`]: truth trajectory and noisy gyro outputs.
+//! - [`ekf`]: the filter (Joseph-form update, structured covariance propagation).
+//! - [`scheme`]: which states, which frame, what the others are held at.
+//! - [`information`]: $J = P_0^{-1} + \sum_k S_k^TR^{-1}S_k$ and the consider biases.
+//! - [`analysis`]: Monte Carlo and the serialisable report.
+//!
+//! Everything is SI inside (rad, rad/s, s); the library never prints and never touches files.
+
+pub mod analysis;
+pub mod ekf;
+pub mod error;
+pub mod frame;
+pub mod information;
+pub mod scenario;
+pub mod scheme;
+pub mod truth;
+
+pub use analysis::{
+    FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
+    RunOutcome, SchemeReport, StateMap, analyze, chi_square_quantile, monte_carlo, nees_interval,
+};
+pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
+pub use error::FilterError;
+pub use frame::{FrameResiduals, VirtualFrame, exact_virtual_state};
+pub use information::{Bound, InformationAnalysis, information_analysis};
+pub use scenario::{FilterScenario, TransportFrame};
+pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
+pub use truth::{Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_truth};

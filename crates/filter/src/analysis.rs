@@ -1,0 +1,533 @@
+//! Monte Carlo, covariance analysis and the serialisable results of a filter study
+//! (Table 3, Figs. 7-11).
+//!
+//! For N runs and n estimated states, the average NEES $\bar\epsilon$ of a consistent filter
+//! satisfies $N\bar\epsilon \sim \chi^2(Nn)$. The 95 % interval of $\bar\epsilon$ is
+//! $[\chi^2_{0.025}(Nn), \chi^2_{0.975}(Nn)]/N$, with the quantiles from the Wilson-Hilferty
+//! approximation
+//!
+//! $$ \chi^2_p(\nu) \approx \nu\Big(1 - \frac{2}{9\nu} + z_p\sqrt{\frac{2}{9\nu}}\Big)^3, $$
+//!
+//! $z_{0.975} = 1.959964$ (relative error below 1e-3 for ν ≥ 10, the smallest ν here being
+//! N·n ≥ 12 for N ≥ 1).
+//!
+//! Run r of a Monte Carlo with seed s draws, from its own stream ([`crate::truth::run_rng`]),
+//! first 15 standard normals (the prior offset, used when
+//! [`MonteCarloConfig::randomize_prior`] is set) and then the measurement noise. Runs are
+//! computed in parallel (rayon) but reduced in run order, so the numbers are identical for any
+//! thread count. The single run reported (and recorded for the figures) is run 0.
+
+use crate::error::FilterError;
+use crate::frame::{FrameResiduals, VirtualFrame, dynamics_mismatch, output_mismatch};
+use crate::information::{Bound, information_analysis};
+use crate::scenario::FilterScenario;
+use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
+use crate::truth::{Measurements, TruthTrajectory, measure, run_rng, simulate_truth};
+use alignlab_model::{ALL_STATES, N_STATES, State, StateSet};
+use rand_distr::{Distribution, StandardNormal};
+use rayon::prelude::*;
+use serde::ser::{SerializeMap, Serializer};
+use serde::{Deserialize, Serialize};
+
+/// How many runs, from which seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MonteCarloConfig {
+    /// Number of runs (≥ 1).
+    pub runs: usize,
+    /// Seed of the ChaCha8 generator.
+    pub seed: u64,
+    /// Draw each run's prior mean from N(truth, P0) instead of using the fixed prior mean
+    /// (makes the estimator consistent by construction; for NEES checks).
+    pub randomize_prior: bool,
+}
+
+impl Default for MonteCarloConfig {
+    /// 200 runs, seed 20180104, fixed prior mean (the paper's setting: one truth, one prior).
+    fn default() -> Self {
+        Self {
+            runs: 200,
+            seed: 20_180_104,
+            randomize_prior: false,
+        }
+    }
+}
+
+/// A map from state name to value, serialised in the order of Eq. 18.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct StateMap(pub Vec<(&'static str, f64)>);
+
+impl StateMap {
+    fn from_set(set: StateSet, values: &[f64]) -> Self {
+        Self(
+            set.names()
+                .into_iter()
+                .zip(values.iter().copied())
+                .collect(),
+        )
+    }
+
+    /// The value for state `name`.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+}
+
+impl Serialize for StateMap {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// A map from a name to a [`StateMap`], serialised in insertion order.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct NamedMaps(pub Vec<(String, StateMap)>);
+
+impl NamedMaps {
+    /// The map for `name`.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<&StateMap> {
+        self.0.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+}
+
+impl Serialize for NamedMaps {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// The average NEES and its 95 % interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct NeesSummary {
+    /// Average NEES over the runs.
+    pub mean: f64,
+    /// Lower end of the 95 % interval of the average.
+    pub lower: f64,
+    /// Upper end of the 95 % interval of the average.
+    pub upper: f64,
+    /// Number of runs.
+    pub runs: usize,
+    /// Degrees of freedom per run (estimated states).
+    pub states: usize,
+}
+
+impl NeesSummary {
+    /// Whether the average lies in its interval.
+    #[must_use]
+    pub fn consistent(&self) -> bool {
+        self.mean >= self.lower && self.mean <= self.upper
+    }
+}
+
+/// Wilson-Hilferty approximation of the χ² quantile with `dof` degrees of freedom at the
+/// standard-normal quantile `z` (module docs).
+#[must_use]
+pub fn chi_square_quantile(dof: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * dof);
+    dof * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// The 95 % interval of the average NEES of `runs` runs of `states` states.
+#[must_use]
+pub fn nees_interval(runs: usize, states: usize) -> (f64, f64) {
+    const Z975: f64 = 1.959_964;
+    let nu = (runs * states) as f64;
+    let n = runs as f64;
+    (
+        chi_square_quantile(nu, -Z975) / n,
+        chi_square_quantile(nu, Z975) / n,
+    )
+}
+
+/// One scheme's results (all values SI, maps ordered by Eq. 18).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SchemeReport {
+    /// Scheme name.
+    pub name: String,
+    /// The frame its filter runs in (`platform` or `gyro_axes`).
+    pub frame: crate::scheme::SchemeFrame,
+    /// Estimated states.
+    pub states: Vec<&'static str>,
+    /// Final error (estimate − truth) of run 0.
+    pub single_run_error: StateMap,
+    /// RMS of the final errors over the Monte Carlo.
+    pub mc_rms: StateMap,
+    /// Mean of the final errors.
+    pub mc_mean: StateMap,
+    /// Sample standard deviation of the final errors (N − 1).
+    pub mc_std: StateMap,
+    /// The filter's own final σ (root of the run-averaged variance).
+    pub filter_sigma: StateMap,
+    /// Cramér-Rao bound (1σ) at the final time, linearised at the truth.
+    pub bound: StateMap,
+    /// Average NEES with its 95 % interval.
+    pub nees: NeesSummary,
+    /// Final-time error caused by each omitted state off by its stated amount (true − assumed;
+    /// for compensated states the 1σ of the compensating scheme's bound), and by
+    /// `model_mismatch` (the truth's dynamics and outputs against the filter model's at the
+    /// true parameters).
+    pub consider: NamedMaps,
+    /// 1 − σ_posterior/σ_prior of X(0).
+    pub degree_of_observability: StateMap,
+}
+
+/// How well the virtual gyro-axes frame describes the truth (scheme III).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameSummary {
+    /// θ from p to the gyro-axes frame, rad.
+    pub theta: [f64; 3],
+    /// Largest second-order residual of the first-order transformation (exact geometry
+    /// against the formulas; misalignments and installation angles), rad.
+    pub second_order_residual: f64,
+    /// Δsx', Δox', Δoz' by exact geometry in the first-order frame (second-order small), rad.
+    pub exact_zeroed_angles: [f64; 3],
+    /// max_t |f(x', t) − f(x, t)| per misalignment (φx, φy, φz), rad/s.
+    pub dynamics_mismatch: [f64; 3],
+    /// max_t |h(x', t) − h(x, t)| per output (ΔIx, ΔIz), rad/s.
+    pub output_mismatch: [f64; 2],
+}
+
+/// The whole study: every scheme, plus the frame diagnostics.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FilterReport {
+    /// The Monte Carlo settings.
+    pub monte_carlo: MonteCarloConfig,
+    /// Per scheme, in run order.
+    pub schemes: Vec<SchemeReport>,
+    /// The gyro-axes frame diagnostics.
+    pub frame: FrameSummary,
+}
+
+/// One scheme's single run, for Figs. 7-11: per-step estimates, σ and truth of the estimated
+/// states (in the scheme's frame).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct History {
+    /// Scheme name.
+    pub scheme: String,
+    /// $t_0 = 0, t_1, \dots, t_N$, s.
+    pub times: Vec<f64>,
+    /// Estimated state names, in order.
+    pub states: Vec<&'static str>,
+    /// `estimate[i][k]`: estimate of state i at time k.
+    pub estimate: Vec<Vec<f64>>,
+    /// `sigma[i][k]`: the filter's 1σ.
+    pub sigma: Vec<Vec<f64>>,
+    /// `truth[i][k]`: the true value in the scheme's frame.
+    pub truth: Vec<Vec<f64>>,
+}
+
+impl History {
+    fn position(&self, state: State) -> Option<usize> {
+        self.states.iter().position(|n| *n == state.name())
+    }
+
+    /// Estimate − truth of `state` over time, if estimated.
+    #[must_use]
+    pub fn error(&self, state: State) -> Option<Vec<f64>> {
+        let i = self.position(state)?;
+        Some(
+            self.estimate[i]
+                .iter()
+                .zip(&self.truth[i])
+                .map(|(e, t)| e - t)
+                .collect(),
+        )
+    }
+
+    /// The filter's σ of `state` over time, if estimated.
+    #[must_use]
+    pub fn sigma_of(&self, state: State) -> Option<&[f64]> {
+        self.position(state).map(|i| self.sigma[i].as_slice())
+    }
+
+    /// The estimate of `state` over time, if estimated.
+    #[must_use]
+    pub fn estimate_of(&self, state: State) -> Option<&[f64]> {
+        self.position(state).map(|i| self.estimate[i].as_slice())
+    }
+}
+
+/// The report and the single-run histories.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FilterAnalysis {
+    /// The numbers.
+    pub report: FilterReport,
+    /// Run 0 of each scheme, step by step.
+    pub histories: Vec<History>,
+}
+
+/// The final results of one scheme in one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOutcome {
+    /// Final error of every state (0 for held ones).
+    pub error: [f64; N_STATES],
+    /// Final variance of every state.
+    pub variance: [f64; N_STATES],
+    /// Final NEES.
+    pub nees: f64,
+}
+
+fn one_run(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    truth: &TruthTrajectory,
+    mc: &MonteCarloConfig,
+    run: usize,
+    record: bool,
+) -> Result<(Vec<SchemeRun>, Measurements), FilterError> {
+    let mut rng = run_rng(mc.seed, run as u64);
+    let offset: [f64; N_STATES] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
+    let meas = measure(truth, scenario.noise_sigma, &mut rng);
+    let runs = run_schemes(
+        scenario,
+        schemes,
+        &meas,
+        &truth.states[0],
+        &truth.final_state(),
+        mc.randomize_prior.then_some(&offset),
+        record,
+    )?;
+    Ok((runs, meas))
+}
+
+fn outcome(r: &SchemeRun) -> Result<RunOutcome, FilterError> {
+    let t = r.ekf.covariance;
+    Ok(RunOutcome {
+        error: r.final_error(),
+        variance: std::array::from_fn(|i| t[(i, i)]),
+        nees: r.ekf.nees(&r.truth_final, f64::NAN)?,
+    })
+}
+
+/// Run the Monte Carlo: `mc.runs` runs of every scheme on fresh noise, in parallel.
+/// Returns `outcomes[run][scheme]`.
+///
+/// # Errors
+/// Scenario, scheme and filter errors; [`FilterError::InvalidCount`] for zero runs.
+pub fn monte_carlo(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    truth: &TruthTrajectory,
+    mc: &MonteCarloConfig,
+) -> Result<Vec<Vec<RunOutcome>>, FilterError> {
+    scenario.validate()?;
+    validate_schemes(schemes)?;
+    if mc.runs == 0 || mc.runs > 100_000_000 {
+        return Err(FilterError::InvalidCount {
+            key: "runs",
+            expected: "1 to 1e8 Monte Carlo runs",
+            found: mc.runs,
+        });
+    }
+    (0..mc.runs)
+        .into_par_iter()
+        .map(|r| {
+            let (runs, _) = one_run(scenario, schemes, truth, mc, r, false)?;
+            runs.iter().map(outcome).collect()
+        })
+        .collect()
+}
+
+fn history(r: &SchemeRun, truth: &TruthTrajectory) -> History {
+    let set = r.ekf.estimated;
+    let idx = set.indices();
+    let trace = r.ekf.trace.as_ref().expect("recorded run");
+    let truth_v: Vec<[f64; N_STATES]> =
+        truth.states.iter().map(|x| r.frame.to_virtual(x)).collect();
+    History {
+        scheme: r.name.clone(),
+        times: trace.times.clone(),
+        states: set.names(),
+        estimate: idx
+            .iter()
+            .map(|&i| trace.estimates.iter().map(|e| e[i]).collect())
+            .collect(),
+        sigma: idx
+            .iter()
+            .map(|&i| trace.sigmas.iter().map(|s| s[i]).collect())
+            .collect(),
+        truth: idx
+            .iter()
+            .map(|&i| truth_v.iter().map(|x| x[i]).collect())
+            .collect(),
+    }
+}
+
+fn frame_summary(scenario: &FilterScenario, truth: &TruthTrajectory) -> FrameSummary {
+    let frame = VirtualFrame::gyro_axes(&scenario.truth);
+    let res = FrameResiduals::of(&scenario.truth, &frame);
+    let mut dyn_max = [0.0f64; 3];
+    let mut out_max = [0.0f64; 2];
+    for (x, &t) in truth.states.iter().zip(&truth.times) {
+        let d = dynamics_mismatch(&scenario.model, x, &frame, t);
+        let o = output_mismatch(&scenario.model, x, &frame, t);
+        for i in 0..3 {
+            dyn_max[i] = dyn_max[i].max(d[i].abs());
+        }
+        for i in 0..2 {
+            out_max[i] = out_max[i].max(o[i].abs());
+        }
+    }
+    FrameSummary {
+        theta: frame.theta,
+        second_order_residual: res.max_abs,
+        exact_zeroed_angles: [
+            res.exact[State::DSx.index()],
+            res.exact[State::DOx.index()],
+            res.exact[State::DOz.index()],
+        ],
+        dynamics_mismatch: dyn_max,
+        output_mismatch: out_max,
+    }
+}
+
+/// The covariance analysis of one scheme: bound, consider terms, degree of observability.
+fn covariance_analysis(
+    scenario: &FilterScenario,
+    scheme: &Scheme,
+    truth: &TruthTrajectory,
+    earlier: &[(String, StateSet, Bound)],
+) -> Result<(Bound, NamedMaps), FilterError> {
+    let set = scheme.state_set()?;
+    let frame = scheme.frame_of(&scenario.truth);
+    let x0 = frame.to_virtual(&scenario.truth);
+    let x1 = frame.to_virtual(&truth.final_state());
+    let times = &truth.times[1..];
+    let info = information_analysis(
+        &scenario.model,
+        &x0,
+        times,
+        scenario.noise_sigma,
+        scenario.filter_substeps,
+    )?;
+    let bound = info.bound(set, &scenario.prior_sigma)?;
+    let mut consider = Vec::new();
+    for c in ALL_STATES.into_iter().filter(|s| !set.contains(*s)) {
+        let i = c.index();
+        let delta = match scheme.held_value(c) {
+            HeldValue::Zero => x0[i],
+            HeldValue::PriorMean => x0[i] - scenario.prior_mean[i],
+            HeldValue::Value(v) => x0[i] - v,
+            HeldValue::FromScheme(name) => {
+                let (_, eset, eb) =
+                    earlier.iter().find(|(n, _, _)| *n == name).ok_or_else(|| {
+                        FilterError::MissingEarlierRun {
+                            scheme: scheme.name.clone(),
+                            needs: name.clone(),
+                        }
+                    })?;
+                let pos = eset.iter().position(|s| s == c).unwrap_or(0);
+                eb.final_covariance[(pos, pos)].sqrt()
+            }
+        };
+        let bias = info.consider_bias(&bound, c, delta);
+        consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
+    }
+    let residuals: Vec<[f64; 2]> = truth
+        .outputs
+        .iter()
+        .zip(&info.nominal_outputs)
+        .map(|(y, m)| [y[0] - m[0], y[1] - m[1]])
+        .collect();
+    let offset: [f64; N_STATES] = std::array::from_fn(|i| info.nominal_final[i] - x1[i]);
+    let mm = info.residual_bias(&bound, &residuals, &offset)?;
+    consider.push(("model_mismatch".to_owned(), StateMap::from_set(set, &mm)));
+    Ok((bound, NamedMaps(consider)))
+}
+
+/// The full study of `schemes` on `scenario`: truth, single run (run 0, recorded), Monte
+/// Carlo, Fisher bounds, consider terms and the frame diagnostics.
+///
+/// # Errors
+/// Any scenario, scheme, Monte Carlo or filter error.
+pub fn analyze(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+) -> Result<FilterAnalysis, FilterError> {
+    scenario.validate()?;
+    validate_schemes(schemes)?;
+    let truth = simulate_truth(scenario)?;
+    let outcomes = monte_carlo(scenario, schemes, &truth, mc)?;
+    let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
+    let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
+    let mut reports = Vec::with_capacity(schemes.len());
+    let n_runs = outcomes.len();
+    for (j, s) in schemes.iter().enumerate() {
+        let set = s.state_set()?;
+        let idx = set.indices();
+        let (bound, consider) = covariance_analysis(scenario, s, &truth, &earlier)?;
+        let nf = n_runs as f64;
+        let col = |f: &dyn Fn(&RunOutcome, usize) -> f64| -> Vec<f64> {
+            idx.iter()
+                .map(|&i| outcomes.iter().map(|o| f(&o[j], i)).sum::<f64>() / nf)
+                .collect()
+        };
+        let mean = col(&|o, i| o.error[i]);
+        let rms: Vec<f64> = col(&|o, i| o.error[i] * o.error[i])
+            .into_iter()
+            .map(f64::sqrt)
+            .collect();
+        let std: Vec<f64> = idx
+            .iter()
+            .zip(&mean)
+            .map(|(&i, m)| {
+                if n_runs < 2 {
+                    0.0
+                } else {
+                    let ss: f64 = outcomes.iter().map(|o| (o[j].error[i] - m).powi(2)).sum();
+                    (ss / (nf - 1.0)).sqrt()
+                }
+            })
+            .collect();
+        let sigma: Vec<f64> = col(&|o, i| o.variance[i])
+            .into_iter()
+            .map(f64::sqrt)
+            .collect();
+        let nees_mean = outcomes.iter().map(|o| o[j].nees).sum::<f64>() / nf;
+        let (lower, upper) = nees_interval(n_runs, set.len());
+        let single_err = single[j].final_error();
+        reports.push(SchemeReport {
+            name: s.name.clone(),
+            frame: s.frame,
+            states: set.names(),
+            single_run_error: StateMap::from_set(
+                set,
+                &idx.iter().map(|&i| single_err[i]).collect::<Vec<_>>(),
+            ),
+            mc_rms: StateMap::from_set(set, &rms),
+            mc_mean: StateMap::from_set(set, &mean),
+            mc_std: StateMap::from_set(set, &std),
+            filter_sigma: StateMap::from_set(set, &sigma),
+            bound: StateMap::from_set(set, &bound.final_sigma()),
+            nees: NeesSummary {
+                mean: nees_mean,
+                lower,
+                upper,
+                runs: n_runs,
+                states: set.len(),
+            },
+            consider,
+            degree_of_observability: StateMap::from_set(set, &bound.degree_of_observability()),
+        });
+        earlier.push((s.name.clone(), set, bound));
+    }
+    let histories = single.iter().map(|r| history(r, &truth)).collect();
+    Ok(FilterAnalysis {
+        report: FilterReport {
+            monte_carlo: *mc,
+            schemes: reports,
+            frame: frame_summary(scenario, &truth),
+        },
+        histories,
+    })
+}

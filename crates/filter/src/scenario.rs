@@ -1,0 +1,244 @@
+//! The simulation scenario: model, truth, measurements and filter settings, with the
+//! defaults used where the paper is silent.
+//!
+//! The paper (Sec. 4) fixes the rotation profile (scheme II, $\omega(t) = (0.5 + t/360)$ °/s for
+//! one revolution, 360 s) and the measurement noise, 0.01 °/h (1σ) on each gyro output
+//! expressed as a rate. It does not state the sampling interval, the true coefficients, the
+//! initial misalignments, the filter priors or the process noise; [`FilterScenario::default`]
+//! chooses navigation-grade values and lists every one.
+//!
+//! Measurements are taken at $t_k = k\,\Delta t$, $k = 1 \dots N$, $N = \lfloor T/\Delta t
+//! \rfloor$ (the first one a full interval after the start); the filter's prior refers to
+//! $t_0 = 0$.
+
+use crate::error::FilterError;
+use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
+use alignlab_model::{N_STATES, PlatformModel, RotationProfile, STATE_NAMES, Site};
+use serde::{Deserialize, Serialize};
+
+/// Which frame obeys the printed horizontal transport equations (Eqs. 9, 10) in the *truth*.
+///
+/// The paper writes Eqs. 9-12 in the platform frame p of its Fig. 2, with the gyro
+/// installation angles measured from p. A frame fixed to the platform but turned by a
+/// constant θ (the virtual frame of scheme III, see [`crate::frame`]) does not obey the same
+/// equations: its misalignment φ' = φ + θ gains a forcing $-\omega_c\times\theta$ (first order
+/// in the installation angles). The truth can only obey Eqs. 9-12 in one of the two frames;
+/// the paper does not say which, so this is a stated modelling choice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TransportFrame {
+    /// Eqs. 9-12 hold in the platform frame p with the physical coefficients (the model crate
+    /// as printed). Scheme II is then the matched filter. Default.
+    #[default]
+    Platform,
+    /// Eqs. 9-12 hold in the virtual gyro-axes frame p' with the transformed coefficients
+    /// (the physical coefficients enter only through the gyro outputs). Scheme III is then the
+    /// matched filter.
+    GyroAxes,
+}
+
+/// Everything a filter simulation needs. All values SI (rad, rad/s, s, dimensionless).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterScenario {
+    /// Site and rotation profile.
+    pub model: PlatformModel,
+    /// Length of the run, s (the last sample is at ⌊duration / interval⌋·interval).
+    pub duration: f64,
+    /// Sampling interval of the gyro outputs, s.
+    pub sample_interval: f64,
+    /// 1σ white noise on each of the two gyro outputs (as a rate), rad/s.
+    pub noise_sigma: f64,
+    /// The true initial state X(0) of Eq. 18, in the physical platform frame p.
+    pub truth: [f64; N_STATES],
+    /// Which frame obeys Eqs. 9-12 in the truth.
+    pub transport_frame: TransportFrame,
+    /// RK4 sub-steps per sample interval for the truth.
+    pub truth_substeps: usize,
+    /// The filter's prior mean of X(0) (the assumed value of every state it does not estimate,
+    /// unless a scheme overrides it).
+    pub prior_mean: [f64; N_STATES],
+    /// The filter's prior 1σ of X(0) (diagonal covariance).
+    pub prior_sigma: [f64; N_STATES],
+    /// Process-noise power spectral density per state (units²/s); the discrete process noise
+    /// over an interval Δt is diag(q)·Δt.
+    pub process_noise_psd: [f64; N_STATES],
+    /// RK4 sub-steps per sample interval in the filter's propagation.
+    pub filter_substeps: usize,
+}
+
+impl Default for FilterScenario {
+    /// The defaults (paper values where it states them, chosen values marked *chosen*):
+    ///
+    /// | quantity | value |
+    /// |---|---|
+    /// | latitude | 45° (paper) |
+    /// | profile | scheme II, (0.5 + t/360) °/s (paper) |
+    /// | duration | 360 s, one revolution (paper) |
+    /// | sample interval | 1 s (*chosen*, NOTES) |
+    /// | noise | 0.01 °/h 1σ per output (paper) |
+    /// | true φx, φy, φz | 2′, 5′, −3′ (*chosen*) |
+    /// | true kx, ky, kz | 5e-5, 8e-5, −6e-5 (*chosen*) |
+    /// | true kg0x, kg0y, kg0z | 0.02, −0.03, 0.04 °/h (*chosen*) |
+    /// | true Δsx, Δsy, Δsz | 1′, 1′, −1′ (*chosen*; Δsy = 1′ as scheme V states) |
+    /// | true Δox, Δoy, Δoz | 1′, 1′, −1′ (*chosen*; Δox = Δoy = 1′ as schemes IV, V state) |
+    /// | truth transport frame | platform p (*chosen*, see [`TransportFrame`]) |
+    /// | truth RK4 sub-steps | 10 per interval (*chosen*) |
+    /// | prior mean | 0 for all 15 states (*chosen*) |
+    /// | prior σ φx, φz | 10′ (*chosen*) |
+    /// | prior σ φy | 1° (*chosen*) |
+    /// | prior σ kx, ky, kz | 2e-4 (*chosen*) |
+    /// | prior σ kg0 | 0.1 °/h (*chosen*) |
+    /// | prior σ Δs, Δo | 5′ (*chosen*) |
+    /// | process noise | 0 (*chosen*: Eq. 17 makes the coefficients constant and Eqs. 9-12 carry no noise) |
+    /// | filter RK4 sub-steps | 1 per interval (*chosen*; RK4 at ω·Δt ≤ 0.03 rad has a relative local error ~1e-10) |
+    fn default() -> Self {
+        let model = PlatformModel::new(
+            Site::new(45.0 * DEG).expect("45° is a valid latitude"),
+            RotationProfile::scheme_ii(),
+        );
+        let truth = [
+            2.0 * ARCMIN,
+            5.0 * ARCMIN,
+            -3.0 * ARCMIN,
+            5e-5,
+            8e-5,
+            -6e-5,
+            0.02 * DEG_PER_H,
+            -0.03 * DEG_PER_H,
+            0.04 * DEG_PER_H,
+            ARCMIN,
+            ARCMIN,
+            -ARCMIN,
+            ARCMIN,
+            ARCMIN,
+            -ARCMIN,
+        ];
+        let prior_sigma = [
+            10.0 * ARCMIN,
+            DEG,
+            10.0 * ARCMIN,
+            2e-4,
+            2e-4,
+            2e-4,
+            0.1 * DEG_PER_H,
+            0.1 * DEG_PER_H,
+            0.1 * DEG_PER_H,
+            5.0 * ARCMIN,
+            5.0 * ARCMIN,
+            5.0 * ARCMIN,
+            5.0 * ARCMIN,
+            5.0 * ARCMIN,
+            5.0 * ARCMIN,
+        ];
+        Self {
+            model,
+            duration: 360.0,
+            sample_interval: 1.0,
+            noise_sigma: 0.01 * DEG_PER_H,
+            truth,
+            transport_frame: TransportFrame::Platform,
+            truth_substeps: 10,
+            prior_mean: [0.0; N_STATES],
+            prior_sigma,
+            process_noise_psd: [0.0; N_STATES],
+            filter_substeps: 1,
+        }
+    }
+}
+
+fn check_positive(key: &str, v: f64) -> Result<(), FilterError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(FilterError::InvalidValue {
+            key: key.to_owned(),
+            expected: "a finite value > 0",
+            found: v,
+        })
+    }
+}
+
+fn check_vector(
+    key: &str,
+    v: &[f64; N_STATES],
+    positive: bool,
+    non_negative: bool,
+) -> Result<(), FilterError> {
+    for (name, &x) in STATE_NAMES.iter().zip(v) {
+        let ok = x.is_finite() && (!positive || x > 0.0) && (!non_negative || x >= 0.0);
+        if !ok {
+            return Err(FilterError::InvalidValue {
+                key: format!("{key}.{name}"),
+                expected: if positive {
+                    "a finite value > 0 (the prior covariance must be positive definite)"
+                } else if non_negative {
+                    "a finite value ≥ 0"
+                } else {
+                    "a finite value"
+                },
+                found: x,
+            });
+        }
+    }
+    Ok(())
+}
+
+impl FilterScenario {
+    /// Check every value before any heavy work.
+    ///
+    /// # Errors
+    /// [`FilterError::InvalidValue`] for a non-finite value, a non-positive duration, interval,
+    /// noise or prior σ (a prior that is not positive definite), a negative process noise;
+    /// [`FilterError::InvalidCount`] for zero sub-steps or an interval longer than the run.
+    pub fn validate(&self) -> Result<(), FilterError> {
+        self.model.profile.clone().validated()?;
+        check_positive("duration", self.duration)?;
+        check_positive("sample_interval", self.sample_interval)?;
+        check_positive("noise_sigma", self.noise_sigma)?;
+        check_vector("truth", &self.truth, false, false)?;
+        check_vector("prior_mean", &self.prior_mean, false, false)?;
+        check_vector("prior_sigma", &self.prior_sigma, true, false)?;
+        check_vector("process_noise_psd", &self.process_noise_psd, false, true)?;
+        for (key, n) in [
+            ("truth_substeps", self.truth_substeps),
+            ("filter_substeps", self.filter_substeps),
+        ] {
+            if n == 0 || n > 10_000 {
+                return Err(FilterError::InvalidCount {
+                    key,
+                    expected: "1 to 10000 RK4 sub-steps per interval",
+                    found: n,
+                });
+            }
+        }
+        let n = self.sample_count();
+        if n == 0 || n > 10_000_000 {
+            return Err(FilterError::InvalidCount {
+                key: "samples",
+                expected: "1 to 1e7 samples (duration / sample_interval)",
+                found: n,
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of measurement samples N = ⌊duration / interval⌋ (with a tolerance of 1e-9
+    /// intervals, so that 360 / 1 gives 360 despite rounding).
+    #[must_use]
+    pub fn sample_count(&self) -> usize {
+        let r = self.duration / self.sample_interval;
+        if r.is_finite() && r >= 0.0 {
+            (r + 1e-9).floor() as usize
+        } else {
+            0
+        }
+    }
+
+    /// The sample times $t_k = k\,\Delta t$, k = 1..N.
+    #[must_use]
+    pub fn sample_times(&self) -> Vec<f64> {
+        (1..=self.sample_count())
+            .map(|k| k as f64 * self.sample_interval)
+            .collect()
+    }
+}

@@ -1,0 +1,351 @@
+//! Filter schemes as data: which states are estimated, in which frame, and what the others
+//! are held at.
+//!
+//! | scheme | states | frame | held |
+//! |---|---|---|---|
+//! | II | 15 | platform p | — |
+//! | III | 12 | gyro axes p' ([`crate::frame`]) | Δsx', Δox', Δoz' = 0 (zero by construction) |
+//! | IV | 12 | platform p | Δsx, Δoz ← scheme II's estimates on the same data; Δox = 0 (true 1′) |
+//! | V | 13 | platform p | Δsy = Δoy = 0 (true 1′ each) |
+//!
+//! Schemes run in order on the same measurements; a scheme may take held values from the
+//! final estimates of an earlier one ([`HeldValue::FromScheme`]).
+
+use crate::ekf::{EkfConfig, EkfRun, run_ekf};
+use crate::error::FilterError;
+use crate::frame::VirtualFrame;
+use crate::scenario::FilterScenario;
+use crate::truth::Measurements;
+use alignlab_model::{ALL_STATES, N_STATES, State, StateSet};
+use serde::{Deserialize, Serialize};
+
+/// The frame a scheme's filter runs in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SchemeFrame {
+    /// The physical platform frame p.
+    #[default]
+    Platform,
+    /// The virtual frame on the gyro input axes (scheme III), built from the true
+    /// installation angles.
+    GyroAxes,
+}
+
+/// What a state outside the estimated set is held at.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeldValue {
+    /// Exactly zero.
+    Zero,
+    /// The scenario's prior mean.
+    PriorMean,
+    /// A stated value (SI).
+    Value(f64),
+    /// The final estimate of an earlier scheme on the same data (compensation).
+    FromScheme(String),
+}
+
+/// One held state and its value.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeldState {
+    /// The state.
+    pub state: State,
+    /// Its value.
+    pub value: HeldValue,
+}
+
+/// A filter scheme.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scheme {
+    /// Name (`II`, `III`, ...), unique in a list.
+    pub name: String,
+    /// The estimated states (any order; kept in the order of Eq. 18).
+    pub estimated: Vec<State>,
+    /// The frame the filter runs in.
+    #[serde(default)]
+    pub frame: SchemeFrame,
+    /// Values of states outside `estimated`; unlisted ones are held at zero.
+    #[serde(default)]
+    pub held: Vec<HeldState>,
+}
+
+impl Scheme {
+    /// Scheme II: all 15 states.
+    #[must_use]
+    pub fn ii() -> Self {
+        Self {
+            name: "II".into(),
+            estimated: ALL_STATES.to_vec(),
+            frame: SchemeFrame::Platform,
+            held: Vec::new(),
+        }
+    }
+
+    /// Scheme III: 12 states in the gyro-axes frame (Δsx', Δox', Δoz' vanish there).
+    #[must_use]
+    pub fn iii() -> Self {
+        let gone = [State::DSx, State::DOx, State::DOz];
+        Self {
+            name: "III".into(),
+            estimated: without(&gone),
+            frame: SchemeFrame::GyroAxes,
+            held: gone
+                .iter()
+                .map(|&state| HeldState {
+                    state,
+                    value: HeldValue::Zero,
+                })
+                .collect(),
+        }
+    }
+
+    /// Scheme IV: 12 states; Δsx and Δoz compensated with scheme II's estimates, Δox left out
+    /// (assumed 0).
+    #[must_use]
+    pub fn iv() -> Self {
+        Self {
+            name: "IV".into(),
+            estimated: without(&[State::DSx, State::DOx, State::DOz]),
+            frame: SchemeFrame::Platform,
+            held: vec![
+                HeldState {
+                    state: State::DSx,
+                    value: HeldValue::FromScheme("II".into()),
+                },
+                HeldState {
+                    state: State::DOz,
+                    value: HeldValue::FromScheme("II".into()),
+                },
+                HeldState {
+                    state: State::DOx,
+                    value: HeldValue::Zero,
+                },
+            ],
+        }
+    }
+
+    /// Scheme V: 13 states; Δsy and Δoy left out (assumed 0).
+    #[must_use]
+    pub fn v() -> Self {
+        let gone = [State::DSy, State::DOy];
+        Self {
+            name: "V".into(),
+            estimated: without(&gone),
+            frame: SchemeFrame::Platform,
+            held: gone
+                .iter()
+                .map(|&state| HeldState {
+                    state,
+                    value: HeldValue::Zero,
+                })
+                .collect(),
+        }
+    }
+
+    /// The paper's schemes II-V, in the order they must run.
+    #[must_use]
+    pub fn paper() -> Vec<Self> {
+        vec![Self::ii(), Self::iii(), Self::iv(), Self::v()]
+    }
+
+    /// The estimated subset.
+    ///
+    /// # Errors
+    /// [`FilterError::InvalidScheme`] for an empty or repeated list.
+    pub fn state_set(&self) -> Result<StateSet, FilterError> {
+        StateSet::from_states(&self.estimated).map_err(|e| FilterError::InvalidScheme {
+            scheme: self.name.clone(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The held value of `state` (zero when unlisted).
+    #[must_use]
+    pub fn held_value(&self, state: State) -> HeldValue {
+        self.held
+            .iter()
+            .find(|h| h.state == state)
+            .map_or(HeldValue::Zero, |h| h.value.clone())
+    }
+
+    /// The frame transformation from p to this scheme's frame, for the physical state `truth`.
+    #[must_use]
+    pub fn frame_of(&self, truth: &[f64; N_STATES]) -> VirtualFrame {
+        match self.frame {
+            SchemeFrame::Platform => VirtualFrame::identity(),
+            SchemeFrame::GyroAxes => VirtualFrame::gyro_axes(truth),
+        }
+    }
+}
+
+fn without(gone: &[State]) -> Vec<State> {
+    ALL_STATES
+        .into_iter()
+        .filter(|s| !gone.contains(s))
+        .collect()
+}
+
+/// Check a list of schemes: unique names, valid subsets, held values only for states outside
+/// the subset, finite values, and every [`HeldValue::FromScheme`] naming an earlier scheme.
+///
+/// # Errors
+/// [`FilterError::InvalidScheme`] or [`FilterError::MissingEarlierRun`].
+pub fn validate_schemes(schemes: &[Scheme]) -> Result<(), FilterError> {
+    if schemes.is_empty() {
+        return Err(FilterError::InvalidCount {
+            key: "schemes",
+            expected: "at least one scheme",
+            found: 0,
+        });
+    }
+    for (i, s) in schemes.iter().enumerate() {
+        let set = s.state_set()?;
+        if schemes[..i].iter().any(|e| e.name == s.name) {
+            return Err(FilterError::InvalidScheme {
+                scheme: s.name.clone(),
+                reason: "the name is used twice".into(),
+            });
+        }
+        for h in &s.held {
+            if set.contains(h.state) {
+                return Err(FilterError::InvalidScheme {
+                    scheme: s.name.clone(),
+                    reason: format!("`{}` is both estimated and held", h.state.name()),
+                });
+            }
+            match &h.value {
+                HeldValue::Value(v) if !v.is_finite() => {
+                    return Err(FilterError::InvalidValue {
+                        key: format!("{}.held.{}", s.name, h.state.name()),
+                        expected: "a finite value",
+                        found: *v,
+                    });
+                }
+                HeldValue::FromScheme(name) => {
+                    let earlier = schemes[..i].iter().find(|e| &e.name == name);
+                    match earlier {
+                        None => {
+                            return Err(FilterError::MissingEarlierRun {
+                                scheme: s.name.clone(),
+                                needs: name.clone(),
+                            });
+                        }
+                        Some(e) => {
+                            if !e.state_set()?.contains(h.state) || e.frame != s.frame {
+                                return Err(FilterError::InvalidScheme {
+                                    scheme: s.name.clone(),
+                                    reason: format!(
+                                        "scheme `{name}` does not estimate `{}` in the same frame",
+                                        h.state.name()
+                                    ),
+                                });
+                            }
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One scheme's filter run on one data set.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SchemeRun {
+    /// The scheme's name.
+    pub name: String,
+    /// The filter's outcome (in the scheme's frame).
+    pub ekf: EkfRun,
+    /// The true initial state in the scheme's frame.
+    pub truth_initial: [f64; N_STATES],
+    /// The true final state in the scheme's frame.
+    pub truth_final: [f64; N_STATES],
+    /// The frame transformation used.
+    pub frame: VirtualFrame,
+}
+
+impl SchemeRun {
+    /// Final estimation error (estimate − truth) of every state (0 for held ones).
+    #[must_use]
+    pub fn final_error(&self) -> [f64; N_STATES] {
+        std::array::from_fn(|i| {
+            if State::from_index(i).is_some_and(|s| self.ekf.estimated.contains(s)) {
+                self.ekf.estimate[i] - self.truth_final[i]
+            } else {
+                0.0
+            }
+        })
+    }
+}
+
+/// Run `schemes` in order on the same `measurements`.
+///
+/// `prior_offset`, when given, is added (per state, times the prior σ) to the true initial
+/// state in each scheme's frame to form the prior mean: a prior drawn from its own
+/// distribution, for consistency (NEES) checks. Without it the scenario's prior mean is used.
+/// `truth_initial` and `truth_final` are the physical true states at t = 0 and t_N.
+///
+/// # Errors
+/// Scheme validation errors and EKF errors.
+pub fn run_schemes(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    measurements: &Measurements,
+    truth_initial: &[f64; N_STATES],
+    truth_final: &[f64; N_STATES],
+    prior_offset: Option<&[f64; N_STATES]>,
+    record: bool,
+) -> Result<Vec<SchemeRun>, FilterError> {
+    validate_schemes(schemes)?;
+    let mut runs: Vec<SchemeRun> = Vec::with_capacity(schemes.len());
+    for s in schemes {
+        let set = s.state_set()?;
+        let frame = s.frame_of(truth_initial);
+        let t0 = frame.to_virtual(truth_initial);
+        let t1 = frame.to_virtual(truth_final);
+        let mut initial = [0.0; N_STATES];
+        for st in ALL_STATES {
+            let i = st.index();
+            initial[i] = if set.contains(st) {
+                match prior_offset {
+                    Some(w) => t0[i] + w[i] * scenario.prior_sigma[i],
+                    None => scenario.prior_mean[i],
+                }
+            } else {
+                match s.held_value(st) {
+                    HeldValue::Zero => 0.0,
+                    HeldValue::PriorMean => scenario.prior_mean[i],
+                    HeldValue::Value(v) => v,
+                    HeldValue::FromScheme(name) => {
+                        let earlier = runs.iter().find(|r| r.name == name).ok_or_else(|| {
+                            FilterError::MissingEarlierRun {
+                                scheme: s.name.clone(),
+                                needs: name.clone(),
+                            }
+                        })?;
+                        earlier.ekf.estimate[i]
+                    }
+                }
+            };
+        }
+        let cfg = EkfConfig {
+            model: &scenario.model,
+            estimated: set,
+            initial,
+            prior_sigma: scenario.prior_sigma,
+            process_noise_psd: scenario.process_noise_psd,
+            noise_sigma: scenario.noise_sigma,
+            substeps: scenario.filter_substeps,
+        };
+        let ekf = run_ekf(&cfg, measurements, record)?;
+        runs.push(SchemeRun {
+            name: s.name.clone(),
+            ekf,
+            truth_initial: t0,
+            truth_final: t1,
+            frame,
+        });
+    }
+    Ok(runs)
+}
