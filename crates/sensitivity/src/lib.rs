@@ -1,19 +1,58 @@
 //! # alignlab-sensitivity
 //!
-//! Integration of the misalignment state together with its sensitivities (Eqs. 22-26).
+//! Output-sensitivity analysis of the platform model (the paper's Eqs. 22-26): how much the
+//! measured gyro currents move per unit change of each of the 15 states of Eq. 18.
 //!
-//! This first module, [`propagation`], is the shared integrator: classic fourth-order
-//! Runge-Kutta applied to the misalignment dynamics f(X, t) of Eqs. 9, 10, 12 with the state
-//! carried as forward-mode dual numbers. Differentiating the RK4 step is the same as applying
-//! RK4 to the augmented system of state and trajectory sensitivity
+//! With x = (φx, φy, φz) the misalignments, a the 12 constant coefficients (nominal a₀) and
+//! $y = h(x, a, t)$ the two outputs [ΔIx, ΔIz], the paper's sensitivity equations are
 //!
-//! $$ \dot x = f(x, a, t), \qquad
-//!    \dot\Lambda = \frac{\partial f}{\partial x}\Lambda + \frac{\partial f}{\partial a},
-//!    \quad \Lambda(0) = 0 \quad (23, 26) $$
+//! $$ \dot\Lambda = \frac{\partial f}{\partial x}\Big|_{a_0}\Lambda +
+//!    \frac{\partial f}{\partial a}\Big|_{a_0}, \quad \Lambda(0) = 0, \qquad
+//!    \Sigma = \frac{\partial h}{\partial x}\Big|_{a_0}\Lambda +
+//!    \frac{\partial h}{\partial a}\Big|_{a_0} \quad (23, 25, 26) $$
 //!
-//! (the derivative of each RK4 stage is the RK4 stage of the variational equation), so the
-//! sensitivities are those of Eq. 26, integrated alongside the state with the same step.
+//! with $\Lambda = \partial x/\partial a$ (3 × 12) the trajectory sensitivity and Σ (2 × 12)
+//! the output sensitivity. This crate carries the initial misalignments along as three more
+//! parameters (their sensitivity is the transition matrix, starting at I), so
+//! $S = \partial x/\partial X_0$ is 3 × 15 and Σ is 2 × 15, columns in Eq. 18 order.
+//!
+//! - [`integrate`]: the augmented RK4 integration, the output grid, the problem type, the
+//!   allocation-free per-sample callback and the halved-step convergence check.
+//! - [`characteristic`]: the Frobenius-norm characteristic, its ranking and scaled variant.
+//! - [`result`]: the stored series and the serde result for JSON output.
+//! - [`tangent`]: closed-form Jacobians F and H (pinned to the model's automatic ones).
+//! - [`propagation`]: RK4 steps of the misalignments with their step Jacobians, shared with
+//!   the filter crate.
+//!
+//! ```
+//! use alignlab_model::{PlatformModel, RotationProfile, Site, State, units::DEG};
+//! use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem};
+//!
+//! let model = PlatformModel::new(Site::new(45.0 * DEG)?, RotationProfile::scheme_ii());
+//! let problem = SensitivityProblem::new(model, &SensitivityConfig::default())?;
+//! let result = problem.analyze()?;
+//! assert_eq!(result.series.len(), 361); // 0, 1, …, 360 s
+//! assert_eq!(result.ranking_raw[0], State::Kg0X);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+pub mod characteristic;
+pub mod error;
+pub mod integrate;
 pub mod propagation;
+pub mod result;
+pub mod tangent;
 
+pub use characteristic::{
+    CharacteristicNorm, ColumnSquares, default_prior_sigma, ranking, scaled_characteristic,
+};
+pub use error::SensitivityError;
+pub use integrate::{
+    DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputSensitivity, OutputWindow,
+    SensitivityConfig, SensitivityProblem, WindowEnd, check_nominal, for_each_output_sensitivity,
+};
 pub use propagation::{StepSensitivity, propagate_step, rk4_step};
+pub use result::{
+    ConvergenceCheck, IntegrationReport, ParameterCharacteristic, SensitivityResult,
+    SensitivitySeries,
+};

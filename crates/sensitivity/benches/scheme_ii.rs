@@ -1,0 +1,39 @@
+//! One full scheme II output-sensitivity run: 360 s, 1 Hz outputs, all 15 parameters, the
+//! default step (latitude 45°, nominal point zero).
+
+use alignlab_model::units::DEG;
+use alignlab_model::{PlatformModel, RotationProfile, Site};
+use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem, SensitivitySeries};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+
+fn problem() -> SensitivityProblem {
+    let model = PlatformModel::new(
+        Site::new(45.0 * DEG).expect("45° is a valid latitude"),
+        RotationProfile::scheme_ii(),
+    );
+    SensitivityProblem::new(model, &SensitivityConfig::default()).expect("valid defaults")
+}
+
+fn scheme_ii(c: &mut Criterion) {
+    let p = problem();
+    let mut series = SensitivitySeries::default();
+    // The series of Σ into a reused workspace (what the report's figures need).
+    c.bench_function("scheme_ii/evaluate_into", |b| {
+        b.iter(|| {
+            p.evaluate_into(black_box(&mut series)).expect("finite");
+            black_box(series.len())
+        });
+    });
+    // The characteristics only, allocation-free (what sweeps need).
+    c.bench_function("scheme_ii/characteristic", |b| {
+        b.iter(|| black_box(p.characteristic().expect("finite")));
+    });
+    // Everything the CLI prints, including the halved-step convergence check (≈ 3 runs).
+    c.bench_function("scheme_ii/analyze", |b| {
+        b.iter(|| black_box(p.analyze().expect("finite")));
+    });
+}
+
+criterion_group!(benches, scheme_ii);
+criterion_main!(benches);
