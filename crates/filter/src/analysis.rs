@@ -8,8 +8,8 @@
 //!
 //! $$ \chi^2_p(\nu) \approx \nu\Big(1 - \frac{2}{9\nu} + z_p\sqrt{\frac{2}{9\nu}}\Big)^3, $$
 //!
-//! $z_{0.975} = 1.959964$ (relative error below 1e-3 for ν ≥ 10, the smallest ν here being
-//! N·n ≥ 12 for N ≥ 1).
+//! $z_{0.975} = 1.959964$ (relative error below 1 % for ν ≥ 10 and 0.1 % for ν ≥ 100; here
+//! ν = N·n ≥ 12, in practice hundreds to thousands).
 //!
 //! Run r of a Monte Carlo with seed s draws, from its own stream ([`crate::truth::run_rng`]),
 //! first 15 standard normals (the prior offset, used when
