@@ -11,9 +11,15 @@ pub fn profile() -> impl Strategy<Value = RotationProfile> {
         (0.2..2.0f64, -2e-3..1e-2f64).prop_map(|(w0, a)| {
             RotationProfile::ramp(w0 * DEG_PER_S, a * DEG_PER_S).expect("finite")
         }),
-        (0.5..1.5f64, 0.0..0.5f64, 60.0..600.0f64, 0.0..6.28f64).prop_map(|(m, a, p, ph)| {
-            RotationProfile::sinusoidal(m * DEG_PER_S, a * DEG_PER_S, p, ph).expect("valid")
-        }),
+        (
+            0.5..1.5f64,
+            0.0..0.5f64,
+            60.0..600.0f64,
+            0.0..std::f64::consts::TAU
+        )
+            .prop_map(|(m, a, p, ph)| {
+                RotationProfile::sinusoidal(m * DEG_PER_S, a * DEG_PER_S, p, ph).expect("valid")
+            }),
     ]
 }
 
