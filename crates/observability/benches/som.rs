@@ -10,13 +10,44 @@ use std::hint::black_box;
 fn scheme_ii(c: &mut Criterion) {
     let model = PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii());
     let problem = ObservabilityProblem::new(segment_starts(2.0, 2.0, 360.0).unwrap());
-    let mut ws = SomWorkspace::new(179, 15);
+    let mut ws = SomWorkspace::new(15);
     c.bench_function("observability/scheme_ii_som_svd_workspace", |b| {
         b.iter(|| {
             let (s, _) = ws
                 .decompose(black_box(&model), black_box(&problem))
                 .unwrap();
             black_box(s[14])
+        });
+    });
+    c.bench_function("observability/scheme_ii_som_only", |b| {
+        b.iter(|| {
+            black_box(
+                alignlab_observability::stripped_observability(
+                    black_box(&model),
+                    black_box(&problem),
+                )
+                .unwrap()[(0, 0)],
+            )
+        });
+    });
+    let q = alignlab_observability::stripped_observability(&model, &problem).unwrap();
+    c.bench_function("observability/scheme_ii_faer_singular_values_only", |b| {
+        b.iter(|| black_box(q.singular_values().unwrap()[14]));
+    });
+    c.bench_function("observability/faer_qr_only", |b| {
+        b.iter(|| black_box(q.qr().R()[(14, 14)]));
+    });
+    let r = q.qr().R().to_owned();
+    c.bench_function("observability/faer_svd_of_r", |b| {
+        b.iter(|| black_box(r.singular_values().unwrap()[14]));
+    });
+    c.bench_function("observability/linearize_179", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for t in &problem.segment_starts {
+                acc += model.linearize(&[0.0; 15], *t).dh[(0, 1)];
+            }
+            black_box(acc)
         });
     });
     c.bench_function("observability/scheme_ii_analyze", |b| {

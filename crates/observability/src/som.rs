@@ -254,33 +254,223 @@ fn fill_som(
     Ok(())
 }
 
-/// Preallocated storage for repeated SOM + SVD evaluations of one shape (the scratch-space
-/// API for sweeps and benchmarks). [`analyze`] is the easy API on top of it.
+/// The triangular factor R (n × n) of the stripped observability matrix, computed segment by
+/// segment without forming the matrix: R has the SOM's singular values and right singular
+/// vectors ($Q_s = U R$ with U orthonormal, so $Q_s^TQ_s = R^TR$ without squaring anything).
+///
+/// Two exact reductions, both orthogonal row transformations:
+/// 1. For k ≥ 1 every row of $Q_i$ is $r_k = c_k^T G_i$, with $G_i$ the d kept misalignment
+///    rows of $F_i$ (only they are non-zero) and $c_k$ the misalignment part of $r_{k-1}$. So
+///    $Q_i = [H_i;\ C_i G_i]$, and with $C_i = U_i T_i$ (Householder QR, $T_i$ d × d) the
+///    2(n−1) rows $C_i G_i$ are replaced by the d rows $T_i G_i$: 2 + d rows per segment.
+/// 2. Those rows are folded into the running R by Householder reflections that touch only
+///    R's diagonal entry and the new rows (QR updating), 12·n²/2 flops per segment.
+///
+/// Householder QR is backward stable, so R is the exact factor of the SOM plus a perturbation
+/// of order ε‖Q_s‖: the same class of error as an SVD of the full matrix (the test
+/// `compressed_svd_matches_full` checks the agreement to 1e-13·σ₁).
+fn fold_som_into_r(
+    model: &PlatformModel,
+    problem: &ObservabilityProblem,
+    r: &mut [[f64; N_STATES]; N_STATES],
+) -> Result<(), ObservabilityError> {
+    let mut cols = [0usize; N_STATES];
+    let mut n = 0;
+    for s in problem.states.iter() {
+        cols[n] = s.index();
+        n += 1;
+    }
+    let cols = &cols[..n];
+    let mut dynamic = [0usize; N_DYNAMIC];
+    let mut d = 0;
+    for &c in cols {
+        if c < N_DYNAMIC {
+            dynamic[d] = c;
+            d += 1;
+        }
+    }
+    let dynamic = &dynamic[..d];
+    let m_c = N_OUTPUTS * (n - 1);
+    *r = [[0.0; N_STATES]; N_STATES];
+    // C_i, column-major, at most 28 × 3.
+    let mut c_mat = [[0.0f64; 2 * (N_STATES - 1)]; N_DYNAMIC];
+    // The 2 + d new rows of one segment.
+    let mut w = [[0.0f64; N_STATES]; N_OUTPUTS + N_DYNAMIC];
+    for &t in &problem.segment_starts {
+        let lin = model.linearize(&problem.linearization_point, t);
+        for (o, row) in w.iter_mut().enumerate().take(N_OUTPUTS) {
+            for (j, &full) in cols.iter().enumerate() {
+                row[j] = lin.dh[(o, full)];
+            }
+        }
+        if d > 0 {
+            for o in 0..N_OUTPUTS {
+                let mut c = [0.0f64; N_DYNAMIC];
+                for (e, &full) in dynamic.iter().enumerate() {
+                    c[e] = lin.dh[(o, full)];
+                }
+                for k in 1..n {
+                    let row = (k - 1) * N_OUTPUTS + o;
+                    for e in 0..d {
+                        c_mat[e][row] = c[e];
+                    }
+                    // c_{k+1} = c_kᵀ A_DD
+                    let mut next = [0.0f64; N_DYNAMIC];
+                    for (e, &fe) in dynamic.iter().enumerate() {
+                        next[e] = (0..d).map(|l| c[l] * lin.df[(dynamic[l], fe)]).sum();
+                    }
+                    c = next;
+                }
+            }
+            let t_mat = householder_r(&mut c_mat, m_c, d);
+            // Rows T_i G_i.
+            for a in 0..d {
+                for (j, &full) in cols.iter().enumerate() {
+                    let mut acc = 0.0;
+                    for b in a..d {
+                        acc += t_mat[a][b] * lin.df[(dynamic[b], full)];
+                    }
+                    w[N_OUTPUTS + a][j] = acc;
+                }
+            }
+        }
+        let p = N_OUTPUTS + d;
+        if w[..p]
+            .iter()
+            .any(|row| row[..n].iter().any(|v| !v.is_finite()))
+        {
+            return Err(ObservabilityError::NotFinite { t_s: t });
+        }
+        fold_rows(r, &mut w, p, n);
+    }
+    Ok(())
+}
+
+/// Fold `p` new rows `w` into the upper-triangular `r` (n × n): [r; w] = Q [r'; 0].
+///
+/// The loops run over the full row width (columns ≥ n hold zeros and stay zero) with the
+/// column index innermost, so they are contiguous and vectorise.
+fn fold_rows(
+    r: &mut [[f64; N_STATES]; N_STATES],
+    w: &mut [[f64; N_STATES]; N_OUTPUTS + N_DYNAMIC],
+    p: usize,
+    n: usize,
+) {
+    let w = &mut w[..p];
+    for k in 0..n {
+        let sig: f64 = w.iter().map(|row| row[k] * row[k]).sum();
+        if sig == 0.0 {
+            continue;
+        }
+        let x0 = r[k][k];
+        let norm = (x0 * x0 + sig).sqrt();
+        // v = x − α e₀ with α = −sign(x₀)‖x‖: no cancellation in v₀.
+        let alpha = if x0 >= 0.0 { -norm } else { norm };
+        let v0 = x0 - alpha;
+        let scale = 2.0 / (v0 * v0 + sig);
+        let mut f = [0.0f64; N_STATES];
+        for (fj, rj) in f.iter_mut().zip(&r[k]) {
+            *fj = v0 * rj;
+        }
+        for row in w.iter() {
+            let wik = row[k];
+            for (fj, wj) in f.iter_mut().zip(row) {
+                *fj += wik * wj;
+            }
+        }
+        for fj in &mut f {
+            *fj *= scale;
+        }
+        for (rj, fj) in r[k].iter_mut().zip(&f) {
+            *rj -= fj * v0;
+        }
+        for row in w.iter_mut() {
+            let wik = row[k];
+            for (wj, fj) in row.iter_mut().zip(&f) {
+                *wj -= fj * wik;
+            }
+        }
+        // Columns < k of r[k] and of w were already zero; column k now holds the reflection.
+        r[k][k] = alpha;
+        for row in w.iter_mut() {
+            row[k] = 0.0;
+        }
+    }
+}
+
+/// The d × d triangular factor R of the Householder QR of the m × d column-major matrix `a`
+/// (d ≤ 3), as rows `r[i][j]`, j ≥ i. `a` is overwritten.
+fn householder_r(
+    a: &mut [[f64; 2 * (N_STATES - 1)]; N_DYNAMIC],
+    m: usize,
+    d: usize,
+) -> [[f64; N_DYNAMIC]; N_DYNAMIC] {
+    let mut r = [[0.0f64; N_DYNAMIC]; N_DYNAMIC];
+    for k in 0..d.min(m) {
+        let norm = a[k][k..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        // Reflector v = x + sign(x₀)‖x‖e₀ maps x to −sign(x₀)‖x‖e₀ without cancellation.
+        let alpha = if a[k][k] >= 0.0 { -norm } else { norm };
+        let mut v = [0.0f64; 2 * (N_STATES - 1)];
+        v[k..m].copy_from_slice(&a[k][k..m]);
+        v[k] -= alpha;
+        let vnorm2: f64 = v[k..m].iter().map(|x| x * x).sum();
+        a[k][k] = alpha;
+        for x in &mut a[k][k + 1..m] {
+            *x = 0.0;
+        }
+        if vnorm2 > 0.0 {
+            for col in a.iter_mut().take(d).skip(k + 1) {
+                let dot: f64 = v[k..m].iter().zip(&col[k..m]).map(|(p, q)| p * q).sum();
+                let f = 2.0 * dot / vnorm2;
+                for (x, p) in col[k..m].iter_mut().zip(&v[k..m]) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    for (i, row) in r.iter_mut().enumerate().take(d) {
+        for (j, v) in row.iter_mut().enumerate().take(d).skip(i) {
+            *v = a[j][i];
+        }
+    }
+    r
+}
+
+/// Preallocated storage for repeated SOM + SVD evaluations (the scratch-space API for sweeps
+/// and benchmarks): no allocation per segment or per call. [`analyze`] is the easy API on
+/// top of it.
 pub struct SomWorkspace {
-    som: Mat<f64>,
+    r: [[f64; N_STATES]; N_STATES],
+    r_mat: Mat<f64>,
     s: Diag<f64>,
     v: Mat<f64>,
     buffer: MemBuffer,
-    segments: usize,
     n: usize,
 }
 
 impl std::fmt::Debug for SomWorkspace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SomWorkspace")
-            .field("segments", &self.segments)
             .field("n", &self.n)
             .finish_non_exhaustive()
     }
 }
 
+impl Default for SomWorkspace {
+    fn default() -> Self {
+        Self::new(N_STATES)
+    }
+}
+
 impl SomWorkspace {
-    /// Storage for `segments` segments and `n` states.
+    /// Storage for problems with `n` states (it resizes itself when n changes).
     #[must_use]
-    pub fn new(segments: usize, n: usize) -> Self {
-        let rows = segments * N_OUTPUTS * n;
+    pub fn new(n: usize) -> Self {
         let req = svd::svd_scratch::<f64>(
-            rows,
+            n,
             n,
             ComputeSvdVectors::No,
             ComputeSvdVectors::Thin,
@@ -288,17 +478,18 @@ impl SomWorkspace {
             Default::default(),
         );
         Self {
-            som: Mat::zeros(rows, n),
-            s: Diag::zeros(n.min(rows)),
-            v: Mat::zeros(n, n.min(rows)),
+            r: [[0.0; N_STATES]; N_STATES],
+            r_mat: Mat::zeros(n, n),
+            s: Diag::zeros(n),
+            v: Mat::zeros(n, n),
             buffer: MemBuffer::new(req),
-            segments,
             n,
         }
     }
 
-    /// Build the SOM and take its SVD, reusing this workspace's memory. Returns the
-    /// singular values (descending) and V (columns = right singular vectors).
+    /// The singular values (descending) and V (columns = right singular vectors) of the
+    /// stripped observability matrix of `problem`, by the R factor (see `fold_som_into_r`)
+    /// and faer's SVD of it.
     ///
     /// # Errors
     /// Invalid inputs, a non-finite SOM, or an SVD that does not converge.
@@ -308,12 +499,18 @@ impl SomWorkspace {
         problem: &ObservabilityProblem,
     ) -> Result<(&[f64], faer::MatRef<'_, f64>), ObservabilityError> {
         problem.validate()?;
-        if problem.segment_starts.len() != self.segments || problem.states.len() != self.n {
-            *self = Self::new(problem.segment_starts.len(), problem.states.len());
+        let n = problem.states.len();
+        if n != self.n {
+            *self = Self::new(n);
         }
-        fill_som(model, problem, self.som.as_mut())?;
+        fold_som_into_r(model, problem, &mut self.r)?;
+        for i in 0..n {
+            for j in 0..n {
+                self.r_mat[(i, j)] = if j >= i { self.r[i][j] } else { 0.0 };
+            }
+        }
         svd::svd(
-            self.som.as_ref(),
+            self.r_mat.as_ref(),
             self.s.as_mut(),
             None,
             Some(self.v.as_mut()),
@@ -329,12 +526,6 @@ impl SomWorkspace {
             .map(|c| c.as_slice());
         Ok((s.unwrap_or(&[]), self.v.as_ref()))
     }
-
-    /// Rows and columns of the SOM held here.
-    #[must_use]
-    pub fn shape(&self) -> (usize, usize) {
-        (self.som.nrows(), self.som.ncols())
-    }
 }
 
 /// Analyse one problem: SOM, SVD, rank, gaps and unobservable directions.
@@ -345,8 +536,9 @@ pub fn analyze(
     model: &PlatformModel,
     problem: &ObservabilityProblem,
 ) -> Result<ObservabilityAnalysis, ObservabilityError> {
-    let mut ws = SomWorkspace::new(problem.segment_starts.len(), problem.states.len());
-    let (rows, cols) = ws.shape();
+    let mut ws = SomWorkspace::new(problem.states.len());
+    let cols = problem.states.len();
+    let rows = problem.segment_starts.len() * N_OUTPUTS * cols;
     let names: Vec<String> = problem
         .states
         .names()

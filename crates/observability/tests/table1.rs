@@ -110,6 +110,38 @@ fn svd_identities_on_the_paper_som() {
     }
 }
 
+/// The compressed SVD used by `analyze` (2 + d rows per segment) gives the singular values
+/// of the full SOM, for the full state and for subsets with fewer misalignments.
+#[test]
+fn compressed_svd_matches_full() {
+    for profile in [RotationProfile::scheme_i(), RotationProfile::scheme_ii()] {
+        let m = model(profile);
+        for states in [
+            StateSet::all(),
+            StateSet::all().without(&[State::PhiZ, State::DSy]).unwrap(),
+            StateSet::all()
+                .without(&[State::PhiX, State::PhiY, State::PhiZ])
+                .unwrap(),
+        ] {
+            let p = ObservabilityProblem {
+                states,
+                ..paper_problem()
+            };
+            let full = stripped_observability(&m, &p)
+                .unwrap()
+                .singular_values()
+                .unwrap();
+            let ours = analyze(&m, &p).unwrap().singular_values;
+            for (a, b) in ours.iter().zip(&full) {
+                assert!(
+                    (a - b).abs() <= 1e-13 * full[0],
+                    "compressed {a:e} full {b:e}"
+                );
+            }
+        }
+    }
+}
+
 /// Dropping states removes exactly their columns (and shortens Q_i to 2n rows per Eq. 21):
 /// the first 2 rows of every segment (H) are the full H's columns.
 #[test]
