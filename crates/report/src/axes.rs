@@ -174,10 +174,18 @@ pub(crate) fn layout<DB: DrawingBackend>(
         title_y = outer.y0 + 2.0;
         top += Canvas::<DB>::cap_height(PANEL_TITLE_SIZE) + 12.0;
     }
-    let x_label_band = if spec.x_label.is_empty() { 0.0 } else { label_line + 10.0 };
+    let x_label_band = if spec.x_label.is_empty() {
+        0.0
+    } else {
+        label_line + 10.0
+    };
     let numeric_bottom = TICK_LEN + 5.0 + cap_tick + 6.0 + x_label_band;
     let right = outer.x1 - spec.right_reserve - 14.0;
-    let y_label_band = if spec.y_label.is_empty() { 0.0 } else { label_line + 12.0 };
+    let y_label_band = if spec.y_label.is_empty() {
+        0.0
+    } else {
+        label_line + 12.0
+    };
 
     // First pass: provisional y axis to size the left margin.
     let provisional_h = (outer.h() - (top - outer.y0) - numeric_bottom).max(40.0);
@@ -432,7 +440,11 @@ pub(crate) enum Swatch {
     /// Filled patch.
     Patch { paint: Paint },
     /// Lone marker.
-    Marker { paint: Paint, marker: Marker, size: f64 },
+    Marker {
+        paint: Paint,
+        marker: Marker,
+        size: f64,
+    },
 }
 
 /// One legend entry.
@@ -504,7 +516,12 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
         ),
         Marker::Diamond => {
             let s = size * 1.35;
-            let pts = [(p.0, p.1 - s), (p.0 + s, p.1), (p.0, p.1 + s), (p.0 - s, p.1)];
+            let pts = [
+                (p.0, p.1 - s),
+                (p.0 + s, p.1),
+                (p.0, p.1 + s),
+                (p.0 - s, p.1),
+            ];
             c.fill_polygon(&pts, paint)?;
             let mut outline = pts.to_vec();
             outline.push(pts[0]);

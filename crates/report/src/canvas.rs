@@ -142,7 +142,11 @@ impl<'a, DB: DrawingBackend> Canvas<'a, DB> {
     }
 
     fn font(&self, size: f64, vertical: bool) -> FontDesc<'static> {
-        let f = FontDesc::new(FontFamily::Name(FONT_FAMILY), size * self.scale, FontStyle::Normal);
+        let f = FontDesc::new(
+            FontFamily::Name(FONT_FAMILY),
+            size * self.scale,
+            FontStyle::Normal,
+        );
         if vertical {
             f.transform(FontTransform::Rotate270)
         } else {
@@ -207,7 +211,11 @@ impl<'a, DB: DrawingBackend> Canvas<'a, DB> {
             (size, 0.5 * size)
         };
         let shift = to_baseline - backend_baseline;
-        let pos = if vertical { (x + shift, y) } else { (x, y + shift) };
+        let pos = if vertical {
+            (x + shift, y)
+        } else {
+            (x, y + shift)
+        };
         let hpos = match h {
             HAlign::Left => HPos::Left,
             HAlign::Center => HPos::Center,
@@ -224,7 +232,12 @@ impl<'a, DB: DrawingBackend> Canvas<'a, DB> {
     }
 
     /// Draws an open polyline.
-    pub fn polyline(&self, pts: &[(f64, f64)], paint: Paint, width: f64) -> Result<(), ReportError> {
+    pub fn polyline(
+        &self,
+        pts: &[(f64, f64)],
+        paint: Paint,
+        width: f64,
+    ) -> Result<(), ReportError> {
         let mut dev: Vec<(i32, i32)> = Vec::with_capacity(pts.len());
         for &p in pts {
             let q = self.dp(p);
@@ -271,9 +284,9 @@ impl<'a, DB: DrawingBackend> Canvas<'a, DB> {
         if x1 <= x0 || y1 <= y0 {
             return Ok(());
         }
-        // plotters' filled rectangle includes its far corner pixel.
+        // Both backends fill [x0, x1) × [y0, y1), so adjacent cells tile exactly.
         self.area
-            .draw(&Rectangle::new([(x0, y0), (x1 - 1, y1 - 1)], style))
+            .draw(&Rectangle::new([(x0, y0), (x1, y1)], style))
             .map_err(|e| self.err(e))
     }
 
@@ -329,7 +342,7 @@ impl<'a, DB: DrawingBackend> Canvas<'a, DB> {
 /// Splits a polyline into the "on" pieces of a dash pattern.
 pub(crate) fn dash(pts: &[(f64, f64)], pattern: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::new();
-    if pts.len() < 2 || pattern.is_empty() || pattern.iter().any(|p| !(*p > 0.0)) {
+    if pts.len() < 2 || pattern.is_empty() || pattern.iter().any(|p| p.is_nan() || *p <= 0.0) {
         if pts.len() >= 2 {
             out.push(pts.to_vec());
         }
@@ -346,7 +359,7 @@ pub(crate) fn dash(pts: &[(f64, f64)], pattern: &[f64]) -> Vec<Vec<(f64, f64)>> 
             pos += left;
             let t = pos / seg;
             let p = (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1));
-            if idx % 2 == 0 {
+            if idx.is_multiple_of(2) {
                 current.push(p);
                 out.push(std::mem::take(&mut current));
             } else {
@@ -356,11 +369,11 @@ pub(crate) fn dash(pts: &[(f64, f64)], pattern: &[f64]) -> Vec<Vec<(f64, f64)>> 
             left = pattern[idx];
         }
         left -= seg - pos;
-        if idx % 2 == 0 {
+        if idx.is_multiple_of(2) {
             current.push(b);
         }
     }
-    if idx % 2 == 0 && current.len() >= 2 {
+    if idx.is_multiple_of(2) && current.len() >= 2 {
         out.push(current);
     }
     out
@@ -390,12 +403,10 @@ fn clip_segment(a: (f64, f64), b: (f64, f64), r: &Rect) -> Option<((f64, f64), (
             }
         }
     }
-    (t0 <= t1).then(|| {
-        (
-            (a.0 + t0 * dx, a.1 + t0 * dy),
-            (a.0 + t1 * dx, a.1 + t1 * dy),
-        )
-    })
+    (t0 <= t1).then_some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
 }
 
 /// Clips a polyline to a rectangle; the result is one polyline per visible stretch.
@@ -435,7 +446,10 @@ pub(crate) fn clip_polyline(pts: &[(f64, f64)], r: &Rect) -> Vec<Vec<(f64, f64)>
 
 /// Clips a polygon to a rectangle (Sutherland–Hodgman).
 pub(crate) fn clip_polygon(pts: &[(f64, f64)], r: &Rect) -> Vec<(f64, f64)> {
-    type Edge = (fn(&(f64, f64), &Rect) -> bool, fn((f64, f64), (f64, f64), &Rect) -> (f64, f64));
+    type Edge = (
+        fn(&(f64, f64), &Rect) -> bool,
+        fn((f64, f64), (f64, f64), &Rect) -> (f64, f64),
+    );
     fn lerp_x(a: (f64, f64), b: (f64, f64), x: f64) -> (f64, f64) {
         let t = (x - a.0) / (b.0 - a.0);
         (x, a.1 + t * (b.1 - a.1))

@@ -39,7 +39,9 @@ pub enum ReportError {
         message: String,
     },
     /// The file stem given to [`crate::render`] is not a plain file name.
-    #[error("invalid output file stem {stem:?}: it must be a non-empty file name without path separators")]
+    #[error(
+        "invalid output file stem {stem:?}: it must be a non-empty file name without path separators"
+    )]
     InvalidStem {
         /// The rejected stem.
         stem: String,

@@ -270,7 +270,11 @@ pub struct Envelope {
 
 impl Envelope {
     /// An envelope from explicit lower and upper curves.
-    pub fn new(label: impl Into<String>, points: Vec<(f64, f64, f64)>, style: EnvelopeStyle) -> Self {
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<(f64, f64, f64)>,
+        style: EnvelopeStyle,
+    ) -> Self {
         Self {
             label: label.into(),
             points,
@@ -280,10 +284,17 @@ impl Envelope {
 
     /// A symmetric envelope `±half_width` about zero (the usual ±3σ bound of an
     /// estimation error), from points `(x, half_width)`.
-    pub fn symmetric(label: impl Into<String>, half_widths: &[(f64, f64)], style: EnvelopeStyle) -> Self {
+    pub fn symmetric(
+        label: impl Into<String>,
+        half_widths: &[(f64, f64)],
+        style: EnvelopeStyle,
+    ) -> Self {
         Self::new(
             label,
-            half_widths.iter().map(|&(x, w)| (x, -w.abs(), w.abs())).collect(),
+            half_widths
+                .iter()
+                .map(|&(x, w)| (x, -w.abs(), w.abs()))
+                .collect(),
             style,
         )
     }

@@ -3,12 +3,10 @@
 use plotters::prelude::DrawingBackend;
 
 use crate::ReportError;
-use crate::axes::{
-    self, AxesSpec, LABEL_SIZE, TICK_LEN, TICK_SIZE, XKind, draw_frame,
-};
-use crate::canvas::{Canvas, HAlign, Paint, Rect, TEXT, VAlign, WHITE_P, BLACK_P};
+use crate::axes::{self, AxesSpec, LABEL_SIZE, TICK_LEN, TICK_SIZE, XKind, draw_frame};
+use crate::canvas::{BLACK_P, Canvas, HAlign, Paint, Rect, TEXT, VAlign, WHITE_P};
 use crate::figure::{BestCell, HeatMap, Rgb, Scale};
-use crate::table::format_sig;
+use crate::table::format_compact;
 use crate::ticks::{build_axis, extent, to_plot};
 
 /// Viridis colour map anchors (matplotlib), at 0, 0.1, …, 1.
@@ -30,7 +28,11 @@ const BAR_W: f64 = 18.0;
 
 /// Viridis colour at `f` ∈ [0, 1] (clamped).
 pub(crate) fn viridis(f: f64) -> Rgb {
-    let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let x = f * (VIRIDIS.len() - 1) as f64;
     let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
     let t = x - i as f64;
@@ -54,9 +56,9 @@ fn with_unit(label: &str, v: f64) -> String {
     let (name, unit) = split_unit(label);
     let name = if name.is_empty() { "value" } else { name };
     if unit.is_empty() {
-        format!("{name} = {}", format_sig(v, 4))
+        format!("{name} = {}", format_compact(v, 4))
     } else {
-        format!("{name} = {} {unit}", format_sig(v, 4))
+        format!("{name} = {} {unit}", format_compact(v, 4))
     }
 }
 
@@ -205,14 +207,26 @@ pub(crate) fn draw<DB: DrawingBackend>(
         c.fill_rect(key, color_of(v))?;
         c.stroke_rect(key, WHITE_P, 2.0)?;
         c.stroke_rect(key, BLACK_P, 1.0)?;
-        let kind = if map.best == BestCell::Max { "maximum" } else { "minimum" };
+        let kind = if map.best == BestCell::Max {
+            "maximum"
+        } else {
+            "minimum"
+        };
         let note = format!(
             "{kind}: {}, {} → {}",
             with_unit(&map.x_label, map.x[i]),
             with_unit(&map.y_label, map.y[j]),
-            format_sig(v, 4)
+            format_compact(v, 4)
         );
-        c.text(&note, (key.x1 + 8.0, ny), axes::LEGEND_SIZE, HAlign::Left, VAlign::Middle, TEXT, false)?;
+        c.text(
+            &note,
+            (key.x1 + 8.0, ny),
+            axes::LEGEND_SIZE,
+            HAlign::Left,
+            VAlign::Middle,
+            TEXT,
+            false,
+        )?;
     }
     draw_frame(c, &a, &spec)?;
 
@@ -241,7 +255,15 @@ pub(crate) fn draw<DB: DrawingBackend>(
     for (t, label) in &caxis.ticks {
         let y = bar.y1 - caxis.frac(*t) * bar.h();
         c.polyline(&[(bar.x1, y), (bar.x1 + TICK_LEN, y)], frame, 1.0)?;
-        c.text(label, (bar.x1 + TICK_LEN + 4.0, y), TICK_SIZE, HAlign::Left, VAlign::Middle, TEXT, false)?;
+        c.text(
+            label,
+            (bar.x1 + TICK_LEN + 4.0, y),
+            TICK_SIZE,
+            HAlign::Left,
+            VAlign::Middle,
+            TEXT,
+            false,
+        )?;
     }
     for &m in &caxis.minor {
         let y = bar.y1 - caxis.frac(m) * bar.h();

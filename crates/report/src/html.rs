@@ -223,7 +223,11 @@ fn section_ids(sections: &[Section]) -> Vec<String> {
             }
         }
         let slug = slug.trim_matches('-').to_string();
-        let base = if slug.is_empty() { "section".to_string() } else { slug };
+        let base = if slug.is_empty() {
+            "section".to_string()
+        } else {
+            slug
+        };
         let mut id = base.clone();
         let mut k = 2;
         while ids.contains(&id) {
@@ -288,9 +292,10 @@ mod tests {
     fn page_has_sections_toc_and_escaped_text() {
         let page = HtmlPage::new("R&D <report>")
             .paragraph("a < b")
-            .section(Section::new("Fig. 2").figure(
-                FigureRef::png("fig02.png", "Σ for k").with_svg_link("fig02.svg"),
-            ))
+            .section(
+                Section::new("Fig. 2")
+                    .figure(FigureRef::png("fig02.png", "Σ for k").with_svg_link("fig02.svg")),
+            )
             .section(Section::new("Fig. 2").preformatted("x = 1"));
         let h = page.to_html();
         assert!(h.contains("<title>R&amp;D &lt;report&gt;</title>"));
@@ -305,8 +310,11 @@ mod tests {
 
     #[test]
     fn inline_svg_replaces_the_image() {
-        let f = FigureRef::png("a.png", "cap").with_inline_svg("<?xml version=\"1.0\"?>\n<svg></svg>\n");
-        let h = HtmlPage::new("t").section(Section::new("s").figure(f)).to_html();
+        let f = FigureRef::png("a.png", "cap")
+            .with_inline_svg("<?xml version=\"1.0\"?>\n<svg></svg>\n");
+        let h = HtmlPage::new("t")
+            .section(Section::new("s").figure(f))
+            .to_html();
         assert!(h.contains("<figure>\n<svg></svg>\n<figcaption>cap <a href=\"a.png\">PNG</a>"));
         assert!(!h.contains("<?xml"));
         assert!(!h.contains("<img"));
@@ -315,7 +323,9 @@ mod tests {
     #[test]
     fn table_caption_is_inserted() {
         let t = Table::new(["a"]).with_row(["1"]).unwrap();
-        let h = HtmlPage::new("t").section(Section::new("s").table(Some("Table 1"), t)).to_html();
+        let h = HtmlPage::new("t")
+            .section(Section::new("s").table(Some("Table 1"), t))
+            .to_html();
         assert!(h.contains("<table>\n<caption>Table 1</caption>\n<thead>"));
     }
 }

@@ -46,7 +46,8 @@ pub use font::{DEJAVU_SANS, FONT_FAMILY};
 pub use html::{Block, FigureRef, HtmlPage, Section};
 pub use render::{MAX_SIDE, render, render_png, render_rgb, render_svg, render_svg_string};
 pub use table::{
-    Align, Table, escape_html, format_pretty, format_rel_diff, format_sci, format_sig,
+    Align, Table, escape_html, format_compact, format_pretty, format_rel_diff, format_sci,
+    format_sig,
 };
 
 /// Writes `contents` to `path`, creating parent directories; errors name the path.

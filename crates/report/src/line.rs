@@ -67,7 +67,14 @@ fn legend_entries(p: &Panel) -> Vec<LegendEntry> {
 
 /// Data extents of a panel in plot space; `None` if nothing finite can be shown.
 /// Also reports whether any y value is negative (relevant on a log axis).
-fn panel_extent(p: &Panel) -> Option<((f64, f64), (f64, f64), bool)> {
+/// Plot-space x and y extents of a panel, and whether any y value is negative.
+struct PanelExtent {
+    x: (f64, f64),
+    y: (f64, f64),
+    negative: bool,
+}
+
+fn panel_extent(p: &Panel) -> Option<PanelExtent> {
     let ys = p.y_scale;
     let mut xs = Vec::new();
     let mut yv = Vec::new();
@@ -105,7 +112,11 @@ fn panel_extent(p: &Panel) -> Option<((f64, f64), (f64, f64), bool)> {
         }
     }
     let data_y = extent(yv)?;
-    Some((data_x, data_y, negative))
+    Some(PanelExtent {
+        x: data_x,
+        y: data_y,
+        negative,
+    })
 }
 
 struct PanelPlan<'a> {
@@ -137,7 +148,11 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let multi = chart.panels.len() > 1;
     let mut plans = Vec::with_capacity(chart.panels.len());
     for (i, p) in chart.panels.iter().enumerate() {
-        let (x_extent, y_extent, negative) = panel_extent(p).ok_or(ReportError::Empty {
+        let PanelExtent {
+            x: x_extent,
+            y: y_extent,
+            negative,
+        } = panel_extent(p).ok_or(ReportError::Empty {
             figure: figure.to_string(),
             panel: multi.then_some(i),
         })?;
@@ -159,7 +174,11 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let rows = plans.len().div_ceil(columns);
 
     let mut grid_area = area;
-    let shared_legend = if shared { plans[0].legend.clone() } else { Vec::new() };
+    let shared_legend = if shared {
+        plans[0].legend.clone()
+    } else {
+        Vec::new()
+    };
     let (lw, _) = legend_size(c, &shared_legend)?;
     if lw > 0.0 {
         grid_area.x1 -= lw + 18.0;
@@ -172,19 +191,34 @@ pub(crate) fn draw<DB: DrawingBackend>(
         let outer = Rect {
             x0: grid_area.x0 + col as f64 * cell_w,
             y0: grid_area.y0 + row as f64 * cell_h,
-            x1: grid_area.x0 + (col + 1) as f64 * cell_w - if col + 1 < columns { 12.0 } else { 0.0 },
+            x1: grid_area.x0 + (col + 1) as f64 * cell_w
+                - if col + 1 < columns { 12.0 } else { 0.0 },
             y1: grid_area.y0 + (row + 1) as f64 * cell_h - if row + 1 < rows { 6.0 } else { 0.0 },
         };
-        let own_legend = if shared { Vec::new() } else { plan.legend.clone() };
+        let own_legend = if shared {
+            Vec::new()
+        } else {
+            plan.legend.clone()
+        };
+        // Panels stacked in a column with the same x label show it only at the bottom.
+        let below_same = plans
+            .get(i + columns)
+            .is_some_and(|b| b.panel.x_label == plan.panel.x_label);
+        let x_label = if below_same {
+            ""
+        } else {
+            plan.panel.x_label.as_str()
+        };
+        let has_markers = plan.panel.series.iter().any(|s| s.markers);
         let (olw, _) = legend_size(c, &own_legend)?;
         let spec = AxesSpec {
             title: plan.panel.title.as_deref(),
-            x_label: &plan.panel.x_label,
+            x_label,
             y_label: &plan.y_label,
             x: XKind::Numeric {
                 scale: Scale::Linear,
                 extent: plan.x_extent,
-                pad: 0.0,
+                pad: if has_markers { 0.02 } else { 0.0 },
             },
             y_scale: plan.panel.y_scale,
             y_extent: plan.y_extent,
@@ -306,11 +340,7 @@ fn band_runs(a: &axes::Axes, pts: &[(f64, f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     };
     for &(x, lo, hi) in pts {
         let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        let px = a
-            .x
-            .as_ref()
-            .and_then(|ax| ax.to_plot(x))
-            .map(|t| a.px(t));
+        let px = a.x.as_ref().and_then(|ax| ax.to_plot(x)).map(|t| a.px(t));
         let up = if a.y.scale == Scale::Log && hi <= 0.0 {
             None
         } else {

@@ -13,7 +13,7 @@ use crate::font::ensure_font;
 
 /// Bitmaps are drawn at this many device pixels per output pixel, then averaged down, so
 /// lines and markers are anti-aliased.
-const SUPERSAMPLE: u32 = 2;
+const SUPERSAMPLE: u32 = 3;
 /// Largest accepted width or height in pixels.
 pub const MAX_SIDE: u32 = 8000;
 
@@ -45,7 +45,13 @@ fn draw_all<DB: DrawingBackend>(
     svg: bool,
 ) -> Result<(), ReportError> {
     area.fill(&WHITE).map_err(|e| plot_err(figure, e))?;
-    let c = Canvas::new(area, scale, svg, &figure.title, (figure.width, figure.height));
+    let c = Canvas::new(
+        area,
+        scale,
+        svg,
+        &figure.title,
+        (figure.width, figure.height),
+    );
     let body = draw_title(&c, &figure.title)?;
     match &figure.kind {
         FigureKind::Line(chart) => crate::line::draw(&c, &figure.title, chart, body),
@@ -61,7 +67,8 @@ pub fn render_svg_string(figure: &Figure) -> Result<String, ReportError> {
     validate(figure)?;
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, (figure.width, figure.height)).into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut out, (figure.width, figure.height)).into_drawing_area();
         draw_all(&root, figure, 1.0, true)?;
         root.present().map_err(|e| plot_err(figure, e))?;
     }
@@ -76,8 +83,11 @@ pub fn render_rgb(figure: &Figure) -> Result<Vec<u8>, ReportError> {
     let s = SUPERSAMPLE as usize;
     let mut big = vec![255u8; w * s * h * s * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut big, (figure.width * SUPERSAMPLE, figure.height * SUPERSAMPLE))
-            .into_drawing_area();
+        let root = BitMapBackend::with_buffer(
+            &mut big,
+            (figure.width * SUPERSAMPLE, figure.height * SUPERSAMPLE),
+        )
+        .into_drawing_area();
         draw_all(&root, figure, SUPERSAMPLE as f64, false)?;
         root.present().map_err(|e| plot_err(figure, e))?;
     }

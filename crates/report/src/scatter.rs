@@ -22,7 +22,11 @@ pub(crate) fn draw<DB: DrawingBackend>(
     area: Rect,
 ) -> Result<(), ReportError> {
     let (xs, ys) = (plot.x_scale, plot.y_scale);
-    let mut all: Vec<(f64, f64)> = plot.sets.iter().flat_map(|s| s.points.iter().copied()).collect();
+    let mut all: Vec<(f64, f64)> = plot
+        .sets
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .collect();
     if let Some((_, front)) = &plot.pareto {
         all.extend(front.iter().copied());
     }
@@ -154,7 +158,15 @@ pub(crate) fn draw<DB: DrawingBackend>(
             y1: y + 4.0,
         };
         c.fill_rect(plate, Paint::solid(Rgb(255, 255, 255)).with_alpha(0.85))?;
-        c.text(&rp.label, (x, y), LEGEND_SIZE, HAlign::Left, VAlign::Baseline, TEXT, false)?;
+        c.text(
+            &rp.label,
+            (x, y),
+            LEGEND_SIZE,
+            HAlign::Left,
+            VAlign::Baseline,
+            TEXT,
+            false,
+        )?;
     }
     draw_frame(c, &a, &spec)?;
     if lw > 0.0 {

@@ -283,6 +283,29 @@ pub fn format_pretty(x: f64, sig: usize) -> String {
     fixed_or_sci(x, sig, true)
 }
 
+/// Like [`format_pretty`] but without trailing zeros after the decimal point: at most
+/// `sig` significant digits, e.g. `0.0016` rather than `0.001600`.
+///
+/// ```
+/// use alignlab_report::format_compact;
+/// assert_eq!(format_compact(360.0, 4), "360");
+/// assert_eq!(format_compact(0.001_6, 4), "0.0016");
+/// assert_eq!(format_compact(1.50e-9, 3), "1.5×10⁻⁹");
+/// ```
+pub fn format_compact(x: f64, sig: usize) -> String {
+    let s = format_pretty(x, sig);
+    let (mantissa, rest) = match s.find('×') {
+        Some(i) => s.split_at(i),
+        None => (s.as_str(), ""),
+    };
+    if mantissa.contains('.') {
+        let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+        format!("{m}{rest}")
+    } else {
+        s
+    }
+}
+
 /// `x` in scientific notation with `sig` significant digits, e.g. `1.80e-8`.
 pub fn format_sci(x: f64, sig: usize) -> String {
     if let Some(s) = non_finite(x) {
@@ -323,7 +346,11 @@ mod tests {
 
     #[test]
     fn markdown_alignment_and_escaping() {
-        let mut t = Table::new(["param", "σ", "note"]).with_align(&[Align::Left, Align::Right, Align::Center]);
+        let mut t = Table::new(["param", "σ", "note"]).with_align(&[
+            Align::Left,
+            Align::Right,
+            Align::Center,
+        ]);
         t.push_row(["kg0x", "13.38", "a|b"]).unwrap();
         t.push_row(["Δox", "2.9e-13", ""]).unwrap();
         let md = t.to_markdown();
@@ -340,19 +367,31 @@ mod tests {
     fn wrong_row_length_is_an_error() {
         let mut t = Table::new(["a", "b"]);
         let err = t.push_row(["only one"]).unwrap_err();
-        assert!(matches!(err, ReportError::RowLength { row: 0, expected: 2, found: 1 }));
+        assert!(matches!(
+            err,
+            ReportError::RowLength {
+                row: 0,
+                expected: 2,
+                found: 1
+            }
+        ));
         assert!(t.rows().is_empty());
     }
 
     #[test]
     fn csv_quotes_when_needed() {
-        let t = Table::new(["a", "b"]).with_row(["1,5", "say \"hi\""]).unwrap();
+        let t = Table::new(["a", "b"])
+            .with_row(["1,5", "say \"hi\""])
+            .unwrap();
         assert_eq!(t.to_csv(), "a,b\n\"1,5\",\"say \"\"hi\"\"\"\n");
     }
 
     #[test]
     fn html_escapes_cells() {
-        let t = Table::new(["<x>"]).with_align(&[Align::Right]).with_row(["a & b"]).unwrap();
+        let t = Table::new(["<x>"])
+            .with_align(&[Align::Right])
+            .with_row(["a & b"])
+            .unwrap();
         let h = t.to_html();
         assert!(h.contains("<th class=\"r\">&lt;x&gt;</th>"));
         assert!(h.contains("<td class=\"r\">a &amp; b</td>"));

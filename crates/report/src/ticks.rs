@@ -88,8 +88,16 @@ pub(crate) fn build_axis(
                 // Do not pad across zero when zero is a natural bound (bars, magnitudes).
                 let new_lo = lo - pad * span;
                 let new_hi = hi + pad * span;
-                lo = if lo >= 0.0 && new_lo < 0.0 && include_zero { 0.0 } else { new_lo };
-                hi = if hi <= 0.0 && new_hi > 0.0 && include_zero { 0.0 } else { new_hi };
+                lo = if lo >= 0.0 && new_lo < 0.0 && include_zero {
+                    0.0
+                } else {
+                    new_lo
+                };
+                hi = if hi <= 0.0 && new_hi > 0.0 && include_zero {
+                    0.0
+                } else {
+                    new_hi
+                };
             }
             linear_axis(lo, hi, max_ticks.max(2))
         }
@@ -107,12 +115,18 @@ pub(crate) fn build_axis(
 
 fn linear_axis(lo: f64, hi: f64, max_ticks: usize) -> Axis {
     let span = hi - lo;
-    let mut step = nice_step(span / (max_ticks.saturating_sub(1).max(1)) as f64);
-    // nice_step rounds up, so the count is already ≤ max_ticks; guard against rounding.
+    // The smallest nice step that gives at most `max_ticks` ticks (and at least two,
+    // unless even the coarsest step cannot).
+    let mut step = nice_step(span / (2 * max_ticks) as f64);
     let mut positions = tick_positions(lo, hi, step);
-    while positions.len() > max_ticks && positions.len() > 2 {
-        step = nice_step(step * 1.01);
-        positions = tick_positions(lo, hi, step);
+    while positions.len() > max_ticks {
+        let next = nice_step(step * 1.000_001);
+        let next_positions = tick_positions(lo, hi, next);
+        if next_positions.len() < 2 {
+            break;
+        }
+        step = next;
+        positions = next_positions;
     }
     let labels = format_linear_ticks(&positions, step);
     let minor_step = minor_step(step);
@@ -234,7 +248,11 @@ pub(crate) fn format_linear_ticks(ticks: &[f64], step: f64) -> Vec<String> {
                 if t == 0.0 {
                     "0".to_string()
                 } else {
-                    format!("{}×10{}", minus(&format!("{:.*}", d, t / scale)), superscript(e))
+                    format!(
+                        "{}×10{}",
+                        minus(&format!("{:.*}", d, t / scale)),
+                        superscript(e)
+                    )
                 }
             })
             .collect()
@@ -297,7 +315,15 @@ mod tests {
 
     #[test]
     fn nice_steps() {
-        let cases = [(0.9, 1.0), (1.0, 1.0), (1.3, 2.0), (2.2, 2.5), (3.0, 5.0), (7.0, 10.0), (0.013, 0.02)];
+        let cases = [
+            (0.9, 1.0),
+            (1.0, 1.0),
+            (1.3, 2.0),
+            (2.2, 2.5),
+            (3.0, 5.0),
+            (7.0, 10.0),
+            (0.013, 0.02),
+        ];
         for (raw, want) in cases {
             let got = nice_step(raw);
             assert!((got - want).abs() < 1e-12 * want, "{raw}: {got} != {want}");
@@ -308,7 +334,10 @@ mod tests {
     fn linear_ticks_are_round_and_inside() {
         let a = build_axis(Scale::Linear, (0.0, 360.0), 0.0, 8, false);
         let pos: Vec<f64> = a.ticks.iter().map(|t| t.0).collect();
-        assert_eq!(pos, vec![0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0, 350.0]);
+        assert_eq!(
+            pos,
+            vec![0.0, 50.0, 100.0, 150.0, 200.0, 250.0, 300.0, 350.0]
+        );
         assert_eq!(a.ticks[1].1, "50");
     }
 
