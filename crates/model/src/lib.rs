@@ -33,5 +33,5 @@ pub use platform::{
 pub use profile::{RateSegment, RotationProfile};
 pub use state::{
     ALL_STATES, N_COEFFICIENTS, N_DYNAMIC, N_OUTPUTS, N_STATES, OUTPUT_NAMES, STATE_NAMES, State,
-    StateKind, StateSet,
+    StateKind, StateSet, StateValues,
 };

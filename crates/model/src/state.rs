@@ -328,3 +328,38 @@ mod tests {
         assert_eq!(t.complement(), vec![State::DSx, State::DOx]);
     }
 }
+
+/// One value per state, in the order of Eq. 18, serialised as a map from the ASCII state
+/// name to the value (SI units), in that order.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StateValues(pub [f64; N_STATES]);
+
+impl StateValues {
+    /// All zero.
+    #[must_use]
+    pub fn zeros() -> Self {
+        Self([0.0; N_STATES])
+    }
+
+    /// The value of one state.
+    #[must_use]
+    pub fn get(&self, s: State) -> f64 {
+        self.0[s.index()]
+    }
+
+    /// Set the value of one state.
+    pub fn set(&mut self, s: State, v: f64) {
+        self.0[s.index()] = v;
+    }
+}
+
+impl Serialize for StateValues {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(N_STATES))?;
+        for (name, v) in STATE_NAMES.iter().zip(&self.0) {
+            map.serialize_entry(name, v)?;
+        }
+        map.end()
+    }
+}
