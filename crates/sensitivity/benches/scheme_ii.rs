@@ -3,7 +3,9 @@
 
 use alignlab_model::units::DEG;
 use alignlab_model::{PlatformModel, RotationProfile, Site};
-use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem, SensitivitySeries};
+use alignlab_sensitivity::{
+    SensitivityConfig, SensitivityProblem, SensitivitySeries, propagate_step,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -28,6 +30,11 @@ fn scheme_ii(c: &mut Criterion) {
     // The characteristics only, allocation-free (what sweeps need).
     c.bench_function("scheme_ii/characteristic", |b| {
         b.iter(|| black_box(p.characteristic().expect("finite")));
+    });
+    // One 1 s filter step with its 3 × 15 Jacobian (the filter crate's per-sample call).
+    let x = *p.nominal();
+    c.bench_function("scheme_ii/propagate_step_1s", |b| {
+        b.iter(|| black_box(propagate_step(p.model(), black_box(&x), 100.0, 101.0, 2)));
     });
     // Everything the CLI prints, including the halved-step convergence check (≈ 3 runs).
     c.bench_function("scheme_ii/analyze", |b| {

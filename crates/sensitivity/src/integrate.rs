@@ -377,6 +377,10 @@ pub(crate) struct Integrator<'a> {
     model: &'a PlatformModel,
     /// The full state; entries 0..3 are overwritten with the current misalignments.
     nominal: [f64; N_STATES],
+    /// W = Ω cos L and Ω sin L, computed once (`Kinematics::at` recomputes both trig
+    /// functions of the latitude at every call, two thirds of its cost).
+    horizontal_earth_rate: f64,
+    vertical_earth_rate: f64,
 }
 
 impl<'a> Integrator<'a> {
@@ -384,6 +388,20 @@ impl<'a> Integrator<'a> {
         Self {
             model,
             nominal: *nominal,
+            horizontal_earth_rate: model.site.horizontal_earth_rate(),
+            vertical_earth_rate: model.site.vertical_earth_rate(),
+        }
+    }
+
+    /// The same numbers as `model.kinematics(t)` (checked bit for bit in the tests).
+    #[inline]
+    pub(crate) fn kinematics(&self, t: f64) -> Kinematics {
+        let (s, c) = self.model.profile.azimuth(t).sin_cos();
+        Kinematics {
+            sin_azimuth: s,
+            cos_azimuth: c,
+            horizontal_earth_rate: self.horizontal_earth_rate,
+            vertical_rate: self.model.profile.rate(t) + self.vertical_earth_rate,
         }
     }
 
@@ -416,8 +434,8 @@ impl<'a> Integrator<'a> {
     #[inline]
     pub(crate) fn step(&self, z: &mut Augmented, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
         let h = t1 - t0;
-        let km = self.model.kinematics(t0 + 0.5 * h);
-        let k1 = self.model.kinematics(t1);
+        let km = self.kinematics(t0 + 0.5 * h);
+        let k1 = self.kinematics(t1);
         let d1 = self.derivative(z, k0);
         let d2 = self.derivative(&(*z + d1 * (0.5 * h)), &km);
         let d3 = self.derivative(&(*z + d2 * (0.5 * h)), &km);
@@ -479,7 +497,7 @@ where
     check_nominal(nominal)?;
     let integ = Integrator::new(model, nominal);
     let mut z = initial_augmented([nominal[0], nominal[1], nominal[2]]);
-    let mut kin = model.kinematics(0.0);
+    let mut kin = integ.kinematics(0.0);
     // Lead-in from t = 0 to the window start, no outputs.
     let lead = grid.lead_in_steps();
     for m in 0..lead {
@@ -734,5 +752,27 @@ impl SensitivityProblem {
             norm: self.norm,
             series,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alignlab_model::{RotationProfile, Site};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The cached kinematics are the model's, bit for bit (same operations).
+        #[test]
+        fn cached_kinematics_equal_the_models(
+            lat in -1.5..1.5f64,
+            w0 in -0.05..0.05f64,
+            a in -1e-3..1e-3f64,
+            t in 0.0..1e4f64,
+        ) {
+            let m = PlatformModel::new(Site::new(lat).unwrap(), RotationProfile::ramp(w0, a).unwrap());
+            let integ = Integrator::new(&m, &[0.0; N_STATES]);
+            prop_assert_eq!(integ.kinematics(t), m.kinematics(t));
+        }
     }
 }

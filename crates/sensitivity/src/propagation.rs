@@ -63,7 +63,7 @@ pub fn propagate_step(
     let dt = (t1 - t0) / n as f64;
     let integ = Integrator::new(model, x);
     let mut z = initial_augmented([x[0], x[1], x[2]]);
-    let mut kin = model.kinematics(t0);
+    let mut kin = integ.kinematics(t0);
     for k in 0..n {
         let a = t0 + k as f64 * dt;
         let b = if k + 1 == n {
