@@ -1,6 +1,7 @@
 //! Print Table 3-style numbers for the default scenario (a development aid; the CLI is the
 //! real front end). Usage: `cargo run --release -p alignlab-filter --example table3 [runs]
-//! [gyro]` (`gyro` selects the gyro-axes transport frame for the truth).
+//! [gyro] [random]` (`gyro` selects the gyro-axes transport frame for the truth, `random` draws
+//! each run's prior mean from the prior).
 
 use alignlab_filter::{FilterScenario, MonteCarloConfig, Scheme, TransportFrame, analyze};
 use alignlab_model::units::ARCSEC;
@@ -14,6 +15,7 @@ fn main() {
     }
     let mc = MonteCarloConfig {
         runs,
+        randomize_prior: args.iter().any(|a| a == "random"),
         ..MonteCarloConfig::default()
     };
     let t = std::time::Instant::now();

@@ -299,12 +299,12 @@ fn one_run(
     Ok((runs, meas))
 }
 
-fn outcome(r: &SchemeRun) -> Result<RunOutcome, FilterError> {
+fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
     let t = r.ekf.covariance;
     Ok(RunOutcome {
         error: r.final_error(),
         variance: std::array::from_fn(|i| t[(i, i)]),
-        nees: r.ekf.nees(&r.truth_final, f64::NAN)?,
+        nees: r.ekf.nees(&r.truth_final, final_time)?,
     })
 }
 
@@ -332,7 +332,8 @@ pub fn monte_carlo(
         .into_par_iter()
         .map(|r| {
             let (runs, _) = one_run(scenario, schemes, truth, mc, r, false)?;
-            runs.iter().map(outcome).collect()
+            let t_end = truth.times.last().copied().unwrap_or(0.0);
+            runs.iter().map(|r| outcome(r, t_end)).collect()
         })
         .collect()
 }

@@ -14,6 +14,16 @@
 //! - [`information`]: $J = P_0^{-1} + \sum_k S_k^TR^{-1}S_k$ and the consider biases.
 //! - [`analysis`]: Monte Carlo and the serialisable report.
 //!
+//! # A finding the user must know
+//! The printed model (Eqs. 9-12) is not covariant under a change to another frame fixed to
+//! the platform: the horizontal transport terms act on whichever frame they are written in,
+//! so the virtual gyro-axes frame of scheme III obeys them only if the platform frame does
+//! not (first-order difference $\omega_c\times\theta$, ~7.6e-6 rad/s ≈ 1.6 °/h for 1′ angles;
+//! [`frame`] derives it). The truth must pick one: [`TransportFrame::Platform`] (default, the
+//! equations as printed with the physical coefficients) makes II, IV, V the consistent filters
+//! and III grossly biased; [`TransportFrame::GyroAxes`] makes III consistent and the
+//! platform-frame schemes biased by about θ. Both are reported; neither is tuned.
+//!
 //! Everything is SI inside (rad, rad/s, s); the library never prints and never touches files.
 
 pub mod analysis;
