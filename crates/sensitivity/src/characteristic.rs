@@ -110,8 +110,8 @@ impl ColumnSquares {
 #[must_use]
 pub fn ranking(values: &[f64; N_STATES]) -> [State; N_STATES] {
     let mut order = ALL_STATES;
-    // Stable sort; values are finite (checked upstream), total_cmp orders any NaN last-ish
-    // deterministically rather than panicking.
+    // Stable sort, so ties keep Eq. 18 order. total_cmp is a total order: no panic and a
+    // deterministic result even for NaN (which the checked inputs never produce).
     order.sort_by(|a, b| values[b.index()].total_cmp(&values[a.index()]));
     order
 }

@@ -95,11 +95,16 @@ impl SensitivitySeries {
         self.step_s
     }
 
-    /// One curve of Figs. 2-6: ∂(output)/∂(state) over the output times.
-    pub fn curve(&self, state: State, output: usize) -> impl ExactSizeIterator<Item = f64> + '_ {
+    /// One curve of Figs. 2-6: ∂(output)/∂(state) over the output times, for output 0
+    /// (ΔIx) or 1 (ΔIz); `None` for any other output index.
+    #[must_use]
+    pub fn curve(
+        &self,
+        state: State,
+        output: usize,
+    ) -> Option<impl ExactSizeIterator<Item = f64> + '_> {
         let j = state.index();
-        let i = output.min(N_OUTPUTS - 1);
-        self.sigma.iter().map(move |s| s[(i, j)])
+        (output < N_OUTPUTS).then(|| self.sigma.iter().map(move |s| s[(output, j)]))
     }
 
     /// The characteristic of each of the 15 columns under `norm`.

@@ -1,11 +1,11 @@
 //! The Jacobians $F = \partial f/\partial X$ and $H = \partial h/\partial X$ of the printed
 //! model in closed form, for the hot loops.
 //!
-//! The model crate derives F and H by forward-mode automatic differentiation (15-component
-//! dual numbers). Along a trajectory that costs about ten times more than the few products
-//! below, so the integrator uses these; the property test `matches_automatic_jacobians`
-//! pins them to `alignlab_model::linearize` at random points and random kinematics, so they
-//! cannot drift from f and h unnoticed.
+//! The model crate derives F and H by forward-mode automatic differentiation: 15-component
+//! dual numbers carried through every operation of f and h, at every RK4 stage. The closed
+//! forms below are a dozen products, so the integrator uses them; the property test
+//! `matches_automatic_jacobians` pins them to `alignlab_model::linearize` at random points
+//! and random kinematics, so they cannot drift from f and h unnoticed.
 //!
 //! With $W = \Omega\cos L$, $V = \omega + \Omega\sin L$, $s = \sin A_t$, $c = \cos A_t$
 //! (Eqs. 9, 10, 12; rows φx, φy, φz):

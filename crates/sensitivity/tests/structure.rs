@@ -138,6 +138,10 @@ fn characteristic_paths_agree_and_workspace_reuse_is_exact() {
     assert_eq!(first, ws);
     let result = p.analyze().unwrap();
     assert_eq!(result.series, ws);
+    let curve: Vec<f64> = ws.curve(State::DOz, DIZ).unwrap().collect();
+    assert_eq!(curve.len(), ws.len());
+    assert_eq!(curve[17], ws.sigma()[17][(DIZ, State::DOz.index())]);
+    assert!(ws.curve(State::DOz, 2).is_none());
     let stored = ws.characteristic(CharacteristicNorm::SampleSum);
     let weighted = ws.characteristic(CharacteristicNorm::TimeWeighted);
     for j in 0..N_STATES {
