@@ -341,6 +341,37 @@ pub fn check_nominal(nominal: &[f64; N_STATES]) -> Result<(), SensitivityError> 
     check_finite_states("nominal", nominal, "a finite number (SI)")
 }
 
+/// A 15-vector (Eq. 18 order) from `base` with the named entries replaced: how a nominal
+/// point or a prior map given by state names (`phi_y = 0.01`, `d_ox = 2.9e-4`, SI) becomes
+/// [`SensitivityConfig::nominal`] or [`SensitivityConfig::prior_sigma`]. `what` names the map
+/// in errors (`nominal`, `prior_sigma`).
+///
+/// # Errors
+/// An unknown state name ([`SensitivityError::Model`]), a name given twice or a
+/// non-finite value ([`SensitivityError::InvalidValue`]).
+pub fn state_vector_from_names<'a>(
+    what: &str,
+    base: [f64; N_STATES],
+    entries: impl IntoIterator<Item = (&'a str, f64)>,
+) -> Result<[f64; N_STATES], SensitivityError> {
+    let mut out = base;
+    let mut seen = [false; N_STATES];
+    for (name, value) in entries {
+        let j = alignlab_model::State::from_name(name)?.index();
+        if seen[j] {
+            return Err(SensitivityError::InvalidValue {
+                key: format!("{what}.{name}"),
+                expected: "each state at most once",
+                found: value,
+            });
+        }
+        seen[j] = true;
+        out[j] = value;
+    }
+    check_finite_states(what, &out, "a finite number (SI)")?;
+    Ok(out)
+}
+
 pub(crate) fn check_finite_states(
     what: &str,
     values: &[f64; N_STATES],
@@ -774,5 +805,25 @@ mod tests {
             let integ = Integrator::new(&m, &[0.0; N_STATES]);
             prop_assert_eq!(integ.kinematics(t), m.kinematics(t));
         }
+    }
+
+    #[test]
+    fn state_vectors_from_names() {
+        let v =
+            state_vector_from_names("nominal", [0.0; N_STATES], [("phi_y", 0.5), ("d_oz", -1.0)])
+                .unwrap();
+        assert_eq!((v[1], v[14], v[0]), (0.5, -1.0, 0.0));
+        assert!(matches!(
+            state_vector_from_names("nominal", [0.0; N_STATES], [("phi_w", 0.5)]),
+            Err(SensitivityError::Model(_))
+        ));
+        assert!(matches!(
+            state_vector_from_names("prior_sigma", [0.0; N_STATES], [("k_x", 1.0), ("k_x", 2.0)]),
+            Err(SensitivityError::InvalidValue { key, .. }) if key == "prior_sigma.k_x"
+        ));
+        assert!(matches!(
+            state_vector_from_names("nominal", [0.0; N_STATES], [("k_x", f64::NAN)]),
+            Err(SensitivityError::InvalidValue { key, .. }) if key == "nominal.k_x"
+        ));
     }
 }

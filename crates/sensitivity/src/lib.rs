@@ -50,6 +50,7 @@ pub use error::SensitivityError;
 pub use integrate::{
     DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputSensitivity, OutputWindow,
     SensitivityConfig, SensitivityProblem, WindowEnd, check_nominal, for_each_output_sensitivity,
+    state_vector_from_names,
 };
 pub use propagation::{StepSensitivity, propagate_step, rk4_step};
 pub use result::{
