@@ -300,6 +300,72 @@ fn main() -> Result<(), ReportError> {
     )
     .with_size(1100, 450);
     report(render(&fig, &dir, "10_own_legends")?);
+
+    // 11. One panel per state (15 states), shared legend.
+    let states = [
+        "φx (″)",
+        "φy (″)",
+        "φz (″)",
+        "kx",
+        "ky",
+        "kz",
+        "kg0x (°/h)",
+        "kg0y (°/h)",
+        "kg0z (°/h)",
+        "Δsx (′)",
+        "Δsy (′)",
+        "Δsz (′)",
+        "Δox (′)",
+        "Δoy (′)",
+        "Δoz (′)",
+    ];
+    let panels: Vec<Panel> = states
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let scale = 10f64.powi(k as i32 % 4 - 2);
+            let sig: Vec<(f64, f64)> = t
+                .iter()
+                .map(|&tt| {
+                    (
+                        tt,
+                        3.0 * scale * (0.1 + (-tt / (40.0 + 10.0 * k as f64)).exp()),
+                    )
+                })
+                .collect();
+            let err: Vec<(f64, f64)> = t
+                .iter()
+                .map(|&tt| {
+                    (
+                        tt,
+                        scale * (0.1 + (-tt / 50.0).exp()) * (tt / 25.0 + k as f64).sin(),
+                    )
+                })
+                .collect();
+            Panel::new("t (s)", format!("{name} error")).with_series(
+                Series::new("error", err).with_envelope(Envelope::symmetric(
+                    "±3σ",
+                    &sig,
+                    EnvelopeStyle::Band,
+                )),
+            )
+        })
+        .collect();
+    let fig = Figure::line("Estimation errors of all 15 states, scheme II, with a title long enough that it must shrink to fit the figure width", LineChart::grid(panels, 5)).with_size(1500, 900);
+    report(render(&fig, &dir, "11_fifteen_states")?);
+
+    // 12. Many series: the legend flows into a second column instead of running off.
+    let mut p = Panel::new("t (s)", "value");
+    for k in 0..30 {
+        p = p.with_series(Series::new(
+            format!("profile {k:02}"),
+            t.iter()
+                .map(|&tt| (tt, (tt / 60.0 + k as f64 * 0.2).sin() + k as f64 * 0.1))
+                .collect(),
+        ));
+    }
+    let fig = Figure::line("Thirty series", LineChart::single(p));
+    report(render(&fig, &dir, "12_many_series")?);
     Ok(())
 }
 

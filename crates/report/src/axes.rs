@@ -49,10 +49,18 @@ pub(crate) fn draw_title<DB: DrawingBackend>(
     title: &str,
 ) -> Result<Rect, ReportError> {
     let b = c.bounds();
+    // Shrink a title that would not fit the width (down to 11 px).
+    let avail = b.w() - 24.0;
+    let natural = c.text_width(title, TITLE_SIZE)?;
+    let size = if natural > avail {
+        (TITLE_SIZE * avail / natural).max(11.0)
+    } else {
+        TITLE_SIZE
+    };
     c.text(
         title,
         (b.w() / 2.0, 14.0),
-        TITLE_SIZE,
+        size,
         HAlign::Center,
         VAlign::Top,
         TEXT,
@@ -94,6 +102,8 @@ pub(crate) struct AxesSpec<'a> {
     pub right_reserve: f64,
     /// Space kept free above the plot (notes).
     pub top_reserve: f64,
+    /// Smallest distance from the outer left edge to the plot (aligns small multiples).
+    pub min_left_inset: f64,
 }
 
 /// The laid-out axes.
@@ -206,7 +216,7 @@ pub(crate) fn layout<DB: DrawingBackend>(
             + 5.0
             + TICK_LEN)
     };
-    let mut left = left_for(&y)?;
+    let mut left = left_for(&y)?.max(outer.x0 + spec.min_left_inset);
     let plot_w = (right - left).max(40.0);
 
     // Bottom band: depends on category label rotation.
@@ -238,7 +248,7 @@ pub(crate) fn layout<DB: DrawingBackend>(
 
     let (x, categories) = match &spec.x {
         XKind::Numeric { scale, extent, pad } => {
-            let mut n = ((rect.w() / 90.0).floor() as usize + 1).clamp(3, 11);
+            let mut n = ((rect.w() / 55.0).floor() as usize + 1).clamp(3, 11);
             let mut axis = build_axis(*scale, *extent, *pad, n, false);
             while n > 2 {
                 let widest = max_width(c, axis.ticks.iter().map(|t| t.1.as_str()), TICK_SIZE)?;
@@ -309,7 +319,6 @@ pub(crate) fn draw_frame<DB: DrawingBackend>(
         let y = a.py(m);
         c.polyline(&[(r.x0 - MINOR_LEN, y), (r.x0, y)], FRAME, 1.0)?;
     }
-    let mut widest_y: f64 = 0.0;
     for (t, label) in &a.y.ticks {
         let y = a.py(*t);
         c.polyline(&[(r.x0 - TICK_LEN, y), (r.x0, y)], FRAME, 1.0)?;
@@ -322,7 +331,6 @@ pub(crate) fn draw_frame<DB: DrawingBackend>(
             TEXT,
             false,
         )?;
-        widest_y = widest_y.max(c.text_width(label, TICK_SIZE)?);
     }
     // X ticks.
     let tick_label_y = r.y1 + TICK_LEN + 5.0;
@@ -390,10 +398,11 @@ pub(crate) fn draw_frame<DB: DrawingBackend>(
         TEXT,
         false,
     )?;
-    let y_label_x = r.x0 - TICK_LEN - 5.0 - widest_y - 10.0;
+    // Fixed distance from the outer edge, so labels of stacked panels line up.
+    let y_label_x = a.outer.x0 + 0.97 * Canvas::<DB>::line_height(LABEL_SIZE) * 0.86;
     c.text(
         spec.y_label,
-        (y_label_x.max(a.outer.x0 + 1.0), (r.y0 + r.y1) / 2.0),
+        (y_label_x, (r.y0 + r.y1) / 2.0),
         LABEL_SIZE,
         HAlign::Center,
         VAlign::Baseline,
@@ -465,8 +474,27 @@ pub(crate) fn legend_size<DB: DrawingBackend>(
     if entries.is_empty() {
         return Ok((0.0, 0.0));
     }
+    let (rows, cols, col_w) = legend_grid(c, entries)?;
+    Ok((
+        cols as f64 * col_w + (cols - 1) as f64 * LEGEND_COL_GAP,
+        ROW_H * rows as f64,
+    ))
+}
+
+const LEGEND_COL_GAP: f64 = 14.0;
+
+/// Rows, columns and column width of a legend: entries flow into further columns when
+/// one column would be taller than the figure allows.
+fn legend_grid<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    entries: &[LegendEntry],
+) -> Result<(usize, usize, f64), ReportError> {
     let w = max_width(c, entries.iter().map(|e| e.label.as_str()), LEGEND_SIZE)?;
-    Ok((SWATCH_W + 8.0 + w, ROW_H * entries.len() as f64))
+    let max_rows = (((c.bounds().h() - title_band() - 60.0) / ROW_H).floor() as usize).max(1);
+    let n = entries.len().max(1);
+    let cols = n.div_ceil(max_rows);
+    let rows = n.div_ceil(cols);
+    Ok((rows, cols, SWATCH_W + 8.0 + w))
 }
 
 /// Dash pattern for a line style.
@@ -536,9 +564,15 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
     (x, y): (f64, f64),
     entries: &[LegendEntry],
 ) -> Result<(), ReportError> {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let (rows, _, col_w) = legend_grid(c, entries)?;
     for (i, e) in entries.iter().enumerate() {
-        let cy = y + ROW_H * (i as f64 + 0.5);
-        let (sx0, sx1) = (x, x + SWATCH_W);
+        let (col, row) = (i / rows, i % rows);
+        let cy = y + ROW_H * (row as f64 + 0.5);
+        let sx0 = x + col as f64 * (col_w + LEGEND_COL_GAP);
+        let sx1 = sx0 + SWATCH_W;
         match e.swatch {
             Swatch::Line {
                 paint,

@@ -166,6 +166,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
         y_include_zero: false,
         right_reserve: reserve,
         top_reserve: if best.is_some() { 22.0 } else { 0.0 },
+        min_left_inset: 0.0,
     };
     let a = axes::layout(c, area, &spec)?;
     let r = a.rect;

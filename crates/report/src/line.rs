@@ -186,20 +186,25 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let cell_w = grid_area.w() / columns as f64;
     let cell_h = grid_area.h() / rows as f64;
     let mut first_plot_top = None;
-    for (i, plan) in plans.iter().enumerate() {
+    let outer_of = |i: usize| {
         let (row, col) = (i / columns, i % columns);
-        let outer = Rect {
+        Rect {
             x0: grid_area.x0 + col as f64 * cell_w,
             y0: grid_area.y0 + row as f64 * cell_h,
             x1: grid_area.x0 + (col + 1) as f64 * cell_w
                 - if col + 1 < columns { 12.0 } else { 0.0 },
             y1: grid_area.y0 + (row + 1) as f64 * cell_h - if row + 1 < rows { 6.0 } else { 0.0 },
-        };
-        let own_legend = if shared {
+        }
+    };
+    let legend_of = |plan: &PanelPlan| {
+        if shared {
             Vec::new()
         } else {
             plan.legend.clone()
-        };
+        }
+    };
+    let spec_of = |i: usize, olw: f64, inset: f64| {
+        let plan = &plans[i];
         // Panels stacked in a column with the same x label show it only at the bottom.
         let below_same = plans
             .get(i + columns)
@@ -210,8 +215,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
             plan.panel.x_label.as_str()
         };
         let has_markers = plan.panel.series.iter().any(|s| s.markers);
-        let (olw, _) = legend_size(c, &own_legend)?;
-        let spec = AxesSpec {
+        AxesSpec {
             title: plan.panel.title.as_deref(),
             x_label,
             y_label: &plan.y_label,
@@ -226,7 +230,23 @@ pub(crate) fn draw<DB: DrawingBackend>(
             y_include_zero: false,
             right_reserve: if olw > 0.0 { olw + 8.0 } else { 0.0 },
             top_reserve: 0.0,
-        };
+            min_left_inset: inset,
+        }
+    };
+    // First pass: the left inset each panel needs; panels of a column then share the
+    // largest, so their plot areas line up.
+    let mut insets = vec![0.0f64; columns];
+    for i in 0..plans.len() {
+        let outer = outer_of(i);
+        let (olw, _) = legend_size(c, &legend_of(&plans[i]))?;
+        let a = axes::layout(c, outer, &spec_of(i, olw, 0.0))?;
+        insets[i % columns] = insets[i % columns].max(a.rect.x0 - outer.x0);
+    }
+    for (i, plan) in plans.iter().enumerate() {
+        let outer = outer_of(i);
+        let own_legend = legend_of(plan);
+        let (olw, _) = legend_size(c, &own_legend)?;
+        let spec = spec_of(i, olw, insets[i % columns]);
         let a = axes::layout(c, outer, &spec)?;
         first_plot_top.get_or_insert(a.rect.y0);
         draw_grid(c, &a)?;

@@ -14,6 +14,10 @@ use crate::font::ensure_font;
 /// Bitmaps are drawn at this many device pixels per output pixel, then averaged down, so
 /// lines and markers are anti-aliased.
 const SUPERSAMPLE: u32 = 3;
+/// SVG coordinates are written in units of 1/SVG_SCALE px (the viewBox maps them back),
+/// because plotters rounds coordinates to integers: at 1 px resolution slanted lines
+/// show visible steps.
+const SVG_SCALE: u32 = 10;
 /// Largest accepted width or height in pixels.
 pub const MAX_SIDE: u32 = 8000;
 
@@ -66,13 +70,22 @@ pub fn render_svg_string(figure: &Figure) -> Result<String, ReportError> {
     ensure_font()?;
     validate(figure)?;
     let mut out = String::new();
+    let (w, h) = (figure.width * SVG_SCALE, figure.height * SVG_SCALE);
     {
-        let root =
-            SVGBackend::with_string(&mut out, (figure.width, figure.height)).into_drawing_area();
-        draw_all(&root, figure, 1.0, true)?;
+        let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
+        draw_all(&root, figure, SVG_SCALE as f64, true)?;
         root.present().map_err(|e| plot_err(figure, e))?;
     }
-    Ok(out)
+    // Nominal size in pixels, fine-grained user coordinates.
+    let from = format!("<svg width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\"");
+    let to = format!(
+        "<svg width=\"{}\" height=\"{}\" viewBox=\"0 0 {w} {h}\"",
+        figure.width, figure.height
+    );
+    if !out.starts_with(&from) {
+        return Err(plot_err(figure, "unexpected SVG header from the backend"));
+    }
+    Ok(out.replacen(&from, &to, 1))
 }
 
 /// Renders the figure into an RGB pixel buffer (`width × height × 3` bytes, row-major).

@@ -118,6 +118,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
         y_include_zero: false,
         right_reserve: if lw > 0.0 { lw + 10.0 } else { 0.0 },
         top_reserve: 0.0,
+        min_left_inset: 0.0,
     };
     let a = axes::layout(c, area, &spec)?;
     let r = a.rect;
