@@ -6,8 +6,9 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use alignlab_report::{
-    BarChart, BestCell, Envelope, EnvelopeStyle, Figure, Goal, HeatMap, LineChart, LineStyle,
-    Panel, ReportError, Scale, ScatterPlot, Series, pareto_front, render,
+    BarChart, BestCell, Envelope, EnvelopeStyle, Figure, FigureRef, Goal, HeatMap, HtmlPage,
+    LineChart, LineStyle, Panel, ReportError, Scale, ScatterPlot, Section, Series, pareto_front,
+    render, write_text,
 };
 
 fn t_axis(n: usize, t_end: f64) -> Vec<f64> {
@@ -366,6 +367,30 @@ fn main() -> Result<(), ReportError> {
     }
     let fig = Figure::line("Thirty series", LineChart::single(p));
     report(render(&fig, &dir, "12_many_series")?);
+
+    // An index page showing every PNG written above.
+    let mut stems: Vec<String> = std::fs::read_dir(&dir)
+        .map_err(|source| ReportError::Io {
+            path: dir.clone(),
+            source,
+        })?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter_map(|n| n.strip_suffix(".png").map(str::to_string))
+        .collect();
+    stems.sort();
+    let mut page = HtmlPage::new("alignlab-report gallery")
+        .paragraph("Every figure kind, drawn from synthetic data.");
+    for stem in stems {
+        page = page.section(
+            Section::new(stem.clone()).figure(
+                FigureRef::png(format!("{stem}.png"), stem.clone())
+                    .with_svg_link(format!("{stem}.svg")),
+            ),
+        );
+    }
+    write_text(&dir.join("index.html"), &page.to_html())?;
+    println!("{}", dir.join("index.html").display());
     Ok(())
 }
 

@@ -424,3 +424,47 @@ fn legends_sit_outside_the_plot_area() {
         );
     }
 }
+
+#[test]
+fn log_axes_on_scatter_and_bars_label_magnitudes() {
+    let pts: Vec<(f64, f64)> = (1..40)
+        .map(|i| (10f64.powf(i as f64 / 8.0), -(10f64.powf(-(i as f64) / 4.0))))
+        .collect();
+    let mut plot = ScatterPlot::new("duration (s)", "φy error (″)").with_set("runs", pts);
+    plot.x_scale = Scale::Log;
+    plot.y_scale = Scale::Log;
+    let svg = render_svg_string(&Figure::scatter("Log scatter", plot)).unwrap();
+    assert!(svg.contains("|φy error| (″)"));
+    assert!(svg.contains("duration (s)") && !svg.contains("|duration|"));
+
+    let bars = BarChart::new(vec!["a".into(), "b".into(), "c".into()], "", "Σ (°/h)")
+        .with_group("g", vec![-1e-6, 0.0, 3.0])
+        .log_y();
+    let svg = render_svg_string(&Figure::bar("Log bars", bars)).unwrap();
+    assert!(svg.contains("|Σ| (°/h)"));
+    assert!(svg.contains("10⁻⁶") && svg.contains("10¹"));
+}
+
+#[test]
+fn html_page_links_rendered_figures() {
+    use alignlab_report::{FigureRef, HtmlPage, Section, Table, write_text};
+    let dir = temp_dir("html");
+    let [png, _] = render(&bar_figure(), &dir, "bars").unwrap();
+    let table = Table::new(["scheme", "φy (″)"])
+        .with_align(&[alignlab_report::Align::Left, alignlab_report::Align::Right])
+        .with_row(["II", "25.45"])
+        .unwrap();
+    let page = HtmlPage::new("alignlab")
+        .section(Section::new("Table 3").table(Some("Final errors"), table))
+        .section(
+            Section::new("Bars")
+                .figure(FigureRef::png("bars.png", "Bars").with_svg_link("bars.svg")),
+        );
+    let html = page.to_html();
+    write_text(&dir.join("index.html"), &html).unwrap();
+    assert!(png.exists());
+    assert!(html.contains("<img src=\"bars.png\""));
+    assert!(html.contains("<td class=\"r\">25.45</td>"));
+    // Same input, same bytes: nothing time-dependent in the page.
+    assert_eq!(html, page.to_html());
+}
