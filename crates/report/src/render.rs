@@ -136,6 +136,12 @@ pub fn render_png(figure: &Figure, path: &Path) -> Result<(), ReportError> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         create_dir(parent)?;
     }
+    // Surface an unwritable path as an I/O error naming it (the encoder's own error
+    // carries no path).
+    std::fs::File::create(path).map_err(|source| ReportError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let mut backend = BitMapBackend::new(path, (figure.width, figure.height));
     backend
         .blit_bitmap((0, 0), (figure.width, figure.height), &pixels)

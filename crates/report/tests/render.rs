@@ -468,3 +468,15 @@ fn html_page_links_rendered_figures() {
     // Same input, same bytes: nothing time-dependent in the page.
     assert_eq!(html, page.to_html());
 }
+
+#[test]
+fn unwritable_output_is_an_io_error_naming_the_path() {
+    let dir = temp_dir("io");
+    // A regular file where a directory is expected.
+    let blocker = dir.join("not-a-dir");
+    std::fs::write(&blocker, b"x").unwrap();
+    match render(&bar_figure(), &blocker, "fig") {
+        Err(ReportError::Io { path, .. }) => assert!(path.starts_with(&blocker)),
+        other => panic!("expected an I/O error, got {other:?}"),
+    }
+}
