@@ -1,1 +1,141 @@
-//! placeholder
+//! # alignlab-scenario
+//!
+//! Analysis files (TOML) → resolved scenarios: validated, every default filled, SI units.
+//!
+//! The data flow is one way: analysis file → [`load`] (this crate) → model → analysis crate →
+//! result → report. This crate never touches the file system: files an analysis names (a
+//! tabulated profile's CSV) come through a [`FileSource`] the caller provides.
+//!
+//! Every error is one line that names the offending key ([`ScenarioError`]).
+//!
+//! ## The file
+//! ```toml
+//! analysis = "observability"      # which analysis this file is
+//! title = "Table 1"
+//! latitude_deg = 45.0             # required: the paper does not state it
+//! # earth_rate_rad_s = 7.292115e-5
+//!
+//! [profile]                       # the default profile of every case
+//! kind = "ramp"                   # constant | ramp | piecewise | indexing | sinusoidal | tabulated
+//! initial_rate_deg_s = 0.5
+//! acceleration_deg_s2 = 0.002777777777777778   # 1/360 °/s²
+//! revolutions = 1                 # default 1
+//! time_limit_s = 3600             # default 3600
+//!
+//! [observability]
+//! first_s = 2.0
+//! segment_s = 2.0
+//!
+//! [[case]]
+//! name = "Scheme II"
+//! ```
+//! State values (linearisation points, nominal points, truths, priors) are maps from the
+//! state name to a value in the state's display unit: ″ for misalignments and installation
+//! angles, ppm for scale-factor errors, °/h for biases.
+
+mod common;
+mod error;
+pub mod observability;
+mod overrides;
+
+pub use common::{
+    FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_site,
+    resolve_state_values, resolve_states,
+};
+pub use error::ScenarioError;
+pub use observability::{ObservabilityCase, ObservabilityScenario};
+pub use overrides::{Override, apply_all};
+
+use serde::Deserialize;
+
+/// The analysis kinds, by the value of the top-level `analysis` key.
+pub const ANALYSIS_KINDS: &[&str] = &["observability"];
+
+/// An analysis file as written (after overrides), before validation.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFile {
+    /// Which analysis: one of [`ANALYSIS_KINDS`].
+    pub analysis: String,
+    /// Title.
+    pub title: Option<String>,
+    /// Free text shown in reports.
+    pub description: Option<String>,
+    /// Latitude, degrees (required).
+    pub latitude_deg: f64,
+    /// Earth rate, rad/s (default 7.292115e-5).
+    pub earth_rate_rad_s: Option<f64>,
+    /// The default rotation profile.
+    pub profile: Option<RawProfile>,
+    /// Observability settings.
+    pub observability: Option<observability::RawObservability>,
+    /// Cases (observability).
+    #[serde(default)]
+    pub case: Vec<observability::RawCase>,
+}
+
+/// A resolved analysis of any kind.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Analysis {
+    /// PWCS observability (Tables 1, 2).
+    Observability(ObservabilityScenario),
+}
+
+impl Analysis {
+    /// The analysis kind's name, as in the file.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Observability(_) => "observability",
+        }
+    }
+}
+
+/// Parse TOML text into a table, with one-line syntax errors.
+///
+/// # Errors
+/// [`ScenarioError::Syntax`].
+pub fn parse_document(text: &str) -> Result<toml::Table, ScenarioError> {
+    text.parse::<toml::Table>().map_err(|e| {
+        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+        ScenarioError::Syntax {
+            message: format!(
+                "line {line}, column {col}: {}",
+                error::one_line(e.message())
+            ),
+        }
+    })
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Load an analysis: parse, apply `--set` overrides, validate, resolve.
+///
+/// # Errors
+/// Any [`ScenarioError`]; never panics on any input.
+pub fn load(
+    text: &str,
+    overrides: &[Override],
+    files: &dyn FileSource,
+) -> Result<Analysis, ScenarioError> {
+    let mut doc = parse_document(text)?;
+    apply_all(&mut doc, overrides)?;
+    let raw: RawFile =
+        serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(common::schema_error)?;
+    let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
+    match raw.analysis.as_str() {
+        "observability" => Ok(Analysis::Observability(observability::resolve(
+            &raw, site, files,
+        )?)),
+        other => Err(ScenarioError::invalid(
+            "analysis",
+            format!("one of {}", ANALYSIS_KINDS.join(", ")),
+            format!("{other:?}"),
+        )),
+    }
+}

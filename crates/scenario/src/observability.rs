@@ -1,0 +1,211 @@
+//! The `[observability]` section and `[[case]]` list of an observability analysis
+//! (Tables 1 and 2).
+
+use crate::common::{RawProfile, ResolvedProfile, resolve_state_values, resolve_states};
+use crate::{FileSource, RawFile, ScenarioError};
+use alignlab_model::{Site, StateSet, StateValues};
+use alignlab_observability::{TolerancePolicy, segment_starts};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// `[observability]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObservability {
+    /// Start of the first segment, s (default: `segment_s`).
+    pub first_s: Option<f64>,
+    /// Segment length, s (default 2).
+    pub segment_s: Option<f64>,
+    /// Explicit segment starts, s (instead of `first_s`/`segment_s`).
+    pub segment_starts_s: Option<Vec<f64>>,
+    /// Rank tolerance policy (default: σ₁·max(m,n)·ε).
+    pub tolerance: Option<TolerancePolicy>,
+    /// Linearisation point, state name → value in display units (default all 0).
+    pub linearization_point: Option<BTreeMap<String, f64>>,
+}
+
+/// One `[[case]]` of an observability analysis as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCase {
+    /// Case name (e.g. "Scheme I").
+    pub name: String,
+    /// Profile for this case (default: the file's `[profile]`).
+    pub profile: Option<RawProfile>,
+    /// States kept (default all 15).
+    pub states: Option<Vec<String>>,
+    /// States dropped (alternative to `states`).
+    pub drop: Option<Vec<String>>,
+    /// The paper's rank for this case, for the report.
+    pub paper_rank: Option<usize>,
+    /// The paper's singular values for this case, for the report.
+    pub paper_singular_values: Option<Vec<f64>>,
+}
+
+/// Default segment length, s (NOTES).
+pub const DEFAULT_SEGMENT_S: f64 = 2.0;
+
+/// A resolved observability analysis.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObservabilityScenario {
+    /// Title of the analysis.
+    pub title: String,
+    /// Latitude as given, degrees.
+    pub latitude_deg: f64,
+    /// The site (latitude in rad, earth rate in rad/s).
+    pub site: Site,
+    /// Segment length, s (None when explicit starts were given).
+    pub segment_s: Option<f64>,
+    /// The rank tolerance policy.
+    pub tolerance: TolerancePolicy,
+    /// The linearisation point X*, SI.
+    pub linearization_point: StateValues,
+    /// The cases.
+    pub cases: Vec<ObservabilityCase>,
+}
+
+/// One resolved case.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObservabilityCase {
+    /// Case name.
+    pub name: String,
+    /// The profile and its duration.
+    pub profile: ResolvedProfile,
+    /// The states kept, in Eq. 18 order.
+    pub states: Vec<&'static str>,
+    /// The subset itself.
+    #[serde(skip)]
+    pub state_set: StateSet,
+    /// Segment starts, s.
+    pub segment_starts_s: Vec<f64>,
+    /// The paper's rank, if given.
+    pub paper_rank: Option<usize>,
+    /// The paper's singular values, if given.
+    pub paper_singular_values: Option<Vec<f64>>,
+}
+
+pub(crate) fn resolve(
+    raw: &RawFile,
+    site: Site,
+    files: &dyn FileSource,
+) -> Result<ObservabilityScenario, ScenarioError> {
+    let section = raw.observability.clone().unwrap_or_default();
+    let segment_s = section.segment_s.unwrap_or(DEFAULT_SEGMENT_S);
+    if !(segment_s.is_finite() && segment_s > 0.0) {
+        return Err(ScenarioError::invalid(
+            "observability.segment_s",
+            "a finite segment length > 0 s",
+            segment_s,
+        ));
+    }
+    let first_s = section.first_s.unwrap_or(segment_s);
+    if !(first_s.is_finite() && first_s >= 0.0) {
+        return Err(ScenarioError::invalid(
+            "observability.first_s",
+            "a finite start time ≥ 0 s",
+            first_s,
+        ));
+    }
+    if section.segment_starts_s.is_some()
+        && (section.first_s.is_some() || section.segment_s.is_some())
+    {
+        return Err(ScenarioError::Schema {
+            key: "observability.segment_starts_s".into(),
+            message: "give either segment_starts_s or first_s/segment_s, not both".into(),
+        });
+    }
+    let tolerance = section.tolerance.unwrap_or_default();
+    match tolerance {
+        TolerancePolicy::Relative { ratio } if !(ratio.is_finite() && ratio > 0.0) => {
+            return Err(ScenarioError::invalid(
+                "observability.tolerance.ratio",
+                "a finite ratio > 0",
+                ratio,
+            ));
+        }
+        TolerancePolicy::Absolute { value } if !(value.is_finite() && value > 0.0) => {
+            return Err(ScenarioError::invalid(
+                "observability.tolerance.value",
+                "a finite tolerance > 0",
+                value,
+            ));
+        }
+        _ => {}
+    }
+    let linearization_point = resolve_state_values(
+        "observability.linearization_point",
+        section.linearization_point.as_ref(),
+        StateValues::zeros(),
+    )?;
+    if raw.case.is_empty() {
+        return Err(ScenarioError::Schema {
+            key: "case".into(),
+            message: "an observability analysis needs at least one [[case]]".into(),
+        });
+    }
+    let mut cases = Vec::with_capacity(raw.case.len());
+    for (i, c) in raw.case.iter().enumerate() {
+        let key = format!("case.{i}");
+        let (profile_raw, profile_key) = match (&c.profile, &raw.profile) {
+            (Some(p), _) => (p, format!("{key}.profile")),
+            (None, Some(p)) => (p, "profile".to_owned()),
+            (None, None) => {
+                return Err(ScenarioError::Schema {
+                    key: format!("{key}.profile"),
+                    message: "missing: give the case a profile or the file a [profile]".into(),
+                });
+            }
+        };
+        let profile = profile_raw.resolve(&profile_key, files)?;
+        let state_set = resolve_states(&key, c.states.as_ref(), c.drop.as_ref())?;
+        let starts = match &section.segment_starts_s {
+            Some(list) => {
+                if list.is_empty() {
+                    return Err(ScenarioError::invalid(
+                        "observability.segment_starts_s",
+                        "at least one segment start",
+                        "[]",
+                    ));
+                }
+                for (j, t) in list.iter().enumerate() {
+                    if !(t.is_finite() && *t >= 0.0 && *t <= profile.end_s) {
+                        return Err(ScenarioError::invalid(
+                            format!("observability.segment_starts_s.{j}"),
+                            format!("a time within the profile, 0 ..= {} s", profile.end_s),
+                            t,
+                        ));
+                    }
+                }
+                list.clone()
+            }
+            None => segment_starts(first_s, segment_s, profile.end_s).map_err(|e| {
+                ScenarioError::Invalid {
+                    key: "observability.first_s".into(),
+                    expected: format!(
+                        "at least one segment inside the profile (it ends at {:.6} s)",
+                        profile.end_s
+                    ),
+                    found: e.to_string(),
+                }
+            })?,
+        };
+        cases.push(ObservabilityCase {
+            name: c.name.clone(),
+            profile,
+            states: state_set.names(),
+            state_set,
+            segment_starts_s: starts,
+            paper_rank: c.paper_rank,
+            paper_singular_values: c.paper_singular_values.clone(),
+        });
+    }
+    Ok(ObservabilityScenario {
+        title: raw.title.clone().unwrap_or_else(|| "Observability".into()),
+        latitude_deg: raw.latitude_deg,
+        site,
+        segment_s: section.segment_starts_s.is_none().then_some(segment_s),
+        tolerance,
+        linearization_point,
+        cases,
+    })
+}

@@ -1,0 +1,42 @@
+//! The command line (clap derive).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Observability and output-sensitivity workbench for platform-INS self-alignment by
+/// rotation about the azimuth axis (after Cao, Tang & Wang 2018).
+#[derive(Debug, Parser)]
+#[command(
+    name = "alignlab",
+    version,
+    about,
+    after_help = "Examples:\n  alignlab observability analyses/table1.toml\n  alignlab observability analyses/table1.toml --set latitude_deg=30 --json\n  alignlab report"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// PWCS observability: stripped observability matrix, rank and singular values
+    /// (Tables 1, 2).
+    #[command(
+        after_help = "Example:\n  alignlab observability analyses/table2.toml --set observability.segment_s=1"
+    )]
+    Observability(AnalysisArgs),
+}
+
+/// Arguments shared by every analysis command.
+#[derive(Debug, Args)]
+pub struct AnalysisArgs {
+    /// The analysis file (TOML).
+    pub file: PathBuf,
+    /// Print one JSON document (SI units) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Override a key of the file, with a dotted name: --set latitude_deg=30,
+    /// --set case.1.name='"II'"', --set profile.initial_rate_deg_s=0.6. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}

@@ -1,0 +1,195 @@
+//! `alignlab observability`: Tables 1 and 2.
+
+use crate::fmt::{rel_diff, sci};
+use alignlab_model::{PlatformModel, StateSet};
+use alignlab_observability::{
+    ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
+};
+use alignlab_scenario::ObservabilityScenario;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// The JSON document of `alignlab observability --json`.
+#[derive(Debug, Serialize)]
+pub struct ObservabilityReport {
+    /// Always "observability".
+    pub analysis: &'static str,
+    /// The resolved scenario (SI units).
+    pub scenario: ObservabilityScenario,
+    /// One result per case.
+    pub cases: Vec<CaseResult>,
+}
+
+/// One case's result.
+#[derive(Debug, Serialize)]
+pub struct CaseResult {
+    /// Case name.
+    pub name: String,
+    /// The analysis.
+    #[serde(flatten)]
+    pub analysis: ObservabilityAnalysis,
+    /// The paper's rank, if the file gives it.
+    pub paper_rank: Option<usize>,
+    /// The paper's singular values, if the file gives them.
+    pub paper_singular_values: Option<Vec<f64>>,
+}
+
+pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityReport> {
+    let mut cases = Vec::new();
+    for case in &scenario.cases {
+        let model = PlatformModel::new(scenario.site, case.profile.profile.clone());
+        let problem = ObservabilityProblem {
+            states: case.state_set,
+            segment_starts: case.segment_starts_s.clone(),
+            linearization_point: scenario.linearization_point.0,
+            tolerance: scenario.tolerance,
+        };
+        let analysis =
+            analyze(&model, &problem).map_err(|e| anyhow::anyhow!("case {:?}: {e}", case.name))?;
+        cases.push(CaseResult {
+            name: case.name.clone(),
+            analysis,
+            paper_rank: case.paper_rank,
+            paper_singular_values: case.paper_singular_values.clone(),
+        });
+    }
+    Ok(ObservabilityReport {
+        analysis: "observability",
+        scenario: scenario.clone(),
+        cases,
+    })
+}
+
+/// A readable description of the tolerance policy.
+pub fn tolerance_text(p: TolerancePolicy) -> String {
+    match p {
+        TolerancePolicy::Default => "σ₁·max(m, n)·ε".into(),
+        TolerancePolicy::Relative { ratio } => format!("σ₁·{}", sci(ratio)),
+        TolerancePolicy::Absolute { value } => format!("{} (absolute)", sci(value)),
+    }
+}
+
+/// The table printed on stdout.
+pub fn text(r: &ObservabilityReport) -> String {
+    let s = &r.scenario;
+    let mut out = String::new();
+    let _ = writeln!(out, "{}", s.title);
+    let _ = writeln!(
+        out,
+        "latitude {}°, linearised at {}, rank tolerance {}",
+        s.latitude_deg,
+        if s.linearization_point.0.iter().all(|v| *v == 0.0) {
+            "X = 0".to_owned()
+        } else {
+            "the given point".to_owned()
+        },
+        tolerance_text(s.tolerance)
+    );
+    for (case, res) in s.cases.iter().zip(&r.cases) {
+        let a = &res.analysis;
+        let starts = &case.segment_starts_s;
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "{} — {} states, {} segments ({} … {} s), SOM {} × {}",
+            case.name,
+            a.cols,
+            starts.len(),
+            starts[0],
+            starts[starts.len() - 1],
+            a.rows,
+            a.cols
+        );
+        if case.state_set != StateSet::all() {
+            let dropped: Vec<&str> = case
+                .state_set
+                .complement()
+                .iter()
+                .map(|s| s.name())
+                .collect();
+            let _ = writeln!(out, "  without {}", dropped.join(", "));
+        }
+        let paper_rank = res
+            .paper_rank
+            .map(|p| format!(" (paper: {p})"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "  rank {}{paper_rank}, tolerance τ = {}",
+            a.rank,
+            sci(a.tolerance)
+        );
+        if let Some(g) = &a.rank_gap {
+            let _ = writeln!(
+                out,
+                "  gap at the rank: σ{} / σ{} = {} / {} = {}",
+                g.after,
+                g.after + 1,
+                sci(g.upper),
+                sci(g.lower),
+                sci(g.ratio)
+            );
+        }
+        if let Some(g) = &a.largest_gap {
+            let _ = writeln!(
+                out,
+                "  largest gap: σ{} / σ{} = {} / {} = {}",
+                g.after,
+                g.after + 1,
+                sci(g.upper),
+                sci(g.lower),
+                sci(g.ratio)
+            );
+        }
+        let _ = writeln!(out, "   #   σ (ours)     σ (paper)    difference   counted");
+        for (i, sv) in a.singular_values.iter().enumerate() {
+            let paper = res
+                .paper_singular_values
+                .as_ref()
+                .and_then(|p| p.get(i))
+                .copied();
+            let (p, d) = match paper {
+                Some(p) => (sci(p), rel_diff(*sv, p)),
+                None => ("—".into(), String::new()),
+            };
+            let counted = if *sv > a.tolerance { "yes" } else { "no" };
+            let _ = writeln!(
+                out,
+                "  {:>2}   {:<11}  {:<11}  {:<11}  {counted}",
+                i + 1,
+                sci(*sv),
+                p,
+                d
+            );
+        }
+        let dirs = if a.unobservable_directions.is_empty() {
+            let _ = writeln!(
+                out,
+                "  weakest direction (σ = {}):",
+                sci(a.weakest_direction.singular_value)
+            );
+            vec![&a.weakest_direction]
+        } else {
+            let _ = writeln!(
+                out,
+                "  unobservable directions (right singular vectors of σ ≤ τ):"
+            );
+            a.unobservable_directions.iter().collect()
+        };
+        for d in dirs {
+            let terms: Vec<String> = d
+                .components
+                .iter()
+                .filter(|c| c.coefficient.abs() >= 1e-3)
+                .map(|c| format!("{:+.3} {}", c.coefficient, c.state))
+                .collect();
+            let _ = writeln!(
+                out,
+                "    σ = {}: {}",
+                sci(d.singular_value),
+                terms.join(" ")
+            );
+        }
+    }
+    out
+}
