@@ -25,6 +25,42 @@ pub enum Command {
         after_help = "Example:\n  alignlab observability analyses/table2.toml --set observability.segment_s=1"
     )]
     Observability(AnalysisArgs),
+    /// Reproduce the paper: run every analysis and write reports/ (index.md, index.html,
+    /// paper/*: tables, figures, JSON).
+    #[command(
+        after_help = "Examples:\n  alignlab report\n  alignlab report --out /tmp/r --analyses my-analyses/\n  alignlab report --check"
+    )]
+    Report(ReportArgs),
+    /// Write the embedded analysis files (the paper's) into DIR for editing.
+    #[command(
+        after_help = "Example:\n  alignlab init my-analyses && alignlab report --analyses my-analyses --out my-report"
+    )]
+    Init(InitArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Output folder.
+    #[arg(long, default_value = "reports")]
+    pub out: PathBuf,
+    /// Folder of analysis files to run instead of the embedded defaults.
+    #[arg(long)]
+    pub analyses: Option<PathBuf>,
+    /// Regenerate into a temporary folder and fail, listing the files, if OUT is stale.
+    #[arg(long)]
+    pub check: bool,
+    /// No progress lines on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct InitArgs {
+    /// Folder to write the analysis files into.
+    pub dir: PathBuf,
+    /// Overwrite existing files.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Arguments shared by every analysis command.

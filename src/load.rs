@@ -4,7 +4,7 @@ use alignlab_scenario::{Analysis, FileSource, Override, ScenarioError};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
-/// Exit status 2 for bad input (analysis files, overrides), 1 for anything else.
+/// Exit status 2 for bad input (analysis files, overrides, arguments), 1 for anything else.
 pub fn exit_status(err: &anyhow::Error) -> u8 {
     if err
         .chain()
@@ -22,8 +22,10 @@ pub fn exit_status(err: &anyhow::Error) -> u8 {
 pub struct BadInput(pub String);
 
 /// Files named by an analysis are read relative to the analysis file's folder.
-struct RelativeFiles {
-    base: PathBuf,
+#[derive(Debug)]
+pub struct RelativeFiles {
+    /// The analysis file's folder.
+    pub base: PathBuf,
 }
 
 impl FileSource for RelativeFiles {
@@ -33,21 +35,38 @@ impl FileSource for RelativeFiles {
     }
 }
 
+/// Files embedded in the binary (the default analyses and what they refer to).
+#[derive(Debug, Clone, Copy)]
+pub struct EmbeddedFiles;
+
+impl FileSource for EmbeddedFiles {
+    fn read_to_string(&self, path: &str) -> Result<String, String> {
+        crate::report::embedded(path)
+            .map(str::to_owned)
+            .ok_or_else(|| format!("no embedded analysis file {path:?}"))
+    }
+}
+
 /// Read, override and resolve an analysis file.
 pub fn analysis(file: &Path, set: &[String]) -> anyhow::Result<Analysis> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| BadInput(format!("cannot read {}: {e}", file.display())))?;
-    analysis_from_text(&text, file, set)
+    let files = RelativeFiles {
+        base: file.parent().map(Path::to_path_buf).unwrap_or_default(),
+    };
+    analysis_from_text(&text, file, set, &files)
 }
 
-/// Resolve analysis text that came from `origin` (used for messages and relative files).
-pub fn analysis_from_text(text: &str, origin: &Path, set: &[String]) -> anyhow::Result<Analysis> {
+/// Resolve analysis text that came from `origin` (named in messages).
+pub fn analysis_from_text(
+    text: &str,
+    origin: &Path,
+    set: &[String],
+    files: &dyn FileSource,
+) -> anyhow::Result<Analysis> {
     let overrides = set
         .iter()
         .map(|s| Override::parse(s))
         .collect::<Result<Vec<_>, _>>()?;
-    let files = RelativeFiles {
-        base: origin.parent().map(Path::to_path_buf).unwrap_or_default(),
-    };
-    alignlab_scenario::load(text, &overrides, &files).with_context(|| origin.display().to_string())
+    alignlab_scenario::load(text, &overrides, files).with_context(|| origin.display().to_string())
 }

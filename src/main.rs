@@ -8,6 +8,7 @@ mod cli;
 mod cmd;
 mod fmt;
 mod load;
+mod report;
 
 use std::process::ExitCode;
 

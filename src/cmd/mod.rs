@@ -1,6 +1,6 @@
 //! One module per subcommand.
 
-mod observability;
+pub mod observability;
 
 use crate::cli::{Cli, Command};
 use alignlab_scenario::Analysis;
@@ -18,6 +18,20 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{}", serde_json::to_string_pretty(&result)?);
             } else {
                 print!("{}", observability::text(&result));
+            }
+            Ok(())
+        }
+        Command::Report(args) => {
+            let sources = crate::report::sources(args.analyses.as_deref())?;
+            if args.check {
+                crate::report::check(&args.out, &sources)
+            } else {
+                crate::report::write_report(&args.out, &sources, args.quiet)
+            }
+        }
+        Command::Init(args) => {
+            for p in crate::report::init(&args.dir, args.force)? {
+                println!("{}", p.display());
             }
             Ok(())
         }

@@ -1,0 +1,393 @@
+//! `alignlab report`: run every analysis file and write `reports/`: an index (Markdown and a
+//! self-contained HTML page), and per analysis a page with its tables and figures beside the
+//! paper's numbers, plus the JSON results.
+//!
+//! Deterministic: the same inputs give byte-identical files. No timestamps are written; the
+//! version and a hash of every input file are recorded instead.
+
+mod observability;
+
+use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
+use alignlab_report::{HtmlPage, Section as HtmlSection, Table};
+use alignlab_scenario::{Analysis, FileSource};
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+include!(concat!(env!("OUT_DIR"), "/embedded_analyses.rs"));
+
+/// The contents of an embedded file of `analyses/`.
+pub fn embedded(name: &str) -> Option<&'static str> {
+    let name = name.strip_prefix("./").unwrap_or(name);
+    EMBEDDED_ANALYSES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+}
+
+/// The order of the paper's analyses in the report; other files follow by name.
+const PREFERRED_ORDER: &[&str] = &[
+    "table1",
+    "table2",
+    "figs2-6",
+    "table3",
+    "subsets",
+    "sweep-ramp",
+    "sweep-families",
+];
+
+/// One analysis file to run.
+pub struct Source {
+    /// File name, e.g. `table1.toml`.
+    pub name: String,
+    /// File stem, e.g. `table1`.
+    pub stem: String,
+    /// The TOML text.
+    pub text: String,
+    /// Where it came from (for messages).
+    pub origin: PathBuf,
+    /// How its referenced files are read.
+    pub files: Box<dyn FileSource>,
+}
+
+/// Whether a paper's claim holds in our reproduction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    Holds,
+    #[allow(dead_code, reason = "for claims that hold in part (sensitivity, filter pages)")]
+    Partly,
+    DoesNotHold,
+}
+
+impl Verdict {
+    pub fn text(self) -> &'static str {
+        match self {
+            Self::Holds => "holds",
+            Self::Partly => "partly holds",
+            Self::DoesNotHold => "does not hold",
+        }
+    }
+}
+
+/// One of the paper's claims, checked.
+pub struct Claim {
+    pub claim: String,
+    pub verdict: Verdict,
+    pub evidence: String,
+    /// Page or figure that decides it, relative to the report folder.
+    pub decided_by: String,
+}
+
+/// A value the paper does not state, and what we chose.
+pub struct Assumption {
+    pub what: String,
+    pub value: String,
+    pub source: String,
+}
+
+/// A figure written by an analysis, relative to the report folder.
+pub struct FigureLink {
+    pub png: String,
+    pub svg: String,
+    pub caption: String,
+}
+
+/// What one analysis contributes to the report.
+pub struct Contribution {
+    pub title: String,
+    /// The analysis page, relative to the report folder.
+    pub page: String,
+    /// Short paragraphs for the index.
+    pub summary: Vec<String>,
+    /// Headline tables for the index.
+    pub tables: Vec<(String, Table)>,
+    pub figures: Vec<FigureLink>,
+    pub claims: Vec<Claim>,
+    pub assumptions: Vec<Assumption>,
+}
+
+impl Contribution {
+    pub fn new(title: impl Into<String>, page: impl Into<String>) -> Self {
+        Self {
+            title: title.into(),
+            page: page.into(),
+            summary: Vec::new(),
+            tables: Vec::new(),
+            figures: Vec::new(),
+            claims: Vec::new(),
+            assumptions: Vec::new(),
+        }
+    }
+}
+
+/// The analysis files: those of `dir`, or the embedded defaults.
+pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
+    let mut out = Vec::new();
+    match dir {
+        Some(dir) => {
+            let rd = std::fs::read_dir(dir)
+                .map_err(|e| BadInput(format!("cannot read {}: {e}", dir.display())))?;
+            let mut names: Vec<String> = rd
+                .filter_map(Result::ok)
+                .filter_map(|e| e.file_name().into_string().ok())
+                .filter(|n| n.ends_with(".toml"))
+                .collect();
+            names.sort();
+            for name in names {
+                let path = dir.join(&name);
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+                out.push(Source {
+                    stem: name.trim_end_matches(".toml").to_owned(),
+                    name,
+                    text,
+                    origin: path,
+                    files: Box::new(RelativeFiles {
+                        base: dir.to_path_buf(),
+                    }),
+                });
+            }
+        }
+        None => {
+            for (name, text) in EMBEDDED_ANALYSES
+                .iter()
+                .filter(|(n, _)| n.ends_with(".toml"))
+            {
+                out.push(Source {
+                    stem: name.trim_end_matches(".toml").to_owned(),
+                    name: (*name).to_owned(),
+                    text: (*text).to_owned(),
+                    origin: PathBuf::from("analyses").join(name),
+                    files: Box::new(EmbeddedFiles),
+                });
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err(BadInput("no analysis files (*.toml) found".into()).into());
+    }
+    out.sort_by_key(|s| {
+        (
+            PREFERRED_ORDER
+                .iter()
+                .position(|p| *p == s.stem)
+                .unwrap_or(PREFERRED_ORDER.len()),
+            s.stem.clone(),
+        )
+    });
+    Ok(out)
+}
+
+/// Write `alignlab init DIR`: the embedded analysis files, for editing.
+pub fn init(dir: &Path, force: bool) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mut written = Vec::new();
+    for (name, text) in EMBEDDED_ANALYSES {
+        let path = dir.join(name);
+        if path.exists() && !force {
+            return Err(BadInput(format!(
+                "{} exists; use --force to overwrite",
+                path.display()
+            ))
+            .into());
+        }
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// Run every analysis and write the report into `out`.
+pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Result<()> {
+    let paper = out.join("paper");
+    std::fs::create_dir_all(&paper)
+        .with_context(|| format!("cannot create {}", paper.display()))?;
+    let mut contributions = Vec::new();
+    let total = Instant::now();
+    for (i, src) in sources.iter().enumerate() {
+        let start = Instant::now();
+        let analysis =
+            crate::load::analysis_from_text(&src.text, &src.origin, &[], src.files.as_ref())?;
+        let contribution = match &analysis {
+            Analysis::Observability(s) => observability::write(&src.stem, s, &paper),
+        }
+        .with_context(|| src.origin.display().to_string())?;
+        if !quiet {
+            eprintln!(
+                "[{}/{}] {} ({}) … {:.2} s",
+                i + 1,
+                sources.len(),
+                src.name,
+                analysis.kind(),
+                start.elapsed().as_secs_f64()
+            );
+        }
+        contributions.push(contribution);
+    }
+    write_index(out, sources, &contributions)?;
+    if !quiet {
+        eprintln!(
+            "report written to {} in {:.2} s",
+            out.display(),
+            total.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+/// FNV-1a, 64 bit: a stable fingerprint of each input file for the report's provenance.
+fn fnv1a(text: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow::Result<()> {
+    let title = "alignlab — reproduction of Cao, Tang & Wang (2018), alignment of platform INS by azimuth rotation";
+    let intro = "Every number the paper states stands beside ours with its relative difference. \
+                 Each section links to its page with the full tables and the figures (PNG and SVG).";
+    let mut md = format!("# {title}\n\n{intro}\n\n");
+    let mut html = HtmlPage::new(title).paragraph(intro);
+
+    // Claims.
+    let mut claims = Table::new(["Claim (paper)", "Verdict", "Evidence", "Decided by"]);
+    for c in parts.iter().flat_map(|p| &p.claims) {
+        claims.push_row([
+            c.claim.clone(),
+            c.verdict.text().to_owned(),
+            c.evidence.clone(),
+            c.decided_by.clone(),
+        ])?;
+    }
+    md.push_str("## Claims\n\n");
+    md.push_str(&claims.to_markdown());
+    md.push('\n');
+    html = html.section(HtmlSection::new("Claims").table(None, claims));
+
+    // Sections.
+    for p in parts {
+        md.push_str(&format!("## {}\n\n", p.title));
+        let mut sec = HtmlSection::new(&p.title);
+        for para in &p.summary {
+            md.push_str(para);
+            md.push_str("\n\n");
+            sec = sec.paragraph(strip_markdown(para));
+        }
+        for (caption, t) in &p.tables {
+            md.push_str(&format!("**{caption}**\n\n{}\n", t.to_markdown()));
+            sec = sec.table(Some(caption), t.clone());
+        }
+        for f in &p.figures {
+            md.push_str(&format!(
+                "![{}]({})\n\n*{}* ([SVG]({}))\n\n",
+                f.caption, f.png, f.caption, f.svg
+            ));
+            sec = sec
+                .figure(alignlab_report::FigureRef::png(&f.png, &f.caption).with_svg_link(&f.svg));
+        }
+        md.push_str(&format!("Full page: [{}]({})\n\n", p.page, p.page));
+        sec = sec.paragraph(format!("Full page: {}", p.page));
+        html = html.section(sec);
+    }
+
+    // Assumptions.
+    let mut assumptions = Table::new(["Not stated by the paper", "We use", "Where"]);
+    for a in parts.iter().flat_map(|p| &p.assumptions) {
+        assumptions.push_row([a.what.clone(), a.value.clone(), a.source.clone()])?;
+    }
+    md.push_str("## Assumptions\n\n");
+    md.push_str(&assumptions.to_markdown());
+    md.push('\n');
+    html = html.section(HtmlSection::new("Assumptions").table(None, assumptions));
+
+    // Provenance.
+    let mut prov = Table::new(["Input", "FNV-1a 64"]);
+    for s in sources {
+        prov.push_row([
+            s.origin.display().to_string(),
+            format!("{:016x}", fnv1a(&s.text)),
+        ])?;
+    }
+    let version = format!("alignlab {}", env!("CARGO_PKG_VERSION"));
+    md.push_str(&format!(
+        "## Provenance\n\nWritten by {version} from these inputs:\n\n{}\n",
+        prov.to_markdown()
+    ));
+    html = html.section(
+        HtmlSection::new("Provenance")
+            .paragraph(format!("Written by {version} from these inputs:"))
+            .table(None, prov),
+    );
+
+    alignlab_report::write_text(&out.join("index.md"), &md)?;
+    alignlab_report::write_text(&out.join("index.html"), &html.to_html())?;
+    Ok(())
+}
+
+/// Markdown emphasis and code marks removed, for the HTML page's plain paragraphs.
+fn strip_markdown(s: &str) -> String {
+    s.replace("**", "").replace('`', "")
+}
+
+/// `--check`: regenerate into a temporary folder and compare with `out`.
+pub fn check(out: &Path, sources: &[Source]) -> anyhow::Result<()> {
+    let tmp = std::env::temp_dir().join(format!("alignlab-check-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    write_report(&tmp, sources, true)?;
+    let mut fresh = list_files(&tmp)?;
+    let mut committed = list_files(out)?;
+    fresh.sort();
+    committed.sort();
+    let mut differ = Vec::new();
+    for f in &fresh {
+        let a = std::fs::read(tmp.join(f))?;
+        match std::fs::read(out.join(f)) {
+            Ok(b) if a == b => {}
+            Ok(_) => differ.push(format!("{} (differs)", f.display())),
+            Err(_) => differ.push(format!("{} (missing)", f.display())),
+        }
+    }
+    for f in &committed {
+        if !fresh.contains(f) {
+            differ.push(format!("{} (not produced any more)", f.display()));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&tmp);
+    if differ.is_empty() {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "{} is stale; regenerate it with `alignlab report`: {}",
+            out.display(),
+            differ.join(", ")
+        )
+    }
+}
+
+fn list_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![PathBuf::new()];
+    while let Some(rel) = stack.pop() {
+        let dir = root.join(&rel);
+        let rd = match std::fs::read_dir(&dir) {
+            Ok(rd) => rd,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && rel.as_os_str().is_empty() => {
+                return Ok(out);
+            }
+            Err(e) => return Err(e).with_context(|| format!("cannot read {}", dir.display())),
+        };
+        for e in rd {
+            let e = e?;
+            let p = rel.join(e.file_name());
+            if e.file_type()?.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,340 @@
+//! The report page of an observability analysis (Tables 1 and 2).
+
+use super::{Assumption, Claim, Contribution, Verdict};
+use crate::cmd::observability::{CaseResult, run, tolerance_text};
+use crate::fmt::sci;
+use alignlab_model::{PlatformModel, StateSet};
+use alignlab_observability::{ObservabilityProblem, analyze};
+use alignlab_report::{Align, Table, format_rel_diff};
+use alignlab_scenario::ObservabilityScenario;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Agreement the report calls "within a few per cent" (the paper prints 2-3 digits).
+const AGREEMENT: f64 = 0.03;
+/// Tolerance for matching the paper's reduced lists against our full-state list: our
+/// full-state scheme II values agree with Table 1 to 3 % except σ12 (−15.9 %), so 20 %.
+const SUBSEQUENCE_MATCH: f64 = 0.20;
+
+pub fn write(
+    stem: &str,
+    scenario: &ObservabilityScenario,
+    dir: &Path,
+) -> anyhow::Result<Contribution> {
+    let report = run(scenario)?;
+    alignlab_report::write_text(
+        &dir.join(format!("{stem}.json")),
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    let page = format!("paper/{stem}.md");
+    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    let mut md = format!("# {}\n\n", scenario.title);
+    let first = &scenario.cases[0];
+    let starts = &first.segment_starts_s;
+    let settings = format!(
+        "Settings: latitude {}°, {} segments of {} s starting at t = {} … {} s, F and H frozen at \
+         each segment start and evaluated at {}, rank tolerance τ = {}. The SOM of each case is \
+         the {}-row stack of Q_i = [H; HF; …; HF^(n−1)] (Eqs. 20-21); its singular values are \
+         computed from its R factor (an exact orthogonal reduction) with faer's SVD.",
+        scenario.latitude_deg,
+        starts.len(),
+        scenario
+            .segment_s
+            .map_or("varying".into(), |v| v.to_string()),
+        starts[0],
+        starts[starts.len() - 1],
+        if scenario.linearization_point.0.iter().all(|v| *v == 0.0) {
+            "X = 0"
+        } else {
+            "the linearisation point in the JSON"
+        },
+        tolerance_text(scenario.tolerance),
+        report.cases[0].analysis.rows,
+    );
+    let _ = writeln!(md, "{settings}\n");
+    c.summary.push(settings.clone());
+    let mut summary_table = Table::new([
+        "Case",
+        "States",
+        "Rank (ours)",
+        "Rank (paper)",
+        "Worst |Δ| of counted σ",
+        "Smallest σ",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    for (case, res) in scenario.cases.iter().zip(&report.cases) {
+        let a = &res.analysis;
+        let _ = writeln!(md, "## {}\n", case.name);
+        if case.state_set != StateSet::all() {
+            let dropped: Vec<&str> = case
+                .state_set
+                .complement()
+                .iter()
+                .map(|s| s.name())
+                .collect();
+            let _ = writeln!(md, "States: {} (without {}).\n", a.cols, dropped.join(", "));
+        }
+        let _ = writeln!(
+            md,
+            "Rank **{}** (paper: {}); τ = {}; SOM {} × {}.\n",
+            a.rank,
+            res.paper_rank.map_or("—".into(), |r| r.to_string()),
+            sci(a.tolerance),
+            a.rows,
+            a.cols
+        );
+        if let Some(g) = &a.rank_gap {
+            let _ = writeln!(
+                md,
+                "Gap at the rank decision: σ{} / σ{} = {} / {} = {}.\n",
+                g.after,
+                g.after + 1,
+                sci(g.upper),
+                sci(g.lower),
+                sci(g.ratio)
+            );
+        }
+        if let Some(g) = &a.largest_gap {
+            let _ = writeln!(
+                md,
+                "Largest gap between consecutive singular values: σ{} / σ{} = {}.\n",
+                g.after,
+                g.after + 1,
+                sci(g.ratio)
+            );
+        }
+        let (table, worst) = singular_value_table(res);
+        md.push_str(&table.to_markdown());
+        md.push('\n');
+        if let Some((i, rel)) = worst {
+            let _ = writeln!(
+                md,
+                "Worst relative difference among the counted singular values: σ{} {:+.1} %.\n",
+                i + 1,
+                100.0 * rel
+            );
+        }
+        let dirs: Vec<_> = if a.unobservable_directions.is_empty() {
+            let _ = writeln!(
+                md,
+                "Full rank. The least observable direction (right singular vector of σ{}):\n",
+                a.singular_values.len()
+            );
+            vec![&a.weakest_direction]
+        } else {
+            let _ = writeln!(
+                md,
+                "Unobservable directions (right singular vectors of the singular values ≤ τ): combinations of states the measurements cannot tell apart.\n"
+            );
+            a.unobservable_directions.iter().collect()
+        };
+        for d in dirs {
+            let terms: Vec<String> = d
+                .components
+                .iter()
+                .filter(|c| c.coefficient.abs() >= 1e-3)
+                .map(|c| format!("{:+.3}·{}", c.coefficient, c.state))
+                .collect();
+            let _ = writeln!(md, "- σ = {}: {}", sci(d.singular_value), terms.join(" "));
+        }
+        md.push('\n');
+        if let Some(note) = table2_note(scenario, case, res)? {
+            let _ = writeln!(md, "**Difference from the paper.** {note}\n");
+            c.summary.push(format!("{}: {note}", case.name));
+        }
+        summary_table.push_row([
+            case.name.clone(),
+            a.cols.to_string(),
+            a.rank.to_string(),
+            res.paper_rank.map_or("—".into(), |r| r.to_string()),
+            worst.map_or("—".into(), |(i, r)| {
+                format!("σ{}: {:+.1} %", i + 1, 100.0 * r)
+            }),
+            sci(*a.singular_values.last().unwrap_or(&0.0)),
+        ])?;
+        if let Some(pr) = res.paper_rank {
+            c.claims.push(Claim {
+                claim: format!("{}: SOM rank {pr}", case.name),
+                verdict: if pr == a.rank {
+                    Verdict::Holds
+                } else {
+                    Verdict::DoesNotHold
+                },
+                evidence: format!("rank {} with τ = {}", a.rank, sci(a.tolerance)),
+                decided_by: page.clone(),
+            });
+        }
+    }
+    let _ = writeln!(md, "Machine-readable results: [{stem}.json]({stem}.json).");
+    c.tables.push((scenario.title.clone(), summary_table));
+    c.assumptions.push(Assumption {
+        what: format!(
+            "{}: latitude, segments, linearisation point, rank tolerance",
+            scenario.title
+        ),
+        value: format!(
+            "{}°, {} × {} s from t = {} s, X = 0, {}",
+            scenario.latitude_deg,
+            starts.len(),
+            scenario
+                .segment_s
+                .map_or("varying".into(), |v| v.to_string()),
+            starts[0],
+            tolerance_text(scenario.tolerance)
+        ),
+        source: format!("analyses/{stem}.toml"),
+    });
+    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    Ok(c)
+}
+
+/// Ours beside the paper's, with the worst relative difference among counted values.
+fn singular_value_table(res: &CaseResult) -> (Table, Option<(usize, f64)>) {
+    let a = &res.analysis;
+    let mut t = Table::new(["#", "σ (ours)", "σ (paper)", "Difference", "Counted (ours)"])
+        .with_align(&[
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Center,
+        ]);
+    let mut worst: Option<(usize, f64)> = None;
+    for (i, sv) in a.singular_values.iter().enumerate() {
+        let paper = res
+            .paper_singular_values
+            .as_ref()
+            .and_then(|p| p.get(i))
+            .copied();
+        let counted = *sv > a.tolerance;
+        let diff = match paper {
+            Some(p) if counted => {
+                let rel = sv / p - 1.0;
+                if worst.is_none_or(|(_, w)| rel.abs() > w.abs()) {
+                    worst = Some((i, rel));
+                }
+                format_rel_diff(*sv, p, 1)
+            }
+            Some(_) => "round-off".into(),
+            None => "—".into(),
+        };
+        let _ = t.push_row([
+            (i + 1).to_string(),
+            sci(*sv),
+            paper.map_or("—".into(), sci),
+            diff,
+            if counted {
+                "yes".into()
+            } else {
+                "no".to_owned()
+            },
+        ]);
+    }
+    (t, worst)
+}
+
+/// Where a reduced-state case disagrees with the paper, test the NOTES' explanation: is the
+/// paper's list the full-state list with values deleted, rather than a recomputation?
+fn table2_note(
+    scenario: &ObservabilityScenario,
+    case: &alignlab_scenario::ObservabilityCase,
+    res: &CaseResult,
+) -> anyhow::Result<Option<String>> {
+    let Some(paper) = &res.paper_singular_values else {
+        return Ok(None);
+    };
+    if case.state_set == StateSet::all() {
+        return Ok(None);
+    }
+    let ours = &res.analysis.singular_values;
+    let off: Vec<usize> = (0..paper.len().min(ours.len()))
+        .filter(|&i| (ours[i] / paper[i] - 1.0).abs() > AGREEMENT)
+        .collect();
+    if off.is_empty() {
+        return Ok(None);
+    }
+    // Our full-state SOM for the same profile and segments.
+    let model = PlatformModel::new(scenario.site, case.profile.profile.clone());
+    let full = analyze(
+        &model,
+        &ObservabilityProblem {
+            states: StateSet::all(),
+            segment_starts: case.segment_starts_s.clone(),
+            linearization_point: scenario.linearization_point.0,
+            tolerance: scenario.tolerance,
+        },
+    )?
+    .singular_values;
+    // Greedy match of the paper's list as a subsequence of the full list.
+    let mut j = 0;
+    let mut deleted = Vec::new();
+    let mut matched = true;
+    for p in paper {
+        while j < full.len() && (full[j] / p - 1.0).abs() > SUBSEQUENCE_MATCH {
+            deleted.push(j);
+            j += 1;
+        }
+        if j == full.len() {
+            matched = false;
+            break;
+        }
+        j += 1;
+    }
+    deleted.extend(j..full.len());
+    let listed: Vec<String> = off
+        .iter()
+        .map(|&i| {
+            format!(
+                "σ{} = {} vs the paper's {}",
+                i + 1,
+                sci(ours[i]),
+                sci(paper[i])
+            )
+        })
+        .collect();
+    let mut note = format!(
+        "Our recomputation of the reduced SOM differs from the paper in {}.",
+        listed.join(", ")
+    );
+    if matched {
+        let del: Vec<String> = deleted
+            .iter()
+            .map(|i| format!("σ{} = {}", i + 1, sci(full[*i])))
+            .collect();
+        let kept: Vec<f64> = (0..full.len())
+            .filter(|i| !deleted.contains(i))
+            .map(|i| full[i])
+            .collect();
+        let same_as_deleting = kept.len() == ours.len()
+            && kept
+                .iter()
+                .zip(ours)
+                .all(|(k, o)| (k / o - 1.0).abs() <= AGREEMENT);
+        let _ = write!(
+            note,
+            " The paper's column matches our full-state (15-state) list for the same profile to within {:.0} % with {} deleted.",
+            100.0 * SUBSEQUENCE_MATCH,
+            del.join(" and ")
+        );
+        if same_as_deleting {
+            let _ = write!(
+                note,
+                " Here deleting those values and recomputing the reduced SOM agree (to {:.0} %): the removed states carry exactly the deleted singular values, so the remaining difference is the one our full-state list already has against Table 1.",
+                100.0 * AGREEMENT
+            );
+        } else {
+            let _ = write!(
+                note,
+                " Recomputing the SOM without the removed columns does not give that list: removing columns changes the remaining singular values (interlacing only bounds them). The paper appears to have struck values from Table 1 instead of recomputing."
+            );
+        }
+    }
+    Ok(Some(note))
+}
