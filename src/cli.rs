@@ -25,6 +25,25 @@ pub enum Command {
         after_help = "Example:\n  alignlab observability analyses/table2.toml --set observability.segment_s=1"
     )]
     Observability(AnalysisArgs),
+    /// Output sensitivity (Eqs. 22-26): ranking of the parameters by the Frobenius norm of
+    /// their output sensitivity, and Figs. 2-6.
+    #[command(
+        after_help = "Example:\n  alignlab sensitivity analyses/figs2-6.toml --out /tmp/figs"
+    )]
+    Sensitivity(FigureArgs),
+    /// Kalman-filter alignment: schemes II-V, Monte Carlo, Cramér-Rao bound, consider
+    /// budget (Table 3, Figs. 7-11).
+    #[command(after_help = "Example:\n  alignlab filter analyses/table3.toml --runs 200 --json")]
+    Filter(FilterArgs),
+    /// Sweep rotation profiles to maximise the observability of the azimuth misalignment φy.
+    #[command(
+        args_conflicts_with_subcommands = true,
+        after_help = "Examples:\n  alignlab sweep analyses/sweep-ramp.toml --csv ramp.csv\n  alignlab sweep analyses/sweep-ramp.toml --shard 1/3 --json > s1.json\n  alignlab sweep merge s1.json s2.json s3.json"
+    )]
+    Sweep(SweepArgs),
+    /// Compare candidate state subsets: rank, bound, consider bias of the omitted states.
+    #[command(after_help = "Example:\n  alignlab subsets analyses/subsets.toml")]
+    Subsets(FigureArgs),
     /// Reproduce the paper: run every analysis and write reports/ (index.md, index.html,
     /// paper/*: tables, figures, JSON).
     #[command(
@@ -36,6 +55,70 @@ pub enum Command {
         after_help = "Example:\n  alignlab init my-analyses && alignlab report --analyses my-analyses --out my-report"
     )]
     Init(InitArgs),
+}
+
+/// An analysis command that can also write figures.
+#[derive(Debug, Args)]
+pub struct FigureArgs {
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    /// Write figures (PNG and SVG) and tables into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct FilterArgs {
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    /// Monte Carlo runs (overrides the file's filter.monte_carlo.runs).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Write figures (PNG and SVG) and tables into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub merge: Option<SweepCommand>,
+    /// The analysis file (TOML).
+    pub file: Option<PathBuf>,
+    /// Print one JSON document (SI units) instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Write every evaluated profile to this CSV file.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write figures (PNG and SVG) into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Evaluate only shard I of N (1-based), for array jobs; merge with `alignlab sweep merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Override a key of the file (see `alignlab observability --help`). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Combine shard outputs (JSON from --shard runs) into exactly the unsharded result.
+    Merge {
+        /// The shard JSON files.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Print the merged JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Write every evaluated profile to this CSV file.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, Args)]

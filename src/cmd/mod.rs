@@ -1,26 +1,20 @@
 //! One module per subcommand.
 
+pub mod filter;
 pub mod observability;
+pub mod sensitivity;
+pub mod subsets;
+pub mod sweep;
 
 use crate::cli::{Cli, Command};
-use alignlab_scenario::Analysis;
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Observability(args) => {
-            let analysis = crate::load::analysis(&args.file, &args.set)?;
-            #[expect(irrefutable_let_patterns, reason = "more analysis kinds are coming")]
-            let Analysis::Observability(scenario) = analysis else {
-                return Err(wrong_kind(&args.file, "observability", analysis.kind()));
-            };
-            let result = observability::run(&scenario)?;
-            if args.json {
-                println!("{}", serde_json::to_string_pretty(&result)?);
-            } else {
-                print!("{}", observability::text(&result));
-            }
-            Ok(())
-        }
+        Command::Observability(args) => observability::main(&args),
+        Command::Sensitivity(args) => sensitivity::main(&args),
+        Command::Filter(args) => filter::main(&args),
+        Command::Sweep(args) => sweep::main(&args),
+        Command::Subsets(args) => subsets::main(&args),
         Command::Report(args) => {
             let sources = crate::report::sources(args.analyses.as_deref())?;
             if args.check {
@@ -38,7 +32,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::Error {
+pub fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::Error {
     crate::load::BadInput(format!(
         "{}: analysis = {found:?}, but this command runs analysis = {wanted:?} files (try `alignlab {found} {}`)",
         file.display(),

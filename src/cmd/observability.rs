@@ -1,11 +1,12 @@
 //! `alignlab observability`: Tables 1 and 2.
 
+use crate::cli::AnalysisArgs;
 use crate::fmt::{rel_diff, sci};
 use alignlab_model::{PlatformModel, StateSet};
 use alignlab_observability::{
     ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
 };
-use alignlab_scenario::ObservabilityScenario;
+use alignlab_scenario::{Analysis, ObservabilityScenario};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -34,6 +35,26 @@ pub struct CaseResult {
     pub paper_singular_values: Option<Vec<f64>>,
 }
 
+/// `alignlab observability FILE [--json] [--set K=V]…`
+pub fn main(args: &AnalysisArgs) -> anyhow::Result<()> {
+    let analysis = crate::load::analysis(&args.file, &args.set)?;
+    let Analysis::Observability(scenario) = analysis else {
+        return Err(super::wrong_kind(
+            &args.file,
+            "observability",
+            analysis.kind(),
+        ));
+    };
+    let result = run(&scenario)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print!("{}", text(&result));
+    }
+    Ok(())
+}
+
+/// Run every case of a resolved observability analysis.
 pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityReport> {
     let mut cases = Vec::new();
     for case in &scenario.cases {

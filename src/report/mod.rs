@@ -5,7 +5,11 @@
 //! Deterministic: the same inputs give byte-identical files. No timestamps are written; the
 //! version and a hash of every input file are recorded instead.
 
+mod filter;
 mod observability;
+mod sensitivity;
+mod subsets;
+mod sweep;
 
 use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
 use alignlab_report::{HtmlPage, Section as HtmlSection, Table};
@@ -54,7 +58,10 @@ pub struct Source {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
     Holds,
-    #[allow(dead_code, reason = "for claims that hold in part (sensitivity, filter pages)")]
+    #[allow(
+        dead_code,
+        reason = "for claims that hold in part (sensitivity, filter pages)"
+    )]
     Partly,
     DoesNotHold,
 }
@@ -210,6 +217,10 @@ pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Resu
             crate::load::analysis_from_text(&src.text, &src.origin, &[], src.files.as_ref())?;
         let contribution = match &analysis {
             Analysis::Observability(s) => observability::write(&src.stem, s, &paper),
+            Analysis::Sensitivity(s) => sensitivity::write(&src.stem, s, &paper),
+            Analysis::Filter(s) => filter::write(&src.stem, s, &paper),
+            Analysis::Sweep(s) => sweep::write(&src.stem, s, &paper),
+            Analysis::Subsets(s) => subsets::write(&src.stem, s, &paper),
         }
         .with_context(|| src.origin.display().to_string())?;
         if !quiet {

@@ -35,21 +35,29 @@
 
 mod common;
 mod error;
+pub mod filter;
 pub mod observability;
 mod overrides;
+pub mod sensitivity;
+pub mod subsets;
+pub mod sweep;
 
 pub use common::{
     FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_site,
     resolve_state_values, resolve_states,
 };
 pub use error::ScenarioError;
+pub use filter::FilterScenario;
 pub use observability::{ObservabilityCase, ObservabilityScenario};
 pub use overrides::{Override, apply_all};
+pub use sensitivity::SensitivityScenario;
+pub use subsets::SubsetsScenario;
+pub use sweep::SweepScenario;
 
 use serde::Deserialize;
 
 /// The analysis kinds, by the value of the top-level `analysis` key.
-pub const ANALYSIS_KINDS: &[&str] = &["observability"];
+pub const ANALYSIS_KINDS: &[&str] = &["observability", "sensitivity", "filter", "sweep", "subsets"];
 
 /// An analysis file as written (after overrides), before validation.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -72,6 +80,14 @@ pub struct RawFile {
     /// Cases (observability).
     #[serde(default)]
     pub case: Vec<observability::RawCase>,
+    /// Output-sensitivity settings.
+    pub sensitivity: Option<sensitivity::RawSensitivity>,
+    /// Kalman-filter settings.
+    pub filter: Option<filter::RawFilter>,
+    /// Profile-sweep settings.
+    pub sweep: Option<sweep::RawSweep>,
+    /// State-subset comparison settings.
+    pub subsets: Option<subsets::RawSubsets>,
 }
 
 /// A resolved analysis of any kind.
@@ -79,6 +95,14 @@ pub struct RawFile {
 pub enum Analysis {
     /// PWCS observability (Tables 1, 2).
     Observability(ObservabilityScenario),
+    /// Output sensitivity (Eqs. 22-26, Figs. 2-6).
+    Sensitivity(SensitivityScenario),
+    /// Kalman-filter alignment (Table 3, Figs. 7-11).
+    Filter(FilterScenario),
+    /// Rotation-profile sweep.
+    Sweep(SweepScenario),
+    /// State-subset comparison.
+    Subsets(SubsetsScenario),
 }
 
 impl Analysis {
@@ -87,6 +111,10 @@ impl Analysis {
     pub fn kind(&self) -> &'static str {
         match self {
             Self::Observability(_) => "observability",
+            Self::Sensitivity(_) => "sensitivity",
+            Self::Filter(_) => "filter",
+            Self::Sweep(_) => "sweep",
+            Self::Subsets(_) => "subsets",
         }
     }
 }
@@ -128,10 +156,39 @@ pub fn load(
     let raw: RawFile =
         serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(common::schema_error)?;
     let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
+    let sections = [
+        (
+            "observability",
+            raw.observability.is_some() || !raw.case.is_empty(),
+        ),
+        ("sensitivity", raw.sensitivity.is_some()),
+        ("filter", raw.filter.is_some()),
+        ("sweep", raw.sweep.is_some()),
+        ("subsets", raw.subsets.is_some()),
+    ];
+    for (section, present) in sections {
+        if present && section != raw.analysis && ANALYSIS_KINDS.contains(&raw.analysis.as_str()) {
+            let key = if section == "observability" && raw.observability.is_none() {
+                "case"
+            } else {
+                section
+            };
+            return Err(ScenarioError::Schema {
+                key: key.to_owned(),
+                message: format!("not used by analysis = {:?}", raw.analysis),
+            });
+        }
+    }
     match raw.analysis.as_str() {
         "observability" => Ok(Analysis::Observability(observability::resolve(
             &raw, site, files,
         )?)),
+        "sensitivity" => Ok(Analysis::Sensitivity(sensitivity::resolve(
+            &raw, site, files,
+        )?)),
+        "filter" => Ok(Analysis::Filter(filter::resolve(&raw, site, files)?)),
+        "sweep" => Ok(Analysis::Sweep(sweep::resolve(&raw, site, files)?)),
+        "subsets" => Ok(Analysis::Subsets(subsets::resolve(&raw, site, files)?)),
         other => Err(ScenarioError::invalid(
             "analysis",
             format!("one of {}", ANALYSIS_KINDS.join(", ")),
