@@ -1,0 +1,190 @@
+//! End-to-end tests of `alignlab observability`, `report` and `init`: the paper's claims for
+//! Tables 1-2 and the bad-input contract (one-line error naming the key, exit status 2).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn alignlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_alignlab"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("alignlab-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn table1_ranks_12_and_15() {
+    let o = alignlab(&["observability", "analyses/table1.toml"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("Scheme I —") && out.contains("rank 12 (paper: 12)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("Scheme II —") && out.contains("rank 15 (paper: 15)"),
+        "{out}"
+    );
+}
+
+#[test]
+fn json_has_the_documented_fields() {
+    let o = alignlab(&["observability", "analyses/table1.toml", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["analysis"], "observability");
+    let s = &v["scenario"];
+    assert_eq!(s["latitude_deg"], 45.0);
+    assert!(s["tolerance"]["kind"] == "default");
+    assert_eq!(s["linearization_point"].as_object().unwrap().len(), 15);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for (c, rank) in cases.iter().zip([12, 15]) {
+        for key in [
+            "name",
+            "states",
+            "rank",
+            "tolerance",
+            "singular_values",
+            "unobservable_directions",
+        ] {
+            assert!(!c[key].is_null(), "missing {key}");
+        }
+        assert_eq!(c["rank"], rank);
+        assert_eq!(c["states"].as_array().unwrap().len(), 15);
+        assert_eq!(c["singular_values"].as_array().unwrap().len(), 15);
+    }
+    let starts = s["cases"][0]["segment_starts_s"].as_array().unwrap();
+    assert_eq!(starts.len(), 179);
+    // SI: the scheme I rate is 1 °/s = 0.01745 rad/s.
+    let rate = s["cases"][0]["profile"]["profile"]["rate"]
+        .as_f64()
+        .unwrap();
+    assert!((rate - 1f64.to_radians()).abs() < 1e-15);
+    assert_eq!(
+        cases[0]["unobservable_directions"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+}
+
+#[test]
+fn set_overrides_a_key() {
+    let o = alignlab(&[
+        "observability",
+        "analyses/table1.toml",
+        "--json",
+        "--set",
+        "latitude_deg=30",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["scenario"]["latitude_deg"], 30.0);
+}
+
+/// Each bad input: exit status 2, one line on stderr that names the key.
+#[test]
+fn bad_input_is_one_line_with_status_2() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "latitude_deg=91"], "latitude_deg"),
+        (&["--set", "latitude_deg=\"x\""], "latitude_deg"),
+        (
+            &["--set", "observability.segment_s=0"],
+            "observability.segment_s",
+        ),
+        (
+            &["--set", "observability.segment_s=nan"],
+            "observability.segment_s",
+        ),
+        (
+            &["--set", "observability.first_s=1000"],
+            "observability.first_s",
+        ),
+        (&["--set", "observability.bogus=1"], "observability.bogus"),
+        (&["--set", "case.0.states=[]"], "case.0.states"),
+        (&["--set", "case.0.drop=[\"d_zz\"]"], "case.0.drop"),
+        (&["--set", "case.0.profile.rate_deg_s=0"], "case.0.profile"),
+        (&["--set", "latitude_deg"], "--set latitude_deg"),
+    ];
+    for (extra, key) in cases {
+        let mut args = vec!["observability", "analyses/table1.toml"];
+        args.extend_from_slice(extra);
+        let o = alignlab(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{extra:?}: not one line: {err}"
+        );
+        assert!(err.contains(key), "{extra:?}: {err} does not name {key}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let o = alignlab(&["observability", "no/such/file.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such/file.toml"));
+}
+
+#[test]
+fn report_is_deterministic_and_check_detects_staleness() {
+    let dir = temp_dir("report");
+    let a = dir.join("a");
+    let b = dir.join("b");
+    for d in [&a, &b] {
+        let o = alignlab(&["report", "--quiet", "--out", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for f in [
+        "index.md",
+        "index.html",
+        "paper/table1.md",
+        "paper/table1.json",
+        "paper/table2.md",
+    ] {
+        let x = std::fs::read(a.join(f)).unwrap_or_else(|_| panic!("{f} written"));
+        let y = std::fs::read(b.join(f)).unwrap();
+        assert_eq!(x, y, "{f} differs between two runs");
+    }
+    let o = alignlab(&["report", "--check", "--out", a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(a.join("paper/table1.md"), "stale").unwrap();
+    let o = alignlab(&["report", "--check", "--out", a.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("paper/table1.md"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn init_writes_the_paper_files() {
+    let dir = temp_dir("init");
+    let o = alignlab(&["init", dir.to_str().unwrap(), "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.join("table1.toml")).unwrap();
+    assert!(text.contains("analysis = \"observability\""));
+    let o = alignlab(&["init", dir.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "refuses to overwrite without --force"
+    );
+    let o = alignlab(&["observability", dir.join("table2.toml").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
