@@ -1,1 +1,22 @@
-//! placeholder
+//! # alignlab-sweep
+//!
+//! Rotation-profile sweeps for the azimuth-rotation self-alignment of a platform INS, and
+//! the comparison of estimated state subsets (issue 5).
+//!
+//! - [`family`]: parameterised profile families (ramp, sinusoidal, piecewise, indexing,
+//!   reversing, N revolutions) with named SI parameters and domains.
+//! - [`constraints`]: rate, acceleration and time limits; infeasibility with the reason.
+//! - [`objective`]: the objectives (φy Cramér-Rao bound at the end of the alignment by
+//!   default) and the allocation-free Fisher fast path.
+//!
+//! Everything is SI inside; the library never prints and never touches files.
+
+pub mod constraints;
+pub mod error;
+pub mod family;
+pub mod objective;
+
+pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile};
+pub use error::SweepError;
+pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
+pub use objective::{CurvePoint, EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
