@@ -1,8 +1,521 @@
-//! `alignlab filter`. (Placeholder: filled in by the filter integration.)
+//! `alignlab filter`: Table 3 and Figs. 7-11 (the Kalman-filter simulations of Sec. 4).
 
 use crate::cli::FilterArgs;
+use crate::load::BadInput;
+use alignlab_filter::{
+    FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
+    StateMap, TransportFrame, analyze,
+};
+use alignlab_model::{N_STATES, State};
+use alignlab_report::{
+    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig, render,
+};
+use alignlab_scenario::{Analysis, FilterScenario};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
 
-/// `alignlab filter …`
-pub fn main(_args: &FilterArgs) -> anyhow::Result<()> {
-    Err(crate::load::BadInput("alignlab filter is not built yet".into()).into())
+/// The JSON document of `alignlab filter --json` (SI units, maps from state name).
+#[derive(Debug, Serialize)]
+pub struct FilterOutput {
+    /// Always "filter".
+    pub analysis: &'static str,
+    /// The resolved scenario (with `--runs` applied).
+    pub scenario: FilterScenario,
+    /// One result per scheme, in file order.
+    pub schemes: Vec<SchemeResult>,
+    /// The gyro-axes frame diagnostics, per truth premise.
+    pub frames: Vec<PremiseFrame>,
+}
+
+/// One scheme's result.
+#[derive(Debug, Serialize)]
+pub struct SchemeResult {
+    /// The truth premise it ran against.
+    pub transport_frame: TransportFrame,
+    /// The filter crate's numbers (name, states, single_run_error, mc_rms, mc_mean, mc_std,
+    /// filter_sigma, bound, nees, consider, degree_of_observability).
+    #[serde(flatten)]
+    pub report: SchemeReport,
+    /// The paper's Table 3 errors, if the file gives them.
+    pub paper_error: StateMap,
+}
+
+/// The gyro-axes frame diagnostics of one truth premise.
+#[derive(Debug, Serialize)]
+pub struct PremiseFrame {
+    /// The truth premise.
+    pub transport_frame: TransportFrame,
+    /// θ, the residuals and the model mismatch of the virtual frame.
+    #[serde(flatten)]
+    pub frame: FrameSummary,
+}
+
+/// Results and the single-run histories (run 0 of every scheme, file order).
+#[derive(Debug)]
+pub struct FilterRun {
+    /// The numbers.
+    pub output: FilterOutput,
+    /// Run 0 of each scheme, step by step.
+    pub histories: Vec<History>,
+}
+
+/// `alignlab filter FILE [--json] [--runs N] [--out DIR] [--set K=V]…`
+pub fn main(args: &FilterArgs) -> anyhow::Result<()> {
+    let file = &args.analysis.file;
+    let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let Analysis::Filter(scenario) = analysis else {
+        return Err(super::wrong_kind(file, "filter", analysis.kind()));
+    };
+    let result = run(&scenario, args.runs)?;
+    if let Some(dir) = &args.out {
+        for f in write_figures(&result, dir)? {
+            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+        }
+    }
+    if args.analysis.json {
+        println!("{}", serde_json::to_string_pretty(&result.output)?);
+    } else {
+        print!("{}", text(&result.output));
+    }
+    Ok(())
+}
+
+fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
+    let msg = format!("filter (truth premise {}): {e}", premise_name(premise));
+    match e {
+        FilterError::InvalidValue { .. }
+        | FilterError::InvalidCount { .. }
+        | FilterError::InvalidScheme { .. }
+        | FilterError::MissingEarlierRun { .. }
+        | FilterError::MeasurementCount { .. }
+        | FilterError::Model(_) => BadInput(msg).into(),
+        _ => anyhow::anyhow!(msg),
+    }
+}
+
+/// Run every scheme of a resolved filter analysis; `runs` overrides the Monte Carlo size.
+/// Schemes with the same truth premise run together on the same data (file order kept).
+pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<FilterRun> {
+    let mut scenario = scenario.clone();
+    if let Some(n) = runs {
+        if n == 0 || n > 100_000_000 {
+            return Err(
+                BadInput(format!("--runs = {n}: expected 1 to 1e8 Monte Carlo runs")).into(),
+            );
+        }
+        scenario.monte_carlo.runs = n;
+    }
+    let mc: MonteCarloConfig = scenario.monte_carlo;
+    let n = scenario.schemes.len();
+    let mut results: Vec<Option<(SchemeResult, History)>> = (0..n).map(|_| None).collect();
+    let mut frames = Vec::new();
+    for (premise, idx) in scenario.groups() {
+        let sim = scenario.simulation(premise);
+        let schemes: Vec<_> = idx
+            .iter()
+            .map(|&i| scenario.schemes[i].scheme.clone())
+            .collect();
+        let a = analyze(&sim, &schemes, &mc).map_err(|e| filter_error(premise, e))?;
+        for ((&i, report), history) in idx.iter().zip(a.report.schemes).zip(a.histories) {
+            results[i] = Some((
+                SchemeResult {
+                    transport_frame: premise,
+                    report,
+                    paper_error: scenario.schemes[i].paper_error.clone(),
+                },
+                history,
+            ));
+        }
+        frames.push(PremiseFrame {
+            transport_frame: premise,
+            frame: a.report.frame,
+        });
+    }
+    let (schemes, histories) = results.into_iter().flatten().unzip();
+    Ok(FilterRun {
+        output: FilterOutput {
+            analysis: "filter",
+            scenario,
+            schemes,
+            frames,
+        },
+        histories,
+    })
+}
+
+/// How a truth premise is called in tables.
+pub fn premise_name(p: TransportFrame) -> &'static str {
+    match p {
+        TransportFrame::Platform => "Eqs. 9-12 hold in the platform frame",
+        TransportFrame::GyroAxes => "Eqs. 9-12 hold in the gyro-axes frame",
+    }
+}
+
+/// How a filter frame is called in tables.
+pub fn frame_name(f: SchemeFrame) -> &'static str {
+    match f {
+        SchemeFrame::Platform => "platform frame",
+        SchemeFrame::GyroAxes => "gyro-axes (virtual) frame",
+    }
+}
+
+/// The misalignments, Table 3's columns.
+pub const MISALIGNMENTS: [State; 3] = [State::PhiX, State::PhiY, State::PhiZ];
+
+/// A value of `map` for `state` in its display unit (″, ppm, °/h), NaN when absent.
+pub fn display(map: &StateMap, state: State) -> f64 {
+    map.get(state.name())
+        .map_or(f64::NAN, |v| v / state.kind().display_unit().to_si())
+}
+
+/// `x` to four significant digits, "—" when not finite.
+pub fn num(x: f64) -> String {
+    if x.is_finite() {
+        format_sig(x, 4)
+    } else {
+        "—".into()
+    }
+}
+
+/// What the scheme holds its left-out states at, in words.
+pub fn held_text(s: &alignlab_scenario::filter::FilterScheme) -> String {
+    let set: Vec<State> = s.scheme.estimated.clone();
+    let left_out: Vec<State> = alignlab_model::ALL_STATES
+        .into_iter()
+        .filter(|st| !set.contains(st))
+        .collect();
+    if left_out.is_empty() {
+        return "all 15 states estimated".into();
+    }
+    left_out
+        .iter()
+        .map(|&st| {
+            let v = match s.scheme.held_value(st) {
+                HeldValue::Zero => "0".to_owned(),
+                HeldValue::PriorMean => "the prior mean".to_owned(),
+                HeldValue::Value(v) => format!(
+                    "{} {}",
+                    num(v / st.kind().display_unit().to_si()),
+                    st.kind().display_unit().symbol()
+                ),
+                HeldValue::FromScheme(n) => format!("scheme {n}'s estimate"),
+            };
+            format!("{} = {v}", st.symbol())
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The table printed on stdout.
+pub fn text(r: &FilterOutput) -> String {
+    let s = &r.scenario;
+    let mut out = String::new();
+    let _ = writeln!(out, "{}", s.title);
+    let _ = writeln!(
+        out,
+        "latitude {}°, {} s at Δt = {} s, noise {} °/h (1σ), {} Monte Carlo runs (seed {}{}), truth premise: {}",
+        s.latitude_deg,
+        num(s.duration_s),
+        num(s.sample_interval_s),
+        num(s.noise_sigma / alignlab_model::units::DEG_PER_H),
+        s.monte_carlo.runs,
+        s.monte_carlo.seed,
+        if s.monte_carlo.randomize_prior {
+            ", prior mean drawn per run"
+        } else {
+            ", fixed prior mean"
+        },
+        premise_name(s.transport_frame)
+    );
+    for (spec, res) in s.schemes.iter().zip(&r.schemes) {
+        let rep = &res.report;
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "Scheme {} — {} states, {}; truth: {}",
+            rep.name,
+            rep.states.len(),
+            frame_name(rep.frame),
+            premise_name(res.transport_frame)
+        );
+        let _ = writeln!(out, "  left out: {}", held_text(spec));
+        let _ = writeln!(
+            out,
+            "  {:<4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+            "(″)", "single", "MC RMS", "MC mean", "filter σ", "bound σ", "paper", "RMS/paper"
+        );
+        for st in MISALIGNMENTS {
+            let paper = display(&res.paper_error, st);
+            let rms = display(&rep.mc_rms, st);
+            let _ = writeln!(
+                out,
+                "  {:<4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+                st.symbol(),
+                num(display(&rep.single_run_error, st)),
+                num(rms),
+                num(display(&rep.mc_mean, st)),
+                num(display(&rep.filter_sigma, st)),
+                num(display(&rep.bound, st)),
+                num(paper),
+                if paper.is_finite() {
+                    format_rel_diff(rms, paper, 1)
+                } else {
+                    "—".into()
+                }
+            );
+        }
+        let nees = &rep.nees;
+        let _ = writeln!(
+            out,
+            "  NEES {} over {} runs, 95 % interval {} … {} ({} states): {}",
+            num(nees.mean),
+            nees.runs,
+            num(nees.lower),
+            num(nees.upper),
+            nees.states,
+            if nees.consistent() {
+                "consistent"
+            } else {
+                "NOT consistent"
+            }
+        );
+    }
+    out
+}
+
+/// A figure written by [`write_figures`].
+#[derive(Debug)]
+pub struct WrittenFigure {
+    /// File stem (`fig7`, …) of the PNG and SVG.
+    pub stem: String,
+    /// Caption.
+    pub caption: String,
+}
+
+fn series(h: &History, state: State, f: impl Fn(f64, f64, f64, f64) -> f64) -> Vec<(f64, f64)> {
+    let unit = state.kind().display_unit().to_si();
+    let i = h.states.iter().position(|n| *n == state.name());
+    let Some(i) = i else { return Vec::new() };
+    h.times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| {
+            (
+                t,
+                f(
+                    h.estimate[i][k] / unit,
+                    h.truth[i][k] / unit,
+                    h.sigma[i][k] / unit,
+                    t,
+                ),
+            )
+        })
+        .collect()
+}
+
+/// |error| and 3σ on a log axis: the whole convergence, from the prior to the end.
+fn log_error_panel(h: &History, state: State, title: &str) -> Panel {
+    let unit = state.kind().display_unit().symbol();
+    Panel::new("t (s)", format!("{} error ({unit})", state.symbol()))
+        .with_title(title)
+        .log_y()
+        .with_series(Series::new(
+            "|estimate − truth|",
+            series(h, state, |e, t, _, _| (e - t).abs()),
+        ))
+        .with_series(Series::new(
+            "3σ (filter)",
+            series(h, state, |_, _, s, _| 3.0 * s),
+        ))
+}
+
+/// Error with its ±3σ band on a linear axis from `from_s` on.
+fn band_error_panel(h: &History, state: State, from_s: f64, title: &str) -> Panel {
+    let unit = state.kind().display_unit().symbol();
+    let err: Vec<(f64, f64)> = series(h, state, |e, t, _, _| e - t)
+        .into_iter()
+        .filter(|(t, _)| *t >= from_s)
+        .collect();
+    let sig: Vec<(f64, f64)> = series(h, state, |_, _, s, _| 3.0 * s)
+        .into_iter()
+        .filter(|(t, _)| *t >= from_s)
+        .collect();
+    Panel::new("t (s)", format!("{} error ({unit})", state.symbol()))
+        .with_title(title)
+        .with_series(
+            Series::new("estimate − truth", err).with_envelope(Envelope::symmetric(
+                "±3σ",
+                &sig,
+                EnvelopeStyle::Band,
+            )),
+        )
+}
+
+/// The estimate with its ±3σ band and the true value.
+fn estimate_panel(h: &History, state: State, title: &str) -> Panel {
+    let unit = state.kind().display_unit().symbol();
+    let est = series(h, state, |e, _, _, _| e);
+    let band: Vec<(f64, f64, f64)> = series(h, state, |e, _, s, _| e - 3.0 * s)
+        .into_iter()
+        .zip(series(h, state, |e, _, s, _| e + 3.0 * s))
+        .map(|((t, lo), (_, hi))| (t, lo, hi))
+        .collect();
+    let truth = series(h, state, |_, t, _, _| t);
+    let last = truth.last().map_or(f64::NAN, |p| p.1);
+    Panel::new("t (s)", format!("{} ({unit})", state.symbol()))
+        .with_title(title)
+        .with_series(Series::new("estimate", est).with_envelope(Envelope::new(
+            "±3σ",
+            band,
+            EnvelopeStyle::Band,
+        )))
+        .with_reference_line(last, Some("true value"))
+}
+
+/// Where the converged stretch of the linear panels starts (the paper: stable after 300 s).
+const CONVERGED_FROM_S: f64 = 300.0;
+
+/// Write Figs. 7-11 (PNG and SVG) into `dir`. The schemes are picked by what they are: the
+/// first 15-state platform-frame scheme of the section's premise (II: Figs. 7-9), every
+/// gyro-axes scheme (III: Fig. 10, one row per truth premise) and the first platform-frame
+/// scheme that compensates states from an earlier one (IV: Fig. 11). A figure whose scheme
+/// is not in the file is not written (and not listed).
+pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenFigure>> {
+    let out = &run.output;
+    let specs = &out.scenario.schemes;
+    let pick = |f: &dyn Fn(usize) -> bool| (0..specs.len()).find(|&i| f(i));
+    let full = pick(&|i| {
+        specs[i].scheme.estimated.len() == N_STATES
+            && specs[i].scheme.frame == SchemeFrame::Platform
+            && specs[i].transport_frame == out.scenario.transport_frame
+    });
+    let gyro: Vec<usize> = (0..specs.len())
+        .filter(|&i| specs[i].scheme.frame == SchemeFrame::GyroAxes)
+        .collect();
+    let compensated = pick(&|i| {
+        specs[i].scheme.frame == SchemeFrame::Platform
+            && specs[i]
+                .scheme
+                .held
+                .iter()
+                .any(|h| matches!(h.value, HeldValue::FromScheme(_)))
+    });
+    let mut figs: Vec<(String, String, Figure)> = Vec::new();
+    let scale_factors = [State::KX, State::KY, State::KZ];
+    if let Some(i) = full {
+        let h = &run.histories[i];
+        let name = &specs[i].scheme.name;
+        let mut panels: Vec<Panel> = MISALIGNMENTS
+            .iter()
+            .map(|&st| log_error_panel(h, st, st.symbol()))
+            .collect();
+        panels.extend(MISALIGNMENTS.iter().map(|&st| {
+            band_error_panel(
+                h,
+                st,
+                CONVERGED_FROM_S,
+                &format!("{}, t ≥ {CONVERGED_FROM_S} s", st.symbol()),
+            )
+        }));
+        figs.push((
+            "fig7".into(),
+            format!(
+                "Fig. 7: scheme {name}, misalignment estimation errors of one run with the filter's 3σ (top: whole run, log scale; bottom: t ≥ {CONVERGED_FROM_S} s with the ±3σ band)"
+            ),
+            Figure::line(
+                format!("Fig. 7 — scheme {name}: misalignment estimation errors"),
+                LineChart::grid(panels, 3),
+            )
+            .with_size(1200, 700),
+        ));
+        let panels = [State::DSx, State::DOz]
+            .iter()
+            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .collect();
+        figs.push((
+            "fig8".into(),
+            format!(
+                "Fig. 8: scheme {name}, estimates of the installation angles Δsx and Δoz (one run, ±3σ band, true value dash-dotted)"
+            ),
+            Figure::line(
+                format!("Fig. 8 — scheme {name}: Δsx and Δoz estimates"),
+                LineChart::grid(panels, 2),
+            ),
+        ));
+        let panels = scale_factors
+            .iter()
+            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .collect();
+        figs.push((
+            "fig9".into(),
+            format!(
+                "Fig. 9: scheme {name}, estimates of the scale-factor errors kx, ky, kz (one run, ±3σ band, true value dash-dotted)"
+            ),
+            Figure::line(
+                format!("Fig. 9 — scheme {name}: scale-factor error estimates"),
+                LineChart::grid(panels, 3),
+            )
+            .with_size(1200, 500),
+        ));
+    }
+    if !gyro.is_empty() {
+        let mut panels = Vec::new();
+        let mut names = Vec::new();
+        for &i in &gyro {
+            let h = &run.histories[i];
+            let premise = match specs[i].transport_frame {
+                TransportFrame::Platform => "truth in platform frame",
+                TransportFrame::GyroAxes => "truth in gyro-axes frame",
+            };
+            names.push(format!("{} ({premise})", specs[i].scheme.name));
+            panels.extend(MISALIGNMENTS.iter().map(|&st| {
+                log_error_panel(
+                    h,
+                    st,
+                    &format!("{} — {}, {premise}", st.symbol(), specs[i].scheme.name),
+                )
+            }));
+        }
+        let rows = gyro.len() as u32;
+        figs.push((
+            "fig10".into(),
+            format!(
+                "Fig. 10: misalignment estimation errors of one run with the filter's 3σ (log scale), one row per scheme: {}. The errors are of the gyro-axes frame's misalignments φ′ = φ + θ.",
+                names.join("; ")
+            ),
+            Figure::line(
+                "Fig. 10 — gyro-axes frame schemes: misalignment estimation errors",
+                LineChart::grid(panels, 3),
+            )
+            .with_size(1200, 120 + 330 * rows.max(1)),
+        ));
+    }
+    if let Some(i) = compensated {
+        let h = &run.histories[i];
+        let name = &specs[i].scheme.name;
+        let panels = scale_factors
+            .iter()
+            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .collect();
+        figs.push((
+            "fig11".into(),
+            format!(
+                "Fig. 11: scheme {name}, estimates of the scale-factor errors kx, ky, kz (one run, ±3σ band, true value dash-dotted). The paper's caption repeats \"scheme II\"; its text says the scale-factor estimates improve in scheme IV, so this shows IV."
+            ),
+            Figure::line(
+                format!("Fig. 11 — scheme {name}: scale-factor error estimates"),
+                LineChart::grid(panels, 3),
+            )
+            .with_size(1200, 500),
+        ));
+    }
+    std::fs::create_dir_all(dir)
+        .map_err(|e| BadInput(format!("cannot create {}: {e}", dir.display())))?;
+    let mut written = Vec::new();
+    for (stem, caption, fig) in figs {
+        render(&fig, dir, &stem)?;
+        written.push(WrittenFigure { stem, caption });
+    }
+    Ok(written)
 }

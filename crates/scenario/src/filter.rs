@@ -1,33 +1,550 @@
-//! The `[filter]` section of a `analysis = "filter"` file. (Placeholder: filled in by the filter integration.)
+//! The `[filter]` section of an `analysis = "filter"` file: the Kalman-filter simulations of
+//! the paper's Section 4 (Table 3, Figs. 7-11).
+//!
+//! ```toml
+//! [filter]
+//! sample_interval_s = 1.0          # default 1 (the paper does not state it)
+//! noise_sigma_deg_h = 0.01         # 1σ white noise per gyro output, °/h (paper: 0.01)
+//! # duration_s = 360               # default: the end of the profile's revolutions
+//! transport_frame = "platform"     # which frame obeys Eqs. 9-12 in the truth: platform | gyro_axes
+//! truth_substeps = 10              # RK4 sub-steps per interval, truth
+//! filter_substeps = 1              # RK4 sub-steps per interval, filter
+//! truth = { phi_x = 120, k_x = 50, kg0_x = 0.02, d_sx = 60 }   # display units: ″, ppm, °/h
+//! prior_mean = {}                  # default 0
+//! prior_sigma = { phi_y = 3600 }   # default: the filter crate's (10′, 1°, 200 ppm, 0.1 °/h, 5′)
+//! process_noise = {}               # √PSD per state, display unit/√s (default 0)
+//!
+//! [filter.monte_carlo]
+//! runs = 200
+//! seed = 20180104
+//! randomize_prior = false
+//!
+//! [[filter.scheme]]
+//! name = "IV"
+//! drop = ["d_sx", "d_ox", "d_oz"]  # or states = [...]
+//! frame = "platform"               # the filter's frame: platform | gyro_axes
+//! compensate = { d_sx = "II", d_oz = "II" }   # held at an earlier scheme's final estimate
+//! held = { d_ox = 0 }              # held at a stated value (display units); others at 0
+//! paper_error = { phi_x = 0.1321, phi_y = 6.8604, phi_z = 0.2344 }   # Table 3, ″
+//! ```
+//!
+//! Without `[[filter.scheme]]` the paper's schemes II-V run (Sec. 4). A scheme may set its
+//! own `transport_frame` (the truth premise it runs against); schemes with the same premise
+//! run together on the same measurements, in file order.
 
+use crate::common::{RawProfile, ResolvedProfile, resolve_state_values, resolve_states};
 use crate::{FileSource, RawFile, ScenarioError};
-use alignlab_model::Site;
+use alignlab_filter::{
+    HeldState, HeldValue, MonteCarloConfig, Scheme, SchemeFrame, StateMap, TransportFrame,
+};
+use alignlab_model::units::DEG_PER_H;
+use alignlab_model::{PlatformModel, STATE_NAMES, Site, State, StateValues};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// `[filter]` as written.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
-pub struct RawFilter {}
+pub struct RawFilter {
+    /// Length of the run, s (default: the profile's end).
+    pub duration_s: Option<f64>,
+    /// Sampling interval of the gyro outputs, s (default 1).
+    pub sample_interval_s: Option<f64>,
+    /// 1σ white noise per gyro output, °/h (default 0.01, the paper's).
+    pub noise_sigma_deg_h: Option<f64>,
+    /// Which frame obeys Eqs. 9-12 in the truth (default `platform`).
+    pub transport_frame: Option<TransportFrame>,
+    /// RK4 sub-steps per interval for the truth (default 10).
+    pub truth_substeps: Option<i64>,
+    /// RK4 sub-steps per interval for the filter (default 1).
+    pub filter_substeps: Option<i64>,
+    /// True X(0), state name → display unit (defaults: the filter crate's).
+    pub truth: Option<BTreeMap<String, f64>>,
+    /// Prior mean of X(0), display units (default 0).
+    pub prior_mean: Option<BTreeMap<String, f64>>,
+    /// Prior 1σ of X(0), display units (defaults: the filter crate's).
+    pub prior_sigma: Option<BTreeMap<String, f64>>,
+    /// Process noise √PSD per state, display unit/√s (default 0).
+    pub process_noise: Option<BTreeMap<String, f64>>,
+    /// Monte Carlo settings.
+    pub monte_carlo: Option<RawMonteCarlo>,
+    /// The schemes, in run order (default: the paper's II-V).
+    pub scheme: Option<Vec<RawScheme>>,
+}
 
-/// A resolved filter analysis.
+/// `[filter.monte_carlo]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMonteCarlo {
+    /// Number of runs (default 200).
+    pub runs: Option<i64>,
+    /// Seed (default 20180104).
+    pub seed: Option<i64>,
+    /// Draw each run's prior mean from N(truth, P0) (default false).
+    pub randomize_prior: Option<bool>,
+}
+
+/// One `[[filter.scheme]]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScheme {
+    /// Name, unique in the file.
+    pub name: String,
+    /// Estimated states (default all 15).
+    pub states: Option<Vec<String>>,
+    /// States left out (alternative to `states`).
+    pub drop: Option<Vec<String>>,
+    /// The filter's frame (default `platform`).
+    pub frame: Option<SchemeFrame>,
+    /// The truth premise this scheme runs against (default: the section's).
+    pub transport_frame: Option<TransportFrame>,
+    /// Left-out states held at an earlier scheme's final estimate: state → scheme name.
+    pub compensate: Option<BTreeMap<String, String>>,
+    /// Left-out states held at a stated value, display units (unlisted ones: 0).
+    pub held: Option<BTreeMap<String, f64>>,
+    /// The paper's Table 3 errors for this scheme, display units (″), for the report.
+    pub paper_error: Option<BTreeMap<String, f64>>,
+}
+
+/// One resolved scheme.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FilterScheme {
+    /// The scheme (estimated states, frame, held values; SI).
+    #[serde(flatten)]
+    pub scheme: Scheme,
+    /// The truth premise it runs against.
+    pub transport_frame: TransportFrame,
+    /// The paper's errors, state name → SI (empty when not given).
+    pub paper_error: StateMap,
+}
+
+/// A resolved filter analysis. Everything SI (rad, rad/s, s).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FilterScenario {
     /// Title of the analysis.
     pub title: String,
+    /// Free text shown in reports.
+    pub description: Option<String>,
     /// Latitude as given, degrees.
     pub latitude_deg: f64,
-    /// The site.
+    /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
+    /// The rotation profile and its end.
+    pub profile: ResolvedProfile,
+    /// Length of the run, s.
+    pub duration_s: f64,
+    /// Sampling interval, s.
+    pub sample_interval_s: f64,
+    /// 1σ noise per gyro output, rad/s.
+    pub noise_sigma: f64,
+    /// The section's truth premise (schemes may override it).
+    pub transport_frame: TransportFrame,
+    /// RK4 sub-steps per interval, truth.
+    pub truth_substeps: usize,
+    /// RK4 sub-steps per interval, filter.
+    pub filter_substeps: usize,
+    /// True X(0), SI.
+    pub truth: StateValues,
+    /// Prior mean of X(0), SI.
+    pub prior_mean: StateValues,
+    /// Prior 1σ of X(0), SI.
+    pub prior_sigma: StateValues,
+    /// Process-noise PSD per state, SI units²/s.
+    pub process_noise_psd: StateValues,
+    /// Monte Carlo settings.
+    pub monte_carlo: MonteCarloConfig,
+    /// The schemes, in run order.
+    pub schemes: Vec<FilterScheme>,
+}
+
+impl FilterScenario {
+    /// The filter crate's scenario for the truth premise `frame`.
+    #[must_use]
+    pub fn simulation(&self, frame: TransportFrame) -> alignlab_filter::FilterScenario {
+        alignlab_filter::FilterScenario {
+            model: PlatformModel::new(self.site, self.profile.profile.clone()),
+            duration: self.duration_s,
+            sample_interval: self.sample_interval_s,
+            noise_sigma: self.noise_sigma,
+            truth: self.truth.0,
+            transport_frame: frame,
+            truth_substeps: self.truth_substeps,
+            prior_mean: self.prior_mean.0,
+            prior_sigma: self.prior_sigma.0,
+            process_noise_psd: self.process_noise_psd.0,
+            filter_substeps: self.filter_substeps,
+        }
+    }
+
+    /// The truth premises in order of first appearance, each with its schemes (indices into
+    /// [`Self::schemes`], in file order). Schemes of one premise run on the same data.
+    #[must_use]
+    pub fn groups(&self) -> Vec<(TransportFrame, Vec<usize>)> {
+        let mut out: Vec<(TransportFrame, Vec<usize>)> = Vec::new();
+        for (i, s) in self.schemes.iter().enumerate() {
+            match out.iter_mut().find(|(f, _)| *f == s.transport_frame) {
+                Some((_, v)) => v.push(i),
+                None => out.push((s.transport_frame, vec![i])),
+            }
+        }
+        out
+    }
+}
+
+/// The paper's Table 3 (″), per scheme II-V: φx, φy, φz.
+pub const PAPER_TABLE3: [(&str, [f64; 3]); 4] = [
+    ("II", [0.2452, 25.4548, 0.6169]),
+    ("III", [0.0250, 5.0448, 0.0398]),
+    ("IV", [0.1321, 6.8604, 0.2344]),
+    ("V", [0.2158, 22.0510, 0.5030]),
+];
+
+fn positive(key: &str, v: f64, what: &str) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ScenarioError::invalid(key, what, v))
+    }
+}
+
+fn count(key: &str, v: Option<i64>, default: usize, max: i64) -> Result<usize, ScenarioError> {
+    match v {
+        None => Ok(default),
+        Some(n) if (1..=max).contains(&n) => usize::try_from(n)
+            .map_err(|_| ScenarioError::invalid(key, format!("a count from 1 to {max}"), n)),
+        Some(n) => Err(ScenarioError::invalid(
+            key,
+            format!("a count from 1 to {max}"),
+            n,
+        )),
+    }
+}
+
+fn state(key: &str, name: &str) -> Result<State, ScenarioError> {
+    State::from_name(name).map_err(|e| ScenarioError::Schema {
+        key: format!("{key}.{name}"),
+        message: e.to_string(),
+    })
+}
+
+fn paper_scheme(name: &str) -> Scheme {
+    match name {
+        "III" => Scheme::iii(),
+        "IV" => Scheme::iv(),
+        "V" => Scheme::v(),
+        _ => Scheme::ii(),
+    }
+}
+
+fn paper_map(values: &[f64; 3]) -> StateMap {
+    let unit = alignlab_model::units::ARCSEC;
+    StateMap(
+        STATE_NAMES[..3]
+            .iter()
+            .zip(values)
+            .map(|(n, v)| (*n, v * unit))
+            .collect(),
+    )
 }
 
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
-    _files: &dyn FileSource,
+    files: &dyn FileSource,
 ) -> Result<FilterScenario, ScenarioError> {
-    Ok(FilterScenario {
-        title: raw.title.clone().unwrap_or_default(),
+    let section = raw.filter.clone().unwrap_or_default();
+    let defaults = alignlab_filter::FilterScenario::default();
+    let profile_raw: &RawProfile = raw.profile.as_ref().ok_or_else(|| ScenarioError::Schema {
+        key: "profile".into(),
+        message: "missing: a filter analysis needs a [profile] (the paper's is kind = \"ramp\", 0.5 °/s + t/360 °/s²)".into(),
+    })?;
+    let profile = profile_raw.resolve("profile", files)?;
+
+    let duration_s = match section.duration_s {
+        Some(d) => positive("filter.duration_s", d, "a finite duration > 0 s")?,
+        None => profile.end_s,
+    };
+    let sample_interval_s = positive(
+        "filter.sample_interval_s",
+        section
+            .sample_interval_s
+            .unwrap_or(defaults.sample_interval),
+        "a finite sampling interval > 0 s",
+    )?;
+    if sample_interval_s > duration_s {
+        return Err(ScenarioError::invalid(
+            "filter.sample_interval_s",
+            format!("an interval no longer than the run ({duration_s} s)"),
+            sample_interval_s,
+        ));
+    }
+    let samples = duration_s / sample_interval_s;
+    if samples > 1e7 {
+        return Err(ScenarioError::invalid(
+            "filter.sample_interval_s",
+            format!("at most 1e7 samples over {duration_s} s"),
+            sample_interval_s,
+        ));
+    }
+    let noise_sigma = positive(
+        "filter.noise_sigma_deg_h",
+        section
+            .noise_sigma_deg_h
+            .unwrap_or(defaults.noise_sigma / DEG_PER_H),
+        "a finite noise 1σ > 0 °/h (the measurement covariance must be positive definite)",
+    )? * DEG_PER_H;
+    let truth_substeps = count(
+        "filter.truth_substeps",
+        section.truth_substeps,
+        defaults.truth_substeps,
+        10_000,
+    )?;
+    let filter_substeps = count(
+        "filter.filter_substeps",
+        section.filter_substeps,
+        defaults.filter_substeps,
+        10_000,
+    )?;
+
+    let truth = resolve_state_values(
+        "filter.truth",
+        section.truth.as_ref(),
+        StateValues(defaults.truth),
+    )?;
+    let prior_mean = resolve_state_values(
+        "filter.prior_mean",
+        section.prior_mean.as_ref(),
+        StateValues(defaults.prior_mean),
+    )?;
+    let prior_sigma = resolve_state_values(
+        "filter.prior_sigma",
+        section.prior_sigma.as_ref(),
+        StateValues(defaults.prior_sigma),
+    )?;
+    for (name, v) in STATE_NAMES.iter().zip(&prior_sigma.0) {
+        if !(*v > 0.0) {
+            let given = section
+                .prior_sigma
+                .as_ref()
+                .and_then(|m| m.get(*name))
+                .copied()
+                .unwrap_or(*v);
+            return Err(ScenarioError::invalid(
+                format!("filter.prior_sigma.{name}"),
+                "a 1σ > 0 (the prior covariance must be positive definite)",
+                given,
+            ));
+        }
+    }
+    let process_sqrt = resolve_state_values(
+        "filter.process_noise",
+        section.process_noise.as_ref(),
+        StateValues::zeros(),
+    )?;
+    let mut process_noise_psd = StateValues::zeros();
+    for (i, (name, v)) in STATE_NAMES.iter().zip(&process_sqrt.0).enumerate() {
+        if *v < 0.0 {
+            let given = section
+                .process_noise
+                .as_ref()
+                .and_then(|m| m.get(*name))
+                .copied()
+                .unwrap_or(*v);
+            return Err(ScenarioError::invalid(
+                format!("filter.process_noise.{name}"),
+                "a √PSD ≥ 0",
+                given,
+            ));
+        }
+        process_noise_psd.0[i] = v * v;
+    }
+
+    let mc_raw = section.monte_carlo.clone().unwrap_or_default();
+    let mc_default = MonteCarloConfig::default();
+    let runs = count(
+        "filter.monte_carlo.runs",
+        mc_raw.runs,
+        mc_default.runs,
+        100_000_000,
+    )?;
+    let seed = match mc_raw.seed {
+        None => mc_default.seed,
+        Some(s) => u64::try_from(s)
+            .map_err(|_| ScenarioError::invalid("filter.monte_carlo.seed", "a seed ≥ 0", s))?,
+    };
+    let monte_carlo = MonteCarloConfig {
+        runs,
+        seed,
+        randomize_prior: mc_raw.randomize_prior.unwrap_or(mc_default.randomize_prior),
+    };
+
+    let section_frame = section.transport_frame.unwrap_or_default();
+    let schemes = match &section.scheme {
+        None => PAPER_TABLE3
+            .iter()
+            .map(|(name, values)| FilterScheme {
+                scheme: paper_scheme(name),
+                transport_frame: section_frame,
+                paper_error: paper_map(values),
+            })
+            .collect(),
+        Some(list) => resolve_schemes(list, section_frame)?,
+    };
+
+    let scenario = FilterScenario {
+        title: raw
+            .title
+            .clone()
+            .unwrap_or_else(|| "Kalman-filter alignment".into()),
+        description: raw.description.clone(),
         latitude_deg: raw.latitude_deg,
         site,
-    })
+        profile,
+        duration_s,
+        sample_interval_s,
+        noise_sigma,
+        transport_frame: section_frame,
+        truth_substeps,
+        filter_substeps,
+        truth,
+        prior_mean,
+        prior_sigma,
+        process_noise_psd,
+        monte_carlo,
+        schemes,
+    };
+    // The filter crate's own checks, as a backstop (everything above should have caught it).
+    for (frame, idx) in scenario.groups() {
+        scenario
+            .simulation(frame)
+            .validate()
+            .map_err(|e| ScenarioError::invalid("filter", "a valid filter scenario", e))?;
+        let group: Vec<Scheme> = idx
+            .iter()
+            .map(|&i| scenario.schemes[i].scheme.clone())
+            .collect();
+        alignlab_filter::scheme::validate_schemes(&group)
+            .map_err(|e| ScenarioError::invalid("filter.scheme", "valid schemes", e))?;
+    }
+    Ok(scenario)
+}
+
+fn resolve_schemes(
+    list: &[RawScheme],
+    section_frame: TransportFrame,
+) -> Result<Vec<FilterScheme>, ScenarioError> {
+    if list.is_empty() {
+        return Err(ScenarioError::Schema {
+            key: "filter.scheme".into(),
+            message: "an empty list; give at least one [[filter.scheme]] or leave it out for the paper's II-V".into(),
+        });
+    }
+    let mut out: Vec<FilterScheme> = Vec::with_capacity(list.len());
+    for (i, s) in list.iter().enumerate() {
+        let key = format!("filter.scheme.{i}");
+        if s.name.trim().is_empty() {
+            return Err(ScenarioError::invalid(
+                format!("{key}.name"),
+                "a non-empty name",
+                "\"\"",
+            ));
+        }
+        if list[..i].iter().any(|e| e.name == s.name) {
+            return Err(ScenarioError::invalid(
+                format!("{key}.name"),
+                "a name not used by an earlier scheme",
+                format!("{:?}", s.name),
+            ));
+        }
+        let set = resolve_states(&key, s.states.as_ref(), s.drop.as_ref())?;
+        let frame = s.frame.unwrap_or_default();
+        let transport_frame = s.transport_frame.unwrap_or(section_frame);
+        let mut held: Vec<HeldState> = Vec::new();
+        let mut mark = |st: State, sub: &str, value: HeldValue| -> Result<(), ScenarioError> {
+            let k = format!("{key}.{sub}.{}", st.name());
+            if set.contains(st) {
+                return Err(ScenarioError::Schema {
+                    key: k,
+                    message: "this state is estimated by the scheme; only left-out states are held"
+                        .into(),
+                });
+            }
+            if held.iter().any(|h| h.state == st) {
+                return Err(ScenarioError::Schema {
+                    key: k,
+                    message: "given in both `compensate` and `held`".into(),
+                });
+            }
+            held.push(HeldState { state: st, value });
+            Ok(())
+        };
+        for (name, from) in s.compensate.iter().flatten() {
+            let st = state(&format!("{key}.compensate"), name)?;
+            let k = format!("{key}.compensate.{name}");
+            let Some(earlier) = out.iter().find(|e| e.scheme.name == *from) else {
+                return Err(ScenarioError::invalid(
+                    k,
+                    "the name of an earlier [[filter.scheme]] (compensation uses its final estimates, so it must run first)",
+                    format!("{from:?}"),
+                ));
+            };
+            if !earlier.scheme.estimated.contains(&st)
+                || earlier.scheme.frame != frame
+                || earlier.transport_frame != transport_frame
+            {
+                return Err(ScenarioError::invalid(
+                    k,
+                    format!(
+                        "a scheme that estimates {name} in the same frame and against the same truth premise"
+                    ),
+                    format!("{from:?}"),
+                ));
+            }
+            mark(st, "compensate", HeldValue::FromScheme(from.clone()))?;
+        }
+        for (name, v) in s.held.iter().flatten() {
+            let st = state(&format!("{key}.held"), name)?;
+            if !v.is_finite() {
+                return Err(ScenarioError::invalid(
+                    format!("{key}.held.{name}"),
+                    "a finite number",
+                    v,
+                ));
+            }
+            let si = v * st.kind().display_unit().to_si();
+            let value = if si == 0.0 {
+                HeldValue::Zero
+            } else {
+                HeldValue::Value(si)
+            };
+            mark(st, "held", value)?;
+        }
+        held.sort_by_key(|h| h.state.index());
+        let paper = resolve_state_values(
+            &format!("{key}.paper_error"),
+            s.paper_error.as_ref(),
+            StateValues::zeros(),
+        )?;
+        let paper_error = StateMap(
+            s.paper_error
+                .iter()
+                .flatten()
+                .filter_map(|(n, _)| State::from_name(n).ok())
+                .collect::<std::collections::BTreeSet<State>>()
+                .into_iter()
+                .map(|st| (st.name(), paper.get(st)))
+                .collect(),
+        );
+        out.push(FilterScheme {
+            scheme: Scheme {
+                name: s.name.clone(),
+                estimated: set.iter().collect(),
+                frame,
+                held,
+            },
+            transport_frame,
+            paper_error,
+        });
+    }
+    Ok(out)
 }
