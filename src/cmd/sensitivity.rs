@@ -1,8 +1,329 @@
-//! `alignlab sensitivity`. (Placeholder: filled in by the sensitivity integration.)
+//! `alignlab sensitivity`: the output-sensitivity ranking (Eqs. 22-26) and Figs. 2-6.
 
 use crate::cli::FigureArgs;
+use crate::fmt::sci;
+use crate::load::BadInput;
+use alignlab_model::units::DEG_PER_H;
+use alignlab_model::{ALL_STATES, N_OUTPUTS, State};
+use alignlab_report::{BarChart, Figure, LineChart, Panel, Series};
+use alignlab_scenario::{Analysis, SensitivityScenario};
+use alignlab_sensitivity::{SensitivityProblem, SensitivityResult};
+use anyhow::Context;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
-/// `alignlab sensitivity …`
-pub fn main(_args: &FigureArgs) -> anyhow::Result<()> {
-    Err(crate::load::BadInput("alignlab sensitivity is not built yet".into()).into())
+/// The JSON document of `alignlab sensitivity --json` (SI units).
+#[derive(Debug, Serialize)]
+pub struct SensitivityReport {
+    /// Always "sensitivity".
+    pub analysis: &'static str,
+    /// The resolved scenario (SI units).
+    pub scenario: SensitivityScenario,
+    /// times_s, output_sensitivity, nominal_output, characteristic, characteristic_norm,
+    /// ranking, nominal, prior_sigma, integration (see `alignlab_sensitivity::result`).
+    #[serde(flatten)]
+    pub result: SensitivityResult,
+}
+
+/// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
+pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
+    let a = &args.analysis;
+    let analysis = crate::load::analysis(&a.file, &a.set)?;
+    let Analysis::Sensitivity(scenario) = analysis else {
+        return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
+    };
+    let report = run(&scenario)?;
+    if let Some(dir) = &args.out {
+        let written = write_figures(&report, dir)?;
+        if !a.json {
+            for p in written {
+                eprintln!("wrote {}", p.display());
+            }
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", text(&report));
+    }
+    Ok(())
+}
+
+/// Run a resolved sensitivity analysis.
+pub fn run(scenario: &SensitivityScenario) -> anyhow::Result<SensitivityReport> {
+    // The scenario was validated; what the library can still reject comes from the input
+    // (a nominal point so large that the integration overflows), so it is bad input.
+    let result = SensitivityProblem::new(scenario.model(), &scenario.config())
+        .and_then(|p| p.analyze())
+        .map_err(|e| BadInput(format!("sensitivity: {e}")))?;
+    Ok(SensitivityReport {
+        analysis: "sensitivity",
+        scenario: scenario.clone(),
+        result,
+    })
+}
+
+/// The SI unit of a raw characteristic: rad/s of output per SI unit of the state.
+pub fn si_unit(s: State) -> &'static str {
+    match s.kind().si_unit() {
+        "rad" => "(rad/s)/rad",
+        "rad/s" => "(rad/s)/(rad/s)",
+        _ => "rad/s",
+    }
+}
+
+/// Factor from a sensitivity in SI ((rad/s) per SI unit of `s`) to field units ((°/h) per
+/// display unit of `s`: ppm, °/h or ″).
+pub fn field_factor(s: State) -> f64 {
+    s.kind().display_unit().to_si() / DEG_PER_H
+}
+
+/// The field unit of a sensitivity to `s`.
+pub fn field_unit(s: State) -> String {
+    let u = s.kind().display_unit().symbol();
+    if u.contains('/') {
+        format!("(°/h)/({u})")
+    } else {
+        format!("(°/h)/{u}")
+    }
+}
+
+/// A state as `kg0x (kg0_x)`.
+fn label(s: State) -> String {
+    format!("{} ({})", s.symbol(), s.name())
+}
+
+/// The table printed on stdout.
+pub fn text(r: &SensitivityReport) -> String {
+    let s = &r.scenario;
+    let res = &r.result;
+    let i = &res.integration;
+    let mut out = String::new();
+    let _ = writeln!(out, "{}", s.title);
+    let _ = writeln!(
+        out,
+        "latitude {}°, {} outputs every {} s from {} to {} s, nominal point {}, norm {}",
+        s.latitude_deg,
+        res.series.len(),
+        i.sampling_interval_s,
+        i.window_start_s,
+        i.window_end_s,
+        if s.nominal.0.iter().all(|v| *v == 0.0) {
+            "X₀ = 0"
+        } else {
+            "as in the file"
+        },
+        res.norm.formula()
+    );
+    let _ = writeln!(
+        out,
+        "integration: {} step {} s ({} per output interval); halved-step check: max relative change of Σ {} (at {}, {})",
+        i.method,
+        i.step_s,
+        i.substeps,
+        sci(i.convergence.max_relative_change),
+        i.convergence.worst_state,
+        alignlab_model::OUTPUT_NAMES[i.convergence.worst_output.min(N_OUTPUTS - 1)],
+    );
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "  #  state           raw C (SI)  SI unit          raw C (field)  field unit  scaled σ·C (°/h)  #scaled  1σ"
+    );
+    let scaled_rank = |st: State| {
+        res.ranking_scaled
+            .iter()
+            .position(|x| *x == st)
+            .map_or(0, |p| p + 1)
+    };
+    for (k, st) in res.ranking_raw.iter().enumerate() {
+        let c = res.characteristic(*st);
+        let unit = st.kind().display_unit();
+        let _ = writeln!(
+            out,
+            " {:>2}  {:<14}  {:<10}  {:<15}  {:<13}  {:<10}  {:<16}  {:>7}  {} {}",
+            k + 1,
+            label(*st),
+            sci(c.raw),
+            si_unit(*st),
+            sci(c.raw * field_factor(*st)),
+            field_unit(*st),
+            sci(c.scaled / DEG_PER_H),
+            scaled_rank(*st),
+            alignlab_report::format_compact(unit.from_si(res.prior_sigma[st.index()]), 4),
+            unit.symbol()
+        );
+    }
+    let names = |v: &[State]| v.iter().map(|s| s.symbol()).collect::<Vec<_>>().join(" ");
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "coefficients by raw C:    {}",
+        names(&res.coefficient_ranking_raw())
+    );
+    let _ = writeln!(
+        out,
+        "coefficients by scaled C: {}",
+        names(&res.coefficient_ranking_scaled())
+    );
+    out
+}
+
+/// Figs. 2-6: file stem, title and the states of each figure, as the paper groups them.
+pub const FIGURES: &[(&str, &str, &[State])] = &[
+    (
+        "fig2",
+        "Fig. 2: output sensitivity to the gyro scale-factor errors",
+        &[State::KX, State::KY, State::KZ],
+    ),
+    (
+        "fig3",
+        "Fig. 3: output sensitivity to the gyro biases",
+        &[State::Kg0X, State::Kg0Y, State::Kg0Z],
+    ),
+    (
+        "fig4",
+        "Fig. 4: output sensitivity to the X-gyro installation angles",
+        &[State::DSx, State::DOx],
+    ),
+    (
+        "fig5",
+        "Fig. 5: output sensitivity to the Y-gyro installation angles",
+        &[State::DSy, State::DOy],
+    ),
+    (
+        "fig6",
+        "Fig. 6: output sensitivity to the Z-gyro installation angles",
+        &[State::DSz, State::DOz],
+    ),
+];
+
+/// The stem of the ranking figure.
+pub const RANKING_FIGURE: &str = "sensitivity_ranking";
+
+/// Curves whose peaks differ by more than this factor get a log axis: on a linear one the
+/// smaller would lie flat on zero.
+const LOG_AXIS_SPAN: f64 = 30.0;
+
+/// On a log axis, points below this fraction of their curve's peak are not drawn.
+pub const LOG_FLOOR: f64 = 1e-3;
+
+/// The largest |value| of a curve.
+fn peak(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+/// One figure of Figs. 2-6: panels ΔIx and ΔIz, one curve per state, in field units.
+pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) -> Figure {
+    let times = r.result.series.times_s();
+    let unit = field_unit(states[0]);
+    let mut panels = Vec::new();
+    for (o, out_name) in ["ΔIx", "ΔIz"].iter().enumerate() {
+        let curves: Vec<(State, Vec<f64>)> = states
+            .iter()
+            .map(|s| {
+                let f = field_factor(*s);
+                let v = r
+                    .result
+                    .series
+                    .curve(*s, o)
+                    .map(|c| c.map(|x| x * f).collect())
+                    .unwrap_or_default();
+                (*s, v)
+            })
+            .collect();
+        let peaks: Vec<f64> = curves
+            .iter()
+            .map(|(_, v)| peak(v))
+            .filter(|p| *p > 0.0)
+            .collect();
+        let (lo, hi) = peaks
+            .iter()
+            .fold((f64::INFINITY, 0.0_f64), |(l, h), p| (l.min(*p), h.max(*p)));
+        let log = peaks.len() > 1 && hi / lo > LOG_AXIS_SPAN;
+        // The renderer writes |…| into the label itself when a log axis shows magnitudes.
+        let mut panel =
+            Panel::new("t (s)", format!("∂{out_name}/∂a ({unit})")).with_title(*out_name);
+        if log {
+            panel = panel.log_y();
+        }
+        for (s, mut v) in curves {
+            let p = peak(&v);
+            let name = if p == 0.0 {
+                format!("{} (≡ 0)", s.symbol())
+            } else {
+                s.symbol().to_owned()
+            };
+            if log {
+                // Near a zero crossing |Σ| dips without bound and would stretch the axis
+                // over many empty decades; such points are not drawn (the line breaks).
+                for x in &mut v {
+                    if x.abs() < p * LOG_FLOOR {
+                        *x = f64::NAN;
+                    }
+                }
+            }
+            panel = panel.with_series(Series::from_xy(name, times, &v));
+        }
+        panels.push(panel);
+    }
+    Figure::line(title, LineChart::grid(panels, 2)).with_size(1200, 560)
+}
+
+/// The ranking figure: raw and scaled characteristic of all 15 states, by raw rank.
+pub fn ranking_figure(r: &SensitivityReport) -> Figure {
+    let order = r.result.ranking_raw;
+    let cats = order.iter().map(|s| s.symbol().to_owned()).collect();
+    let raw = order.iter().map(|s| r.result.raw[s.index()]).collect();
+    let scaled = order
+        .iter()
+        .map(|s| r.result.scaled[s.index()] / DEG_PER_H)
+        .collect();
+    Figure::bar(
+        "Output-sensitivity characteristic, by raw rank",
+        BarChart::new(cats, "state", "characteristic (raw: SI; scaled: °/h)")
+            .with_group("raw C (SI: rad/s per SI unit)", raw)
+            .with_group("scaled σ·C (°/h for a 1σ error)", scaled)
+            .log_y(),
+    )
+    .with_size(1200, 600)
+}
+
+/// Every figure of the analysis: (stem, figure, caption).
+pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
+    let mut out: Vec<(String, Figure, String)> = FIGURES
+        .iter()
+        .map(|(stem, title, states)| {
+            let names: Vec<&str> = states.iter().map(|s| s.symbol()).collect();
+            (
+                (*stem).to_owned(),
+                sensitivity_figure(r, title, states),
+                format!(
+                    "{title} ({}), per {}, against time.",
+                    names.join(", "),
+                    states[0].kind().display_unit().symbol()
+                ),
+            )
+        })
+        .collect();
+    out.push((
+        RANKING_FIGURE.to_owned(),
+        ranking_figure(r),
+        "Characteristic of each state: raw (SI, mixed units) and scaled by the a-priori 1σ (°/h), log axis."
+            .into(),
+    ));
+    debug_assert_eq!(ALL_STATES.len(), r.result.raw.len());
+    out
+}
+
+/// Render every figure into `dir`; returns the paths written.
+pub fn write_figures(r: &SensitivityReport, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for (stem, fig, _) in figures(r) {
+        let paths = alignlab_report::render(&fig, dir, &stem)
+            .with_context(|| format!("cannot write figure {stem} into {}", dir.display()))?;
+        written.extend(paths);
+    }
+    Ok(written)
 }

@@ -1,13 +1,500 @@
-//! The report page of a sensitivity analysis. (Placeholder: filled in by the sensitivity integration.)
+//! The report page of an output-sensitivity analysis (Eqs. 22-26, Figs. 2-6): the ranking,
+//! the figures, and the paper's Sec. 3.2 statements checked against the numbers.
 
-use super::Contribution;
+use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use crate::cmd::sensitivity::{SensitivityReport, field_factor, field_unit, figures, run, si_unit};
+use crate::fmt::sci;
+use alignlab_model::units::DEG_PER_H;
+use alignlab_model::{ALL_STATES, State, StateKind};
+use alignlab_report::{Align, Table, format_compact, format_sig};
 use alignlab_scenario::SensitivityScenario;
+use std::fmt::Write as _;
 use std::path::Path;
 
+/// A state is "highly sensitive" when its raw characteristic is within this factor of the
+/// largest of its kind. Raw characteristics carry the unit of their column, so they are
+/// compared only within a kind (the paper's Figs. 2-6 group them that way); the paper's
+/// high and low groups are separated by factors of 14 to 500 in our numbers, so 10 splits
+/// them without touching either.
+const HIGH_FACTOR: f64 = 10.0;
+/// A state is "very weakly sensitive" when its raw characteristic is at least this factor
+/// below the largest of its kind.
+const LOW_FACTOR: f64 = 100.0;
+
 pub fn write(
-    _stem: &str,
-    _scenario: &SensitivityScenario,
-    _dir: &Path,
+    stem: &str,
+    scenario: &SensitivityScenario,
+    dir: &Path,
 ) -> anyhow::Result<Contribution> {
-    anyhow::bail!("the sensitivity report page is not built yet")
+    let report = run(scenario)?;
+    alignlab_report::write_text(
+        &dir.join(format!("{stem}.json")),
+        &(serde_json::to_string_pretty(&report)? + "\n"),
+    )?;
+    let page = format!("paper/{stem}.md");
+    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    let res = &report.result;
+    let i = &res.integration;
+    let mut md = format!("# {}\n\n", scenario.title);
+    if let Some(d) = &scenario.description {
+        let _ = writeln!(md, "{d}\n");
+    }
+    let settings = format!(
+        "Settings: latitude {}°, {} outputs of [ΔIx, ΔIz] every {} s from t = {} to {} s, \
+         nominal point {}, classic RK4 with step {} s ({} per output interval). Halved-step \
+         check: the largest relative change of Σ is {} (column {}, output {}). The \
+         characteristic is the Frobenius norm of each column of Σ over the outputs, {}.",
+        scenario.latitude_deg,
+        res.series.len(),
+        i.sampling_interval_s,
+        i.window_start_s,
+        i.window_end_s,
+        if scenario.nominal.0.iter().all(|v| *v == 0.0) {
+            "X₀ = 0"
+        } else {
+            "X₀ as in the JSON"
+        },
+        i.step_s,
+        i.substeps,
+        sci(i.convergence.max_relative_change),
+        i.convergence.worst_state,
+        alignlab_model::OUTPUT_NAMES[i.convergence.worst_output.min(1)],
+        res.norm.formula(),
+    );
+    let _ = writeln!(md, "{settings}\n");
+    c.summary.push(settings);
+
+    let _ = writeln!(md, "## Ranking\n");
+    let _ = writeln!(
+        md,
+        "Raw characteristics carry the unit of their column (rad/s of output per SI unit of \
+         the state), so across kinds they rank units as much as states; within a kind (one \
+         of Figs. 2-6) they compare directly. The scaled characteristic σ·C is the output \
+         change, in °/h, that a 1σ error of the state causes with the a-priori σ below, and \
+         compares across kinds.\n"
+    );
+    let table = ranking_table(&report)?;
+    md.push_str(&table.to_markdown());
+    md.push('\n');
+    let coeff = |v: &[State]| v.iter().map(|s| s.symbol()).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(
+        md,
+        "The 12 coefficients by raw C: {}. By scaled C: {}.\n",
+        coeff(&res.coefficient_ranking_raw()),
+        coeff(&res.coefficient_ranking_scaled())
+    );
+    c.tables
+        .push((format!("{}: ranking", scenario.title), table.clone()));
+
+    let _ = writeln!(md, "## Figures\n");
+    let _ = writeln!(
+        md,
+        "Each figure shows ∂ΔIx/∂a and ∂ΔIz/∂a against time, in °/h of gyro current (as \
+         rate) per display unit of the parameter; a panel whose curves differ by more than \
+         a factor 30 uses a log axis of the magnitude (dips there are zero crossings). A \
+         curve marked ≡ 0 is a structural zero: the parameter does not enter that output.\n"
+    );
+    for (fig_stem, fig, caption) in figures(&report) {
+        alignlab_report::render(&fig, dir, &fig_stem)?;
+        let _ = writeln!(md, "![{caption}]({fig_stem}.png)\n");
+        let _ = writeln!(md, "*{caption}* ([SVG]({fig_stem}.svg))\n");
+        c.figures.push(FigureLink {
+            png: format!("paper/{fig_stem}.png"),
+            svg: format!("paper/{fig_stem}.svg"),
+            caption,
+        });
+    }
+    md.push_str(&peak_table(&report)?.to_markdown());
+    md.push('\n');
+
+    let _ = writeln!(md, "## The paper's statements\n");
+    let claims = claims(scenario, &report, &page);
+    for cl in &claims {
+        let _ = writeln!(
+            md,
+            "- **{}** — {}. {}\n",
+            cl.claim,
+            cl.verdict.text(),
+            cl.evidence
+        );
+    }
+    c.claims = claims;
+
+    let _ = writeln!(md, "## Assumptions (the paper does not state them)\n");
+    let assumptions = assumptions(stem, scenario, &report);
+    for a in &assumptions {
+        let _ = writeln!(md, "- {}: {}.", a.what, a.value);
+    }
+    md.push('\n');
+    c.assumptions = assumptions;
+    let _ = writeln!(
+        md,
+        "Machine-readable results (Σ at every output time, characteristics, ranking, SI): \
+         [{stem}.json]({stem}.json)."
+    );
+    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    Ok(c)
+}
+
+/// Rank, state, raw C in SI and field units, scaled C, scaled rank, 1σ.
+fn ranking_table(r: &SensitivityReport) -> anyhow::Result<Table> {
+    let res = &r.result;
+    let mut t = Table::new([
+        "#",
+        "State",
+        "Raw C (SI)",
+        "SI unit",
+        "Raw C (field)",
+        "Field unit",
+        "Scaled σ·C (°/h)",
+        "Scaled rank",
+        "1σ",
+    ])
+    .with_align(&[
+        Align::Right,
+        Align::Left,
+        Align::Right,
+        Align::Left,
+        Align::Right,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    for (k, s) in res.ranking_raw.iter().enumerate() {
+        let ch = res.characteristic(*s);
+        let unit = s.kind().display_unit();
+        let scaled_rank = res
+            .ranking_scaled
+            .iter()
+            .position(|x| x == s)
+            .map_or(0, |p| p + 1);
+        t.push_row([
+            (k + 1).to_string(),
+            format!("{} (`{}`)", s.symbol(), s.name()),
+            format_sig(ch.raw, 3),
+            si_unit(*s).to_owned(),
+            format_sig(ch.raw * field_factor(*s), 3),
+            field_unit(*s),
+            format_sig(ch.scaled / DEG_PER_H, 3),
+            scaled_rank.to_string(),
+            format!(
+                "{} {}",
+                format_compact(unit.from_si(res.prior_sigma[s.index()]), 4),
+                unit.symbol()
+            ),
+        ])?;
+    }
+    Ok(t)
+}
+
+/// The peak |Σ| of every curve of Figs. 2-6, in field units.
+fn peak_table(r: &SensitivityReport) -> anyhow::Result<Table> {
+    let mut t = Table::new(["State", "Peak |∂ΔIx/∂a|", "Peak |∂ΔIz/∂a|", "Unit"]).with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+    ]);
+    for s in ALL_STATES.iter().filter(|s| !s.is_dynamic()) {
+        let peak = |o: usize| {
+            r.result.series.curve(*s, o).map_or(0.0, |c| {
+                c.fold(0.0_f64, |m, x| m.max(x.abs())) * field_factor(*s)
+            })
+        };
+        t.push_row([
+            s.symbol().to_owned(),
+            format_sig(peak(0), 3),
+            format_sig(peak(1), 3),
+            field_unit(*s),
+        ])?;
+    }
+    Ok(t)
+}
+
+/// The largest raw characteristic of `kind` and the state that has it.
+fn kind_max(r: &SensitivityReport, kind: StateKind) -> (State, f64) {
+    ALL_STATES
+        .iter()
+        .filter(|s| s.kind() == kind)
+        .map(|s| (*s, r.result.raw[s.index()]))
+        .fold(
+            (State::PhiX, 0.0),
+            |best, x| if x.1 > best.1 { x } else { best },
+        )
+}
+
+/// How many times below the largest of its kind the state's raw characteristic is.
+fn below_kind_max(r: &SensitivityReport, s: State) -> f64 {
+    let (_, max) = kind_max(r, s.kind());
+    let v = r.result.raw[s.index()];
+    if v > 0.0 { max / v } else { f64::INFINITY }
+}
+
+fn factor_text(f: f64) -> String {
+    if f.is_finite() {
+        format!("{}×", format_compact(f, 3))
+    } else {
+        "∞× (exactly zero)".into()
+    }
+}
+
+fn kind_name(k: StateKind) -> &'static str {
+    match k {
+        StateKind::Misalignment => "misalignments",
+        StateKind::ScaleFactor => "scale factors",
+        StateKind::Bias => "biases",
+        StateKind::InstallationAngle => "installation angles",
+    }
+}
+
+fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> Vec<Claim> {
+    let res = &r.result;
+    let raw = |s: State| format_sig(res.raw[s.index()], 3);
+    let coeff_rank = |s: State| {
+        res.coefficient_ranking_raw()
+            .iter()
+            .position(|x| *x == s)
+            .map_or(0, |p| p + 1)
+    };
+    let mut out = Vec::new();
+    let high = scenario.paper_high_states();
+    if !high.is_empty() {
+        let symbols: Vec<&str> = high.iter().map(|s| s.symbol()).collect();
+        let ok: Vec<State> = high
+            .iter()
+            .copied()
+            .filter(|s| below_kind_max(r, *s) <= HIGH_FACTOR)
+            .collect();
+        let parts: Vec<String> = high
+            .iter()
+            .map(|s| {
+                let (m, _) = kind_max(r, s.kind());
+                format!(
+                    "{} C = {} {} (rank {} of 12 coefficients; {} below {}, the largest of the {})",
+                    s.symbol(),
+                    raw(*s),
+                    si_unit(*s),
+                    coeff_rank(*s),
+                    factor_text(below_kind_max(r, *s)),
+                    m.symbol(),
+                    kind_name(s.kind())
+                )
+            })
+            .collect();
+        // The strongest state of the same kinds that the paper does not call high, for the
+        // size of the gap.
+        let mut rest: Vec<(State, f64)> = ALL_STATES
+            .iter()
+            .filter(|s| !s.is_dynamic() && !high.contains(s))
+            .filter(|s| high.iter().any(|h| h.kind() == s.kind()))
+            .map(|s| (*s, below_kind_max(r, *s)))
+            .collect();
+        rest.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let gap = rest.first().map_or(String::new(), |(s, f)| {
+            format!(
+                " The strongest of the same kinds not in the list is {} ({} below the largest of the {}).",
+                s.symbol(),
+                factor_text(*f),
+                kind_name(s.kind())
+            )
+        });
+        out.push(Claim {
+            claim: format!("Sec. 3.2: {} are highly sensitive", symbols.join(", ")),
+            verdict: verdict(ok.len(), high.len()),
+            evidence: format!(
+                "Criterion: raw C within {HIGH_FACTOR}× of the largest of its kind. {}.{gap}",
+                parts.join("; ")
+            ),
+            decided_by: page.to_owned(),
+        });
+    }
+    let low = scenario.paper_low_states();
+    if !low.is_empty() {
+        let symbols: Vec<&str> = low.iter().map(|s| s.symbol()).collect();
+        let weak: Vec<State> = low
+            .iter()
+            .copied()
+            .filter(|s| below_kind_max(r, *s) >= LOW_FACTOR)
+            .collect();
+        let low_max = low
+            .iter()
+            .map(|s| res.raw[s.index()])
+            .fold(0.0_f64, f64::max);
+        // States of the same kinds, not in the list, that are weaker still.
+        let weaker: Vec<State> = ALL_STATES
+            .iter()
+            .copied()
+            .filter(|s| !s.is_dynamic() && !low.contains(s) && !high.contains(s))
+            .filter(|s| low.iter().any(|l| l.kind() == s.kind()))
+            .filter(|s| res.raw[s.index()] < low_max)
+            .collect();
+        let parts: Vec<String> = low
+            .iter()
+            .map(|s| {
+                format!(
+                    "{} C = {} {} ({} below {})",
+                    s.symbol(),
+                    raw(*s),
+                    si_unit(*s),
+                    factor_text(below_kind_max(r, *s)),
+                    kind_max(r, s.kind()).0.symbol()
+                )
+            })
+            .collect();
+        let weaker_text = if weaker.is_empty() {
+            " No other state of the same kind is weaker.".to_owned()
+        } else {
+            let w: Vec<String> = weaker
+                .iter()
+                .map(|s| {
+                    format!(
+                        "{} C = {} ({} below {})",
+                        s.symbol(),
+                        raw(*s),
+                        factor_text(low_max / res.raw[s.index()].max(f64::MIN_POSITIVE)),
+                        if low.len() == 1 {
+                            low[0].symbol().to_owned()
+                        } else {
+                            "the stronger of the listed".to_owned()
+                        }
+                    )
+                })
+                .collect();
+            format!(
+                " But the paper does not name states weaker still: {}.",
+                w.join("; ")
+            )
+        };
+        let v = if weak.len() == low.len() && weaker.is_empty() {
+            Verdict::Holds
+        } else if weak.is_empty() {
+            Verdict::DoesNotHold
+        } else {
+            Verdict::Partly
+        };
+        out.push(Claim {
+            claim: format!(
+                "Sec. 3.2: {} are very weakly sensitive",
+                symbols.join(" and ")
+            ),
+            verdict: v,
+            evidence: format!(
+                "Criterion: raw C at least {LOW_FACTOR}× below the largest of its kind, and \
+                 the weakest of its kind. {}.{weaker_text}",
+                parts.join("; ")
+            ),
+            decided_by: page.to_owned(),
+        });
+    }
+    if high.contains(&State::KY) {
+        let (fy, fx) = (below_kind_max(r, State::KY), below_kind_max(r, State::KX));
+        let ky_high = fy <= HIGH_FACTOR;
+        let kx_high = fx <= HIGH_FACTOR;
+        out.push(Claim {
+            claim: "Sec. 3.2 calls the Y-gyro scale factor “k_x” highly sensitive: it means k_y (the azimuth gyro's)".into(),
+            verdict: if ky_high && !kx_high {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
+            evidence: format!(
+                "ky C = {} vs kx C = {} ({} apart) and kz C = {}: only ky stands out among the \
+                 scale factors, so the list reads correctly with k_y, not with k_x.",
+                raw(State::KY),
+                raw(State::KX),
+                factor_text(res.raw[State::KY.index()] / res.raw[State::KX.index()].max(f64::MIN_POSITIVE)),
+                raw(State::KZ)
+            ),
+            decided_by: page.to_owned(),
+        });
+    }
+    out
+}
+
+fn verdict(ok: usize, of: usize) -> Verdict {
+    if ok == of {
+        Verdict::Holds
+    } else if ok == 0 {
+        Verdict::DoesNotHold
+    } else {
+        Verdict::Partly
+    }
+}
+
+fn assumptions(
+    stem: &str,
+    scenario: &SensitivityScenario,
+    r: &SensitivityReport,
+) -> Vec<Assumption> {
+    let res = &r.result;
+    let source = format!("analyses/{stem}.toml");
+    let i = &res.integration;
+    let priors: Vec<String> = ALL_STATES
+        .iter()
+        .map(|s| {
+            let u = s.kind().display_unit();
+            format!(
+                "{} {} {}",
+                s.symbol(),
+                format_compact(u.from_si(res.prior_sigma[s.index()]), 4),
+                u.symbol()
+            )
+        })
+        .collect();
+    let nominal = if scenario.nominal.0.iter().all(|v| *v == 0.0) {
+        "X₀ = 0 (no initial misalignment, all coefficients zero)".to_owned()
+    } else {
+        ALL_STATES
+            .iter()
+            .filter(|s| scenario.nominal.get(**s) != 0.0)
+            .map(|s| {
+                let u = s.kind().display_unit();
+                format!(
+                    "{} = {} {}",
+                    s.symbol(),
+                    format_compact(u.from_si(scenario.nominal.get(*s)), 4),
+                    u.symbol()
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    vec![
+        Assumption {
+            what: format!("{}: latitude", scenario.title),
+            value: format!("{}°", scenario.latitude_deg),
+            source: source.clone(),
+        },
+        Assumption {
+            what: format!("{}: sampling and window", scenario.title),
+            value: format!(
+                "every {} s from {} to {} s ({} outputs); RK4 step {} s",
+                i.sampling_interval_s,
+                i.window_start_s,
+                i.window_end_s,
+                res.series.len(),
+                i.step_s
+            ),
+            source: source.clone(),
+        },
+        Assumption {
+            what: format!("{}: nominal point", scenario.title),
+            value: nominal,
+            source: source.clone(),
+        },
+        Assumption {
+            what: format!("{}: characteristic", scenario.title),
+            value: format!("{} (Frobenius norm over the outputs)", res.norm.formula()),
+            source: source.clone(),
+        },
+        Assumption {
+            what: format!(
+                "{}: a-priori 1σ for the scaled characteristic",
+                scenario.title
+            ),
+            value: priors.join(", "),
+            source,
+        },
+    ]
 }
