@@ -18,11 +18,14 @@
 //! - [`profile`]: rotation profiles ω(t), A(t) in closed form, revolution times.
 //! - [`platform`]: f(X) and h(X) as printed (Eqs. 9, 10, 12, 14, 16), generic over the scalar,
 //!   and their Jacobians by automatic differentiation.
+//! - [`tangent`]: the same Jacobians in closed form for hot loops, pinned to the automatic
+//!   ones by property tests.
 
 pub mod error;
 pub mod platform;
 pub mod profile;
 pub mod state;
+pub mod tangent;
 pub mod units;
 
 pub use error::ModelError;

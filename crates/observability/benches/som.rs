@@ -1,5 +1,10 @@
 //! Criterion benchmark of the scheme II PWCS analysis: 179 segments of 2 s, 15 states,
 //! SOM (5370 × 15) + SVD, on one core.
+//!
+//! `scheme_ii_som_svd_workspace` is the production path (R factor streamed segment by
+//! segment, faer SVD of R, reused workspace); `scheme_ii_analyze` adds the result assembly.
+//! For comparison, `scheme_ii_full_som_build` builds the full 5370 × 15 matrix with automatic
+//! Jacobians and `scheme_ii_naive_svd_of_full_som` takes faer's SVD of it directly.
 
 use alignlab_model::units::DEG;
 use alignlab_model::{PlatformModel, RotationProfile, Site};
@@ -19,7 +24,7 @@ fn scheme_ii(c: &mut Criterion) {
             black_box(s[14])
         });
     });
-    c.bench_function("observability/scheme_ii_som_only", |b| {
+    c.bench_function("observability/scheme_ii_full_som_build", |b| {
         b.iter(|| {
             black_box(
                 alignlab_observability::stripped_observability(
@@ -31,24 +36,8 @@ fn scheme_ii(c: &mut Criterion) {
         });
     });
     let q = alignlab_observability::stripped_observability(&model, &problem).unwrap();
-    c.bench_function("observability/scheme_ii_faer_singular_values_only", |b| {
+    c.bench_function("observability/scheme_ii_naive_svd_of_full_som", |b| {
         b.iter(|| black_box(q.singular_values().unwrap()[14]));
-    });
-    c.bench_function("observability/faer_qr_only", |b| {
-        b.iter(|| black_box(q.qr().R()[(14, 14)]));
-    });
-    let r = q.qr().R().to_owned();
-    c.bench_function("observability/faer_svd_of_r", |b| {
-        b.iter(|| black_box(r.singular_values().unwrap()[14]));
-    });
-    c.bench_function("observability/linearize_179", |b| {
-        b.iter(|| {
-            let mut acc = 0.0;
-            for t in &problem.segment_starts {
-                acc += model.linearize(&[0.0; 15], *t).dh[(0, 1)];
-            }
-            black_box(acc)
-        });
     });
     c.bench_function("observability/scheme_ii_analyze", |b| {
         b.iter(|| {

@@ -1,4 +1,5 @@
 use crate::ObservabilityError;
+use alignlab_model::tangent::{dynamics_jacobian, output_jacobian};
 use alignlab_model::{N_DYNAMIC, N_OUTPUTS, N_STATES, PlatformModel, State, StateSet};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -297,17 +298,22 @@ fn fold_som_into_r(
     // The 2 + d new rows of one segment.
     let mut w = [[0.0f64; N_STATES]; N_OUTPUTS + N_DYNAMIC];
     for &t in &problem.segment_starts {
-        let lin = model.linearize(&problem.linearization_point, t);
+        // Closed-form F and H (pinned to the automatic Jacobians by the model crate's tests;
+        // the full SOM of `stripped_observability` uses the automatic ones, and the test
+        // `compressed_svd_matches_full` compares the two paths).
+        let kin = model.kinematics(t);
+        let df = dynamics_jacobian(&problem.linearization_point, &kin);
+        let dh = output_jacobian(&problem.linearization_point, &kin);
         for (o, row) in w.iter_mut().enumerate().take(N_OUTPUTS) {
             for (j, &full) in cols.iter().enumerate() {
-                row[j] = lin.dh[(o, full)];
+                row[j] = dh[(o, full)];
             }
         }
         if d > 0 {
             for o in 0..N_OUTPUTS {
                 let mut c = [0.0f64; N_DYNAMIC];
                 for (e, &full) in dynamic.iter().enumerate() {
-                    c[e] = lin.dh[(o, full)];
+                    c[e] = dh[(o, full)];
                 }
                 for k in 1..n {
                     let row = (k - 1) * N_OUTPUTS + o;
@@ -317,7 +323,7 @@ fn fold_som_into_r(
                     // c_{k+1} = c_kᵀ A_DD
                     let mut next = [0.0f64; N_DYNAMIC];
                     for (e, &fe) in dynamic.iter().enumerate() {
-                        next[e] = (0..d).map(|l| c[l] * lin.df[(dynamic[l], fe)]).sum();
+                        next[e] = (0..d).map(|l| c[l] * df[(dynamic[l], fe)]).sum();
                     }
                     c = next;
                 }
@@ -328,7 +334,7 @@ fn fold_som_into_r(
                 for (j, &full) in cols.iter().enumerate() {
                     let mut acc = 0.0;
                     for b in a..d {
-                        acc += t_mat[a][b] * lin.df[(dynamic[b], full)];
+                        acc += t_mat[a][b] * df[(dynamic[b], full)];
                     }
                     w[N_OUTPUTS + a][j] = acc;
                 }
@@ -368,29 +374,31 @@ fn fold_rows(
         let alpha = if x0 >= 0.0 { -norm } else { norm };
         let v0 = x0 - alpha;
         let scale = 2.0 / (v0 * v0 + sig);
+        // Columns j > k only (columns < k are already zero in r[k] and in w); the slices run
+        // to the full width, where the padding columns hold zeros and stay zero.
         let mut f = [0.0f64; N_STATES];
-        for (fj, rj) in f.iter_mut().zip(&r[k]) {
+        let f = &mut f[k + 1..];
+        for (fj, rj) in f.iter_mut().zip(&r[k][k + 1..]) {
             *fj = v0 * rj;
         }
         for row in w.iter() {
             let wik = row[k];
-            for (fj, wj) in f.iter_mut().zip(row) {
+            for (fj, wj) in f.iter_mut().zip(&row[k + 1..]) {
                 *fj += wik * wj;
             }
         }
-        for fj in &mut f {
+        for fj in f.iter_mut() {
             *fj *= scale;
         }
-        for (rj, fj) in r[k].iter_mut().zip(&f) {
+        for (rj, fj) in r[k][k + 1..].iter_mut().zip(f.iter()) {
             *rj -= fj * v0;
         }
         for row in w.iter_mut() {
             let wik = row[k];
-            for (wj, fj) in row.iter_mut().zip(&f) {
+            for (wj, fj) in row[k + 1..].iter_mut().zip(f.iter()) {
                 *wj -= fj * wik;
             }
         }
-        // Columns < k of r[k] and of w were already zero; column k now holds the reflection.
         r[k][k] = alpha;
         for row in w.iter_mut() {
             row[k] = 0.0;

@@ -41,7 +41,7 @@ pub mod error;
 pub mod integrate;
 pub mod propagation;
 pub mod result;
-pub mod tangent;
+pub use alignlab_model::tangent;
 
 pub use characteristic::{
     CharacteristicNorm, ColumnSquares, default_prior_sigma, ranking, scaled_characteristic,
