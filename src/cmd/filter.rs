@@ -321,13 +321,10 @@ fn log_error_panel(h: &History, state: State, title: &str) -> Panel {
         .with_title(title)
         .log_y()
         .with_series(Series::new(
-            "|estimate − truth|",
+            "|error|",
             series(h, state, |e, t, _, _| (e - t).abs()),
         ))
-        .with_series(Series::new(
-            "3σ (filter)",
-            series(h, state, |_, _, s, _| 3.0 * s),
-        ))
+        .with_series(Series::new("3σ", series(h, state, |_, _, s, _| 3.0 * s)))
 }
 
 /// Error with its ±3σ band on a linear axis from `from_s` on.
@@ -343,22 +340,24 @@ fn band_error_panel(h: &History, state: State, from_s: f64, title: &str) -> Pane
         .collect();
     Panel::new("t (s)", format!("{} error ({unit})", state.symbol()))
         .with_title(title)
-        .with_series(
-            Series::new("estimate − truth", err).with_envelope(Envelope::symmetric(
-                "±3σ",
-                &sig,
-                EnvelopeStyle::Band,
-            )),
-        )
+        .with_series(Series::new("error", err).with_envelope(Envelope::symmetric(
+            "±3σ",
+            &sig,
+            EnvelopeStyle::Band,
+        )))
 }
 
 /// The estimate with its ±3σ band and the true value.
-fn estimate_panel(h: &History, state: State, title: &str) -> Panel {
+fn estimate_panel(h: &History, state: State, title: &str, from_s: f64) -> Panel {
     let unit = state.kind().display_unit().symbol();
-    let est = series(h, state, |e, _, _, _| e);
+    let est: Vec<(f64, f64)> = series(h, state, |e, _, _, _| e)
+        .into_iter()
+        .filter(|(t, _)| *t >= from_s)
+        .collect();
     let band: Vec<(f64, f64, f64)> = series(h, state, |e, _, s, _| e - 3.0 * s)
         .into_iter()
         .zip(series(h, state, |e, _, s, _| e + 3.0 * s))
+        .filter(|((t, _), _)| *t >= from_s)
         .map(|((t, lo), (_, hi))| (t, lo, hi))
         .collect();
     let truth = series(h, state, |_, t, _, _| t);
@@ -372,6 +371,9 @@ fn estimate_panel(h: &History, state: State, title: &str) -> Panel {
         )))
         .with_reference_line(last, Some("true value"))
 }
+
+/// Where the zoomed panels of Fig. 8 start: after the prior's transient.
+const ZOOM_FROM_S: f64 = 100.0;
 
 /// Where the converged stretch of the linear panels starts (the paper: stable after 300 s).
 const CONVERGED_FROM_S: f64 = 300.0;
@@ -427,25 +429,35 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
                 format!("Fig. 7 — scheme {name}: misalignment estimation errors"),
                 LineChart::grid(panels, 3),
             )
-            .with_size(1200, 700),
+            .with_size(1400, 720),
         ));
-        let panels = [State::DSx, State::DOz]
+        let angles = [State::DSx, State::DOz];
+        let mut panels: Vec<Panel> = angles
             .iter()
-            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .map(|&st| estimate_panel(h, st, st.symbol(), 0.0))
             .collect();
+        panels.extend(angles.iter().map(|&st| {
+            estimate_panel(
+                h,
+                st,
+                &format!("{}, t ≥ {ZOOM_FROM_S} s", st.symbol()),
+                ZOOM_FROM_S,
+            )
+        }));
         figs.push((
             "fig8".into(),
             format!(
-                "Fig. 8: scheme {name}, estimates of the installation angles Δsx and Δoz (one run, ±3σ band, true value dash-dotted)"
+                "Fig. 8: scheme {name}, estimates of the installation angles Δsx and Δoz (one run, ±3σ band, true value dash-dotted; bottom: t ≥ {ZOOM_FROM_S} s)"
             ),
             Figure::line(
                 format!("Fig. 8 — scheme {name}: Δsx and Δoz estimates"),
                 LineChart::grid(panels, 2),
-            ),
+            )
+            .with_size(1100, 720),
         ));
         let panels = scale_factors
             .iter()
-            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .map(|&st| estimate_panel(h, st, st.symbol(), 0.0))
             .collect();
         figs.push((
             "fig9".into(),
@@ -465,17 +477,15 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
         for &i in &gyro {
             let h = &run.histories[i];
             let premise = match specs[i].transport_frame {
-                TransportFrame::Platform => "truth in platform frame",
-                TransportFrame::GyroAxes => "truth in gyro-axes frame",
+                TransportFrame::Platform => "platform-frame truth",
+                TransportFrame::GyroAxes => "gyro-axes-frame truth",
             };
             names.push(format!("{} ({premise})", specs[i].scheme.name));
-            panels.extend(MISALIGNMENTS.iter().map(|&st| {
-                log_error_panel(
-                    h,
-                    st,
-                    &format!("{} — {}, {premise}", st.symbol(), specs[i].scheme.name),
-                )
-            }));
+            panels.extend(
+                MISALIGNMENTS
+                    .iter()
+                    .map(|&st| log_error_panel(h, st, &format!("{} — {premise}", st.symbol()))),
+            );
         }
         let rows = gyro.len() as u32;
         figs.push((
@@ -496,7 +506,7 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
         let name = &specs[i].scheme.name;
         let panels = scale_factors
             .iter()
-            .map(|&st| estimate_panel(h, st, st.symbol()))
+            .map(|&st| estimate_panel(h, st, st.symbol(), 0.0))
             .collect();
         figs.push((
             "fig11".into(),
