@@ -279,18 +279,28 @@ pub(crate) fn resolve(
     // The library's own checks (sample and step budgets) with the keys of this file.
     let config = scenario.config();
     OutputGrid::from_window(&scenario.model(), &config.window, interval, substeps).map_err(
-        |e| {
-            let field = match &e {
-                SensitivityError::TooLarge { key, .. } if key.contains("steps") => "substeps",
-                SensitivityError::TooLarge { .. } => "sampling_interval_s",
-                SensitivityError::InvalidCount { .. } => "substeps",
-                _ => "window_start_s",
-            };
-            ScenarioError::Invalid {
-                key: format!("{KEY}.{field}"),
-                expected: "an output grid within the library's limits".into(),
-                found: e.to_string(),
+        |e| match e {
+            SensitivityError::TooLarge {
+                key,
+                expected,
+                found,
+            } => {
+                let (field, value) = if key.contains("steps") {
+                    ("substeps", substeps.to_string())
+                } else {
+                    ("sampling_interval_s", interval.to_string())
+                };
+                ScenarioError::Invalid {
+                    key: format!("{KEY}.{field}"),
+                    expected: format!("at most {expected} {key} (this gives {found})"),
+                    found: value,
+                }
             }
+            other => ScenarioError::Invalid {
+                key: KEY.into(),
+                expected: "an output grid the library accepts".into(),
+                found: other.to_string(),
+            },
         },
     )?;
     Ok(scenario)
