@@ -83,6 +83,31 @@ pub fn write(
         coeff(&res.coefficient_ranking_raw()),
         coeff(&res.coefficient_ranking_scaled())
     );
+    // At X₀ = 0 the level errors rotate into each other at the rate V (Eq. 9: φx' = φz V,
+    // φz' = −φx V), so the φz column is about (V cos θ, −V sin θ) and has the norm of the Δsx
+    // column (V, 0); they differ only by what leaks into φy through the W terms of Eq. 12.
+    // Say so only when the numbers show it.
+    let rel = |a: State, b: State| {
+        let (x, y) = (res.raw[a.index()], res.raw[b.index()]);
+        if y > 0.0 {
+            ((x - y) / y).abs()
+        } else {
+            f64::INFINITY
+        }
+    };
+    let worst = rel(State::PhiZ, State::DSx).max(rel(State::PhiX, State::DOz));
+    if worst < 1e-3 {
+        let _ = writeln!(
+            md,
+            "The initial level errors φz and φx have the characteristic of Δsx and Δoz to a \
+             relative {}: the platform rotation turns φx and φz into each other at the rate \
+             V (Eq. 9), so their output columns are nearly (V cos θ, −V sin θ) against Δsx's \
+             (V, 0), equal in norm; the small rest leaks into φy through the earth-rate \
+             terms of Eq. 12. The paper's Eqs. 22-26 rank only the 12 coefficients; the three \
+             misalignments are included here as parameters for completeness.\n",
+            format_sig(worst, 2)
+        );
+    }
     c.tables
         .push((format!("{}: ranking", scenario.title), table.clone()));
 
@@ -104,6 +129,10 @@ pub fn write(
             caption,
         });
     }
+    let _ = writeln!(
+        md,
+        "Peak |Σ| of each curve of Figs. 2-6 (0: a structural zero):\n"
+    );
     md.push_str(&peak_table(&report)?.to_markdown());
     md.push('\n');
 
@@ -239,6 +268,14 @@ fn factor_text(f: f64) -> String {
     }
 }
 
+/// The kinds of the 12 coefficients, in the order of Eq. 18, then the misalignments.
+const KINDS: [StateKind; 4] = [
+    StateKind::ScaleFactor,
+    StateKind::Bias,
+    StateKind::InstallationAngle,
+    StateKind::Misalignment,
+];
+
 fn kind_name(k: StateKind) -> &'static str {
     match k {
         StateKind::Misalignment => "misalignments",
@@ -266,45 +303,58 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
             .copied()
             .filter(|s| below_kind_max(r, *s) <= HIGH_FACTOR)
             .collect();
-        let parts: Vec<String> = high
-            .iter()
-            .map(|s| {
-                let (m, _) = kind_max(r, s.kind());
+        // Per kind: the listed states (with their distance from the kind's largest when
+        // they are not it) and the strongest unlisted state, for the size of the gap.
+        let mut parts: Vec<String> = Vec::new();
+        for kind in KINDS {
+            let listed: Vec<State> = high.iter().copied().filter(|s| s.kind() == kind).collect();
+            if listed.is_empty() {
+                continue;
+            }
+            let listed_text: Vec<String> = listed
+                .iter()
+                .map(|s| {
+                    let f = below_kind_max(r, *s);
+                    let tail = if f > 1.0 + 1e-9 {
+                        format!(", {} below the largest", factor_text(f))
+                    } else {
+                        String::new()
+                    };
+                    format!(
+                        "{} {} (coefficient rank {}{tail})",
+                        s.symbol(),
+                        raw(*s),
+                        coeff_rank(*s)
+                    )
+                })
+                .collect();
+            let next = ALL_STATES
+                .iter()
+                .copied()
+                .filter(|s| s.kind() == kind && !listed.contains(s))
+                .max_by(|a, b| res.raw[a.index()].total_cmp(&res.raw[b.index()]));
+            let next_text = next.map_or(String::new(), |n| {
                 format!(
-                    "{} C = {} {} (rank {} of 12 coefficients; {} below {}, the largest of the {})",
-                    s.symbol(),
-                    raw(*s),
-                    si_unit(*s),
-                    coeff_rank(*s),
-                    factor_text(below_kind_max(r, *s)),
-                    m.symbol(),
-                    kind_name(s.kind())
+                    "; next {} {}, {} below the largest",
+                    n.symbol(),
+                    raw(n),
+                    factor_text(below_kind_max(r, n))
                 )
-            })
-            .collect();
-        // The strongest state of the same kinds that the paper does not call high, for the
-        // size of the gap.
-        let mut rest: Vec<(State, f64)> = ALL_STATES
-            .iter()
-            .filter(|s| !s.is_dynamic() && !high.contains(s))
-            .filter(|s| high.iter().any(|h| h.kind() == s.kind()))
-            .map(|s| (*s, below_kind_max(r, *s)))
-            .collect();
-        rest.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let gap = rest.first().map_or(String::new(), |(s, f)| {
-            format!(
-                " The strongest of the same kinds not in the list is {} ({} below the largest of the {}).",
-                s.symbol(),
-                factor_text(*f),
-                kind_name(s.kind())
-            )
-        });
+            });
+            parts.push(format!(
+                "{} [{}]: {}{next_text}",
+                kind_name(kind),
+                si_unit(listed[0]),
+                listed_text.join(", ")
+            ));
+        }
         out.push(Claim {
             claim: format!("Sec. 3.2: {} are highly sensitive", symbols.join(", ")),
             verdict: verdict(ok.len(), high.len()),
             evidence: format!(
-                "Criterion: raw C within {HIGH_FACTOR}× of the largest of its kind. {}.{gap}",
-                parts.join("; ")
+                "Criterion: raw C within {HIGH_FACTOR}× of the largest of its kind (raw C \
+                 compare only within a kind). {}.",
+                parts.join(". ")
             ),
             decided_by: page.to_owned(),
         });
@@ -317,10 +367,12 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
             .copied()
             .filter(|s| below_kind_max(r, *s) >= LOW_FACTOR)
             .collect();
-        let low_max = low
+        let low_strongest = low
             .iter()
-            .map(|s| res.raw[s.index()])
-            .fold(0.0_f64, f64::max);
+            .copied()
+            .max_by(|a, b| res.raw[a.index()].total_cmp(&res.raw[b.index()]))
+            .unwrap_or(low[0]);
+        let low_max = res.raw[low_strongest.index()];
         // States of the same kinds, not in the list, that are weaker still.
         let weaker: Vec<State> = ALL_STATES
             .iter()
@@ -353,11 +405,7 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
                         s.symbol(),
                         raw(*s),
                         factor_text(low_max / res.raw[s.index()].max(f64::MIN_POSITIVE)),
-                        if low.len() == 1 {
-                            low[0].symbol().to_owned()
-                        } else {
-                            "the stronger of the listed".to_owned()
-                        }
+                        low_strongest.symbol()
                     )
                 })
                 .collect();
