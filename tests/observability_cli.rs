@@ -188,3 +188,47 @@ fn init_writes_the_paper_files() {
     assert!(o.status.success(), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A tabulated profile read from a CSV beside the analysis file reproduces the ramp's result.
+#[test]
+fn tabulated_profile_from_csv() {
+    let dir = temp_dir("csv");
+    let mut csv = String::from("t_s, rate_deg_s\n");
+    for i in 0..=40 {
+        let t = f64::from(i) * 10.0;
+        csv.push_str(&format!("{t}, {}\n", 0.5 + t / 360.0));
+    }
+    std::fs::write(dir.join("ramp.csv"), csv).unwrap();
+    let toml = "analysis = \"observability\"\nlatitude_deg = 45.0\n\
+                [profile]\nkind = \"tabulated\"\ncsv = \"ramp.csv\"\n\
+                [observability]\nfirst_s = 2.0\nsegment_s = 2.0\n\
+                [[case]]\nname = \"tabulated ramp\"\n";
+    std::fs::write(dir.join("tab.toml"), toml).unwrap();
+    let o = alignlab(&[
+        "observability",
+        dir.join("tab.toml").to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tab: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = alignlab(&["observability", "analyses/table1.toml", "--json"]);
+    let paper: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let a = tab["cases"][0]["singular_values"].as_array().unwrap();
+    let b = paper["cases"][1]["singular_values"].as_array().unwrap();
+    assert_eq!(tab["cases"][0]["rank"], 15);
+    // Linear interpolation of a linear rate is exact, so only round-off differs: 1e-9
+    // relative on the values above the tolerance.
+    for (x, y) in a.iter().zip(b).take(15) {
+        let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+        assert!((x - y).abs() <= 1e-9 * y.abs(), "{x} vs {y}");
+    }
+    std::fs::write(dir.join("ramp.csv"), "t_s, rate_deg_s\n0, 1\n5, x\n").unwrap();
+    let o = alignlab(&["observability", dir.join("tab.toml").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("profile.csv") && stderr(&o).contains("line 3"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
