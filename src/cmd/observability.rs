@@ -4,7 +4,7 @@ use crate::cli::AnalysisArgs;
 use crate::fmt::{rel_diff, sci};
 use alignlab_model::{PlatformModel, StateSet};
 use alignlab_observability::{
-    ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
+    Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
 };
 use alignlab_scenario::{Analysis, ObservabilityScenario};
 use serde::Serialize;
@@ -81,6 +81,48 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
     })
 }
 
+/// "σi / σi+1 = upper / lower = ratio".
+pub fn gap_text(g: &Gap) -> String {
+    format!(
+        "σ{} / σ{} = {} / {} = {}",
+        g.after,
+        g.after + 1,
+        sci(g.upper),
+        sci(g.lower),
+        sci(g.ratio)
+    )
+}
+
+/// The states a subset leaves out, comma-separated, or None for the full set.
+pub fn dropped_states(set: StateSet) -> Option<String> {
+    (set != StateSet::all()).then(|| {
+        let names: Vec<&str> = set.complement().iter().map(|s| s.name()).collect();
+        names.join(", ")
+    })
+}
+
+/// A direction's components of magnitude ≥ 1e-3, as "+0.822·d_sy +0.570·d_oy …" (`mul` is
+/// the multiplication sign to use: "·" or " ").
+pub fn direction_text(d: &Direction, mul: &str) -> String {
+    let terms: Vec<String> = d
+        .components
+        .iter()
+        .filter(|c| c.coefficient.abs() >= 1e-3)
+        .map(|c| format!("{:+.3}{mul}{}", c.coefficient, c.state))
+        .collect();
+    terms.join(" ")
+}
+
+/// The directions worth showing: the unobservable ones, or the weakest one at full rank
+/// (`true` in the second field).
+pub fn shown_directions(a: &ObservabilityAnalysis) -> (Vec<&Direction>, bool) {
+    if a.unobservable_directions.is_empty() {
+        (vec![&a.weakest_direction], true)
+    } else {
+        (a.unobservable_directions.iter().collect(), false)
+    }
+}
+
 /// A readable description of the tolerance policy.
 pub fn tolerance_text(p: TolerancePolicy) -> String {
     match p {
@@ -121,14 +163,8 @@ pub fn text(r: &ObservabilityReport) -> String {
             a.rows,
             a.cols
         );
-        if case.state_set != StateSet::all() {
-            let dropped: Vec<&str> = case
-                .state_set
-                .complement()
-                .iter()
-                .map(|s| s.name())
-                .collect();
-            let _ = writeln!(out, "  without {}", dropped.join(", "));
+        if let Some(dropped) = dropped_states(case.state_set) {
+            let _ = writeln!(out, "  without {dropped}");
         }
         let paper_rank = res
             .paper_rank
@@ -141,26 +177,10 @@ pub fn text(r: &ObservabilityReport) -> String {
             sci(a.tolerance)
         );
         if let Some(g) = &a.rank_gap {
-            let _ = writeln!(
-                out,
-                "  gap at the rank: σ{} / σ{} = {} / {} = {}",
-                g.after,
-                g.after + 1,
-                sci(g.upper),
-                sci(g.lower),
-                sci(g.ratio)
-            );
+            let _ = writeln!(out, "  gap at the rank: {}", gap_text(g));
         }
         if let Some(g) = &a.largest_gap {
-            let _ = writeln!(
-                out,
-                "  largest gap: σ{} / σ{} = {} / {} = {}",
-                g.after,
-                g.after + 1,
-                sci(g.upper),
-                sci(g.lower),
-                sci(g.ratio)
-            );
+            let _ = writeln!(out, "  largest gap: {}", gap_text(g));
         }
         let _ = writeln!(out, "   #   σ (ours)     σ (paper)    difference   counted");
         for (i, sv) in a.singular_values.iter().enumerate() {
@@ -170,6 +190,8 @@ pub fn text(r: &ObservabilityReport) -> String {
                 .and_then(|p| p.get(i))
                 .copied();
             let (p, d) = match paper {
+                // Below τ both values are round-off: a difference means nothing.
+                Some(p) if *sv <= a.tolerance => (sci(p), "round-off".to_owned()),
                 Some(p) => (sci(p), rel_diff(*sv, p)),
                 None => ("—".into(), String::new()),
             };
@@ -183,32 +205,21 @@ pub fn text(r: &ObservabilityReport) -> String {
                 d
             );
         }
-        let dirs = if a.unobservable_directions.is_empty() {
-            let _ = writeln!(
-                out,
-                "  weakest direction (σ = {}):",
-                sci(a.weakest_direction.singular_value)
-            );
-            vec![&a.weakest_direction]
+        let (dirs, weakest) = shown_directions(a);
+        if weakest {
+            let _ = writeln!(out, "  weakest direction:");
         } else {
             let _ = writeln!(
                 out,
                 "  unobservable directions (right singular vectors of σ ≤ τ):"
             );
-            a.unobservable_directions.iter().collect()
-        };
+        }
         for d in dirs {
-            let terms: Vec<String> = d
-                .components
-                .iter()
-                .filter(|c| c.coefficient.abs() >= 1e-3)
-                .map(|c| format!("{:+.3} {}", c.coefficient, c.state))
-                .collect();
             let _ = writeln!(
                 out,
                 "    σ = {}: {}",
                 sci(d.singular_value),
-                terms.join(" ")
+                direction_text(d, " ")
             );
         }
     }

@@ -1,7 +1,9 @@
 //! The report page of an observability analysis (Tables 1 and 2).
 
 use super::{Assumption, Claim, Contribution, Verdict};
-use crate::cmd::observability::{CaseResult, run, tolerance_text};
+use crate::cmd::observability::{
+    CaseResult, direction_text, dropped_states, gap_text, run, shown_directions, tolerance_text,
+};
 use crate::fmt::sci;
 use alignlab_model::{PlatformModel, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze};
@@ -72,14 +74,8 @@ pub fn write(
     for (case, res) in scenario.cases.iter().zip(&report.cases) {
         let a = &res.analysis;
         let _ = writeln!(md, "## {}\n", case.name);
-        if case.state_set != StateSet::all() {
-            let dropped: Vec<&str> = case
-                .state_set
-                .complement()
-                .iter()
-                .map(|s| s.name())
-                .collect();
-            let _ = writeln!(md, "States: {} (without {}).\n", a.cols, dropped.join(", "));
+        if let Some(dropped) = dropped_states(case.state_set) {
+            let _ = writeln!(md, "States: {} (without {dropped}).\n", a.cols);
         }
         let _ = writeln!(
             md,
@@ -93,21 +89,17 @@ pub fn write(
         if let Some(g) = &a.rank_gap {
             let _ = writeln!(
                 md,
-                "Gap at the rank decision: σ{} / σ{} = {} / {} = {}.\n",
-                g.after,
-                g.after + 1,
-                sci(g.upper),
-                sci(g.lower),
-                sci(g.ratio)
+                "Gap at the rank decision: {}.
+",
+                gap_text(g)
             );
         }
         if let Some(g) = &a.largest_gap {
             let _ = writeln!(
                 md,
-                "Largest gap between consecutive singular values: σ{} / σ{} = {}.\n",
-                g.after,
-                g.after + 1,
-                sci(g.ratio)
+                "Largest gap between consecutive singular values: {}.
+",
+                gap_text(g)
             );
         }
         let (table, worst) = singular_value_table(res);
@@ -121,28 +113,27 @@ pub fn write(
                 100.0 * rel
             );
         }
-        let dirs: Vec<_> = if a.unobservable_directions.is_empty() {
+        let (dirs, weakest) = shown_directions(a);
+        if weakest {
             let _ = writeln!(
                 md,
                 "Full rank. The least observable direction (right singular vector of σ{}):\n",
                 a.singular_values.len()
             );
-            vec![&a.weakest_direction]
         } else {
             let _ = writeln!(
                 md,
-                "Unobservable directions (right singular vectors of the singular values ≤ τ): combinations of states the measurements cannot tell apart.\n"
+                "Unobservable directions (right singular vectors of the singular values ≤ τ): \
+                 combinations of states the measurements cannot tell apart.\n"
             );
-            a.unobservable_directions.iter().collect()
-        };
+        }
         for d in dirs {
-            let terms: Vec<String> = d
-                .components
-                .iter()
-                .filter(|c| c.coefficient.abs() >= 1e-3)
-                .map(|c| format!("{:+.3}·{}", c.coefficient, c.state))
-                .collect();
-            let _ = writeln!(md, "- σ = {}: {}", sci(d.singular_value), terms.join(" "));
+            let _ = writeln!(
+                md,
+                "- σ = {}: {}",
+                sci(d.singular_value),
+                direction_text(d, "·")
+            );
         }
         md.push('\n');
         if let Some(note) = table2_note(scenario, case, res)? {
