@@ -81,12 +81,12 @@ pub struct Violation {
     /// (never completes) or `construction` (cannot be realised), `samples` (shorter than one
     /// sampling interval).
     pub constraint: String,
-    /// The limit, SI (NaN where there is none).
-    pub limit: f64,
-    /// The profile's value, SI (NaN where there is none).
-    pub value: f64,
-    /// value − limit, SI (NaN where there is none).
-    pub excess: f64,
+    /// The limit, SI (`None` where there is none).
+    pub limit: Option<f64>,
+    /// The profile's value, SI (`None` where there is none or it is unbounded).
+    pub value: Option<f64>,
+    /// value − limit, SI (`None` where there is none or it is unbounded).
+    pub excess: Option<f64>,
     /// The reason in words.
     pub reason: String,
 }
@@ -95,9 +95,9 @@ impl Violation {
     fn over(constraint: &str, limit: f64, value: f64, unit: &str, scale: f64) -> Self {
         Self {
             constraint: constraint.to_owned(),
-            limit,
-            value,
-            excess: value - limit,
+            limit: Some(limit),
+            value: value.is_finite().then_some(value),
+            excess: value.is_finite().then_some(value - limit),
             reason: format!(
                 "{constraint}: {:.6} {unit} exceeds the limit {:.6} {unit} by {:.6} {unit}",
                 value / scale,
@@ -110,9 +110,9 @@ impl Violation {
     pub(crate) fn other(constraint: &str, reason: String) -> Self {
         Self {
             constraint: constraint.to_owned(),
-            limit: f64::NAN,
-            value: f64::NAN,
-            excess: f64::NAN,
+            limit: None,
+            value: None,
+            excess: None,
             reason,
         }
     }
@@ -183,9 +183,9 @@ pub fn assess_profile(
                 }) => {
                     violations.push(Violation {
                         constraint: "revolutions".into(),
-                        limit: constraints.max_time_s,
-                        value: f64::INFINITY,
-                        excess: f64::INFINITY,
+                        limit: Some(constraints.max_time_s),
+                        value: None,
+                        excess: None,
                         reason: format!(
                             "does not complete {revolutions} revolution(s) within {limit_s} s \
                              (reaches {reached_deg:.3}°), so it cannot end within max_time_s = {} s",
@@ -272,7 +272,7 @@ mod tests {
         assert_eq!(a.violations.len(), 1);
         let v = &a.violations[0];
         assert_eq!(v.constraint, "max_rate");
-        assert_relative_eq!(v.excess, 0.5 * DEG_PER_S, max_relative = 1e-12);
+        assert_relative_eq!(v.excess.unwrap(), 0.5 * DEG_PER_S, max_relative = 1e-12);
         assert!(v.reason.contains("0.5"), "{}", v.reason);
         // 0.5 °/s for one turn: 720 s > 600 s by 120 s.
         let a = assess(
@@ -282,7 +282,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(a.violations[0].constraint, "max_time_s");
-        assert_relative_eq!(a.violations[0].excess, 120.0, max_relative = 1e-9);
+        assert_relative_eq!(a.violations[0].excess.unwrap(), 120.0, max_relative = 1e-9);
         // A ramp that stops never completes its turn.
         let a = assess(
             &Family::ramp(),
@@ -304,7 +304,7 @@ mod tests {
         .unwrap();
         assert_eq!(a.violations[0].constraint, "max_acceleration");
         assert_relative_eq!(
-            a.violations[0].excess,
+            a.violations[0].excess.unwrap(),
             0.5 * DEG_PER_S2,
             max_relative = 1e-12
         );

@@ -8,15 +8,24 @@
 //! - [`constraints`]: rate, acceleration and time limits; infeasibility with the reason.
 //! - [`objective`]: the objectives (φy Cramér-Rao bound at the end of the alignment by
 //!   default) and the allocation-free Fisher fast path.
+//! - [`search`]: grid and Latin-hypercube sweeps, shards and their merge, Nelder-Mead
+//!   refinement ([`neldermead`]), heat map, Pareto front and reference profiles.
 //!
 //! Everything is SI inside; the library never prints and never touches files.
 
 pub mod constraints;
 pub mod error;
 pub mod family;
+pub mod neldermead;
 pub mod objective;
+pub mod search;
 
 pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile};
 pub use error::SweepError;
 pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
 pub use objective::{CurvePoint, EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
+pub use search::{
+    Evaluation, HeatMap, NamedValue, ObjectiveInfo, ParamRange, ProfileRecord, Progress,
+    RefineConfig, Refinement, Search, ShardResult, ShardSpec, SweepDefinition, SweepResult,
+    evaluate_shard, merge_shards, run_sweep,
+};

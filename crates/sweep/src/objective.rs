@@ -183,7 +183,7 @@ pub struct Objectives {
     pub e_optimality: Option<f64>,
     /// σ_min of the SOM.
     pub som_min_singular_value: Option<f64>,
-    /// σ_max/σ_min of the SOM.
+    /// σ_max/σ_min of the SOM (`None` if σ_min = 0).
     pub som_condition_number: Option<f64>,
     /// Numerical rank of the SOM (default tolerance).
     pub som_rank: Option<usize>,
@@ -498,7 +498,7 @@ impl Evaluator {
             .collect()
     }
 
-    /// Integrate over the samples, accumulating the upper triangle of $\sum\Sigma^T\Sigma$
+    /// Integrate over the samples, accumulating $\sum\Sigma^T\Sigma$
     /// into `g` and calling `visit(t_k, g, z)` after each sample; returns the final z.
     fn integrate<V>(
         &self,
@@ -539,14 +539,12 @@ impl Evaluator {
                 kin = integ.step(&mut z, &kin, t0, t1);
             }
             let [r0, r1] = integ.output_rows(&z, &kin);
-            // Symmetric rank-2 update of the upper triangle.
+            // Symmetric rank-2 update, written over the full square: fixed-length rows
+            // vectorise, which beats skipping the lower triangle (only the upper is read).
             for i in 0..N_STATES {
                 let (a, b) = (r0[i], r1[i]);
-                if a == 0.0 && b == 0.0 {
-                    continue;
-                }
                 let row = &mut g[i];
-                for j in i..N_STATES {
+                for j in 0..N_STATES {
                     row[j] += a * r0[j] + b * r1[j];
                 }
             }
@@ -676,11 +674,8 @@ impl Evaluator {
             let tol = TolerancePolicy::Default.threshold(smax, rows, self.n);
             o.som_rank = Some(s.iter().filter(|v| **v > tol).count());
             o.som_min_singular_value = Some(smin);
-            o.som_condition_number = Some(if smin > 0.0 {
-                smax / smin
-            } else {
-                f64::INFINITY
-            });
+            // A singular SOM has no finite condition number: `None`, with the rank telling.
+            o.som_condition_number = (smin > 0.0).then(|| smax / smin);
         }
         Ok(o)
     }

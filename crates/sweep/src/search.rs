@@ -1,0 +1,1256 @@
+//! Sweeps: candidate generation (grid, Latin hypercube), parallel evaluation, sharding,
+//! merging, Nelder-Mead refinement and the serialisable result.
+//!
+//! # Candidates
+//! A grid over ranges $[a_d, b_d]$ with $m_d$ steps takes $a_d + i\,(b_d - a_d)/(m_d - 1)$,
+//! $i = 0 \dots m_d - 1$, in row-major order (the last parameter varies fastest). A Latin
+//! hypercube of M samples draws, per parameter, a permutation π of $0 \dots M-1$ and
+//! $u_j \sim U[0, 1)$ from a ChaCha8 generator seeded with the stated seed, and takes
+//! $a_d + (\pi_j + u_j)(b_d - a_d)/M$: every one of the M strata of every parameter holds
+//! exactly one sample.
+//!
+//! # Determinism, shards and merging
+//! Candidates are evaluated in parallel (rayon) and collected in index order, so results do
+//! not depend on the thread count. Shard I of N evaluates candidates
+//! $\lfloor (I-1)M/N\rfloor \dots \lfloor IM/N\rfloor - 1$; every shard carries the
+//! fingerprint of the sweep definition (FNV-1a 64 of its canonical JSON), and
+//! [`merge_shards`] accepts only shards of that definition that tile $0 \dots M-1$ exactly,
+//! then finishes the sweep as [`run_sweep`] does, so the merged result equals the unsharded
+//! one.
+//!
+//! # Refinement
+//! The best `refine.starts` feasible candidates start a Nelder-Mead minimisation of the
+//! internal (smaller is better) objective over the varying parameters, inside the search box.
+//! A point outside the box or the domain, or violating a constraint, costs $+\infty$. The
+//! initial simplex steps each parameter by `refine.initial_step` of its range (backwards if
+//! forwards leaves the box).
+
+use crate::constraints::{Constraints, Violation, assess, assess_profile};
+use crate::error::SweepError;
+use crate::family::{AlignmentEnd, Built, Family, ParamSpec, names, reference_indexing};
+use crate::neldermead::{Termination, minimize};
+use crate::objective::{CurvePoint, EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
+use alignlab_model::RotationProfile;
+use alignlab_model::units::DEG_PER_S;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The progress callback: `(done, total)`.
+pub type Progress<'a> = Option<&'a (dyn Fn(usize, usize) + Sync)>;
+
+/// The range of one parameter, SI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ParamRange {
+    /// The family parameter's name.
+    pub name: String,
+    /// Lower end.
+    pub min: f64,
+    /// Upper end.
+    pub max: f64,
+    /// Grid steps (ignored by the Latin hypercube). 1 requires min = max.
+    #[serde(default = "one")]
+    pub steps: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+impl ParamRange {
+    /// A range of `steps` grid values.
+    #[must_use]
+    pub fn new(name: &str, min: f64, max: f64, steps: usize) -> Self {
+        Self {
+            name: name.to_owned(),
+            min,
+            max,
+            steps,
+        }
+    }
+
+    /// A single fixed value.
+    #[must_use]
+    pub fn fixed(name: &str, value: f64) -> Self {
+        Self::new(name, value, value, 1)
+    }
+
+    fn varies(&self) -> bool {
+        self.max > self.min
+    }
+}
+
+/// How candidates are generated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Search {
+    /// The Cartesian grid of the ranges.
+    Grid {
+        /// One range per family parameter, in the family's order.
+        ranges: Vec<ParamRange>,
+    },
+    /// A Latin hypercube of `samples` points.
+    LatinHypercube {
+        /// One range per family parameter, in the family's order.
+        ranges: Vec<ParamRange>,
+        /// Number of samples (1 to 10⁷).
+        samples: usize,
+        /// Seed of the ChaCha8 generator.
+        seed: u64,
+    },
+}
+
+impl Search {
+    /// The ranges.
+    #[must_use]
+    pub fn ranges(&self) -> &[ParamRange] {
+        match self {
+            Self::Grid { ranges } | Self::LatinHypercube { ranges, .. } => ranges,
+        }
+    }
+}
+
+/// Nelder-Mead refinement settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RefineConfig {
+    /// How many of the best feasible candidates start a refinement (0: none).
+    pub starts: usize,
+    /// Iteration limit per start.
+    pub max_iterations: usize,
+    /// Initial simplex step as a fraction of each parameter's range (0 < s ≤ 1).
+    pub initial_step: f64,
+    /// Relative spread of the objective over the simplex that ends a start.
+    pub f_tolerance: f64,
+}
+
+impl Default for RefineConfig {
+    /// 3 starts, 150 iterations, steps of 10 % of the range, relative tolerance 1e-8.
+    fn default() -> Self {
+        Self {
+            starts: 3,
+            max_iterations: 150,
+            initial_step: 0.1,
+            f_tolerance: 1e-8,
+        }
+    }
+}
+
+/// Everything that defines a sweep (its fingerprint covers all of it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepDefinition {
+    /// The profile family.
+    pub family: Family,
+    /// How candidates are generated.
+    pub search: Search,
+    /// The limits.
+    pub constraints: Constraints,
+    /// Evaluation settings (site, states, priors, noise, sampling, objectives).
+    pub settings: EvalSettings,
+    /// The objective the best profile minimises (internal value).
+    pub objective: ObjectiveKind,
+    /// Refinement of the best candidates.
+    pub refine: RefineConfig,
+    /// Every how many samples the bound-versus-time curves are recorded.
+    pub curve_stride: usize,
+}
+
+impl SweepDefinition {
+    /// A sweep of `family` by `search` with the default constraints, settings, objective
+    /// (φy bound), refinement and curve stride (5 samples).
+    #[must_use]
+    pub fn new(family: Family, search: Search) -> Self {
+        Self {
+            family,
+            search,
+            constraints: Constraints::default(),
+            settings: EvalSettings::default(),
+            objective: ObjectiveKind::PhiYBound,
+            refine: RefineConfig::default(),
+            curve_stride: 5,
+        }
+    }
+
+    /// FNV-1a 64 of the canonical JSON of the definition, as 16 hex digits.
+    #[must_use]
+    pub fn fingerprint(&self) -> String {
+        let json = serde_json::to_string(self).unwrap_or_default();
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in concat!("alignlab-sweep/", env!("CARGO_PKG_VERSION"), "/")
+            .bytes()
+            .chain(json.bytes())
+        {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+
+    /// Check everything and generate the candidate list.
+    ///
+    /// # Errors
+    /// Invalid family settings, ranges that do not match the family's parameters, an empty
+    /// range, a range outside the parameter's domain, bad counts, bad constraints or
+    /// settings.
+    pub fn candidates(&self) -> Result<Vec<Vec<f64>>, SweepError> {
+        self.family.validate()?;
+        self.constraints.validate()?;
+        Evaluator::new(&self.settings)?;
+        if self.curve_stride == 0 {
+            return Err(SweepError::InvalidCount {
+                key: "curve_stride".into(),
+                expected: "at least 1".into(),
+                found: 0,
+            });
+        }
+        let r = &self.refine;
+        if r.starts > 1000 || r.max_iterations > 100_000 {
+            return Err(SweepError::InvalidCount {
+                key: "refine".into(),
+                expected: "at most 1000 starts and 100000 iterations".into(),
+                found: r.starts.max(r.max_iterations),
+            });
+        }
+        if !(r.initial_step > 0.0 && r.initial_step <= 1.0) {
+            return Err(SweepError::InvalidValue {
+                key: "refine.initial_step".into(),
+                expected: "a fraction in (0, 1]".into(),
+                found: r.initial_step,
+            });
+        }
+        if !(r.f_tolerance.is_finite() && r.f_tolerance >= 0.0) {
+            return Err(SweepError::InvalidValue {
+                key: "refine.f_tolerance".into(),
+                expected: "a finite value ≥ 0".into(),
+                found: r.f_tolerance,
+            });
+        }
+        let specs = self.family.parameters();
+        let ranges = self.search.ranges();
+        let given: Vec<String> = ranges.iter().map(|r| r.name.clone()).collect();
+        if given != names(&specs) {
+            return Err(SweepError::ParameterMismatch {
+                family: self.family.name().into(),
+                expected: names(&specs),
+                found: given,
+            });
+        }
+        let grid = matches!(self.search, Search::Grid { .. });
+        for (r, s) in ranges.iter().zip(&specs) {
+            let empty = |expected| SweepError::EmptyRange {
+                key: r.name.clone(),
+                min: r.min,
+                max: r.max,
+                steps: r.steps,
+                expected,
+            };
+            if !(r.min.is_finite() && r.max.is_finite()) || r.min > r.max {
+                return Err(empty("finite ends with min ≤ max"));
+            }
+            if grid && r.steps == 0 {
+                return Err(empty("at least 1 grid step"));
+            }
+            if grid && r.steps == 1 && r.min != r.max {
+                return Err(empty("min = max for a single grid step (or more steps)"));
+            }
+            if grid && r.steps > 1 && r.min == r.max {
+                return Err(empty("min < max for more than one grid step"));
+            }
+            for v in [r.min, r.max] {
+                if !s.domain.contains(v) {
+                    return Err(SweepError::InvalidValue {
+                        key: format!("{}.{}", self.family.name(), s.name),
+                        expected: s.domain.describe(&s.unit),
+                        found: v,
+                    });
+                }
+            }
+        }
+        match &self.search {
+            Search::Grid { ranges } => {
+                let total = ranges
+                    .iter()
+                    .try_fold(1usize, |acc, r| acc.checked_mul(r.steps))
+                    .filter(|t| *t <= 10_000_000)
+                    .ok_or_else(|| SweepError::InvalidCount {
+                        key: "search.grid".into(),
+                        expected: "at most 10⁷ grid points".into(),
+                        found: usize::MAX,
+                    })?;
+                Ok((0..total)
+                    .map(|i| {
+                        let c = grid_coords(i, ranges);
+                        ranges
+                            .iter()
+                            .zip(c)
+                            .map(|(r, k)| grid_value(r, k))
+                            .collect()
+                    })
+                    .collect())
+            }
+            Search::LatinHypercube {
+                ranges,
+                samples,
+                seed,
+            } => {
+                if *samples == 0 || *samples > 10_000_000 {
+                    return Err(SweepError::InvalidCount {
+                        key: "search.samples".into(),
+                        expected: "1 to 10⁷ samples".into(),
+                        found: *samples,
+                    });
+                }
+                let m = *samples;
+                let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+                let mut cols: Vec<Vec<f64>> = Vec::with_capacity(ranges.len());
+                for r in ranges {
+                    let mut perm: Vec<usize> = (0..m).collect();
+                    for i in (1..m).rev() {
+                        let j = rng.random_range(0..=i);
+                        perm.swap(i, j);
+                    }
+                    let col = perm
+                        .iter()
+                        .map(|&p| {
+                            let u: f64 = rng.random();
+                            // (p + u)/m < 1 keeps the sample inside [min, max].
+                            (r.min + (p as f64 + u) / m as f64 * (r.max - r.min)).min(r.max)
+                        })
+                        .collect();
+                    cols.push(col);
+                }
+                Ok((0..m)
+                    .map(|i| cols.iter().map(|c| c[i]).collect())
+                    .collect())
+            }
+        }
+    }
+}
+
+/// Grid coordinates of candidate `i` (last parameter fastest).
+fn grid_coords(mut i: usize, ranges: &[ParamRange]) -> Vec<usize> {
+    let mut c = vec![0; ranges.len()];
+    for (d, r) in ranges.iter().enumerate().rev() {
+        c[d] = i % r.steps;
+        i /= r.steps;
+    }
+    c
+}
+
+fn grid_value(r: &ParamRange, k: usize) -> f64 {
+    if r.steps <= 1 {
+        r.min
+    } else if k + 1 == r.steps {
+        r.max
+    } else {
+        r.min + (r.max - r.min) * k as f64 / (r.steps - 1) as f64
+    }
+}
+
+/// `I/N`: the I-th (1-based) of N shards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardSpec {
+    /// I, 1-based.
+    pub index: usize,
+    /// N.
+    pub count: usize,
+}
+
+impl ShardSpec {
+    /// The whole sweep as one shard.
+    #[must_use]
+    pub fn whole() -> Self {
+        Self { index: 1, count: 1 }
+    }
+
+    /// Parse `I/N` with 1 ≤ I ≤ N.
+    ///
+    /// # Errors
+    /// [`SweepError::InvalidShard`] for anything else (`0/0`, `4/3`, `2`, `a/b`).
+    pub fn parse(spec: &str) -> Result<Self, SweepError> {
+        let bad = |reason: &str| SweepError::InvalidShard {
+            spec: spec.to_owned(),
+            reason: reason.to_owned(),
+        };
+        let (i, n) = spec.trim().split_once('/').ok_or_else(|| bad("no `/`"))?;
+        let i: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| bad("I is not a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("N is not a whole number"))?;
+        Self::new(i, n).map_err(|_| {
+            bad(if n == 0 {
+                "N is 0"
+            } else if i == 0 {
+                "I is 0 (shards are numbered from 1)"
+            } else {
+                "I exceeds N"
+            })
+        })
+    }
+
+    /// Shard `index` of `count`.
+    ///
+    /// # Errors
+    /// [`SweepError::InvalidShard`] unless 1 ≤ index ≤ count.
+    pub fn new(index: usize, count: usize) -> Result<Self, SweepError> {
+        if count == 0 || index == 0 || index > count {
+            return Err(SweepError::InvalidShard {
+                spec: format!("{index}/{count}"),
+                reason: "needs 1 ≤ I ≤ N".into(),
+            });
+        }
+        Ok(Self { index, count })
+    }
+
+    /// The candidate indices of this shard among `total`.
+    #[must_use]
+    pub fn range(&self, total: usize) -> std::ops::Range<usize> {
+        let at = |k: usize| ((k as u128 * total as u128) / self.count as u128) as usize;
+        at(self.index - 1)..at(self.index)
+    }
+}
+
+impl std::fmt::Display for ShardSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// A parameter value with its name, SI.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NamedValue {
+    /// The parameter's name.
+    pub name: String,
+    /// Its value, SI.
+    pub value: f64,
+}
+
+/// One evaluated profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Candidate index (for refined and reference profiles: the index they started from,
+    /// or `None`).
+    pub index: Option<usize>,
+    /// The parameters, by name, SI.
+    pub parameters: Vec<NamedValue>,
+    /// T, s (if it could be computed).
+    pub alignment_time_s: Option<f64>,
+    /// max |ω| on [0, T], rad/s.
+    pub max_rate: Option<f64>,
+    /// max |dω/dt| on [0, T], rad/s².
+    pub max_acceleration: Option<f64>,
+    /// Whether every limit holds.
+    pub feasible: bool,
+    /// The violated limits (empty when feasible).
+    pub violations: Vec<Violation>,
+    /// An evaluation failure of a feasible profile (not expected; reported, not hidden).
+    pub error: Option<String>,
+    /// The objectives (feasible profiles only).
+    pub objectives: Option<Objectives>,
+}
+
+impl Evaluation {
+    /// The internal (smaller is better) value of `kind`, +∞ if not available.
+    #[must_use]
+    pub fn internal(&self, kind: ObjectiveKind) -> f64 {
+        self.objectives
+            .as_ref()
+            .and_then(|o| kind.internal(o))
+            .filter(|v| !v.is_nan())
+            .unwrap_or(f64::INFINITY)
+    }
+
+    /// The value of parameter `name`.
+    #[must_use]
+    pub fn parameter(&self, name: &str) -> Option<f64> {
+        self.parameters
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| p.value)
+    }
+}
+
+/// The validated pieces a sweep evaluates with.
+struct Context {
+    family: Family,
+    specs: Vec<ParamSpec>,
+    constraints: Constraints,
+    evaluator: Evaluator,
+    /// The objective alone (for refinement's many cost evaluations).
+    fast: Evaluator,
+    objective: ObjectiveKind,
+}
+
+impl Context {
+    fn new(def: &SweepDefinition) -> Result<Self, SweepError> {
+        let mut fast = def.settings.clone();
+        fast.compute = vec![def.objective];
+        Ok(Self {
+            family: def.family.clone(),
+            specs: def.family.parameters(),
+            constraints: def.constraints,
+            evaluator: Evaluator::new(&def.settings)?,
+            fast: Evaluator::new(&fast)?,
+            objective: def.objective,
+        })
+    }
+
+    fn named(&self, p: &[f64]) -> Vec<NamedValue> {
+        self.specs
+            .iter()
+            .zip(p)
+            .map(|(s, v)| NamedValue {
+                name: s.name.clone(),
+                value: *v,
+            })
+            .collect()
+    }
+
+    fn evaluate(&self, ws: &mut Workspace, index: Option<usize>, p: &[f64]) -> Evaluation {
+        let parameters = self.named(p);
+        match assess(&self.family, p, &self.constraints) {
+            Err(e) => Evaluation {
+                index,
+                parameters,
+                alignment_time_s: None,
+                max_rate: None,
+                max_acceleration: None,
+                feasible: false,
+                violations: Vec::new(),
+                error: Some(e.to_string()),
+                objectives: None,
+            },
+            Ok(a) => finish(&self.evaluator, ws, index, parameters, a),
+        }
+    }
+
+    /// The internal objective of `p` for refinement: +∞ outside the box, the domain, or the
+    /// limits.
+    fn cost(&self, ws: &mut Workspace, p: &[f64], ranges: &[ParamRange]) -> f64 {
+        if p.iter()
+            .zip(ranges)
+            .any(|(v, r)| !(*v >= r.min && *v <= r.max))
+        {
+            return f64::INFINITY;
+        }
+        let Ok(a) = assess(&self.family, p, &self.constraints) else {
+            return f64::INFINITY;
+        };
+        if !a.feasible() {
+            return f64::INFINITY;
+        }
+        let (Some(profile), Some(t)) = (a.profile.as_ref(), a.alignment_time_s) else {
+            return f64::INFINITY;
+        };
+        self.fast
+            .evaluate(ws, profile, t)
+            .ok()
+            .and_then(|o| self.objective.internal(&o))
+            .filter(|v| !v.is_nan())
+            .unwrap_or(f64::INFINITY)
+    }
+}
+
+fn finish(
+    evaluator: &Evaluator,
+    ws: &mut Workspace,
+    index: Option<usize>,
+    parameters: Vec<NamedValue>,
+    a: crate::constraints::Assessment,
+) -> Evaluation {
+    let feasible = a.feasible();
+    let mut e = Evaluation {
+        index,
+        parameters,
+        alignment_time_s: a.alignment_time_s,
+        max_rate: a.max_rate,
+        max_acceleration: a.max_acceleration,
+        feasible,
+        violations: a.violations,
+        error: None,
+        objectives: None,
+    };
+    if feasible && let (Some(profile), Some(t)) = (a.profile.as_ref(), a.alignment_time_s) {
+        match evaluator.evaluate(ws, profile, t) {
+            Ok(o) => e.objectives = Some(o),
+            Err(err) => e.error = Some(err.to_string()),
+        }
+    }
+    e
+}
+
+/// The evaluations of one shard.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardResult {
+    /// The sweep definition's fingerprint.
+    pub fingerprint: String,
+    /// Which shard.
+    pub shard: ShardSpec,
+    /// Candidates of the whole sweep.
+    pub total_candidates: usize,
+    /// Index of this shard's first candidate.
+    pub start: usize,
+    /// The shard's evaluations, in index order.
+    pub evaluations: Vec<Evaluation>,
+}
+
+/// Evaluate shard `shard` of the sweep `def` in parallel (results in index order,
+/// independent of the thread count). `progress(done, total)` is called after each
+/// candidate, `total` being the shard's size.
+///
+/// # Errors
+/// Every validation error of [`SweepDefinition::candidates`].
+pub fn evaluate_shard(
+    def: &SweepDefinition,
+    shard: ShardSpec,
+    progress: Progress<'_>,
+) -> Result<ShardResult, SweepError> {
+    let candidates = def.candidates()?;
+    let ctx = Context::new(def)?;
+    let range = shard.range(candidates.len());
+    let total = range.len();
+    let done = AtomicUsize::new(0);
+    let evaluations: Vec<Evaluation> = range
+        .clone()
+        .into_par_iter()
+        .map_init(Workspace::default, |ws, i| {
+            let e = ctx.evaluate(ws, Some(i), &candidates[i]);
+            if let Some(cb) = progress {
+                cb(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            }
+            e
+        })
+        .collect();
+    Ok(ShardResult {
+        fingerprint: def.fingerprint(),
+        shard,
+        total_candidates: candidates.len(),
+        start: range.start,
+        evaluations,
+    })
+}
+
+/// The objective's description for reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObjectiveInfo {
+    /// The objective.
+    pub kind: ObjectiveKind,
+    /// Its SI unit (display value).
+    pub unit: String,
+    /// Display value = sign × internal value.
+    pub display_sign: f64,
+}
+
+/// A profile with its bound-versus-time curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileRecord {
+    /// Where it comes from: `candidate`, `refined`, or the reference's name.
+    pub source: String,
+    /// The evaluation.
+    pub evaluation: Evaluation,
+    /// The φy bound and ω(t) over time (feasible profiles with objectives only).
+    pub curve: Vec<CurvePoint>,
+}
+
+/// A refinement run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Refinement {
+    /// The candidate it started from.
+    pub start_index: usize,
+    /// The start's internal objective.
+    pub start_value: f64,
+    /// The refined profile.
+    pub result: ProfileRecord,
+    /// Iterations and cost evaluations.
+    pub iterations: usize,
+    /// Cost evaluations.
+    pub cost_evaluations: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+}
+
+/// The primary objective over a two-parameter grid (display values; `None` where
+/// infeasible), `values[iy][ix]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeatMap {
+    /// The x parameter.
+    pub x_name: String,
+    /// The y parameter.
+    pub y_name: String,
+    /// x grid values, SI.
+    pub x_values: Vec<f64>,
+    /// y grid values, SI.
+    pub y_values: Vec<f64>,
+    /// The objective shown.
+    pub objective: ObjectiveKind,
+    /// `values[iy][ix]`.
+    pub values: Vec<Vec<Option<f64>>>,
+}
+
+/// The result of a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepResult {
+    /// The definition's fingerprint.
+    pub fingerprint: String,
+    /// The definition.
+    pub definition: SweepDefinition,
+    /// The family's parameters (names, SI units, domains).
+    pub parameters: Vec<ParamSpec>,
+    /// The objective minimised.
+    pub objective: ObjectiveInfo,
+    /// Number of candidates.
+    pub candidates: usize,
+    /// Number of feasible candidates.
+    pub feasible: usize,
+    /// Every candidate, in index order.
+    pub evaluations: Vec<Evaluation>,
+    /// The refinements of the best candidates.
+    pub refinements: Vec<Refinement>,
+    /// The best feasible profile (over candidates and refinements), with its curve.
+    pub best: Option<ProfileRecord>,
+    /// Schemes I and II and the 2- and 4-position gyrocompass (360 s, slews at the rate
+    /// limit), evaluated with the same objectives, settings and constraints.
+    pub reference_profiles: Vec<ProfileRecord>,
+    /// For a grid with exactly two varying parameters.
+    pub heat_map: Option<HeatMap>,
+    /// Indices of the feasible candidates not dominated in (alignment time, φy bound).
+    pub pareto_front: Vec<usize>,
+}
+
+/// Run the whole sweep: [`evaluate_shard`] of 1/1, then the refinement, references and
+/// summaries.
+///
+/// # Errors
+/// As [`evaluate_shard`].
+pub fn run_sweep(def: &SweepDefinition, progress: Progress<'_>) -> Result<SweepResult, SweepError> {
+    let shard = evaluate_shard(def, ShardSpec::whole(), progress)?;
+    finalize(def, shard.evaluations)
+}
+
+/// Merge shard results of `def` into the result [`run_sweep`] gives.
+///
+/// # Errors
+/// [`SweepError::ShardMismatch`] for a shard of another sweep (fingerprint), a different
+/// candidate count, overlapping, missing or misnumbered candidates, or no shards.
+pub fn merge_shards(
+    def: &SweepDefinition,
+    shards: Vec<ShardResult>,
+) -> Result<SweepResult, SweepError> {
+    let fp = def.fingerprint();
+    let total = def.candidates()?.len();
+    if shards.is_empty() {
+        return Err(SweepError::ShardMismatch {
+            reason: "no shards given",
+            expected: "at least one shard".into(),
+            found: "none".into(),
+        });
+    }
+    for s in &shards {
+        if s.fingerprint != fp {
+            return Err(SweepError::ShardMismatch {
+                reason: "a shard belongs to a different sweep definition",
+                expected: format!("fingerprint {fp}"),
+                found: format!("fingerprint {} (shard {})", s.fingerprint, s.shard),
+            });
+        }
+        if s.total_candidates != total {
+            return Err(SweepError::ShardMismatch {
+                reason: "a shard counts a different number of candidates",
+                expected: total.to_string(),
+                found: format!("{} (shard {})", s.total_candidates, s.shard),
+            });
+        }
+        for (k, e) in s.evaluations.iter().enumerate() {
+            if e.index != Some(s.start + k) {
+                return Err(SweepError::ShardMismatch {
+                    reason: "a shard's evaluations are not numbered consecutively",
+                    expected: format!("index {}", s.start + k),
+                    found: format!("{:?} (shard {})", e.index, s.shard),
+                });
+            }
+        }
+    }
+    let mut shards = shards;
+    shards.sort_by_key(|s| (s.start, s.evaluations.len()));
+    let mut next = 0usize;
+    let mut evaluations = Vec::with_capacity(total);
+    for s in shards {
+        if s.evaluations.is_empty() {
+            continue;
+        }
+        if s.start < next {
+            return Err(SweepError::ShardMismatch {
+                reason: "shards overlap",
+                expected: format!("a shard starting at candidate {next}"),
+                found: format!("shard {} starting at {}", s.shard, s.start),
+            });
+        }
+        if s.start > next {
+            return Err(SweepError::ShardMismatch {
+                reason: "candidates are missing",
+                expected: format!("a shard starting at candidate {next}"),
+                found: format!("shard {} starting at {}", s.shard, s.start),
+            });
+        }
+        next = s.start + s.evaluations.len();
+        evaluations.extend(s.evaluations);
+    }
+    if next != total {
+        return Err(SweepError::ShardMismatch {
+            reason: "candidates are missing at the end",
+            expected: format!("{total} candidates"),
+            found: format!("{next}"),
+        });
+    }
+    finalize(def, evaluations)
+}
+
+fn record(
+    ctx: &Context,
+    ws: &mut Workspace,
+    source: &str,
+    evaluation: Evaluation,
+    profile: Option<&RotationProfile>,
+    stride: usize,
+) -> ProfileRecord {
+    let curve = match (
+        profile,
+        evaluation.alignment_time_s,
+        evaluation.objectives.is_some(),
+    ) {
+        (Some(p), Some(t), true) => ctx.fast.bound_curve(ws, p, t, stride).unwrap_or_default(),
+        _ => Vec::new(),
+    };
+    ProfileRecord {
+        source: source.to_owned(),
+        evaluation,
+        curve,
+    }
+}
+
+fn build_profile(family: &Family, p: &[f64], c: &Constraints) -> Option<RotationProfile> {
+    assess(family, p, c).ok().and_then(|a| a.profile)
+}
+
+/// The reference profiles of module docs, evaluated like the candidates.
+fn references(ctx: &Context, ws: &mut Workspace, stride: usize) -> Vec<ProfileRecord> {
+    let mut out = Vec::new();
+    let c = ctx.constraints;
+    let named = |names: &[&str], p: &[f64]| -> Vec<NamedValue> {
+        names
+            .iter()
+            .zip(p)
+            .map(|(n, v)| NamedValue {
+                name: (*n).to_owned(),
+                value: *v,
+            })
+            .collect()
+    };
+    let one_turn = AlignmentEnd::Revolutions { revolutions: 1.0 };
+    for (name, profile, params) in [
+        (
+            "scheme_i",
+            RotationProfile::scheme_i(),
+            named(&["rate", "revolutions"], &[DEG_PER_S, 1.0]),
+        ),
+        (
+            "scheme_ii",
+            RotationProfile::scheme_ii(),
+            named(
+                &["initial_rate", "acceleration"],
+                &[0.5 * DEG_PER_S, DEG_PER_S / 360.0],
+            ),
+        ),
+    ] {
+        let a = assess_profile(profile.clone(), one_turn, &c);
+        let e = finish(&ctx.evaluator, ws, None, params, a);
+        out.push(record(ctx, ws, name, e, Some(&profile), stride));
+    }
+    for (name, n) in [("indexing_2_position", 2u32), ("indexing_4_position", 4)] {
+        if let Ok(Some((p, Built::Profile { profile, end }))) =
+            reference_indexing(n, 360.0, c.max_rate, 2.0)
+        {
+            let a = assess_profile(profile.clone(), end, &c);
+            let e = finish(
+                &ctx.evaluator,
+                ws,
+                None,
+                named(&["dwell_s", "slew_rate"], &p),
+                a,
+            );
+            out.push(record(ctx, ws, name, e, Some(&profile), stride));
+        }
+    }
+    out
+}
+
+fn finalize(
+    def: &SweepDefinition,
+    evaluations: Vec<Evaluation>,
+) -> Result<SweepResult, SweepError> {
+    let ctx = Context::new(def)?;
+    let ranges = def.search.ranges().to_vec();
+    let kind = def.objective;
+    let mut ws = Workspace::default();
+    // The best starts: feasible, finite objective, ordered by value then index.
+    let mut order: Vec<&Evaluation> = evaluations
+        .iter()
+        .filter(|e| e.internal(kind).is_finite())
+        .collect();
+    order.sort_by(|a, b| {
+        a.internal(kind)
+            .total_cmp(&b.internal(kind))
+            .then(a.index.cmp(&b.index))
+    });
+    let starts: Vec<(usize, Vec<f64>, f64)> = order
+        .iter()
+        .take(def.refine.starts)
+        .map(|e| {
+            (
+                e.index.unwrap_or(0),
+                e.parameters.iter().map(|p| p.value).collect(),
+                e.internal(kind),
+            )
+        })
+        .collect();
+    let varying: Vec<usize> = (0..ranges.len()).filter(|&d| ranges[d].varies()).collect();
+    let refinements: Vec<Refinement> = if varying.is_empty() {
+        Vec::new()
+    } else {
+        starts
+            .par_iter()
+            .map_init(Workspace::default, |ws, (index, x0, f0)| {
+                let full = |y: &[f64]| -> Vec<f64> {
+                    let mut p = x0.clone();
+                    for (k, &d) in varying.iter().enumerate() {
+                        p[d] = y[k];
+                    }
+                    p
+                };
+                let y0: Vec<f64> = varying.iter().map(|&d| x0[d]).collect();
+                let mut simplex = vec![y0.clone()];
+                for (k, &d) in varying.iter().enumerate() {
+                    let step = def.refine.initial_step * (ranges[d].max - ranges[d].min);
+                    let mut y = y0.clone();
+                    y[k] = if y0[k] + step <= ranges[d].max {
+                        y0[k] + step
+                    } else {
+                        y0[k] - step
+                    };
+                    simplex.push(y);
+                }
+                let m = minimize(
+                    |y| ctx.cost(ws, &full(y), &ranges),
+                    simplex,
+                    def.refine.max_iterations,
+                    def.refine.f_tolerance,
+                );
+                let p = full(&m.x);
+                let e = ctx.evaluate(ws, Some(*index), &p);
+                let profile = build_profile(&ctx.family, &p, &ctx.constraints);
+                Refinement {
+                    start_index: *index,
+                    start_value: *f0,
+                    result: record(&ctx, ws, "refined", e, profile.as_ref(), def.curve_stride),
+                    iterations: m.iterations,
+                    cost_evaluations: m.evaluations,
+                    termination: m.termination,
+                }
+            })
+            .collect()
+    };
+    // Best over candidates and refinements (a refinement never ends worse than its start,
+    // but a candidate wins ties).
+    let mut best: Option<(f64, &Evaluation, &str)> =
+        order.first().map(|e| (e.internal(kind), *e, "candidate"));
+    for r in &refinements {
+        let v = r.result.evaluation.internal(kind);
+        if v.is_finite() && best.as_ref().is_none_or(|(b, _, _)| v < *b) {
+            best = Some((v, &r.result.evaluation, "refined"));
+        }
+    }
+    let best = best.map(|(_, e, src)| {
+        let p: Vec<f64> = e.parameters.iter().map(|p| p.value).collect();
+        let profile = build_profile(&ctx.family, &p, &ctx.constraints);
+        record(
+            &ctx,
+            &mut ws,
+            src,
+            e.clone(),
+            profile.as_ref(),
+            def.curve_stride,
+        )
+    });
+    let reference_profiles = references(&ctx, &mut ws, def.curve_stride);
+    let heat_map = heat_map(def, &evaluations);
+    let pareto_front = pareto(&evaluations);
+    Ok(SweepResult {
+        fingerprint: def.fingerprint(),
+        definition: def.clone(),
+        parameters: ctx.specs.clone(),
+        objective: ObjectiveInfo {
+            kind,
+            unit: kind.unit().into(),
+            display_sign: kind.display_sign(),
+        },
+        candidates: evaluations.len(),
+        feasible: evaluations.iter().filter(|e| e.feasible).count(),
+        evaluations,
+        refinements,
+        best,
+        reference_profiles,
+        heat_map,
+        pareto_front,
+    })
+}
+
+fn heat_map(def: &SweepDefinition, evaluations: &[Evaluation]) -> Option<HeatMap> {
+    let Search::Grid { ranges } = &def.search else {
+        return None;
+    };
+    let varying: Vec<usize> = (0..ranges.len()).filter(|&d| ranges[d].steps > 1).collect();
+    let [dx, dy] = varying[..] else {
+        return None;
+    };
+    let (rx, ry) = (&ranges[dx], &ranges[dy]);
+    let mut values = vec![vec![None; rx.steps]; ry.steps];
+    for e in evaluations {
+        let Some(i) = e.index else { continue };
+        let c = grid_coords(i, ranges);
+        values[c[dy]][c[dx]] = e.objectives.as_ref().and_then(|o| o.get(def.objective));
+    }
+    Some(HeatMap {
+        x_name: rx.name.clone(),
+        y_name: ry.name.clone(),
+        x_values: (0..rx.steps).map(|k| grid_value(rx, k)).collect(),
+        y_values: (0..ry.steps).map(|k| grid_value(ry, k)).collect(),
+        objective: def.objective,
+        values,
+    })
+}
+
+/// Feasible candidates not dominated in (alignment time, φy bound), by time.
+fn pareto(evaluations: &[Evaluation]) -> Vec<usize> {
+    let mut pts: Vec<(f64, f64, usize)> = evaluations
+        .iter()
+        .filter_map(|e| {
+            Some((
+                e.alignment_time_s?,
+                e.objectives.as_ref()?.phi_y_bound?,
+                e.index?,
+            ))
+        })
+        .filter(|(t, b, _)| t.is_finite() && b.is_finite())
+        .collect();
+    pts.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.cmp(&b.2))
+    });
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for (_, b, i) in pts {
+        if b < best {
+            best = b;
+            front.push(i);
+        }
+    }
+    front
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alignlab_model::units::DEG_PER_S2;
+
+    fn small_def() -> SweepDefinition {
+        let mut def = SweepDefinition::new(
+            Family::ramp(),
+            Search::Grid {
+                ranges: vec![
+                    ParamRange::new("initial_rate", 0.3 * DEG_PER_S, 1.2 * DEG_PER_S, 4),
+                    ParamRange::new("acceleration", 0.0, 0.006 * DEG_PER_S2, 3),
+                ],
+            },
+        );
+        def.settings.compute = vec![ObjectiveKind::PhiYBound];
+        def.refine.starts = 1;
+        def.refine.max_iterations = 10;
+        def.curve_stride = 60;
+        def
+    }
+
+    #[test]
+    fn shard_specs_parse_and_reject() {
+        assert_eq!(
+            ShardSpec::parse("2/3").unwrap(),
+            ShardSpec { index: 2, count: 3 }
+        );
+        for bad in ["0/0", "4/3", "0/3", "1/0", "3", "a/b", "-1/3", ""] {
+            assert!(
+                matches!(ShardSpec::parse(bad), Err(SweepError::InvalidShard { .. })),
+                "{bad}"
+            );
+        }
+        // Shards tile the candidates exactly, also when there are more shards than candidates.
+        for total in [0usize, 1, 7, 100] {
+            for n in 1..9 {
+                let mut next = 0;
+                for i in 1..=n {
+                    let r = ShardSpec::new(i, n).unwrap().range(total);
+                    assert_eq!(r.start, next);
+                    next = r.end;
+                }
+                assert_eq!(next, total);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_ranges_are_errors() {
+        let mut def = small_def();
+        def.search = Search::Grid {
+            ranges: vec![
+                ParamRange::new("initial_rate", 0.02, 0.01, 3),
+                ParamRange::fixed("acceleration", 0.0),
+            ],
+        };
+        assert!(matches!(
+            def.candidates(),
+            Err(SweepError::EmptyRange { .. })
+        ));
+        def.search = Search::Grid {
+            ranges: vec![
+                ParamRange::new("initial_rate", 0.01, 0.02, 0),
+                ParamRange::fixed("acceleration", 0.0),
+            ],
+        };
+        assert!(matches!(
+            def.candidates(),
+            Err(SweepError::EmptyRange { .. })
+        ));
+        def.search = Search::Grid {
+            ranges: vec![
+                ParamRange::new("initial_rate", 0.01, 2.0, 3),
+                ParamRange::fixed("acceleration", 0.0),
+            ],
+        };
+        assert!(
+            matches!(def.candidates(), Err(SweepError::InvalidValue { key, .. }) if key == "ramp.initial_rate")
+        );
+        def.search = Search::Grid {
+            ranges: vec![ParamRange::fixed("acceleration", 0.0)],
+        };
+        assert!(matches!(
+            def.candidates(),
+            Err(SweepError::ParameterMismatch { .. })
+        ));
+    }
+
+    #[test]
+    fn latin_hypercube_fills_every_stratum_once() {
+        let ranges = vec![
+            ParamRange::new("initial_rate", 0.001, 0.02, 0),
+            ParamRange::new("acceleration", 0.0, 1e-4, 0),
+        ];
+        let mut def = small_def();
+        def.search = Search::LatinHypercube {
+            ranges: ranges.clone(),
+            samples: 50,
+            seed: 7,
+        };
+        let c = def.candidates().unwrap();
+        assert_eq!(c, def.candidates().unwrap());
+        for (d, r) in ranges.iter().enumerate() {
+            let mut seen = [false; 50];
+            for p in &c {
+                let k = ((p[d] - r.min) / (r.max - r.min) * 50.0).floor() as usize;
+                assert!(!seen[k]);
+                seen[k] = true;
+            }
+        }
+    }
+
+    #[test]
+    fn merged_shards_equal_the_unsharded_run_and_bad_merges_fail() {
+        let def = small_def();
+        let whole = run_sweep(&def, None).unwrap();
+        let shards: Vec<ShardResult> = (1..=3)
+            .map(|i| evaluate_shard(&def, ShardSpec::new(i, 3).unwrap(), None).unwrap())
+            .collect();
+        let merged = merge_shards(&def, shards.iter().rev().cloned().collect()).unwrap();
+        assert_eq!(merged, whole);
+        // Missing, overlapping, foreign.
+        assert!(matches!(
+            merge_shards(&def, shards[..2].to_vec()),
+            Err(SweepError::ShardMismatch { .. })
+        ));
+        let mut dup = shards.clone();
+        dup.push(shards[1].clone());
+        assert!(
+            matches!(merge_shards(&def, dup), Err(SweepError::ShardMismatch { reason, .. }) if reason == "shards overlap")
+        );
+        let mut other = def.clone();
+        other.constraints.max_time_s = 500.0;
+        let foreign = evaluate_shard(&other, ShardSpec::new(1, 3).unwrap(), None).unwrap();
+        let mixed = vec![foreign, shards[1].clone(), shards[2].clone()];
+        assert!(
+            matches!(merge_shards(&def, mixed), Err(SweepError::ShardMismatch { reason, .. }) if reason.contains("different sweep"))
+        );
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let def = small_def();
+        let run = |k| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(k)
+                .build()
+                .unwrap()
+                .install(|| run_sweep(&def, None).unwrap())
+        };
+        let one = run(1);
+        assert_eq!(one, run(2));
+        assert_eq!(one, run(3));
+    }
+
+    #[test]
+    fn progress_reaches_the_total_and_result_carries_the_summaries() {
+        let def = small_def();
+        let calls = AtomicUsize::new(0);
+        let last = AtomicUsize::new(0);
+        let cb = |done: usize, total: usize| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            last.fetch_max(done, Ordering::Relaxed);
+            assert_eq!(total, 12);
+        };
+        let r = run_sweep(&def, Some(&cb)).unwrap();
+        assert_eq!(calls.load(Ordering::Relaxed), 12);
+        assert_eq!(last.load(Ordering::Relaxed), 12);
+        let hm = r.heat_map.as_ref().unwrap();
+        assert_eq!((hm.x_values.len(), hm.y_values.len()), (4, 3));
+        assert_eq!(r.reference_profiles.len(), 4);
+        let best = r.best.as_ref().unwrap();
+        assert!(best.evaluation.feasible && !best.curve.is_empty());
+        // The best is no worse than every feasible candidate.
+        let b = best.evaluation.internal(ObjectiveKind::PhiYBound);
+        assert!(
+            r.evaluations
+                .iter()
+                .all(|e| e.internal(ObjectiveKind::PhiYBound) >= b)
+        );
+        // Infeasible candidates say why.
+        assert!(
+            r.evaluations
+                .iter()
+                .filter(|e| !e.feasible)
+                .all(|e| !e.violations.is_empty())
+        );
+        assert!(!r.pareto_front.is_empty());
+    }
+}
