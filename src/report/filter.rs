@@ -1,9 +1,860 @@
-//! The report page of a filter analysis. (Placeholder: filled in by the filter integration.)
+//! The report page of a filter analysis (Table 3, Figs. 7-11).
 
-use super::Contribution;
+use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use crate::cmd::filter::{
+    FilterRun, MISALIGNMENTS, SchemeResult, display, frame_name, held_text, premise_name, run,
+    write_figures,
+};
+use alignlab_filter::{SchemeFrame, TransportFrame};
+use alignlab_model::units::{ARCSEC, DEG_PER_H};
+use alignlab_model::{ALL_STATES, State};
+use alignlab_report::{Align, Table, format_compact, format_pretty, format_rel_diff};
 use alignlab_scenario::FilterScenario;
+use alignlab_scenario::filter::FilterScheme;
+use std::fmt::Write as _;
 use std::path::Path;
 
-pub fn write(_stem: &str, _scenario: &FilterScenario, _dir: &Path) -> anyhow::Result<Contribution> {
-    anyhow::bail!("the filter report page is not built yet")
+/// The paper's convergence time (Sec. 4: "stable convergence after 300 s").
+const CONVERGED_S: f64 = 300.0;
+/// σ(300 s) within this factor of its final value counts as converged at 300 s…
+const CONVERGED_RATIO: f64 = 1.2;
+/// …and within this factor as partly converged.
+const PARTLY_CONVERGED_RATIO: f64 = 1.5;
+/// V counts as "no better than II" unless its φy RMS is lower by more than this fraction
+/// (the Monte Carlo RMS of 200 runs is uncertain by about 1/√400 = 5 %).
+const NO_BETTER_MARGIN: f64 = 0.10;
+/// The paper's bound on the scale-factor estimation errors of scheme IV.
+const SCALE_FACTOR_BOUND: f64 = 5e-10;
+
+/// Whether the scheme's filter frame is the one that obeys Eqs. 9-12 in its truth.
+fn matched(r: &SchemeResult) -> bool {
+    matches!(
+        (r.report.frame, r.transport_frame),
+        (SchemeFrame::Platform, TransportFrame::Platform)
+            | (SchemeFrame::GyroAxes, TransportFrame::GyroAxes)
+    )
+}
+
+/// `x` for reading: four significant digits, a true minus sign, "—" when not finite.
+fn pretty(x: f64) -> String {
+    if x.is_finite() {
+        format_pretty(x, 4)
+    } else {
+        "—".into()
+    }
+}
+
+fn arcsec(x: f64) -> String {
+    if x.is_finite() {
+        format!("{}″", pretty(x))
+    } else {
+        "—".into()
+    }
+}
+
+/// A scheme's name with its truth premise, unless the name already says it.
+fn label(r: &SchemeResult) -> String {
+    if r.report.name.contains("truth") {
+        r.report.name.clone()
+    } else {
+        format!(
+            "{} ({} truth)",
+            r.report.name,
+            premise_short(r.transport_frame)
+        )
+    }
+}
+
+fn rms(r: &SchemeResult, st: State) -> f64 {
+    display(&r.report.mc_rms, st)
+}
+
+pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Result<Contribution> {
+    let result = run(scenario, None)?;
+    alignlab_report::write_text(
+        &dir.join(format!("{stem}.json")),
+        &(serde_json::to_string_pretty(&result.output)? + "\n"),
+    )?;
+    let figures = write_figures(&result, dir)?;
+    let out = &result.output;
+    let sc = &out.scenario;
+    let page = format!("paper/{stem}.md");
+    let mut c = Contribution::new(sc.title.clone(), page.clone());
+    let mut md = format!("# {}\n\n", sc.title);
+    if let Some(d) = &sc.description {
+        let _ = writeln!(md, "{d}\n");
+    }
+    let settings = format!(
+        "Settings: latitude {}°, one revolution of the scheme II profile ({} s), gyro outputs \
+         sampled every {} s with {} °/h (1σ) white noise, {} Monte Carlo runs (seed {}, {}), \
+         no process noise unless stated. Errors are final-time estimate − truth; \"single\" is \
+         run 0, RMS and mean are over the Monte Carlo, filter σ is the filter's own final 1σ, \
+         bound σ the Cramér-Rao bound linearised at the truth. Table 3 is computed with the truth \
+         premise \"{}\".",
+        sc.latitude_deg,
+        format_compact(sc.duration_s, 6),
+        format_compact(sc.sample_interval_s, 6),
+        format_compact(sc.noise_sigma / DEG_PER_H, 6),
+        sc.monte_carlo.runs,
+        sc.monte_carlo.seed,
+        if sc.monte_carlo.randomize_prior {
+            "prior mean drawn from the prior for each run"
+        } else {
+            "the same prior mean in every run, as one simulation of the paper"
+        },
+        premise_name(sc.transport_frame),
+    );
+    let _ = writeln!(md, "{settings}\n");
+    c.summary.push(settings);
+
+    // Table 3, full.
+    let _ = writeln!(md, "## Table 3, ours beside the paper's\n");
+    let mut full = Table::new([
+        "Scheme",
+        "Truth premise",
+        "State",
+        "Single run",
+        "MC RMS",
+        "MC mean",
+        "Filter σ",
+        "Bound σ",
+        "Paper",
+        "RMS vs paper",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Left,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    let mut headline = Table::new(["Scheme", "φx RMS", "φy RMS", "φz RMS", "Paper (φx, φy, φz)"])
+        .with_align(&[
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ]);
+    for r in &out.schemes {
+        let rep = &r.report;
+        let premise = match r.transport_frame {
+            TransportFrame::Platform => "platform frame",
+            TransportFrame::GyroAxes => "gyro-axes frame",
+        };
+        let mut cells = vec![rep.name.clone()];
+        for st in MISALIGNMENTS {
+            let paper = display(&r.paper_error, st);
+            let ours = rms(r, st);
+            let diff = format_rel_diff(ours, paper, 1);
+            full.push_row([
+                rep.name.clone(),
+                premise.to_owned(),
+                st.symbol().to_owned(),
+                arcsec(display(&rep.single_run_error, st)),
+                arcsec(ours),
+                arcsec(display(&rep.mc_mean, st)),
+                arcsec(display(&rep.filter_sigma, st)),
+                arcsec(display(&rep.bound, st)),
+                if paper.is_finite() {
+                    arcsec(paper)
+                } else {
+                    "—".into()
+                },
+                diff.clone(),
+            ])?;
+            cells.push(if paper.is_finite() {
+                format!("{} ({diff})", arcsec(ours))
+            } else {
+                arcsec(ours)
+            });
+        }
+        cells.push(
+            MISALIGNMENTS
+                .iter()
+                .map(|&st| {
+                    let p = display(&r.paper_error, st);
+                    if p.is_finite() {
+                        arcsec(p)
+                    } else {
+                        "—".into()
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
+        headline.push_row(cells)?;
+    }
+    md.push_str(&full.to_markdown());
+    md.push('\n');
+    c.tables.push((
+        format!(
+            "{}: Monte Carlo RMS of the final misalignment errors ({} runs; relative difference to the paper in brackets)",
+            sc.title, sc.monte_carlo.runs
+        ),
+        headline,
+    ));
+
+    let bound_note = bound_paragraph(&result);
+    let _ = writeln!(md, "{bound_note}\n");
+    c.summary.push(bound_note);
+
+    // The schemes.
+    let _ = writeln!(md, "## The schemes\n");
+    for (spec, r) in sc.schemes.iter().zip(&out.schemes) {
+        let _ = writeln!(
+            md,
+            "- **{}**: {} states, filter in the {}, truth premise \"{}\"; left out: {}.",
+            spec.scheme.name,
+            r.report.states.len(),
+            frame_name(spec.scheme.frame),
+            premise_name(spec.transport_frame),
+            held_text(spec)
+        );
+    }
+    md.push('\n');
+
+    // The premise finding.
+    let premise_note = premise_paragraph(&result);
+    let _ = writeln!(md, "## Which frame obeys Eqs. 9-12\n\n{premise_note}\n");
+    c.summary.push(premise_note);
+
+    // NEES.
+    let _ = writeln!(md, "## Consistency (NEES)\n");
+    let mut nees = Table::new([
+        "Scheme",
+        "Truth premise",
+        "States",
+        "Average NEES",
+        "95 % interval",
+        "Inside",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Center,
+    ]);
+    for r in &out.schemes {
+        let n = &r.report.nees;
+        nees.push_row([
+            r.report.name.clone(),
+            premise_short(r.transport_frame).to_owned(),
+            n.states.to_string(),
+            pretty(n.mean),
+            format!("{} … {}", pretty(n.lower), pretty(n.upper)),
+            if n.consistent() { "yes" } else { "no" }.to_owned(),
+        ])?;
+    }
+    md.push_str(&nees.to_markdown());
+    md.push('\n');
+    let nees_note = nees_paragraph(&result);
+    let _ = writeln!(md, "{nees_note}\n");
+    c.summary.push(nees_note);
+
+    // Consider budget.
+    let _ = writeln!(
+        md,
+        "## Consider budget of the schemes that leave states out\n"
+    );
+    let _ = writeln!(
+        md,
+        "Final-time error of φ caused by each left-out state being off by its stated amount \
+         (true − assumed; for a compensated state the 1σ bound of the compensating scheme), and by \
+         the model mismatch (the truth's dynamics and outputs against the filter model at the true \
+         parameters), each from the linearised filter gain (Schmidt consider analysis). A bias \
+         that dwarfs the bound σ is what separates a scheme from the bound.\n"
+    );
+    let mut budget = Table::new(["Scheme", "Source", "φx", "φy", "φz"]).with_align(&[
+        Align::Left,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    for r in &out.schemes {
+        for (source, map) in &r.report.consider.0 {
+            let label = match State::from_name(source) {
+                Ok(st) => format!("{} left out", st.symbol()),
+                Err(_) => source.replace('_', " "),
+            };
+            let mut cells = vec![r.report.name.clone(), label];
+            for st in MISALIGNMENTS {
+                cells.push(arcsec(display(map, st)));
+            }
+            budget.push_row(cells)?;
+        }
+    }
+    md.push_str(&budget.to_markdown());
+    md.push('\n');
+    let budget_note = budget_paragraph(&result);
+    let _ = writeln!(md, "{budget_note}\n");
+    c.summary.push(budget_note);
+
+    // Figures.
+    let _ = writeln!(md, "## Figures\n");
+    for f in &figures {
+        let _ = writeln!(
+            md,
+            "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n",
+            f.caption, f.stem, f.caption, f.stem
+        );
+        c.figures.push(FigureLink {
+            png: format!("paper/{}.png", f.stem),
+            svg: format!("paper/{}.svg", f.stem),
+            caption: f.caption.clone(),
+        });
+    }
+
+    // Claims.
+    c.claims = claims(&result, &page);
+    let _ = writeln!(md, "## The paper's claims\n");
+    let mut ct = Table::new(["Claim", "Verdict", "Evidence"]);
+    for cl in &c.claims {
+        ct.push_row([
+            cl.claim.clone(),
+            cl.verdict.text().to_owned(),
+            cl.evidence.clone(),
+        ])?;
+    }
+    md.push_str(&ct.to_markdown());
+    md.push('\n');
+
+    // Assumptions.
+    c.assumptions = assumptions(sc, stem);
+    let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
+    let mut at = Table::new(["Quantity", "Value"]);
+    for a in &c.assumptions {
+        at.push_row([a.what.clone(), a.value.clone()])?;
+    }
+    md.push_str(&at.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json)."
+    );
+    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    Ok(c)
+}
+
+fn premise_short(p: TransportFrame) -> &'static str {
+    match p {
+        TransportFrame::Platform => "platform",
+        TransportFrame::GyroAxes => "gyro axes",
+    }
+}
+
+fn find<'a>(
+    run: &'a FilterRun,
+    f: impl Fn(&FilterScheme, &SchemeResult) -> bool,
+) -> Vec<&'a SchemeResult> {
+    run.output
+        .scenario
+        .schemes
+        .iter()
+        .zip(&run.output.schemes)
+        .filter(|(s, r)| f(s, r))
+        .map(|(_, r)| r)
+        .collect()
+}
+
+/// The 15-state platform-frame scheme (II) of the section's premise.
+fn full_scheme(run: &FilterRun) -> Option<&SchemeResult> {
+    let premise = run.output.scenario.transport_frame;
+    find(run, |s, r| {
+        s.scheme.estimated.len() == ALL_STATES.len()
+            && s.scheme.frame == SchemeFrame::Platform
+            && r.transport_frame == premise
+    })
+    .into_iter()
+    .next()
+}
+
+fn by_name<'a>(run: &'a FilterRun, name: &str) -> Option<&'a SchemeResult> {
+    run.output.schemes.iter().find(|r| r.report.name == name)
+}
+
+/// The paper's φy against our Cramér-Rao bound: a value far below the bound is out of reach
+/// on average for any unbiased estimator under our assumptions.
+fn bound_paragraph(run: &FilterRun) -> String {
+    let mut below = Vec::new();
+    let mut within = Vec::new();
+    for r in run.output.schemes.iter().filter(|r| matched(r)) {
+        let paper = display(&r.paper_error, State::PhiY);
+        if !paper.is_finite() {
+            continue;
+        }
+        let bound = display(&r.report.bound, State::PhiY);
+        let text = format!(
+            "{} (paper {}, bound σ {}, our single run {})",
+            label(r),
+            arcsec(paper),
+            arcsec(bound),
+            arcsec(display(&r.report.single_run_error, State::PhiY).abs())
+        );
+        if paper < bound {
+            below.push(text);
+        } else {
+            within.push(text);
+        }
+    }
+    let mut s = String::from(
+        "How to read the comparison: the paper gives one number per state and scheme, from one \
+         simulation with unstated truth, prior and sampling, so its values compare with one run \
+         of ours as much as with our RMS.",
+    );
+    if !below.is_empty() {
+        let _ = write!(
+            s,
+            " The paper's φy lies below our Cramér-Rao bound for {}: with our assumptions no \
+             unbiased estimator reaches it on average, although single runs can.",
+            below.join("; ")
+        );
+    }
+    if !within.is_empty() {
+        let _ = write!(
+            s,
+            " It lies at or above the bound for {}.",
+            within.join("; ")
+        );
+    }
+    s
+}
+
+fn premise_paragraph(run: &FilterRun) -> String {
+    let mut s = String::from(
+        "The printed model (Eqs. 9-12) does not keep its form in a frame turned by the gyro \
+         installation angles: to first order the misalignment dynamics of the gyro-axes frame \
+         differ by (Δsx V + Δox sW, 2Δsx cW, Δox cW − Δoz V). So scheme III's premise — build the \
+         platform frame on the gyro input axes and Δsx, Δox, Δoz vanish — holds only if the \
+         equations hold in the gyro-axes frame. The paper does not say which frame obeys them; we \
+         run both.",
+    );
+    if let Some(f) = run.output.frames.first() {
+        let _ = write!(
+            s,
+            " With the true installation angles the gyro-axes frame is turned from the platform \
+             frame by θ = ({}, {}, {})″, and over the run the two frames' misalignment dynamics \
+             differ by up to {} °/h (φx, φy, φz: {} °/h), against 0.01 °/h of noise.",
+            pretty(f.frame.theta[0] / ARCSEC),
+            pretty(f.frame.theta[1] / ARCSEC),
+            pretty(f.frame.theta[2] / ARCSEC),
+            pretty(
+                f.frame
+                    .dynamics_mismatch
+                    .iter()
+                    .fold(0.0_f64, |a, b| a.max(*b))
+                    / DEG_PER_H
+            ),
+            f.frame
+                .dynamics_mismatch
+                .iter()
+                .map(|v| pretty(v / DEG_PER_H))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let iii: Vec<String> = find(run, |s, _| s.scheme.frame == SchemeFrame::GyroAxes)
+        .iter()
+        .map(|r| {
+            format!(
+                "{}: φy RMS {} (paper {})",
+                label(r),
+                arcsec(rms(r, State::PhiY)),
+                arcsec(display(&r.paper_error, State::PhiY))
+            )
+        })
+        .collect();
+    if !iii.is_empty() {
+        let _ = write!(
+            s,
+            " Scheme III: {}. Only the gyro-axes premise gives III an error of the paper's \
+             magnitude; under the platform premise III's frame is wrong by a forcing it does not \
+             model, and its estimates are off by orders of magnitude beyond its σ.",
+            iii.join("; ")
+        );
+    }
+    s
+}
+
+fn nees_paragraph(run: &FilterRun) -> String {
+    let mut parts = Vec::new();
+    for r in &run.output.schemes {
+        if !matched(r) {
+            continue;
+        }
+        let n = &r.report.nees;
+        parts.push(format!(
+            "{} {} in {} … {}: {}",
+            label(r),
+            pretty(n.mean),
+            pretty(n.lower),
+            pretty(n.upper),
+            if n.consistent() { "inside" } else { "outside" }
+        ));
+    }
+    let mut s = format!(
+        "NEES of the schemes whose filter frame matches the truth premise: {}.",
+        parts.join("; ")
+    );
+    if run.output.scenario.monte_carlo.randomize_prior {
+        s.push_str(
+            " Each run draws its prior mean from the prior, so a consistent filter's average \
+             NEES lies in its interval 95 % of the time.",
+        );
+    } else {
+        s.push_str(
+            " Every run starts from the same prior mean (0) and the same truth, as the paper's \
+             single simulation does; the initial error is then a fixed vector, not a draw from \
+             the prior (φy is 5′ off against a 1° prior σ), so a matched filter's NEES sits \
+             below the χ² interval — the filter is conservative, not overconfident. Set \
+             filter.monte_carlo.randomize_prior = true for the textbook check.",
+        );
+    }
+    let gross: Vec<String> = run
+        .output
+        .schemes
+        .iter()
+        .filter(|r| !r.report.nees.consistent() && r.report.nees.mean > r.report.nees.upper)
+        .map(|r| format!("{} ({})", label(r), pretty(r.report.nees.mean)))
+        .collect();
+    if !gross.is_empty() {
+        let _ = write!(
+            s,
+            " Above the interval (errors the filter's σ does not cover): {}.",
+            gross.join(", ")
+        );
+    }
+    s
+}
+
+fn budget_paragraph(run: &FilterRun) -> String {
+    let mut s = String::new();
+    let (Some(ii), Some(iv)) = (by_name(run, "II"), by_name(run, "IV")) else {
+        return "The consider terms are listed per scheme above.".into();
+    };
+    let term = |r: &SchemeResult, source: &str| {
+        r.report
+            .consider
+            .get(source)
+            .map_or(f64::NAN, |m| display(m, State::PhiY))
+    };
+    let _ = write!(
+        s,
+        "Scheme IV's φy bound σ is {} but its RMS is {}: the compensation with II's estimates \
+         carries II's errors (Δsx: {}, Δoz: {} of φy error for a 1σ error in each) and Δox, left \
+         out at its true 1′, adds {}. Scheme II itself has φy RMS {}.",
+        arcsec(display(&iv.report.bound, State::PhiY)),
+        arcsec(rms(iv, State::PhiY)),
+        arcsec(term(iv, "d_sx")),
+        arcsec(term(iv, "d_oz")),
+        arcsec(term(iv, "d_ox")),
+        arcsec(rms(ii, State::PhiY)),
+    );
+    if let Some(v) = by_name(run, "V") {
+        let _ = write!(
+            s,
+            " Scheme V leaves Δsy and Δoy out at their true 1′: φy consider terms {} and {}, \
+             RMS {} against II's {} — leaving them out neither helps nor hurts much, because they \
+             enter φy' only multiplied by the small W terms.",
+            arcsec(term(v, "d_sy")),
+            arcsec(term(v, "d_oy")),
+            arcsec(rms(v, State::PhiY)),
+            arcsec(rms(ii, State::PhiY)),
+        );
+    }
+    s
+}
+
+fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
+    let mut out = Vec::new();
+    let fig = |n: &str| format!("paper/{n}.png");
+    let ii = full_scheme(run);
+    // Convergence after 300 s.
+    if let (Some(ii), Some(h)) = (
+        ii,
+        ii.and_then(|ii| run.histories.iter().find(|h| h.scheme == ii.report.name)),
+    ) && let Some(sig) = h.sigma_of(State::PhiY)
+    {
+        let k = h
+            .times
+            .iter()
+            .position(|t| *t >= CONVERGED_S - 1e-9)
+            .unwrap_or(h.times.len() - 1);
+        let end = sig[sig.len() - 1];
+        let ratio = sig[k] / end;
+        out.push(Claim {
+            claim: "Stable convergence after 300 s (Sec. 4)".into(),
+            verdict: if ratio <= CONVERGED_RATIO {
+                Verdict::Holds
+            } else if ratio <= PARTLY_CONVERGED_RATIO {
+                Verdict::Partly
+            } else {
+                Verdict::DoesNotHold
+            },
+            evidence: format!(
+                "scheme {}: the filter's φy σ at {} s is {}, at the end ({} s) {}: {} times the final value (counted as converged within {CONVERGED_RATIO} ×, partly within {PARTLY_CONVERGED_RATIO} ×); φy keeps improving until the revolution ends",
+                ii.report.name,
+                format_compact(h.times[k], 6),
+                arcsec(sig[k] / ARCSEC),
+                format_compact(h.times[h.times.len() - 1], 6),
+                arcsec(end / ARCSEC),
+                format_compact(ratio, 3)
+            ),
+            decided_by: fig("fig7"),
+        });
+    }
+    // III and IV better than II in azimuth.
+    if let Some(ii) = ii {
+        let base = rms(ii, State::PhiY);
+        let iii = find(run, |s, _| s.scheme.frame == SchemeFrame::GyroAxes);
+        if !iii.is_empty() {
+            let better = iii.iter().filter(|r| rms(r, State::PhiY) < base).count();
+            out.push(Claim {
+                claim: "Scheme III (frame on the gyro input axes) estimates azimuth better than II"
+                    .into(),
+                verdict: if better == iii.len() {
+                    Verdict::Holds
+                } else if better > 0 {
+                    Verdict::Partly
+                } else {
+                    Verdict::DoesNotHold
+                },
+                evidence: format!(
+                    "φy RMS: II {}; {}. Holds only if Eqs. 9-12 hold in the gyro-axes frame.",
+                    arcsec(base),
+                    iii.iter()
+                        .map(|r| format!("{} {}", label(r), arcsec(rms(r, State::PhiY))))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                decided_by: page.to_owned(),
+            });
+        }
+        if let Some(iv) = by_name(run, "IV") {
+            let v = rms(iv, State::PhiY);
+            out.push(Claim {
+                claim: "Scheme IV (compensating Δsx, Δoz with II's estimates) estimates azimuth better than II".into(),
+                verdict: if v < base { Verdict::Holds } else { Verdict::DoesNotHold },
+                evidence: format!(
+                    "φy RMS: IV {} vs II {} (paper 6.86″ vs 25.45″); the compensation adds II's own errors, see the consider budget",
+                    arcsec(v),
+                    arcsec(base)
+                ),
+                decided_by: page.to_owned(),
+            });
+        }
+        if let Some(v5) = by_name(run, "V") {
+            let v = rms(v5, State::PhiY);
+            out.push(Claim {
+                claim: "Scheme V (Δsy, Δoy left out) is no better than II".into(),
+                verdict: if v >= base * (1.0 - NO_BETTER_MARGIN) {
+                    Verdict::Holds
+                } else {
+                    Verdict::DoesNotHold
+                },
+                evidence: format!(
+                    "φy RMS: V {} vs II {} ({}); counted as no better unless lower by more than {:.0} %",
+                    arcsec(v),
+                    arcsec(base),
+                    format_rel_diff(v, base, 1),
+                    100.0 * NO_BETTER_MARGIN
+                ),
+                decided_by: page.to_owned(),
+            });
+        }
+    }
+    // Scale factors in IV.
+    if let Some(iv) = by_name(run, "IV") {
+        let ks = [State::KX, State::KY, State::KZ];
+        let worst = ks
+            .iter()
+            .map(|&st| iv.report.mc_rms.get(st.name()).unwrap_or(f64::NAN))
+            .fold(0.0_f64, f64::max);
+        out.push(Claim {
+            claim: "Scale-factor estimate errors within 5e-10 in scheme IV (Sec. 4, Fig. 11)".into(),
+            verdict: if worst <= SCALE_FACTOR_BOUND {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
+            evidence: format!(
+                "IV's MC RMS of kx, ky, kz: {} (largest {:.2e}). kx and kz enter the outputs (Eqs. 14, 16) multiplied by the earth-rate component W = Ω cos L ≈ 10.6 °/h, so an error of 5e-10 is a 5e-9 °/h signal against 0.01 °/h noise per sample: no 360-s run can resolve it",
+                ks.iter()
+                    .map(|&st| format!("{:.2e}", iv.report.mc_rms.get(st.name()).unwrap_or(f64::NAN)))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                worst
+            ),
+            decided_by: fig("fig11"),
+        });
+    }
+    // Accuracy.
+    let good: Vec<&SchemeResult> = run.output.schemes.iter().filter(|r| matched(r)).collect();
+    if !good.is_empty() {
+        let horiz = good
+            .iter()
+            .map(|r| rms(r, State::PhiX).max(rms(r, State::PhiZ)))
+            .fold(0.0_f64, f64::max);
+        out.push(Claim {
+            claim: "Horizontal misalignment errors under 1″ (abstract)".into(),
+            verdict: if horiz < 1.0 {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
+            evidence: format!(
+                "largest φx or φz RMS among the schemes matched to their truth premise: {}",
+                arcsec(horiz)
+            ),
+            decided_by: page.to_owned(),
+        });
+        let (best_name, best) = good
+            .iter()
+            .map(|r| (r.report.name.clone(), rms(r, State::PhiY)))
+            .fold((String::new(), f64::INFINITY), |a, b| {
+                if b.1 < a.1 { b } else { a }
+            });
+        for (limit, source) in [(7.0, "conclusion"), (10.0, "Chinese abstract")] {
+            out.push(Claim {
+                claim: format!("Azimuth misalignment error under {limit}″ ({source})"),
+                verdict: if best < limit { Verdict::Holds } else { Verdict::DoesNotHold },
+                evidence: format!(
+                    "best φy RMS among the matched schemes: {} ({best_name}); the paper's Table 3 gives 5.04″ (III) and 6.86″ (IV)",
+                    arcsec(best)
+                ),
+                decided_by: page.to_owned(),
+            });
+        }
+    }
+    let d = run.output.scenario.duration_s;
+    out.push(Claim {
+        claim: "The whole alignment takes less than 10 min".into(),
+        verdict: if d <= 600.0 { Verdict::Holds } else { Verdict::DoesNotHold },
+        evidence: format!(
+            "one revolution of the scheme II profile: {} s of data; the accuracy reached in that time is in the claims above",
+            format_compact(d, 6)
+        ),
+        decided_by: page.to_owned(),
+    });
+    out
+}
+
+fn state_list(v: &alignlab_model::StateValues, states: &[State]) -> String {
+    states
+        .iter()
+        .map(|&st| {
+            let u = st.kind().display_unit();
+            // No space before ″, as the paper writes angles.
+            let gap = if u.symbol() == "″" { "" } else { " " };
+            format!(
+                "{} {}{gap}{}",
+                st.symbol(),
+                format_compact(v.get(st) / u.to_si(), 6),
+                u.symbol()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn assumptions(sc: &FilterScenario, stem: &str) -> Vec<Assumption> {
+    let source = format!("analyses/{stem}.toml");
+    let a = |what: &str, value: String| Assumption {
+        what: format!(
+            "{}: {what}",
+            sc.title.split(':').next().unwrap_or(&sc.title)
+        ),
+        value,
+        source: source.clone(),
+    };
+    let mis = &ALL_STATES[0..3];
+    let ks = &ALL_STATES[3..6];
+    let bs = &ALL_STATES[6..9];
+    let angles = &ALL_STATES[9..15];
+    let q = if sc.process_noise_psd.0.iter().all(|v| *v == 0.0) {
+        "none (Eq. 17: constant coefficients; Eqs. 9-12 carry no noise)".to_owned()
+    } else {
+        ALL_STATES
+            .iter()
+            .filter(|st| sc.process_noise_psd.get(**st) > 0.0)
+            .map(|&st| {
+                let u = st.kind().display_unit();
+                format!(
+                    "{} {} {}/√s",
+                    st.symbol(),
+                    format_compact(sc.process_noise_psd.get(st).sqrt() / u.to_si(), 4),
+                    u.symbol()
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    vec![
+        a("latitude", format!("{}°", sc.latitude_deg)),
+        a(
+            "sampling interval",
+            format!("{} s", format_compact(sc.sample_interval_s, 6)),
+        ),
+        a("true initial misalignments", state_list(&sc.truth, mis)),
+        a(
+            "true gyro coefficients",
+            format!(
+                "{}; {}; {}",
+                state_list(&sc.truth, ks),
+                state_list(&sc.truth, bs),
+                state_list(&sc.truth, angles)
+            ),
+        ),
+        a(
+            "filter prior",
+            format!(
+                "mean {}; 1σ {}; {}; {}; {}",
+                if sc.prior_mean.0.iter().all(|v| *v == 0.0) {
+                    "0".to_owned()
+                } else {
+                    state_list(&sc.prior_mean, &ALL_STATES)
+                },
+                state_list(&sc.prior_sigma, mis),
+                state_list(&sc.prior_sigma, ks),
+                state_list(&sc.prior_sigma, bs),
+                state_list(&sc.prior_sigma, angles)
+            ),
+        ),
+        a("process noise", q),
+        a(
+            "truth premise (frame obeying Eqs. 9-12)",
+            format!(
+                "{} for Table 3; scheme III also run with the other premise where the file says so",
+                premise_name(sc.transport_frame)
+            ),
+        ),
+        a(
+            "integration",
+            format!(
+                "RK4, {} sub-steps per interval (truth), {} (filter)",
+                sc.truth_substeps, sc.filter_substeps
+            ),
+        ),
+        a(
+            "Monte Carlo",
+            format!(
+                "{} runs, seed {}, {}",
+                sc.monte_carlo.runs,
+                sc.monte_carlo.seed,
+                if sc.monte_carlo.randomize_prior {
+                    "prior mean drawn per run"
+                } else {
+                    "fixed prior mean"
+                }
+            ),
+        ),
+    ]
 }
