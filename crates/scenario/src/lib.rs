@@ -90,19 +90,19 @@ pub struct RawFile {
     pub subsets: Option<subsets::RawSubsets>,
 }
 
-/// A resolved analysis of any kind.
+/// A resolved analysis of any kind (boxed: the scenarios differ much in size).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Analysis {
     /// PWCS observability (Tables 1, 2).
-    Observability(ObservabilityScenario),
+    Observability(Box<ObservabilityScenario>),
     /// Output sensitivity (Eqs. 22-26, Figs. 2-6).
-    Sensitivity(SensitivityScenario),
+    Sensitivity(Box<SensitivityScenario>),
     /// Kalman-filter alignment (Table 3, Figs. 7-11).
-    Filter(FilterScenario),
+    Filter(Box<FilterScenario>),
     /// Rotation-profile sweep.
-    Sweep(SweepScenario),
+    Sweep(Box<SweepScenario>),
     /// State-subset comparison.
-    Subsets(SubsetsScenario),
+    Subsets(Box<SubsetsScenario>),
 }
 
 impl Analysis {
@@ -180,15 +180,21 @@ pub fn load(
         }
     }
     match raw.analysis.as_str() {
-        "observability" => Ok(Analysis::Observability(observability::resolve(
+        "observability" => Ok(Analysis::Observability(Box::new(observability::resolve(
             &raw, site, files,
-        )?)),
-        "sensitivity" => Ok(Analysis::Sensitivity(sensitivity::resolve(
+        )?))),
+        "sensitivity" => Ok(Analysis::Sensitivity(Box::new(sensitivity::resolve(
             &raw, site, files,
-        )?)),
-        "filter" => Ok(Analysis::Filter(filter::resolve(&raw, site, files)?)),
-        "sweep" => Ok(Analysis::Sweep(sweep::resolve(&raw, site, files)?)),
-        "subsets" => Ok(Analysis::Subsets(subsets::resolve(&raw, site, files)?)),
+        )?))),
+        "filter" => Ok(Analysis::Filter(Box::new(filter::resolve(
+            &raw, site, files,
+        )?))),
+        "sweep" => Ok(Analysis::Sweep(Box::new(sweep::resolve(
+            &raw, site, files,
+        )?))),
+        "subsets" => Ok(Analysis::Subsets(Box::new(subsets::resolve(
+            &raw, site, files,
+        )?))),
         other => Err(ScenarioError::invalid(
             "analysis",
             format!("one of {}", ANALYSIS_KINDS.join(", ")),

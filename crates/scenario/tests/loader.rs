@@ -13,7 +13,7 @@ fn load_with(text: &str, set: &[&str]) -> Result<Analysis, ScenarioError> {
 
 fn observability(a: Analysis) -> alignlab_scenario::ObservabilityScenario {
     match a {
-        Analysis::Observability(s) => s,
+        Analysis::Observability(s) => *s,
         other => panic!("expected an observability analysis, got {}", other.kind()),
     }
 }

@@ -25,7 +25,7 @@ fn load_with(text: &str, set: &[&str]) -> Result<Analysis, ScenarioError> {
 
 fn sensitivity(text: &str, set: &[&str]) -> SensitivityScenario {
     match load_with(text, set).expect("loads") {
-        Analysis::Sensitivity(s) => s,
+        Analysis::Sensitivity(s) => *s,
         other => panic!("expected a sensitivity analysis, got {}", other.kind()),
     }
 }
