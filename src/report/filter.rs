@@ -351,10 +351,7 @@ fn premise_short(p: TransportFrame) -> &'static str {
     }
 }
 
-fn find<'a>(
-    run: &'a FilterRun,
-    f: impl Fn(&FilterScheme, &SchemeResult) -> bool,
-) -> Vec<&'a SchemeResult> {
+fn find(run: &FilterRun, f: impl Fn(&FilterScheme, &SchemeResult) -> bool) -> Vec<&SchemeResult> {
     run.output
         .scenario
         .schemes

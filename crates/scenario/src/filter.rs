@@ -322,7 +322,7 @@ pub(crate) fn resolve(
         StateValues(defaults.prior_sigma),
     )?;
     for (name, v) in STATE_NAMES.iter().zip(&prior_sigma.0) {
-        if !(*v > 0.0) {
+        if v.is_nan() || *v <= 0.0 {
             let given = section
                 .prior_sigma
                 .as_ref()
