@@ -11,21 +11,28 @@
 //! - [`search`]: grid and Latin-hypercube sweeps, shards and their merge, Nelder-Mead
 //!   refinement ([`neldermead`]), heat map, Pareto front and reference profiles.
 //!
+//! - [`lens`]: Spearman correlation of each objective with the Monte Carlo EKF φy error.
+//! - [`subsets`]: the state-subset table (SOM, bounds, consider biases, total RSS).
+//!
 //! Everything is SI inside; the library never prints and never touches files.
 
 pub mod constraints;
 pub mod error;
 pub mod family;
+pub mod lens;
 pub mod neldermead;
 pub mod objective;
 pub mod search;
+pub mod subsets;
 
 pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile};
 pub use error::SweepError;
 pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
+pub use lens::{LensConfig, LensCorrelation, LensProfile, LensReport, lens_study, ranks, spearman};
 pub use objective::{CurvePoint, EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
 pub use search::{
     Evaluation, HeatMap, NamedValue, ObjectiveInfo, ParamRange, ProfileRecord, Progress,
     RefineConfig, Refinement, Search, ShardResult, ShardSpec, SweepDefinition, SweepResult,
     evaluate_shard, merge_shards, run_sweep,
 };
+pub use subsets::{ConsiderTerm, SubsetRow, SubsetTable, drop_up_to, subset_table};

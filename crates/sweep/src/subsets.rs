@@ -1,0 +1,342 @@
+//! State-subset comparison: which states should the filter estimate?
+//!
+//! For each candidate subset e (a [`Scheme`]: estimated states, frame, and what the omitted
+//! states are held at) on one scenario, the table reports
+//!
+//! - the PWCS SOM of the subset (rank with the default tolerance, smallest singular value),
+//! - the Cramér-Rao bound (1σ) of φx, φy, φz at the end, $\sqrt{(\Psi_{N,ee}J^{-1}
+//!   \Psi_{N,ee}^T)_{ii}}$ (the filter crate's [`InformationAnalysis::bound`]),
+//! - for every omitted state c the consider bias at the end,
+//!   $(\Psi_{N,ee}J^{-1}G_{ec} - \Psi_{N,ec})\,\delta c$, with δc = true − assumed value
+//!   exactly as the filter crate's study takes it (held at zero: the true value; compensated
+//!   from an earlier scheme: that scheme's 1σ bound),
+//! - the total root-sum-square per misalignment, treating the omitted errors as independent
+//!   with 1σ |δc|: $\sqrt{\sigma_i^2 + \sum_c b_{c,i}^2}$,
+//!
+//! sorted by the total of φy (smallest first). The paper's schemes II-V are four rows of this
+//! table ([`Scheme::paper`]); [`drop_up_to`] generates all subsets that drop up to k of the
+//! 12 coefficients. The model-mismatch term of the filter crate's study (truth dynamics in
+//! another frame) is not part of the table.
+//!
+//! [`InformationAnalysis::bound`]: alignlab_filter::InformationAnalysis::bound
+
+use crate::error::SweepError;
+use alignlab_filter::{
+    Bound, FilterScenario, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
+    information_analysis,
+};
+use alignlab_model::{ALL_STATES, N_DYNAMIC, N_STATES, State, StateSet};
+use alignlab_observability::{ObservabilityProblem, analyze, segment_starts};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One omitted state's contribution.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConsiderTerm {
+    /// The omitted state.
+    pub state: State,
+    /// δc = true − assumed (SI).
+    pub delta: f64,
+    /// Final-time error of φx, φy, φz it causes (`None` for a misalignment not estimated).
+    pub bias: [Option<f64>; N_DYNAMIC],
+}
+
+/// One row of the subset table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SubsetRow {
+    /// The candidate's name.
+    pub name: String,
+    /// Its frame.
+    pub frame: SchemeFrame,
+    /// Estimated states, Eq. 18 order.
+    pub estimated: Vec<State>,
+    /// Omitted states, Eq. 18 order.
+    pub omitted: Vec<State>,
+    /// SOM rank (default tolerance).
+    pub som_rank: usize,
+    /// SOM smallest singular value.
+    pub som_min_singular_value: f64,
+    /// The rank tolerance used.
+    pub som_tolerance: f64,
+    /// Final-time 1σ bound of φx, φy, φz, rad.
+    pub bound: [Option<f64>; N_DYNAMIC],
+    /// The consider terms of the omitted states.
+    pub consider: Vec<ConsiderTerm>,
+    /// √(bound² + Σ bias²) of φx, φy, φz, rad.
+    pub total_rss: [Option<f64>; N_DYNAMIC],
+}
+
+/// The subset table, sorted by the total of φy.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SubsetTable {
+    /// Alignment end, s.
+    pub duration_s: f64,
+    /// The rows, best first.
+    pub rows: Vec<SubsetRow>,
+}
+
+/// Every subset of all 15 states that drops between 0 and `k` of the 12 coefficients (held
+/// at zero), named `all` or `drop d_sx d_ox`, in order of k then lexicographic.
+///
+/// # Errors
+/// [`SweepError::InvalidCount`] for k > 12.
+pub fn drop_up_to(k: usize) -> Result<Vec<Scheme>, SweepError> {
+    if k > 12 {
+        return Err(SweepError::InvalidCount {
+            key: "subsets.drop_up_to".into(),
+            expected: "0 to 12 coefficients".into(),
+            found: k,
+        });
+    }
+    let coeffs: Vec<State> = ALL_STATES[N_DYNAMIC..].to_vec();
+    let mut out = Vec::new();
+    for size in 0..=k {
+        let mut comb: Vec<usize> = (0..size).collect();
+        loop {
+            let drop: Vec<State> = comb.iter().map(|&i| coeffs[i]).collect();
+            out.push(Scheme {
+                name: if drop.is_empty() {
+                    "all".into()
+                } else {
+                    format!(
+                        "drop {}",
+                        drop.iter().map(|s| s.name()).collect::<Vec<_>>().join(" ")
+                    )
+                },
+                estimated: ALL_STATES
+                    .iter()
+                    .copied()
+                    .filter(|s| !drop.contains(s))
+                    .collect(),
+                frame: SchemeFrame::Platform,
+                held: Vec::new(),
+            });
+            // Next combination of `size` out of 12.
+            let mut i = size;
+            loop {
+                if i == 0 {
+                    break;
+                }
+                i -= 1;
+                if comb[i] < 12 - size + i {
+                    comb[i] += 1;
+                    for j in i + 1..size {
+                        comb[j] = comb[j - 1] + 1;
+                    }
+                    i = usize::MAX;
+                    break;
+                }
+            }
+            if i != usize::MAX {
+                break;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The subset table of `candidates` on `scenario` (its profile, duration, sampling, noise,
+/// truth and priors), with PWCS segments of `som_segment_s` from `som_first_s`.
+///
+/// # Errors
+/// Scenario and scheme validation errors, an empty candidate list, bad segments, a
+/// compensation naming a candidate that does not come earlier, bound failures.
+pub fn subset_table(
+    scenario: &FilterScenario,
+    candidates: &[Scheme],
+    som_first_s: f64,
+    som_segment_s: f64,
+) -> Result<SubsetTable, SweepError> {
+    scenario.validate()?;
+    if candidates.is_empty() {
+        return Err(SweepError::InvalidCount {
+            key: "subsets.candidates".into(),
+            expected: "at least one subset".into(),
+            found: 0,
+        });
+    }
+    alignlab_filter::scheme::validate_schemes(candidates)?;
+    let times = scenario.sample_times();
+    let end = times.last().copied().unwrap_or(0.0);
+    let starts = segment_starts(som_first_s, som_segment_s, end)?;
+    // One information analysis per frame (the virtual frame depends only on the truth).
+    let info_of =
+        |frame: SchemeFrame| -> Result<(InformationAnalysis, [f64; N_STATES]), SweepError> {
+            let s = Scheme {
+                name: String::new(),
+                estimated: ALL_STATES.to_vec(),
+                frame,
+                held: Vec::new(),
+            };
+            let x0 = s.frame_of(&scenario.truth).to_virtual(&scenario.truth);
+            Ok((
+                information_analysis(
+                    &scenario.model,
+                    &x0,
+                    &times,
+                    scenario.noise_sigma,
+                    scenario.filter_substeps,
+                )?,
+                x0,
+            ))
+        };
+    let platform = info_of(SchemeFrame::Platform)?;
+    let gyro = if candidates.iter().any(|c| c.frame == SchemeFrame::GyroAxes) {
+        Some(info_of(SchemeFrame::GyroAxes)?)
+    } else {
+        None
+    };
+    let pick = |f: SchemeFrame| match f {
+        SchemeFrame::GyroAxes => gyro.as_ref().unwrap_or(&platform),
+        SchemeFrame::Platform => &platform,
+    };
+    // Bounds and SOMs do not depend on each other: in parallel, in order.
+    let computed: Vec<(StateSet, Bound, usize, f64, f64)> = candidates
+        .par_iter()
+        .map(|c| -> Result<_, SweepError> {
+            let set = c.state_set()?;
+            let (info, _) = pick(c.frame);
+            let bound = info.bound(set, &scenario.prior_sigma)?;
+            let mut problem = ObservabilityProblem::new(starts.clone());
+            problem.states = set;
+            let a = analyze(&scenario.model, &problem)?;
+            Ok((
+                set,
+                bound,
+                a.rank,
+                a.singular_values.last().copied().unwrap_or(0.0),
+                a.tolerance,
+            ))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut rows = Vec::with_capacity(candidates.len());
+    for (k, c) in candidates.iter().enumerate() {
+        let (set, bound, rank, smin, tol) = &computed[k];
+        let (info, x0) = pick(c.frame);
+        let pos = |s: State| set.iter().position(|e| e == s);
+        let sigma = bound.final_sigma();
+        let b: [Option<f64>; N_DYNAMIC] =
+            std::array::from_fn(|i| pos(ALL_STATES[i]).map(|p| sigma[p]));
+        let mut consider = Vec::new();
+        for s in ALL_STATES.into_iter().filter(|s| !set.contains(*s)) {
+            let i = s.index();
+            let delta = match c.held_value(s) {
+                HeldValue::Zero => x0[i],
+                HeldValue::PriorMean => x0[i] - scenario.prior_mean[i],
+                HeldValue::Value(v) => x0[i] - v,
+                HeldValue::FromScheme(name) => {
+                    let j = candidates[..k]
+                        .iter()
+                        .position(|e| e.name == name)
+                        .ok_or_else(|| alignlab_filter::FilterError::MissingEarlierRun {
+                            scheme: c.name.clone(),
+                            needs: name.clone(),
+                        })?;
+                    let (eset, eb, ..) = &computed[j];
+                    let p = eset.iter().position(|e| e == s).unwrap_or(0);
+                    eb.final_covariance[(p, p)].sqrt()
+                }
+            };
+            let bias = info.consider_bias(bound, s, delta);
+            consider.push(ConsiderTerm {
+                state: s,
+                delta,
+                bias: std::array::from_fn(|m| pos(ALL_STATES[m]).map(|p| bias[p])),
+            });
+        }
+        let total_rss = std::array::from_fn(|m| {
+            b[m].map(|s| {
+                (s * s
+                    + consider
+                        .iter()
+                        .filter_map(|t| t.bias[m])
+                        .map(|v| v * v)
+                        .sum::<f64>())
+                .sqrt()
+            })
+        });
+        rows.push(SubsetRow {
+            name: c.name.clone(),
+            frame: c.frame,
+            estimated: set.iter().collect(),
+            omitted: set.complement(),
+            som_rank: *rank,
+            som_min_singular_value: *smin,
+            som_tolerance: *tol,
+            bound: b,
+            consider,
+            total_rss,
+        });
+    }
+    rows.sort_by(|a, b| {
+        let key = |r: &SubsetRow| r.total_rss[1].unwrap_or(f64::INFINITY);
+        key(a).total_cmp(&key(b)).then_with(|| a.name.cmp(&b.name))
+    });
+    Ok(SubsetTable {
+        duration_s: end,
+        rows,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alignlab_filter::{MonteCarloConfig, analyze as filter_analyze};
+
+    #[test]
+    fn drop_up_to_counts_combinations() {
+        assert_eq!(drop_up_to(0).unwrap().len(), 1);
+        assert_eq!(drop_up_to(2).unwrap().len(), 1 + 12 + 66);
+        let all = drop_up_to(12).unwrap();
+        assert_eq!(all.len(), 4096);
+        assert_eq!(all.last().unwrap().estimated.len(), 3);
+        assert!(drop_up_to(13).is_err());
+    }
+
+    /// Schemes II-V as rows agree with the filter crate's covariance analysis of the same
+    /// scenario: the same functions on the same information, so to round-off (1e-12
+    /// relative).
+    #[test]
+    fn paper_schemes_match_the_filter_crates_consider_analysis() {
+        let sc = FilterScenario::default();
+        let table = subset_table(&sc, &Scheme::paper(), 2.0, 2.0).unwrap();
+        let mc = MonteCarloConfig {
+            runs: 1,
+            ..MonteCarloConfig::default()
+        };
+        let report = filter_analyze(&sc, &Scheme::paper(), &mc).unwrap().report;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
+        for s in &report.schemes {
+            let row = table.rows.iter().find(|r| r.name == s.name).unwrap();
+            for (m, name) in ["phi_x", "phi_y", "phi_z"].iter().enumerate() {
+                assert!(
+                    close(row.bound[m].unwrap(), s.bound.get(name).unwrap()),
+                    "{} {name}",
+                    s.name
+                );
+                for t in &row.consider {
+                    let theirs = s.consider.get(t.state.name()).unwrap().get(name).unwrap();
+                    assert!(
+                        close(t.bias[m].unwrap(), theirs),
+                        "{} {} {name}: {:?} vs {theirs}",
+                        s.name,
+                        t.state.name(),
+                        t.bias[m]
+                    );
+                }
+            }
+            assert_eq!(
+                row.consider.len() + 1,
+                s.consider.0.len(),
+                "all but model_mismatch"
+            );
+        }
+        // Sorted by the φy total, and II is full rank while V (13 states) is too.
+        let totals: Vec<f64> = table.rows.iter().map(|r| r.total_rss[1].unwrap()).collect();
+        assert!(totals.windows(2).all(|w| w[0] <= w[1]));
+        let ii = table.rows.iter().find(|r| r.name == "II").unwrap();
+        assert_eq!(ii.som_rank, 15);
+        assert!(ii.consider.is_empty());
+        assert_eq!(ii.total_rss[1], ii.bound[1]);
+    }
+}
