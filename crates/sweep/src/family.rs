@@ -548,7 +548,7 @@ pub fn reference_indexing(
     // are 2n transitions in all: total = (n + 1) d + n (θ/ω_s + τ).
     let slews = n * (TAU / n / slew_rate + transition_s);
     let dwell = (total_s - slews) / (n + 1.0);
-    if !(dwell > 0.0) {
+    if dwell.is_nan() || dwell <= 0.0 {
         return Ok(None);
     }
     let p = vec![dwell, slew_rate];

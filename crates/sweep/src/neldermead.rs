@@ -3,10 +3,10 @@
 //! defaults of argmin's `NelderMead`).
 //!
 //! For n parameters the simplex holds n + 1 vertices ordered $f(x_1)\le\dots\le f(x_{n+1})$;
-//! with the centroid $\bar x$ of the best n, each iteration tries $x_r = \bar x + \alpha(\bar x
-//! - x_{n+1})$, then the expansion $\bar x + \gamma(x_r - \bar x)$, the outside contraction
-//! $\bar x + \rho(x_r - \bar x)$ or the inside contraction $\bar x + \rho(x_{n+1} - \bar x)$, and
-//! shrinks towards $x_1$ when all fail. Infeasible points carry $f = +\infty$ and are simply
+//! with the centroid $\bar x$ of the best n, each iteration tries
+//! $x_r = \bar x + \alpha(\bar x - x_{n+1})$, then the expansion
+//! $\bar x + \gamma(x_r - \bar x)$, the outside contraction $\bar x + \rho(x_r - \bar x)$ or
+//! the inside contraction $\bar x + \rho(x_{n+1} - \bar x)$, and shrinks towards $x_1$ when all fail. Infeasible points carry $f = +\infty$ and are simply
 //! never accepted over a finite vertex. The iteration is sequential and deterministic.
 //!
 //! argmin 0.11's solver needs its math traits for `Vec<f64>` (argmin-math with the `vec`

@@ -710,7 +710,7 @@ impl Evaluator {
         let mut g = ws.g;
         self.integrate(&mut g, profile, samples, |t, g, z| {
             k += 1;
-            if k % stride == 0 || k == samples {
+            if k.is_multiple_of(stride) || k == samples {
                 let (_, chol) = self.scaled_information(g)?;
                 let b = self.final_bound(&chol.l(), z, 1)?.unwrap_or(f64::NAN);
                 out.push(CurvePoint {
@@ -858,8 +858,10 @@ mod tests {
 
     #[test]
     fn settings_are_checked() {
-        let mut s = EvalSettings::default();
-        s.estimated = vec![State::PhiX, State::KX];
+        let s = EvalSettings {
+            estimated: vec![State::PhiX, State::KX],
+            ..EvalSettings::default()
+        };
         assert!(matches!(
             Evaluator::new(&s),
             Err(SweepError::InvalidStateSet { .. })
@@ -869,8 +871,10 @@ mod tests {
         assert!(
             matches!(Evaluator::new(&s), Err(SweepError::InvalidValue { key, .. }) if key == "settings.prior_sigma.k_y")
         );
-        let mut s = EvalSettings::default();
-        s.noise_sigma = f64::NAN;
+        let s = EvalSettings {
+            noise_sigma: f64::NAN,
+            ..EvalSettings::default()
+        };
         assert!(Evaluator::new(&s).is_err());
         let ev = Evaluator::new(&EvalSettings::default()).unwrap();
         assert!(matches!(
