@@ -480,7 +480,11 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
                 TransportFrame::Platform => "platform-frame truth",
                 TransportFrame::GyroAxes => "gyro-axes-frame truth",
             };
-            names.push(format!("{} ({premise})", specs[i].scheme.name));
+            names.push(if specs[i].scheme.name.contains("truth") {
+                specs[i].scheme.name.clone()
+            } else {
+                format!("{} ({premise})", specs[i].scheme.name)
+            });
             panels.extend(
                 MISALIGNMENTS
                     .iter()

@@ -472,9 +472,9 @@ fn premise_paragraph(run: &FilterRun) -> String {
     if !iii.is_empty() {
         let _ = write!(
             s,
-            " Scheme III: {}. Only the gyro-axes premise gives III an error of the paper's \
-             magnitude; under the platform premise III's frame is wrong by a forcing it does not \
-             model, and its estimates are off by orders of magnitude beyond its σ.",
+            " Scheme III: {}. Under the platform premise III's frame carries a forcing its \
+             model lacks, and its errors exceed its σ by orders of magnitude; only the gyro-axes \
+             premise gives errors of the paper's order.",
             iii.join("; ")
         );
     }
@@ -510,8 +510,8 @@ fn nees_paragraph(run: &FilterRun) -> String {
         s.push_str(
             " Every run starts from the same prior mean (0) and the same truth, as the paper's \
              single simulation does; the initial error is then a fixed vector, not a draw from \
-             the prior (φy is 5′ off against a 1° prior σ), so a matched filter's NEES sits \
-             below the χ² interval — the filter is conservative, not overconfident. Set \
+             the prior (φy is 5′ off against a 1° prior σ), so a filter whose model is right sits \
+             below the χ² interval: conservative, not overconfident. Set \
              filter.monte_carlo.randomize_prior = true for the textbook check.",
         );
     }
