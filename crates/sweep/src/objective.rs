@@ -60,6 +60,11 @@ use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 type M15 = SMatrix<f64, N_STATES, N_STATES>;
+/// Row length of the accumulated information: 15 padded to 16 so rows split into whole
+/// 4-wide SIMD lanes.
+const PAD: usize = 16;
+/// $\sum_k \Sigma_k^T\Sigma_k$, upper triangle valid (rows padded to [`PAD`]).
+type Gram = [[f64; PAD]; N_STATES];
 type V15 = SVector<f64, N_STATES>;
 /// x (column 0) and the seven active columns of S (module docs of the sensitivity crate).
 type Augmented = SMatrix<f64, N_DYNAMIC, { 1 + N_ACTIVE }>;
@@ -276,7 +281,7 @@ pub struct Evaluator {
 
 /// Reusable storage for evaluations (one per thread).
 pub struct Workspace {
-    g: [[f64; N_STATES]; N_STATES],
+    g: Gram,
     som: SomWorkspace,
 }
 
@@ -289,7 +294,7 @@ impl std::fmt::Debug for Workspace {
 impl Default for Workspace {
     fn default() -> Self {
         Self {
-            g: [[0.0; N_STATES]; N_STATES],
+            g: [[0.0; PAD]; N_STATES],
             som: SomWorkspace::default(),
         }
     }
@@ -502,15 +507,15 @@ impl Evaluator {
     /// into `g` and calling `visit(t_k, g, z)` after each sample; returns the final z.
     fn integrate<V>(
         &self,
-        g: &mut [[f64; N_STATES]; N_STATES],
+        g: &mut Gram,
         profile: &RotationProfile,
         samples: usize,
         mut visit: V,
     ) -> Result<Augmented, SweepError>
     where
-        V: FnMut(f64, &[[f64; N_STATES]; N_STATES], &Augmented) -> Result<(), SweepError>,
+        V: FnMut(f64, &Gram, &Augmented) -> Result<(), SweepError>,
     {
-        *g = [[0.0; N_STATES]; N_STATES];
+        *g = [[0.0; PAD]; N_STATES];
         let integ = Integrator {
             profile,
             w: self.site.horizontal_earth_rate(),
@@ -539,13 +544,18 @@ impl Evaluator {
                 kin = integ.step(&mut z, &kin, t0, t1);
             }
             let [r0, r1] = integ.output_rows(&z, &kin);
-            // Symmetric rank-2 update, written over the full square: fixed-length rows
-            // vectorise, which beats skipping the lower triangle (only the upper is read).
+            // Symmetric rank-2 update of the upper triangle, each row from the 4-aligned
+            // column at or below the diagonal (entries left of the diagonal are never read).
+            let mut p0 = [0.0; PAD];
+            let mut p1 = [0.0; PAD];
+            p0[..N_STATES].copy_from_slice(&r0);
+            p1[..N_STATES].copy_from_slice(&r1);
             for i in 0..N_STATES {
-                let (a, b) = (r0[i], r1[i]);
-                let row = &mut g[i];
-                for j in 0..N_STATES {
-                    row[j] += a * r0[j] + b * r1[j];
+                let (a, b) = (p0[i], p1[i]);
+                let from = i & !3;
+                let row = &mut g[i][from..];
+                for ((gj, x), y) in row.iter_mut().zip(&p0[from..]).zip(&p1[from..]) {
+                    *gj += a * x + b * y;
                 }
             }
             visit(t_next, g, &z)?;
@@ -561,7 +571,7 @@ impl Evaluator {
     /// $\tilde J$ (subset first, identity padding) and its Cholesky factor.
     fn scaled_information(
         &self,
-        g: &[[f64; N_STATES]; N_STATES],
+        g: &Gram,
     ) -> Result<(M15, nalgebra::Cholesky<f64, nalgebra::Const<N_STATES>>), SweepError> {
         let mut jt = M15::identity();
         for a in 0..self.n {
