@@ -14,6 +14,31 @@
 //! - [`lens`]: Spearman correlation of each objective with the Monte Carlo EKF φy error.
 //! - [`subsets`]: the state-subset table (SOM, bounds, consider biases, total RSS).
 //!
+//! # Typical use
+//! ```no_run
+//! use alignlab_model::units::DEG_PER_S;
+//! use alignlab_sweep::{Family, ParamRange, Search, SweepDefinition, run_sweep};
+//!
+//! let def = SweepDefinition::new(
+//!     Family::Revolutions,
+//!     Search::Grid {
+//!         ranges: vec![
+//!             ParamRange::new("rate", 0.5 * DEG_PER_S, 1.5 * DEG_PER_S, 11),
+//!             ParamRange::new("revolutions", 0.5, 2.5, 9),
+//!         ],
+//!     },
+//! );
+//! let result = run_sweep(&def, None)?; // or evaluate_shard + merge_shards
+//! let best = result.best.expect("a feasible profile");
+//! println!("{:?}", best.evaluation.objectives);
+//! # Ok::<(), alignlab_sweep::SweepError>(())
+//! ```
+//!
+//! # Dependency note
+//! Refinement uses this crate's Nelder-Mead ([`neldermead`]): argmin 0.11's `NelderMead`
+//! needs `argmin-math` with its `vec` feature for `Vec<f64>` parameters, which is not a
+//! workspace dependency.
+//!
 //! Everything is SI inside; the library never prints and never touches files.
 
 pub mod constraints;

@@ -714,7 +714,7 @@ pub struct SweepResult {
     /// The best feasible profile (over candidates and refinements), with its curve.
     pub best: Option<ProfileRecord>,
     /// Schemes I and II and the 2- and 4-position gyrocompass (360 s, slews at the rate
-    /// limit), evaluated with the same objectives, settings and constraints.
+    /// limit with 2 s transitions, dwells filling the rest), evaluated with the same objectives, settings and constraints.
     pub reference_profiles: Vec<ProfileRecord>,
     /// For a grid with exactly two varying parameters.
     pub heat_map: Option<HeatMap>,
