@@ -246,6 +246,34 @@ mod tests {
     use super::*;
     use alignlab_model::units::DEG_PER_S;
     use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// A profile is feasible exactly when its computed window and envelope are within
+        /// every limit, and each reported violation's excess is positive (never clipped).
+        #[test]
+        fn feasibility_is_exactly_the_limits(
+            w0 in -0.03f64..0.04, alpha in -2e-4f64..4e-4,
+            max_rate in 0.005f64..0.04, max_time in 100.0f64..900.0,
+        ) {
+            let c = Constraints { max_rate, max_acceleration: DEG_PER_S2, max_time_s: max_time };
+            let a = assess(&Family::ramp(), &[w0, alpha], &c).unwrap();
+            let within = a.alignment_time_s.is_some_and(|t| t <= max_time)
+                && a.max_rate.is_some_and(|w| w <= max_rate)
+                && a.max_acceleration.is_some_and(|x| x <= DEG_PER_S2);
+            prop_assert_eq!(a.feasible(), within);
+            for v in &a.violations {
+                if let Some(e) = v.excess {
+                    prop_assert!(e > 0.0, "{:?}", v);
+                }
+                prop_assert!(!v.reason.is_empty());
+            }
+            if let Some(t) = a.alignment_time_s {
+                let p = a.profile.as_ref().unwrap();
+                prop_assert!((p.azimuth(t) - std::f64::consts::TAU).abs() < 1e-9);
+            }
+        }
+    }
 
     #[test]
     fn scheme_ii_is_feasible_within_its_own_envelope() {
