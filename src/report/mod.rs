@@ -300,7 +300,7 @@ fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow
                 .figure(alignlab_report::FigureRef::png(&f.png, &f.caption).with_svg_link(&f.svg));
         }
         md.push_str(&format!("Full page: [{}]({})\n\n", p.page, p.page));
-        sec = sec.paragraph(format!("Full page: {}", p.page));
+        sec = sec.link(format!("Full page: {}", p.page), &p.page);
         html = html.section(sec);
     }
 

@@ -79,6 +79,13 @@ pub enum Block {
     Figure(FigureRef),
     /// Preformatted text (escaped), e.g. a command line or a configuration excerpt.
     Preformatted(String),
+    /// A paragraph holding one link: `text` (escaped) pointing at `href` (escaped).
+    Link {
+        /// The link text.
+        text: String,
+        /// The target, relative to the page.
+        href: String,
+    },
 }
 
 /// A headed section of the page.
@@ -123,6 +130,15 @@ impl Section {
     /// Adds preformatted text.
     pub fn preformatted(mut self, text: impl Into<String>) -> Self {
         self.blocks.push(Block::Preformatted(text.into()));
+        self
+    }
+
+    /// Adds a paragraph with one link.
+    pub fn link(mut self, text: impl Into<String>, href: impl Into<String>) -> Self {
+        self.blocks.push(Block::Link {
+            text: text.into(),
+            href: href.into(),
+        });
         self
     }
 }
@@ -248,6 +264,11 @@ fn push_block(out: &mut String, b: &Block) {
     match b {
         Block::Paragraph(p) => out.push_str(&format!("<p>{}</p>\n", escape_html(p))),
         Block::Preformatted(p) => out.push_str(&format!("<pre>{}</pre>\n", escape_html(p))),
+        Block::Link { text, href } => out.push_str(&format!(
+            "<p><a href=\"{}\">{}</a></p>\n",
+            escape_html(href),
+            escape_html(text)
+        )),
         Block::Table { caption, table } => {
             let html = table.to_html();
             match caption {
@@ -306,6 +327,17 @@ mod tests {
         assert!(h.contains("<a href=\"fig02.svg\">SVG</a>"));
         assert!(h.contains("<pre>x = 1</pre>"));
         assert!(h.ends_with("</html>\n"));
+    }
+
+    #[test]
+    fn links_are_escaped() {
+        let h = HtmlPage::new("t")
+            .section(Section::new("s").link("page <1>", "paper/a&b.md"))
+            .to_html();
+        assert!(
+            h.contains("<p><a href=\"paper/a&amp;b.md\">page &lt;1&gt;</a></p>"),
+            "{h}"
+        );
     }
 
     #[test]
