@@ -1,8 +1,240 @@
-//! `alignlab subsets`. (Placeholder: filled in by the subsets integration.)
+//! `alignlab subsets`: which states should the filter carry? SOM rank and σ_min, the bound
+//! of the misalignments, the consider bias of the omitted states and their total (issue 5).
 
 use crate::cli::FigureArgs;
+use crate::load::BadInput;
+use alignlab_model::units::ARCSEC;
+use alignlab_report::{BarChart, Figure, format_sig, render};
+use alignlab_scenario::{Analysis, SubsetsScenario};
+use alignlab_sweep::{SubsetRow, SubsetTable, drop_up_to, subset_table};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
 
-/// `alignlab subsets …`
-pub fn main(_args: &FigureArgs) -> anyhow::Result<()> {
-    Err(crate::load::BadInput("alignlab subsets is not built yet".into()).into())
+/// The JSON document of `alignlab subsets --json` (SI units).
+#[derive(Debug, Serialize)]
+pub struct SubsetsOutput {
+    /// Always "subsets".
+    pub analysis: &'static str,
+    /// The analysis title.
+    pub title: String,
+    /// The named candidates of the file (the paper's schemes II-V by default), in file order.
+    pub named: Vec<String>,
+    /// k of "every subset dropping up to k coefficients".
+    pub drop_up_to: usize,
+    /// Rows shown in the table and the figure.
+    pub top: usize,
+    /// The table, sorted by the total (RSS) of φy, smallest first.
+    #[serde(flatten)]
+    pub table: SubsetTable,
+}
+
+impl SubsetsOutput {
+    /// The 1-based rank and row of the named candidate `name`.
+    #[must_use]
+    pub fn find(&self, name: &str) -> Option<(usize, &SubsetRow)> {
+        self.table
+            .rows
+            .iter()
+            .enumerate()
+            .find(|(_, r)| r.name == name)
+            .map(|(i, r)| (i + 1, r))
+    }
+}
+
+/// Compute the subset table of a resolved subsets analysis.
+pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
+    let mut candidates: Vec<alignlab_filter::Scheme> = scenario
+        .filter
+        .schemes
+        .iter()
+        .map(|s| s.scheme.clone())
+        .collect();
+    let named: Vec<String> = candidates.iter().map(|s| s.name.clone()).collect();
+    let generated = drop_up_to(scenario.drop_up_to)
+        .map_err(|e| BadInput(format!("subsets.drop_up_to: {e}")))?;
+    if let Some(g) = generated.iter().find(|g| named.contains(&g.name)) {
+        return Err(BadInput(format!(
+            "subsets.filter.scheme: the name {:?} is also a generated subset's; rename the scheme",
+            g.name
+        ))
+        .into());
+    }
+    candidates.extend(generated);
+    let table = subset_table(
+        &scenario.simulation(),
+        &candidates,
+        scenario.som_first_s,
+        scenario.som_segment_s,
+    )
+    .map_err(|e| BadInput(format!("subsets: {e}")))?;
+    Ok(SubsetsOutput {
+        analysis: "subsets",
+        title: scenario.title.clone(),
+        named,
+        drop_up_to: scenario.drop_up_to,
+        top: scenario.top,
+        table,
+    })
+}
+
+/// `alignlab subsets FILE [--json] [--out DIR] [--set K=V]…`
+pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
+    let file = &args.analysis.file;
+    let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let Analysis::Subsets(scenario) = analysis else {
+        return Err(super::wrong_kind(file, "subsets", analysis.kind()));
+    };
+    let out = run(&scenario)?;
+    if let Some(dir) = &args.out {
+        for f in write_figures(&out, dir, "subsets")? {
+            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+        }
+    }
+    if args.analysis.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{}", text(&out));
+    }
+    Ok(())
+}
+
+/// `x` (rad) in ″ to four significant digits, "—" when absent.
+pub fn arcsec(x: Option<f64>) -> String {
+    x.map_or("—".into(), |v| format_sig(v / ARCSEC, 4))
+}
+
+/// The root-sum-square of the consider biases of misalignment `m` (0 φx, 1 φy, 2 φz), rad.
+#[must_use]
+pub fn consider_rss(r: &SubsetRow, m: usize) -> Option<f64> {
+    r.bound[m]?;
+    Some(
+        r.consider
+            .iter()
+            .filter_map(|t| t.bias[m])
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt(),
+    )
+}
+
+/// The rows shown: the top `top`, then every named candidate below it (by rank).
+#[must_use]
+pub fn shown_rows(out: &SubsetsOutput) -> Vec<(usize, &SubsetRow)> {
+    out.table
+        .rows
+        .iter()
+        .enumerate()
+        .filter(|(i, r)| *i < out.top || out.named.contains(&r.name))
+        .map(|(i, r)| (i + 1, r))
+        .collect()
+}
+
+/// A row's name with "scheme" in front of the named candidates.
+#[must_use]
+pub fn label(out: &SubsetsOutput, r: &SubsetRow) -> String {
+    if out.named.contains(&r.name) {
+        format!("scheme {}", r.name)
+    } else {
+        r.name.clone()
+    }
+}
+
+/// The table printed on stdout.
+pub fn text(out: &SubsetsOutput) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "{}", out.title);
+    let _ = writeln!(
+        s,
+        "{} candidates ({} named, every subset dropping up to {} of the 12 coefficients), alignment {} s; sorted by the φy total; top {} and the named schemes shown",
+        out.table.rows.len(),
+        out.named.len(),
+        out.drop_up_to,
+        format_sig(out.table.duration_s, 4),
+        out.top
+    );
+    let _ = writeln!(
+        s,
+        "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>10} | {:>9} {:>9} {:>9}",
+        "#",
+        "subset",
+        "states",
+        "rank",
+        "σ_min",
+        "bound φx",
+        "φy",
+        "φz",
+        "consider φy",
+        "total φx",
+        "φy",
+        "φz"
+    );
+    for (k, r) in shown_rows(out) {
+        let _ = writeln!(
+            s,
+            "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>11} | {:>9} {:>9} {:>9}",
+            k,
+            label(out, r),
+            r.estimated.len(),
+            r.som_rank,
+            format_sig(r.som_min_singular_value, 4),
+            arcsec(r.bound[0]),
+            arcsec(r.bound[1]),
+            arcsec(r.bound[2]),
+            arcsec(consider_rss(r, 1)),
+            arcsec(r.total_rss[0]),
+            arcsec(r.total_rss[1]),
+            arcsec(r.total_rss[2]),
+        );
+    }
+    let _ = writeln!(
+        s,
+        "(″; bound = Cramér-Rao 1σ at the end; consider = RSS of the omitted states' biases at their assumed magnitudes; total = √(bound² + Σ bias²))"
+    );
+    s
+}
+
+/// A figure written by [`write_figures`].
+#[derive(Debug)]
+pub struct WrittenFigure {
+    /// File stem of the PNG and SVG.
+    pub stem: String,
+    /// Caption.
+    pub caption: String,
+}
+
+/// The bar chart of the φy bound and total per subset (top rows and the named schemes) as
+/// `<prefix>-phi-y`.
+pub fn write_figures(
+    out: &SubsetsOutput,
+    dir: &Path,
+    prefix: &str,
+) -> anyhow::Result<Vec<WrittenFigure>> {
+    let rows = shown_rows(out);
+    let categories: Vec<String> = rows
+        .iter()
+        .map(|(k, r)| format!("#{k} {}", label(out, r)))
+        .collect();
+    let v = |f: &dyn Fn(&SubsetRow) -> Option<f64>| -> Vec<f64> {
+        rows.iter()
+            .map(|(_, r)| f(r).map_or(f64::NAN, |x| x / ARCSEC))
+            .collect()
+    };
+    let chart = BarChart::new(categories, "", "φy (″, log scale)")
+        .with_group("bound (1σ)", v(&|r| r.bound[1]))
+        .with_group("consider bias (RSS)", v(&|r| consider_rss(r, 1)))
+        .with_group("total (RSS)", v(&|r| r.total_rss[1]))
+        .log_y();
+    let caption = format!(
+        "φy at the end of the alignment per state subset, sorted by the total: the Cramér-Rao bound of the estimated states, the bias of the omitted states at their assumed magnitudes, and their root-sum-square. The top {} of {} subsets, then the paper's schemes ranked lower (\"scheme …\", with their rank).",
+        out.top.min(out.table.rows.len()),
+        out.table.rows.len()
+    );
+    let fig =
+        Figure::bar("φy per state subset: bound, consider bias, total", chart).with_size(1400, 720);
+    std::fs::create_dir_all(dir)
+        .map_err(|e| BadInput(format!("cannot create {}: {e}", dir.display())))?;
+    let stem = format!("{prefix}-phi-y");
+    render(&fig, dir, &stem)?;
+    Ok(vec![WrittenFigure { stem, caption }])
 }
