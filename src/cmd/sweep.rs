@@ -380,15 +380,6 @@ pub fn merge(paths: &[std::path::PathBuf]) -> anyhow::Result<SweepOutput> {
     assemble(&first.title, first.lens.as_ref(), results)
 }
 
-/// The display value of an objective in field units (″ for the bound) and its unit.
-pub fn objective_value(kind: ObjectiveKind, v: f64) -> (f64, &'static str) {
-    match kind {
-        ObjectiveKind::PhiYBound => (v / ARCSEC, "″"),
-        ObjectiveKind::PhiYCharacteristic => (v, "(rad/s)/rad"),
-        _ => (v, ""),
-    }
-}
-
 /// A parameter in field units, by its name (the families' and the references' names).
 pub fn param_field(name: &str, value: f64) -> (String, f64, &'static str) {
     if name.contains("acceleration") {
@@ -410,6 +401,8 @@ pub fn params_text(e: &Evaluation) -> String {
         .iter()
         .map(|p| {
             let (_, v, unit) = param_field(&p.name, p.value);
+            // Grid values that should be 0 carry round-off (−1/360 + 6/2160 = −5e-17): shown as 0.
+            let v = if v.abs() < 1e-12 { 0.0 } else { v };
             let short = p.name.trim_end_matches("_s");
             format!(
                 "{short} = {}{}{unit}",
@@ -775,13 +768,14 @@ pub fn write_figures(
                     .collect()
             })
             .collect();
-        let slug: String = f
+        let slug = f
             .name
-            .chars()
-            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
-            .collect();
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .filter(|w| !w.is_empty())
+            .collect::<Vec<_>>()
+            .join("-");
         let mut caption = format!(
-            "φy bound (1σ, ″, log colour scale) over the {} grid of the {} family; grey cells are infeasible (they break a limit). The best cell is marked.",
+            "φy bound (1σ, ″, log colour scale) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is marked.",
             h.values.len() * h.values.first().map_or(0, Vec::len),
             f.name
         );

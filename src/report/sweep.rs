@@ -1,9 +1,437 @@
-//! The report page of a sweep analysis. (Placeholder: filled in by the sweep integration.)
+//! The report page of a sweep analysis (`sweep-ramp`, `sweep-families`): what was searched,
+//! the best profiles against scheme II, the reference profiles, the lens study.
 
-use super::Contribution;
+use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use crate::cmd::sweep::{
+    SweepOutput, bound_arcsec, infeasible_counts, num, params_text, reference, reference_name, run,
+    write_figures,
+};
+use alignlab_model::units::{DEG_PER_H, DEG_PER_S, DEG_PER_S2};
+use alignlab_report::{Align, Table};
 use alignlab_scenario::SweepScenario;
+use alignlab_sweep::{Evaluation, ObjectiveKind, Search};
+use std::fmt::Write as _;
 use std::path::Path;
 
-pub fn write(_stem: &str, _scenario: &SweepScenario, _dir: &Path) -> anyhow::Result<Contribution> {
-    anyhow::bail!("the sweep report page is not built yet")
+/// Scheme II's own envelope: one revolution in 360 s at up to 1.5 °/s (paper, Sec. 2.3).
+const SCHEME_II_TIME_S: f64 = 360.0;
+const SCHEME_II_RATE_DEG_S: f64 = 1.5;
+/// Slack on the time and rate comparisons (a profile that ends at 360.0000001 s is in it).
+const ENVELOPE_SLACK: f64 = 1e-6;
+
+fn within_scheme_ii(e: &Evaluation) -> bool {
+    e.feasible
+        && e.alignment_time_s
+            .is_some_and(|t| t <= SCHEME_II_TIME_S * (1.0 + ENVELOPE_SLACK))
+        && e.max_rate
+            .is_some_and(|w| w <= SCHEME_II_RATE_DEG_S * DEG_PER_S * (1.0 + ENVELOPE_SLACK))
+}
+
+/// The best evaluated profile (candidates and refinements) in scheme II's envelope.
+fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
+    let mut best: Option<(&str, &Evaluation)> = None;
+    for f in &out.families {
+        let all = f
+            .result
+            .evaluations
+            .iter()
+            .chain(f.result.refinements.iter().map(|r| &r.result.evaluation));
+        for e in all.filter(|e| within_scheme_ii(e)) {
+            let b = bound_arcsec(e);
+            if b.is_finite() && best.is_none_or(|(_, x)| b < bound_arcsec(x)) {
+                best = Some((f.name.as_str(), e));
+            }
+        }
+    }
+    best
+}
+
+fn som_rank(e: &Evaluation) -> Option<usize> {
+    e.objectives.as_ref().and_then(|o| o.som_rank)
+}
+
+pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result<Contribution> {
+    let out = run(scenario)?;
+    alignlab_report::write_text(
+        &dir.join(format!("{stem}.json")),
+        &(serde_json::to_string_pretty(&out)? + "\n"),
+    )?;
+    let figures = write_figures(&out, dir, stem)?;
+    let page = format!("paper/{stem}.md");
+    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    let mut md = format!("# {}\n\n", scenario.title);
+    if let Some(d) = &scenario.description {
+        let _ = writeln!(md, "{d}\n");
+    }
+    let Some(first) = scenario.families.first() else {
+        anyhow::bail!("a sweep without families");
+    };
+    let d = &first.definition;
+    let lim = &d.constraints;
+    let st = &d.settings;
+    let candidates: usize = out.families.iter().map(|f| f.result.candidates).sum();
+    let feasible: usize = out.families.iter().map(|f| f.result.feasible).sum();
+    let settings = format!(
+        "Searched: {} famil{} ({}), {candidates} candidate profiles of which {feasible} feasible, {}. \
+         Limits: |ω| ≤ {} °/s, |dω/dt| ≤ {} °/s², alignment T ≤ {} s (infeasible profiles are reported with the reason, not clipped). \
+         Objective: the Cramér-Rao bound (1σ) of φy at the end of the alignment for {} states, \
+         latitude {}°, gyro outputs every {} s with {} °/h (1σ) noise, linearised about Table 3's assumed truth with its priors.",
+        out.families.len(),
+        if out.families.len() == 1 { "y" } else { "ies" },
+        out.families
+            .iter()
+            .map(|f| {
+                let how = match &f.result.definition.search {
+                    Search::Grid { ranges } => format!(
+                        "grid {}",
+                        ranges
+                            .iter()
+                            .map(|r| r.steps.to_string())
+                            .collect::<Vec<_>>()
+                            .join("×")
+                    ),
+                    Search::LatinHypercube { samples, seed, .. } => {
+                        format!("Latin hypercube of {samples}, seed {seed}")
+                    }
+                };
+                format!("{}: {how}", f.name)
+            })
+            .collect::<Vec<_>>()
+            .join("; "),
+        if d.refine.starts > 0 {
+            format!(
+                "then Nelder-Mead from the {} best of each family ({} iterations at most) inside the search box and the limits",
+                d.refine.starts, d.refine.max_iterations
+            )
+        } else {
+            "no refinement".to_owned()
+        },
+        num(lim.max_rate / DEG_PER_S),
+        num(lim.max_acceleration / DEG_PER_S2),
+        num(lim.max_time_s),
+        st.estimated.len(),
+        scenario.latitude_deg,
+        num(st.sample_interval_s),
+        num(st.noise_sigma / DEG_PER_H),
+    );
+    let _ = writeln!(md, "{settings}\n");
+    c.summary.push(settings);
+
+    // Best per family.
+    let ii = reference(&out, "scheme_ii");
+    let ii_bound = ii.map_or(f64::NAN, |r| bound_arcsec(&r.evaluation));
+    let i_ref = reference(&out, "scheme_i");
+    let _ = writeln!(md, "## Best profile per family\n");
+    let mut best = Table::new([
+        "Family",
+        "Candidates",
+        "Feasible",
+        "Best φy bound",
+        "÷ scheme II",
+        "T (s)",
+        "From",
+        "Parameters",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+        Align::Left,
+    ]);
+    for f in &out.families {
+        let r = &f.result;
+        match &r.best {
+            Some(b) => best.push_row([
+                f.name.clone(),
+                r.candidates.to_string(),
+                r.feasible.to_string(),
+                format!("{}″", num(bound_arcsec(&b.evaluation))),
+                num(bound_arcsec(&b.evaluation) / ii_bound),
+                num(b.evaluation.alignment_time_s.unwrap_or(f64::NAN)),
+                b.source.clone(),
+                params_text(&b.evaluation),
+            ])?,
+            None => best.push_row([
+                f.name.clone(),
+                r.candidates.to_string(),
+                r.feasible.to_string(),
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "—".into(),
+                "no feasible profile".into(),
+            ])?,
+        }
+    }
+    md.push_str(&best.to_markdown());
+    md.push('\n');
+    let mut inf =
+        String::from("Infeasible candidates by violated limit (a candidate may break several): ");
+    inf.push_str(
+        &out.families
+            .iter()
+            .map(|f| {
+                let counts = infeasible_counts(&f.result);
+                format!(
+                    "{}: {}",
+                    f.name,
+                    if counts.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        counts
+                            .iter()
+                            .map(|(k, n)| format!("{k} {n}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; "),
+    );
+    let _ = writeln!(
+        md,
+        "{inf}. `max_time_s`: the alignment (its revolutions, or the fixed sequence) takes longer than the limit; `revolutions`: the profile never completes its turns; `max_rate`, `max_acceleration`: ω or dω/dt leaves the limit on [0, T].\n"
+    );
+    c.tables.push((
+        "Best profile per family (φy bound, 1σ, end of the alignment)".into(),
+        best,
+    ));
+
+    // References.
+    let _ = writeln!(md, "## Reference profiles (same settings and limits)\n");
+    let mut refs =
+        Table::new(["Profile", "φy bound", "T (s)", "SOM rank", "Feasible"]).with_align(&[
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Left,
+        ]);
+    for r in &out.reference_profiles {
+        let e = &r.evaluation;
+        refs.push_row([
+            reference_name(&r.source).to_owned(),
+            format!("{}″", num(bound_arcsec(e))),
+            num(e.alignment_time_s.unwrap_or(f64::NAN)),
+            som_rank(e).map_or("—".into(), |k| k.to_string()),
+            if e.feasible {
+                "yes".to_owned()
+            } else {
+                format!("no: {}", crate::cmd::sweep::reasons(e))
+            },
+        ])?;
+    }
+    md.push_str(&refs.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "The 2- and 4-position gyrocompass references take 360 s, slew at the rate limit with 2 s transitions and rest for the remaining time (the sweep crate's reference indexing).\n"
+    );
+
+    // Against scheme II.
+    let _ = writeln!(md, "## Against scheme II\n");
+    let mut verdict_lines = Vec::new();
+    if let Some(b) = &out.best {
+        let e = &b.record.evaluation;
+        verdict_lines.push(format!(
+            "Best over everything searched: {} ({}), φy bound {}″ in {} s, {}× scheme II's {}″.",
+            b.family,
+            params_text(e),
+            num(bound_arcsec(e)),
+            num(e.alignment_time_s.unwrap_or(f64::NAN)),
+            num(bound_arcsec(e) / ii_bound),
+            num(ii_bound)
+        ));
+    }
+    let within = best_within(&out);
+    let beats = within.is_some_and(|(_, e)| bound_arcsec(e) < ii_bound);
+    match within {
+        Some((fam, e)) => verdict_lines.push(format!(
+            "Within scheme II's own limits (one alignment of at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s): the best evaluated profile is {fam} ({}), φy bound {}″ in {} s — it {} scheme II's {}″ ({}×).",
+            params_text(e),
+            num(bound_arcsec(e)),
+            num(e.alignment_time_s.unwrap_or(f64::NAN)),
+            if beats { "beats" } else { "does not beat" },
+            num(ii_bound),
+            num(bound_arcsec(e) / ii_bound)
+        )),
+        None => verdict_lines.push(format!(
+            "No evaluated profile ends within {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, so this sweep does not compare with scheme II in its own envelope."
+        )),
+    }
+    if let Some(i) = i_ref {
+        verdict_lines.push(format!(
+            "Scheme I (constant 1 °/s, one turn in 360 s) has φy bound {}″ against scheme II's {}″ under the same priors, although its SOM has rank {} to scheme II's {}: rank counts the directions the data observe at all, while the bound also weighs how well they are observed, with the priors bounding the directions the SOM calls unobservable.",
+            num(bound_arcsec(&i.evaluation)),
+            num(ii_bound),
+            som_rank(&i.evaluation).map_or("—".into(), |k| k.to_string()),
+            ii.and_then(|r| som_rank(&r.evaluation))
+                .map_or("—".into(), |k| k.to_string()),
+        ));
+    }
+    for l in &verdict_lines {
+        let _ = writeln!(md, "{l}\n");
+    }
+    c.summary.extend(verdict_lines.iter().take(2).cloned());
+
+    // Lens study.
+    if let Some(l) = &out.lens {
+        let _ = writeln!(md, "## Which observability metric to trust (lens study)\n");
+        let note = format!(
+            "{} profiles of the {} sweep, evenly spaced through its feasible candidates in order of the objective, each run through {} Monte Carlo EKF runs (seed {}; truth = the sweep's nominal point, prior mean 0). Spearman's ρ of each objective (smaller-is-better orientation) against the Monte Carlo φy RMS: +1 orders the profiles exactly as their actual accuracy. With {} pairs ρ is coarse (standard error ≈ {}).",
+            l.report.profiles.len(),
+            l.family,
+            l.report.config.runs,
+            l.report.config.seed,
+            l.report.profiles.len(),
+            num(1.0 / ((l.report.profiles.len() as f64 - 1.0).max(1.0)).sqrt())
+        );
+        let _ = writeln!(md, "{note}\n");
+        let mut lt = Table::new(["Objective", "Spearman ρ with the MC φy RMS"])
+            .with_align(&[Align::Left, Align::Right]);
+        for cr in &l.report.correlations {
+            lt.push_row([
+                cr.objective.name().to_owned(),
+                cr.spearman
+                    .map_or("— (not computed)".into(), |v| format!("{v:+.3}")),
+            ])?;
+        }
+        md.push_str(&lt.to_markdown());
+        md.push('\n');
+        let best_lens = l
+            .report
+            .correlations
+            .iter()
+            .filter_map(|c| Some((c.objective, c.spearman?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((k, rho)) = best_lens {
+            let bound_rho = l
+                .report
+                .correlations
+                .iter()
+                .find(|c| c.objective == ObjectiveKind::PhiYBound)
+                .and_then(|c| c.spearman);
+            let s = format!(
+                "Lens study ({} profiles × {} runs): the best predictor of the filter's φy error is {} (ρ = {rho:+.3}); the φy bound has ρ = {}.",
+                l.report.profiles.len(),
+                l.report.config.runs,
+                k.name(),
+                bound_rho.map_or("—".into(), |v| format!("{v:+.3}"))
+            );
+            let _ = writeln!(md, "{s}\n");
+            c.summary.push(s);
+        }
+        c.tables.push((
+            "Lens study: Spearman ρ of each objective with the Monte Carlo φy RMS".into(),
+            lt,
+        ));
+    }
+
+    // Figures.
+    let _ = writeln!(md, "## Figures\n");
+    for f in &figures {
+        let _ = writeln!(
+            md,
+            "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n",
+            f.caption, f.stem, f.caption, f.stem
+        );
+        c.figures.push(FigureLink {
+            png: format!("paper/{}.png", f.stem),
+            svg: format!("paper/{}.svg", f.stem),
+            caption: f.caption.clone(),
+        });
+    }
+
+    // Claims.
+    if let (Some(i), Some(ii)) = (i_ref, ii) {
+        let (ri, rii) = (som_rank(&i.evaluation), som_rank(&ii.evaluation));
+        if let (Some(ri), Some(rii)) = (ri, rii) {
+            c.claims.push(Claim {
+                claim: "The variable-rate scheme II is better than the constant-rate scheme I (Sec. 2.3, Table 1) — judged by the SOM rank".into(),
+                verdict: if rii > ri { Verdict::Holds } else { Verdict::DoesNotHold },
+                evidence: format!("SOM rank {rii} (scheme II) against {ri} (scheme I): scheme II makes all 15 states observable, scheme I does not."),
+                decided_by: page.clone(),
+            });
+        }
+        let (bi, bii) = (bound_arcsec(&i.evaluation), bound_arcsec(&ii.evaluation));
+        c.claims.push(Claim {
+            claim: "The variable-rate scheme II is better than the constant-rate scheme I — judged by the φy bound under Table 3's priors".into(),
+            verdict: if bii < bi { Verdict::Holds } else { Verdict::DoesNotHold },
+            evidence: format!(
+                "φy bound (1σ, 360 s) {}″ for scheme II against {}″ for scheme I: with the priors bounding the unobservable directions, scheme I's constant rate separates φy better.",
+                num(bii),
+                num(bi)
+            ),
+            decided_by: page.clone(),
+        });
+    }
+    if let Some((fam, e)) = within {
+        c.claims.push(Claim {
+            claim: "(Issue 5) A rotation profile beats scheme II's φy bound within the same time and rate limits (360 s, 1.5 °/s)".into(),
+            verdict: if beats { Verdict::Holds } else { Verdict::DoesNotHold },
+            evidence: format!(
+                "{fam} ({}): {}″ in {} s against scheme II's {}″.",
+                params_text(e),
+                num(bound_arcsec(e)),
+                num(e.alignment_time_s.unwrap_or(f64::NAN)),
+                num(ii_bound)
+            ),
+            decided_by: page.clone(),
+        });
+    }
+    if !c.claims.is_empty() {
+        let _ = writeln!(md, "## Claims\n");
+        let mut ct = Table::new(["Claim", "Verdict", "Evidence"]);
+        for cl in &c.claims {
+            ct.push_row([
+                cl.claim.clone(),
+                cl.verdict.text().to_owned(),
+                cl.evidence.clone(),
+            ])?;
+        }
+        md.push_str(&ct.to_markdown());
+        md.push('\n');
+    }
+
+    // Assumptions.
+    c.assumptions = vec![
+        Assumption {
+            what: "Limits of the search".into(),
+            value: format!(
+                "|ω| ≤ {} °/s (scheme II's peak), |dω/dt| ≤ {} °/s² (a chosen servo limit), T ≤ {} s (paper: alignment within 10 min)",
+                num(lim.max_rate / DEG_PER_S),
+                num(lim.max_acceleration / DEG_PER_S2),
+                num(lim.max_time_s)
+            ),
+            source: format!("analyses/{stem}.toml"),
+        },
+        Assumption {
+            what: "Linearisation point and priors of the bound".into(),
+            value: "Table 3's assumed truth and prior 1σ (analyses/table3.toml)".into(),
+            source: format!("analyses/{stem}.toml"),
+        },
+        Assumption {
+            what: "Profiles start at their first rate at t = 0".into(),
+            value: "as scheme II starts at 0.5 °/s; the spin-up is not part of the alignment; rate levels change linearly over the family's 2 s transition".into(),
+            source: "crates/sweep (family docs)".into(),
+        },
+    ];
+    let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
+    let mut at = Table::new(["Quantity", "Value"]);
+    for a in &c.assumptions {
+        at.push_row([a.what.clone(), a.value.clone()])?;
+    }
+    md.push_str(&at.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json) (SI units; every evaluated profile with its parameters, feasibility and objectives). The same run: `alignlab sweep analyses/{stem}.toml --csv {stem}.csv`."
+    );
+    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    Ok(c)
 }
