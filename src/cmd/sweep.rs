@@ -633,6 +633,9 @@ fn csv_field(s: &str) -> String {
     }
 }
 
+/// How a CSV objective column reads its value (field units).
+type ObjectiveColumn = fn(&alignlab_sweep::Objectives) -> Option<f64>;
+
 /// CSV of `(family, evaluation, source)` rows in field units: parameter columns are the
 /// union over the families (empty where a family has no such parameter).
 fn csv_of(rows: &[(&str, &Evaluation, &str)]) -> String {
@@ -645,7 +648,7 @@ fn csv_of(rows: &[(&str, &Evaluation, &str)]) -> String {
             }
         }
     }
-    let objectives: [(&str, fn(&alignlab_sweep::Objectives) -> Option<f64>); 12] = [
+    let objectives: [(&str, ObjectiveColumn); 12] = [
         ("phi_x_bound_arcsec", |o| o.phi_x_bound.map(|v| v / ARCSEC)),
         ("phi_y_bound_arcsec", |o| o.phi_y_bound.map(|v| v / ARCSEC)),
         ("phi_z_bound_arcsec", |o| o.phi_z_bound.map(|v| v / ARCSEC)),
