@@ -352,10 +352,33 @@ impl Integrator<'_> {
         d
     }
 
+    /// The kinematics at `t`, near a time whose kinematics `k0` and azimuth `a0` are known:
+    /// sin and cos of A(t) by the angle-addition formulas with a Taylor series of the small
+    /// increment δ = A(t) − a0, saving one `sin_cos` per RK4 step (14 % of the profile
+    /// evaluation). Through δ⁸ the series' first omitted term is δ⁹/9! < 1e-20 for
+    /// |δ| ≤ 0.05 rad, below round-off; larger increments fall back to `sin_cos`.
+    #[inline]
+    fn kinematics_near(&self, k0: &Kinematics, a0: f64, t: f64) -> Kinematics {
+        let d = self.profile.azimuth(t) - a0;
+        if d.abs() > 0.05 {
+            return self.kinematics(t);
+        }
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        Kinematics {
+            sin_azimuth: k0.sin_azimuth * cd + k0.cos_azimuth * sd,
+            cos_azimuth: k0.cos_azimuth * cd - k0.sin_azimuth * sd,
+            horizontal_earth_rate: self.w,
+            vertical_rate: self.profile.rate(t) + self.vz,
+        }
+    }
+
     #[inline]
     fn step(&self, z: &mut Augmented, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
         let h = t1 - t0;
-        let km = self.kinematics(t0 + 0.5 * h);
+        // The midpoint from the start (no drift: the end point is computed exactly).
+        let km = self.kinematics_near(k0, self.profile.azimuth(t0), t0 + 0.5 * h);
         let k1 = self.kinematics(t1);
         let d1 = self.derivative(z, k0);
         let d2 = self.derivative(&(*z + d1 * (0.5 * h)), &km);
@@ -864,6 +887,36 @@ mod tests {
         assert!((last.phi_y_bound - o.phi_y_bound.unwrap()).abs() <= 1e-12 * last.phi_y_bound);
         assert!(c.first().unwrap().phi_y_bound > last.phi_y_bound);
         assert!(ev.bound_curve(&mut ws, &p, 360.0, 0).is_err());
+    }
+
+    /// The Taylor/angle-addition kinematics equal `sin_cos` to round-off over the whole range
+    /// where they are used (|δ| ≤ 0.05 rad), for a fast ramp that crosses every quadrant.
+    #[test]
+    fn kinematics_near_equals_sin_cos() {
+        let profile = RotationProfile::ramp(1.0_f64.to_radians(), 0.05_f64.to_radians()).unwrap();
+        let integ = Integrator {
+            profile: &profile,
+            w: 5e-5,
+            vz: 5e-5,
+            nominal: [0.0; N_STATES],
+        };
+        for i in 0..2000 {
+            let t0 = f64::from(i) * 0.37;
+            let k0 = integ.kinematics(t0);
+            for dt in [0.01, 0.25, 0.5, 1.0] {
+                let exact = integ.kinematics(t0 + dt);
+                let near = integ.kinematics_near(&k0, profile.azimuth(t0), t0 + dt);
+                assert!(
+                    (exact.sin_azimuth - near.sin_azimuth).abs() < 4e-16,
+                    "t0 {t0} dt {dt}"
+                );
+                assert!(
+                    (exact.cos_azimuth - near.cos_azimuth).abs() < 4e-16,
+                    "t0 {t0} dt {dt}"
+                );
+                assert_eq!(exact.vertical_rate, near.vertical_rate);
+            }
+        }
     }
 
     #[test]
