@@ -1,6 +1,6 @@
 //! The report page of a filter analysis (Table 3, Figs. 7-11).
 
-use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::filter::{
     FilterRun, MISALIGNMENTS, SchemeResult, display, frame_name, held_text, premise_name, run,
     write_figures,
@@ -71,10 +71,7 @@ fn rms(r: &SchemeResult, st: State) -> f64 {
 
 pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Result<Contribution> {
     let result = run(scenario, None)?;
-    alignlab_report::write_text(
-        &dir.join(format!("{stem}.json")),
-        &(serde_json::to_string_pretty(&result.output)? + "\n"),
-    )?;
+    super::write_json(dir, stem, &result.output)?;
     let figures = write_figures(&result, dir)?;
     let out = &result.output;
     let sc = &out.scenario;
@@ -301,40 +298,19 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     // Figures.
     let _ = writeln!(md, "## Figures\n");
     for f in &figures {
-        let _ = writeln!(
-            md,
-            "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n",
-            f.caption, f.stem, f.caption, f.stem
-        );
-        c.figures.push(FigureLink {
-            png: format!("paper/{}.png", f.stem),
-            svg: format!("paper/{}.svg", f.stem),
-            caption: f.caption.clone(),
-        });
+        c.add_figure(&mut md, &f.stem, &f.caption);
     }
 
     // Claims.
     c.claims = claims(&result, &page);
     let _ = writeln!(md, "## The paper's claims\n");
-    let mut ct = Table::new(["Claim", "Verdict", "Evidence"]);
-    for cl in &c.claims {
-        ct.push_row([
-            cl.claim.clone(),
-            cl.verdict.text().to_owned(),
-            cl.evidence.clone(),
-        ])?;
-    }
-    md.push_str(&ct.to_markdown());
+    md.push_str(&c.claims_markdown()?);
     md.push('\n');
 
     // Assumptions.
     c.assumptions = assumptions(sc, stem);
     let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
-    let mut at = Table::new(["Quantity", "Value"]);
-    for a in &c.assumptions {
-        at.push_row([a.what.clone(), a.value.clone()])?;
-    }
-    md.push_str(&at.to_markdown());
+    md.push_str(&c.assumptions_markdown()?);
     md.push('\n');
     let _ = writeln!(
         md,

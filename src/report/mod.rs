@@ -114,6 +114,41 @@ pub struct Contribution {
 }
 
 impl Contribution {
+    /// Show the figure `paper/<stem>.png` (and its SVG) on the page `md`, and list it for
+    /// the index.
+    pub fn add_figure(&mut self, md: &mut String, stem: &str, caption: &str) {
+        md.push_str(&format!(
+            "![{caption}]({stem}.png)\n\n*{caption}* ([SVG]({stem}.svg))\n\n"
+        ));
+        self.figures.push(FigureLink {
+            png: format!("paper/{stem}.png"),
+            svg: format!("paper/{stem}.svg"),
+            caption: caption.to_owned(),
+        });
+    }
+
+    /// The claims as a Markdown table (claim, verdict, evidence).
+    pub fn claims_markdown(&self) -> anyhow::Result<String> {
+        let mut t = Table::new(["Claim", "Verdict", "Evidence"]);
+        for c in &self.claims {
+            t.push_row([
+                c.claim.clone(),
+                c.verdict.text().to_owned(),
+                c.evidence.clone(),
+            ])?;
+        }
+        Ok(t.to_markdown())
+    }
+
+    /// The assumptions as a Markdown table (quantity, value).
+    pub fn assumptions_markdown(&self) -> anyhow::Result<String> {
+        let mut t = Table::new(["Quantity", "Value"]);
+        for a in &self.assumptions {
+            t.push_row([a.what.clone(), a.value.clone()])?;
+        }
+        Ok(t.to_markdown())
+    }
+
     pub fn new(title: impl Into<String>, page: impl Into<String>) -> Self {
         Self {
             title: title.into(),
@@ -125,6 +160,13 @@ impl Contribution {
             assumptions: Vec::new(),
         }
     }
+}
+
+/// Write `<stem>.json` into `dir`: the analysis's result document, pretty-printed.
+pub fn write_json<T: serde::Serialize>(dir: &Path, stem: &str, value: &T) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(value)? + "\n";
+    alignlab_report::write_text(&dir.join(format!("{stem}.json")), &text)?;
+    Ok(())
 }
 
 /// The analysis files: those of `dir`, or the embedded defaults.

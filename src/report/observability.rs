@@ -24,10 +24,7 @@ pub fn write(
     dir: &Path,
 ) -> anyhow::Result<Contribution> {
     let report = run(scenario)?;
-    alignlab_report::write_text(
-        &dir.join(format!("{stem}.json")),
-        &(serde_json::to_string_pretty(&report)? + "\n"),
-    )?;
+    super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone());
     let mut md = format!("# {}\n\n", scenario.title);

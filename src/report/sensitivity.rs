@@ -1,7 +1,7 @@
 //! The report page of an output-sensitivity analysis (Eqs. 22-26, Figs. 2-6): the ranking,
 //! the figures, and the paper's Sec. 3.2 statements checked against the numbers.
 
-use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::sensitivity::{SensitivityReport, field_factor, field_unit, figures, run, si_unit};
 use crate::fmt::sci;
 use alignlab_model::units::DEG_PER_H;
@@ -27,10 +27,7 @@ pub fn write(
     dir: &Path,
 ) -> anyhow::Result<Contribution> {
     let report = run(scenario)?;
-    alignlab_report::write_text(
-        &dir.join(format!("{stem}.json")),
-        &(serde_json::to_string_pretty(&report)? + "\n"),
-    )?;
+    super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone());
     let res = &report.result;
@@ -121,13 +118,7 @@ pub fn write(
     );
     for (fig_stem, fig, caption) in figures(&report) {
         alignlab_report::render(&fig, dir, &fig_stem)?;
-        let _ = writeln!(md, "![{caption}]({fig_stem}.png)\n");
-        let _ = writeln!(md, "*{caption}* ([SVG]({fig_stem}.svg))\n");
-        c.figures.push(FigureLink {
-            png: format!("paper/{fig_stem}.png"),
-            svg: format!("paper/{fig_stem}.svg"),
-            caption,
-        });
+        c.add_figure(&mut md, &fig_stem, &caption);
     }
     let _ = writeln!(
         md,

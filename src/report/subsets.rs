@@ -1,6 +1,6 @@
 //! The report page of a subsets analysis: the state-subset ranking with schemes II-V marked.
 
-use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::subsets::{arcsec, consider_rss, label, run, shown_rows, write_figures};
 use alignlab_model::units::DEG_PER_H;
 use alignlab_report::{Align, Table, format_sig};
@@ -14,10 +14,7 @@ const NO_BETTER_MARGIN: f64 = 0.10;
 
 pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Result<Contribution> {
     let out = run(scenario)?;
-    alignlab_report::write_text(
-        &dir.join(format!("{stem}.json")),
-        &(serde_json::to_string_pretty(&out)? + "\n"),
-    )?;
+    super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone());
@@ -171,16 +168,7 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     // Figures.
     let _ = writeln!(md, "## Figure\n");
     for fig in &figures {
-        let _ = writeln!(
-            md,
-            "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n",
-            fig.caption, fig.stem, fig.caption, fig.stem
-        );
-        c.figures.push(FigureLink {
-            png: format!("paper/{}.png", fig.stem),
-            svg: format!("paper/{}.svg", fig.stem),
-            caption: fig.caption.clone(),
-        });
+        c.add_figure(&mut md, &fig.stem, &fig.caption);
     }
 
     // Claims.
@@ -239,15 +227,7 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     }
     if !c.claims.is_empty() {
         let _ = writeln!(md, "## Claims\n");
-        let mut ct = Table::new(["Claim", "Verdict", "Evidence"]);
-        for cl in &c.claims {
-            ct.push_row([
-                cl.claim.clone(),
-                cl.verdict.text().to_owned(),
-                cl.evidence.clone(),
-            ])?;
-        }
-        md.push_str(&ct.to_markdown());
+        md.push_str(&c.claims_markdown()?);
         md.push('\n');
     }
 
@@ -269,11 +249,7 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         },
     ];
     let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
-    let mut at = Table::new(["Quantity", "Value"]);
-    for a in &c.assumptions {
-        at.push_row([a.what.clone(), a.value.clone()])?;
-    }
-    md.push_str(&at.to_markdown());
+    md.push_str(&c.assumptions_markdown()?);
     md.push('\n');
     let _ = writeln!(
         md,

@@ -1,7 +1,7 @@
 //! The report page of a sweep analysis (`sweep-ramp`, `sweep-families`): what was searched,
 //! the best profiles against scheme II, the reference profiles, the lens study.
 
-use super::{Assumption, Claim, Contribution, FigureLink, Verdict};
+use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::sweep::{
     SweepOutput, bound_arcsec, infeasible_counts, num, params_text, reference, reference_name, run,
     write_figures,
@@ -52,10 +52,7 @@ fn som_rank(e: &Evaluation) -> Option<usize> {
 
 pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result<Contribution> {
     let out = run(scenario)?;
-    alignlab_report::write_text(
-        &dir.join(format!("{stem}.json")),
-        &(serde_json::to_string_pretty(&out)? + "\n"),
-    )?;
+    super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone());
@@ -335,16 +332,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     // Figures.
     let _ = writeln!(md, "## Figures\n");
     for f in &figures {
-        let _ = writeln!(
-            md,
-            "![{}]({}.png)\n\n*{}* ([SVG]({}.svg))\n",
-            f.caption, f.stem, f.caption, f.stem
-        );
-        c.figures.push(FigureLink {
-            png: format!("paper/{}.png", f.stem),
-            svg: format!("paper/{}.svg", f.stem),
-            caption: f.caption.clone(),
-        });
+        c.add_figure(&mut md, &f.stem, &f.caption);
     }
 
     // Claims.
@@ -386,15 +374,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     }
     if !c.claims.is_empty() {
         let _ = writeln!(md, "## Claims\n");
-        let mut ct = Table::new(["Claim", "Verdict", "Evidence"]);
-        for cl in &c.claims {
-            ct.push_row([
-                cl.claim.clone(),
-                cl.verdict.text().to_owned(),
-                cl.evidence.clone(),
-            ])?;
-        }
-        md.push_str(&ct.to_markdown());
+        md.push_str(&c.claims_markdown()?);
         md.push('\n');
     }
 
@@ -422,11 +402,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         },
     ];
     let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
-    let mut at = Table::new(["Quantity", "Value"]);
-    for a in &c.assumptions {
-        at.push_row([a.what.clone(), a.value.clone()])?;
-    }
-    md.push_str(&at.to_markdown());
+    md.push_str(&c.assumptions_markdown()?);
     md.push('\n');
     let _ = writeln!(
         md,
