@@ -307,7 +307,14 @@ fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow
 
     // Claims.
     let mut claims = Table::new(["Claim (paper)", "Verdict", "Evidence", "Decided by"]);
+    // Two analyses may check the same claim on the same numbers (both sweeps evaluate the
+    // reference schemes): list each identical claim once, where it first appears.
+    let mut seen: Vec<(&str, &str)> = Vec::new();
     for c in parts.iter().flat_map(|p| &p.claims) {
+        if seen.contains(&(c.claim.as_str(), c.evidence.as_str())) {
+            continue;
+        }
+        seen.push((&c.claim, &c.evidence));
         claims.push_row([
             c.claim.clone(),
             c.verdict.text().to_owned(),
