@@ -221,40 +221,73 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     let _ = writeln!(md, "## Which frame obeys Eqs. 9-12\n\n{premise_note}\n");
     c.summary.push(premise_note);
 
-    // NEES.
+    // NEES. The paper's kind of run fixes the prior mean, which makes the initial error a
+    // fixed vector rather than a draw from the prior; the textbook consistency check needs the
+    // draw, so when the file fixes the prior the Monte Carlo is repeated with the prior mean
+    // drawn per run (same seed, same truth).
+    let drawn = if scenario.monte_carlo.randomize_prior {
+        None
+    } else {
+        let mut s = scenario.clone();
+        s.monte_carlo.randomize_prior = true;
+        Some(run(&s, None)?)
+    };
     let _ = writeln!(md, "## Consistency (NEES)\n");
-    let mut nees = Table::new([
+    let mut header = vec![
         "Scheme",
         "Truth premise",
         "States",
-        "Average NEES",
         "95 % interval",
+        "Average NEES",
         "Inside",
-    ])
-    .with_align(&[
+    ];
+    if drawn.is_some() {
+        header.extend(["Average NEES, prior mean drawn per run", "Inside"]);
+    }
+    let mut align = vec![
         Align::Left,
         Align::Left,
         Align::Right,
         Align::Right,
         Align::Right,
         Align::Center,
-    ]);
-    for r in &out.schemes {
+    ];
+    if drawn.is_some() {
+        align.extend([Align::Right, Align::Center]);
+    }
+    let mut nees = Table::new(header).with_align(&align);
+    for (i, r) in out.schemes.iter().enumerate() {
         let n = &r.report.nees;
-        nees.push_row([
+        let mut row = vec![
             r.report.name.clone(),
             premise_short(r.transport_frame).to_owned(),
             n.states.to_string(),
-            pretty(n.mean),
             format!("{} … {}", pretty(n.lower), pretty(n.upper)),
+            pretty(n.mean),
             if n.consistent() { "yes" } else { "no" }.to_owned(),
-        ])?;
+        ];
+        if let Some(d) = drawn.as_ref().and_then(|d| d.output.schemes.get(i)) {
+            let m = &d.report.nees;
+            row.push(pretty(m.mean));
+            row.push(if m.consistent() { "yes" } else { "no" }.to_owned());
+        }
+        nees.push_row(row)?;
     }
     md.push_str(&nees.to_markdown());
     md.push('\n');
     let nees_note = nees_paragraph(&result);
     let _ = writeln!(md, "{nees_note}\n");
     c.summary.push(nees_note);
+    if let Some(d) = &drawn {
+        let drawn_note = format!(
+            "With the prior mean drawn from the prior in each run (the textbook check, {} runs, \
+             same seed): {}.",
+            d.output.scenario.monte_carlo.runs,
+            nees_paragraph_parts(d).join("; ")
+        );
+        let _ = writeln!(md, "{drawn_note}\n");
+        c.summary.push(drawn_note);
+    }
 
     // Consider budget.
     let _ = writeln!(
@@ -457,22 +490,28 @@ fn premise_paragraph(run: &FilterRun) -> String {
     s
 }
 
+/// "II (platform truth) 15.00 in 14.25 … 15.77: inside" for each matched scheme.
+fn nees_paragraph_parts(run: &FilterRun) -> Vec<String> {
+    run.output
+        .schemes
+        .iter()
+        .filter(|r| matched(r))
+        .map(|r| {
+            let n = &r.report.nees;
+            format!(
+                "{} {} in {} … {}: {}",
+                label(r),
+                pretty(n.mean),
+                pretty(n.lower),
+                pretty(n.upper),
+                if n.consistent() { "inside" } else { "outside" }
+            )
+        })
+        .collect()
+}
+
 fn nees_paragraph(run: &FilterRun) -> String {
-    let mut parts = Vec::new();
-    for r in &run.output.schemes {
-        if !matched(r) {
-            continue;
-        }
-        let n = &r.report.nees;
-        parts.push(format!(
-            "{} {} in {} … {}: {}",
-            label(r),
-            pretty(n.mean),
-            pretty(n.lower),
-            pretty(n.upper),
-            if n.consistent() { "inside" } else { "outside" }
-        ));
-    }
+    let parts = nees_paragraph_parts(run);
     let mut s = format!(
         "NEES of the schemes whose filter frame matches the truth premise: {}.",
         parts.join("; ")
