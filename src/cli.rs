@@ -155,7 +155,8 @@ pub struct AnalysisArgs {
     #[arg(long)]
     pub json: bool,
     /// Override a key of the file, with a dotted name: --set latitude_deg=30,
-    /// --set case.1.name='"II'"', --set profile.initial_rate_deg_s=0.6. Repeatable.
+    /// --set case.1.name=II, --set profile.initial_rate_deg_s=0.6. A value that is not valid
+    /// TOML is taken as a string. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 }
