@@ -4,8 +4,8 @@ use crate::cli::{SweepArgs, SweepCommand};
 use crate::load::BadInput;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{
-    BestCell, Figure, HeatMap, LineChart, LineStyle, Panel, Scale, ScatterPlot, Series, format_sig,
-    render,
+    BestCell, Figure, HeatMap, HeatMark, LineChart, LineStyle, Panel, Scale, ScatterPlot, Series,
+    format_sig, render,
 };
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
 use alignlab_scenario::{Analysis, SweepScenario};
@@ -778,7 +778,7 @@ pub fn write_figures(
             .collect::<Vec<_>>()
             .join("-");
         let mut caption = format!(
-            "φy bound (1σ, ″, log colour scale) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is marked.",
+            "φy bound (1σ, ″, log colour scale) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is outlined; a dot marks scheme II where it lies on the grid.",
             h.values.len() * h.values.first().map_or(0, Vec::len),
             f.name
         );
@@ -801,6 +801,19 @@ pub fn write_figures(
                 ))
             );
         }
+        // Scheme II on the ramp family's map: ω0 = 0.5 °/s, α = 1/360 °/s².
+        let marks: Vec<HeatMark> = ii
+            .filter(|_| f.result.definition.family.name() == "ramp")
+            .and_then(|ii| {
+                let e = &ii.evaluation;
+                Some(HeatMark {
+                    label: "scheme II".into(),
+                    x: e.parameter(&h.x_name)? * sx,
+                    y: e.parameter(&h.y_name)? * sy,
+                })
+            })
+            .into_iter()
+            .collect();
         figs.push((
             format!("{prefix}-heat-{slug}"),
             caption,
@@ -815,6 +828,7 @@ pub fn write_figures(
                     values,
                     color_scale: Scale::Log,
                     best: BestCell::Min,
+                    marks,
                 },
             )
             .with_size(1000, 720),

@@ -6,9 +6,9 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 
 use alignlab_report::{
-    BarChart, BestCell, Envelope, EnvelopeStyle, Figure, FigureRef, Goal, HeatMap, HtmlPage,
-    LineChart, LineStyle, Panel, ReportError, Scale, ScatterPlot, Section, Series, pareto_front,
-    render, write_text,
+    BarChart, BestCell, Envelope, EnvelopeStyle, Figure, FigureRef, Goal, HeatMap, HeatMark,
+    HtmlPage, LineChart, LineStyle, Panel, ReportError, Scale, ScatterPlot, Section, Series,
+    pareto_front, render, write_text,
 };
 
 fn t_axis(n: usize, t_end: f64) -> Vec<f64> {
@@ -216,6 +216,11 @@ fn main() -> Result<(), ReportError> {
         values,
         color_scale: Scale::Linear,
         best: BestCell::Max,
+        marks: vec![HeatMark {
+            label: "reference".into(),
+            x: 0.5,
+            y: 0.5,
+        }],
     };
     let fig = Figure::heat_map("Azimuth observability over linear-ramp profiles", map);
     report(render(&fig, &dir, "07_heat_map")?);

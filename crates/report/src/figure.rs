@@ -408,6 +408,21 @@ pub struct HeatMap {
     pub color_scale: Scale,
     /// Which cell to mark.
     pub best: BestCell,
+    /// Labelled points to mark on the map (e.g. a reference design), in axis coordinates;
+    /// points outside the grid are skipped.
+    #[serde(default)]
+    pub marks: Vec<HeatMark>,
+}
+
+/// A labelled point on a heat map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeatMark {
+    /// Label drawn beside the point.
+    pub label: String,
+    /// x coordinate.
+    pub x: f64,
+    /// y coordinate.
+    pub y: f64,
 }
 
 // ---------------------------------------------------------------------------------------

@@ -229,6 +229,38 @@ pub(crate) fn draw<DB: DrawingBackend>(
             false,
         )?;
     }
+    // Labelled points: a white-ringed dot with its label on a white backing, so it reads on
+    // any colour of the map.
+    for m in &map.marks {
+        let inside = |v: &[f64], t: f64| {
+            let (lo, hi) = (v[0], v[v.len() - 1]);
+            t.is_finite() && t >= lo.min(hi) && t <= lo.max(hi)
+        };
+        if !(inside(&map.x, m.x) && inside(&map.y, m.y)) {
+            continue;
+        }
+        let (px, py) = (a.px(m.x), a.py(m.y));
+        c.circle((px, py), 5.0, WHITE_P, true, 1.0)?;
+        c.circle((px, py), 3.0, BLACK_P, true, 1.0)?;
+        let w = c.text_width(&m.label, axes::LEGEND_SIZE)?;
+        let (lx, ly) = (px + 9.0, py);
+        let back = Rect {
+            x0: lx - 3.0,
+            y0: ly - 8.0,
+            x1: lx + w + 3.0,
+            y1: ly + 8.0,
+        };
+        c.fill_rect(back, WHITE_P)?;
+        c.text(
+            &m.label,
+            (lx, ly),
+            axes::LEGEND_SIZE,
+            HAlign::Left,
+            VAlign::Middle,
+            TEXT,
+            false,
+        )?;
+    }
     draw_frame(c, &a, &spec)?;
 
     // Colour bar.

@@ -86,6 +86,7 @@ fn heat_figure() -> Figure {
             values,
             color_scale: Scale::Linear,
             best: BestCell::Max,
+            marks: Vec::new(),
         },
     )
 }
@@ -479,4 +480,29 @@ fn unwritable_output_is_an_io_error_naming_the_path() {
         Err(ReportError::Io { path, .. }) => assert!(path.starts_with(&blocker)),
         other => panic!("expected an I/O error, got {other:?}"),
     }
+}
+
+/// A mark inside the grid is drawn with its label; one outside the grid is skipped.
+#[test]
+fn heat_map_marks() {
+    let mut fig = heat_figure();
+    let plain = render_rgb(&fig).unwrap();
+    if let alignlab_report::FigureKind::HeatMap(map) = &mut fig.kind {
+        map.marks.push(alignlab_report::HeatMark {
+            label: "scheme II".into(),
+            x: 0.8,
+            y: 2.0,
+        });
+        map.marks.push(alignlab_report::HeatMark {
+            label: "outside".into(),
+            x: 50.0,
+            y: 2.0,
+        });
+    } else {
+        panic!("heat_figure is a heat map");
+    }
+    let svg = render_svg_string(&fig).unwrap();
+    assert!(svg.contains("scheme II"));
+    assert!(!svg.contains("outside"));
+    assert_ne!(render_rgb(&fig).unwrap(), plain, "the mark draws ink");
 }

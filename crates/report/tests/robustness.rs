@@ -75,6 +75,7 @@ proptest! {
             values: vec![vals[..3].to_vec(), vals[3..].to_vec()],
             color_scale: s2,
             best: BestCell::Min,
+            marks: Vec::new(),
         };
         check(&Figure::heat_map("prop heat", heat).with_size(240, 160));
 
