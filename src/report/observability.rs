@@ -121,7 +121,10 @@ pub fn write(
             let _ = writeln!(
                 md,
                 "Unobservable directions (right singular vectors of the singular values ≤ τ): \
-                 combinations of states the measurements cannot tell apart.\n"
+                 combinations of states the measurements cannot tell apart. Together they span \
+                 the unobservable subspace; their singular values are all round-off, so within \
+                 that subspace the individual vectors are not unique (any rotation of them is \
+                 as valid): read the set of states they involve, not each coefficient.\n"
             );
         }
         for d in dirs {
