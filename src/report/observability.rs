@@ -5,7 +5,7 @@ use crate::cmd::observability::{
     CaseResult, direction_text, dropped_states, gap_text, run, shown_directions, tolerance_text,
 };
 use crate::fmt::sci;
-use alignlab_model::{PlatformModel, StateSet};
+use alignlab_model::{PlatformModel, RotationProfile, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze};
 use alignlab_report::{Align, Table, format_rel_diff};
 use alignlab_scenario::ObservabilityScenario;
@@ -136,6 +136,17 @@ pub fn write(
             );
         }
         md.push('\n');
+        if !weakest && matches!(case.profile.profile, RotationProfile::Constant { .. }) {
+            let _ = writeln!(
+                md,
+                "Why: at a constant rate V = ω + Ω sin L is constant, so Δsx·V in ΔIx (Eq. 14), \
+                 Δoz·V in ΔIz (Eq. 16) and k_y·V in φ̇y (Eq. 12) act exactly like the biases \
+                 kg0x, kg0z and kg0y: each pair enters the linearised data only through the \
+                 combination V·(Δsx, Δoz or k_y) + its bias (so in the null vectors each bias \
+                 coefficient is ≈ −V = −0.018 rad/s times its partner's). A \
+                 time-varying rate (scheme II) separates them.\n"
+            );
+        }
         if let Some(note) = table2_note(scenario, case, res)? {
             let _ = writeln!(md, "**Difference from the paper.** {note}\n");
             c.summary.push(format!("{}: {note}", case.name));
