@@ -7,7 +7,7 @@ use crate::cmd::observability::{
 use crate::fmt::sci;
 use alignlab_model::{PlatformModel, RotationProfile, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze};
-use alignlab_report::{Align, Table, format_rel_diff};
+use alignlab_report::{Align, Table, format_rel_diff, format_sig};
 use alignlab_scenario::ObservabilityScenario;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -136,15 +136,18 @@ pub fn write(
             );
         }
         md.push('\n');
-        if !weakest && matches!(case.profile.profile, RotationProfile::Constant { .. }) {
+        if let (false, RotationProfile::Constant { rate }) = (weakest, &case.profile.profile) {
+            let v = rate + scenario.site.vertical_earth_rate();
             let _ = writeln!(
                 md,
-                "Why: at a constant rate V = ω + Ω sin L is constant, so Δsx·V in ΔIx (Eq. 14), \
-                 Δoz·V in ΔIz (Eq. 16) and k_y·V in φ̇y (Eq. 12) act exactly like the biases \
-                 kg0x, kg0z and kg0y: each pair enters the linearised data only through the \
-                 combination V·(Δsx, Δoz or k_y) + its bias (so in the null vectors each bias \
-                 coefficient is ≈ −V = −0.018 rad/s times its partner's). A \
-                 time-varying rate (scheme II) separates them.\n"
+                "Why: at a constant rate V = ω + Ω sin L = {} rad/s is constant, so Δsx·V in ΔIx \
+                 (Eq. 14), Δoz·V in ΔIz (Eq. 16) and k_y·V in φ̇y (Eq. 12) act exactly like the \
+                 biases kg0x, kg0z and kg0y: each pair enters the linearised data only through \
+                 the combination ±V·(Δsx, Δoz or k_y) + its bias, so in the null vectors each \
+                 bias coefficient is ∓V times its partner's (−V for Δsx and k_y, +V for Δoz, \
+                 which enters Eq. 16 as −Δoz·V). A time-varying rate (scheme II) separates \
+                 them.\n",
+                format_sig(v, 3)
             );
         }
         if let Some(note) = table2_note(scenario, case, res)? {
