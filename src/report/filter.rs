@@ -342,14 +342,7 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
 
     // Assumptions.
     c.assumptions = assumptions(sc, stem);
-    let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
-    md.push_str(&c.assumptions_markdown()?);
-    md.push('\n');
-    let _ = writeln!(
-        md,
-        "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json)."
-    );
-    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    c.finish_page(md, stem, dir, "")?;
     Ok(c)
 }
 

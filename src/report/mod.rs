@@ -149,6 +149,25 @@ impl Contribution {
         Ok(t.to_markdown())
     }
 
+    /// End the page `md` with its assumptions table and the source line, and write it to
+    /// `dir/<stem>.md`. `detail` follows the JSON link (e.g. what the JSON holds).
+    pub fn finish_page(
+        &self,
+        mut md: String,
+        stem: &str,
+        dir: &Path,
+        detail: &str,
+    ) -> anyhow::Result<()> {
+        md.push_str("## Assumptions (not stated by the paper)\n\n");
+        md.push_str(&self.assumptions_markdown()?);
+        md.push('\n');
+        md.push_str(&format!(
+            "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json){detail}.\n"
+        ));
+        alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+        Ok(())
+    }
+
     pub fn new(title: impl Into<String>, page: impl Into<String>) -> Self {
         Self {
             title: title.into(),

@@ -404,13 +404,6 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             source: "crates/sweep (family docs)".into(),
         },
     ];
-    let _ = writeln!(md, "## Assumptions (not stated by the paper)\n");
-    md.push_str(&c.assumptions_markdown()?);
-    md.push('\n');
-    let _ = writeln!(
-        md,
-        "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json) (SI units; every evaluated profile with its parameters, feasibility and objectives). The same run: `alignlab sweep analyses/{stem}.toml --csv {stem}.csv`."
-    );
-    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    c.finish_page(md, stem, dir, &format!(" (SI units; every evaluated profile with its parameters, feasibility and objectives). The same run: `alignlab sweep analyses/{stem}.toml --csv {stem}.csv`"))?;
     Ok(c)
 }
