@@ -9,7 +9,7 @@ use crate::axes::{
 };
 use crate::canvas::{Canvas, Paint, Rect};
 use crate::figure::{BarChart, Scale};
-use crate::ticks::{extent, magnitude_label, to_plot};
+use crate::ticks::{axis_label, extent, to_plot};
 
 pub(crate) fn draw<DB: DrawingBackend>(
     c: &Canvas<DB>,
@@ -52,11 +52,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
         .iter()
         .flat_map(|g| g.values.iter())
         .any(|v| v.is_finite() && *v < 0.0);
-    let y_label = if scale == Scale::Log && negative {
-        magnitude_label(&chart.y_label)
-    } else {
-        chart.y_label.clone()
-    };
+    let y_label = axis_label(&chart.y_label, scale, negative);
     let colors: Vec<Paint> = chart
         .groups
         .iter()

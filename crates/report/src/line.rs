@@ -9,7 +9,7 @@ use crate::axes::{
 };
 use crate::canvas::{Canvas, Paint, Rect, clip_polygon, clip_polyline};
 use crate::figure::{EnvelopeStyle, LineChart, LineStyle, Panel, Rgb, Scale, Series};
-use crate::ticks::{extent, magnitude_label, to_plot};
+use crate::ticks::{axis_label, extent, to_plot};
 
 const REF_PAINT: Paint = Paint::solid(Rgb(70, 70, 70));
 const LINE_W: f64 = 1.6;
@@ -156,11 +156,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
             figure: figure.to_string(),
             panel: multi.then_some(i),
         })?;
-        let y_label = if p.y_scale == Scale::Log && negative {
-            magnitude_label(&p.y_label)
-        } else {
-            p.y_label.clone()
-        };
+        let y_label = axis_label(&p.y_label, p.y_scale, negative);
         plans.push(PanelPlan {
             panel: p,
             x_extent,

@@ -9,7 +9,7 @@ use crate::axes::{
 };
 use crate::canvas::{Canvas, HAlign, Paint, Rect, TEXT, VAlign, clip_polyline};
 use crate::figure::{LineStyle, Rgb, Scale, ScatterPlot};
-use crate::ticks::{extent, magnitude_label, to_plot};
+use crate::ticks::{axis_label, extent, to_plot};
 
 const FRONT: Paint = Paint::solid(Rgb(20, 20, 20));
 const REFERENCE: Paint = Paint::solid(Rgb(255, 127, 14));
@@ -43,16 +43,8 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let y_extent = extent(shown.iter().map(|p| p.1)).ok_or_else(empty)?;
     let neg_x = all.iter().any(|p| p.0.is_finite() && p.0 < 0.0);
     let neg_y = all.iter().any(|p| p.1.is_finite() && p.1 < 0.0);
-    let x_label = if xs == Scale::Log && neg_x {
-        magnitude_label(&plot.x_label)
-    } else {
-        plot.x_label.clone()
-    };
-    let y_label = if ys == Scale::Log && neg_y {
-        magnitude_label(&plot.y_label)
-    } else {
-        plot.y_label.clone()
-    };
+    let x_label = axis_label(&plot.x_label, xs, neg_x);
+    let y_label = axis_label(&plot.y_label, ys, neg_y);
 
     let colors: Vec<Paint> = plot
         .sets

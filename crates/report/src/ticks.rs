@@ -297,6 +297,16 @@ pub(crate) fn superscript(n: i32) -> String {
 }
 
 /// `label` for the magnitude of a quantity: `"ΔIx (°/h)"` becomes `"|ΔIx| (°/h)"`.
+/// The axis label to show: on a log axis with negative data the magnitude is plotted, and
+/// the label says so (`|ΔIx| (°/h)`); otherwise the label as given.
+pub(crate) fn axis_label(label: &str, scale: crate::figure::Scale, negative: bool) -> String {
+    if scale == crate::figure::Scale::Log && negative {
+        magnitude_label(label)
+    } else {
+        label.to_owned()
+    }
+}
+
 pub(crate) fn magnitude_label(label: &str) -> String {
     if let Some(open) = label.rfind(" (")
         && label.ends_with(')')
