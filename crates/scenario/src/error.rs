@@ -46,6 +46,17 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// The dotted key the error names, if it names one (syntax and override errors do not).
+    #[must_use]
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            Self::Schema { key, .. } | Self::Invalid { key, .. } | Self::File { key, .. } => {
+                Some(key)
+            }
+            Self::Syntax { .. } | Self::Override { .. } => None,
+        }
+    }
+
     pub(crate) fn invalid(
         key: impl Into<String>,
         expected: impl Into<String>,

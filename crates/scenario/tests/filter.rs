@@ -15,12 +15,7 @@ fn resolve(body: &str) -> Result<FilterScenario, ScenarioError> {
 }
 
 fn key_of(e: &ScenarioError) -> &str {
-    match e {
-        ScenarioError::Schema { key, .. }
-        | ScenarioError::Invalid { key, .. }
-        | ScenarioError::File { key, .. } => key,
-        _ => "",
-    }
+    e.key().unwrap_or("")
 }
 
 fn rel(a: f64, b: f64) -> f64 {

@@ -16,12 +16,7 @@ fn sweep(body: &str) -> Result<SweepScenario, ScenarioError> {
 }
 
 fn key_of(e: &ScenarioError) -> &str {
-    match e {
-        ScenarioError::Schema { key, .. }
-        | ScenarioError::Invalid { key, .. }
-        | ScenarioError::File { key, .. } => key,
-        _ => "",
-    }
+    e.key().unwrap_or("")
 }
 
 fn err_key(body: &str) -> String {
