@@ -1,28 +1,14 @@
 //! End-to-end tests of `alignlab filter` (Table 3, Figs. 7-11). Debug builds run the filter
 //! unoptimised, so every run here uses one or two Monte Carlo runs.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{alignlab, stderr, temp_dir};
 
-const BIN: &str = env!("CARGO_BIN_EXE_alignlab");
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 fn table3() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("analyses/table3.toml")
-}
-
-fn alignlab(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the alignlab binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("alignlab-filter-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 /// A small analysis: the paper's profile, two schemes, everything else defaulted.
@@ -33,10 +19,6 @@ fn small_file(dir: &Path, filter_body: &str) -> PathBuf {
     let path = dir.join("small.toml");
     std::fs::write(&path, text).expect("write analysis");
     path
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn assert_bad_input(o: &Output, key: &str) {

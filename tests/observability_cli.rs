@@ -1,31 +1,8 @@
 //! End-to-end tests of `alignlab observability`, `report` and `init`: the paper's claims for
 //! Tables 1-2 and the bad-input contract (one-line error naming the key, exit status 2).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn alignlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_alignlab"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("alignlab-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{alignlab, stderr, stdout, temp_dir};
 
 #[test]
 fn table1_ranks_12_and_15() {

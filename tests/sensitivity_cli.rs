@@ -1,22 +1,21 @@
 //! End-to-end tests of `alignlab sensitivity`: the ranking table, the JSON document, the
 //! figures, and bad input (exit status 2, one line naming the key).
 
+mod common;
+use common::{alignlab, temp_dir};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_alignlab");
+use std::process::Output;
 
 fn analysis_file() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("analyses/figs2-6.toml")
 }
 
 fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .arg("sensitivity")
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    let mut all = vec!["sensitivity"];
+    all.extend_from_slice(args);
+    alignlab(&all)
 }
 
 fn run_file(file: &Path, extra: &[&str]) -> Output {
@@ -25,22 +24,11 @@ fn run_file(file: &Path, extra: &[&str]) -> Output {
     run(&args)
 }
 
-/// A scratch folder for this test, emptied first.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "alignlab-sensitivity-cli-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
 /// The analysis file with `from` replaced by `to`, written to a temp file.
 fn edited(name: &str, from: &str, to: &str) -> PathBuf {
     let text = std::fs::read_to_string(analysis_file()).expect("analysis file");
     assert!(text.contains(from), "the analysis file has no {from:?}");
-    let path = scratch(name).join("edited.toml");
+    let path = temp_dir(name).join("edited.toml");
     std::fs::write(&path, text.replace(from, to)).expect("write temp file");
     path
 }
@@ -137,7 +125,7 @@ fn json_has_the_documented_keys_in_si() {
 
 #[test]
 fn out_writes_the_five_figures_and_the_ranking() {
-    let dir = scratch("figures");
+    let dir = temp_dir("figures");
     let out = run_file(&analysis_file(), &["--out", dir.to_str().unwrap()]);
     assert!(
         out.status.success(),

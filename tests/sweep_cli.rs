@@ -1,26 +1,12 @@
 //! End-to-end tests of `alignlab sweep`, `alignlab sweep merge` and `alignlab subsets`.
 //! Small grids (bound only, no lens study) keep the debug test time short.
 
+mod common;
+use common::{alignlab, temp_dir};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-const BIN: &str = env!("CARGO_BIN_EXE_alignlab");
-
-fn alignlab(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the alignlab binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("alignlab-sweep-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+use std::process::Output;
 
 /// A small ramp sweep inside scheme II's envelope (360 s, 1.5 °/s): 6 × 5 cells around
 /// scheme II's (0.5 °/s, 1/360 °/s²), φy bound only, one refinement start.

@@ -1,0 +1,32 @@
+//! Helpers shared by the end-to-end tests of the binary.
+#![allow(dead_code, reason = "each test binary uses a part of these helpers")]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Run `alignlab` with `args` from the repository root.
+pub fn alignlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_alignlab"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the alignlab binary runs")
+}
+
+/// A fresh, empty scratch folder for one test (named by the test and the process).
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("alignlab-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// The command's stdout as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The command's stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
