@@ -34,13 +34,21 @@ pub enum ModelError {
         /// The largest azimuth reached within the limit, degrees.
         reached_deg: f64,
     },
-    /// A state name that is not one of the 15 of Eq. 18.
+    /// A state name that is not one of the model's.
     #[error("unknown state `{name}`: expected one of {expected}")]
     UnknownState {
         /// The name given.
         name: String,
+        /// The valid names (the model's states, space-separated).
+        expected: String,
+    },
+    /// A model name that is not one of the models alignlab has.
+    #[error("unknown model `{name}`: expected one of {expected}")]
+    UnknownModel {
+        /// The name given.
+        name: String,
         /// The valid names.
-        expected: &'static str,
+        expected: String,
     },
     /// A state subset is empty or repeats a state.
     #[error("state subset: {reason}")]

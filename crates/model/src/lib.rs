@@ -1,8 +1,8 @@
 //! # alignlab-model
 //!
-//! The model of a gimballed (platform) INS levelled on a stationary base and turned about its
+//! Models of a gimballed (platform) INS levelled on a stationary base and turned about its
 //! azimuth axis, after CAO, TANG & WANG, "Alignment of Platform INS Based on Rotation of
-//! Azimuth Axis" (2018).
+//! Azimuth Axis" (2018), and the interface every analysis is written against.
 //!
 //! Frames (Section 2.1): n is North-Up-East (x north, y up, z east); the ideal platform frame
 //! c is n turned by the azimuth $A_t$ about y,
@@ -13,28 +13,32 @@
 //! and the actual platform frame p is c turned by the small misalignments φx, φy, φz (Eq. 2).
 //! The earth rate in n is $(\Omega\cos L, \Omega\sin L, 0)$ (Eq. 3).
 //!
-//! - [`units`]: conversions between the field's units and SI (used at the edges only).
-//! - [`state`]: the 15 named states of Eq. 18 and subsets of them.
+//! - [`model`]: the [`AlignmentModel`] trait (states, outputs, f and h generic over the
+//!   scalar, Jacobians by automatic differentiation or closed form), the runtime
+//!   [`ModelKind`] and [`PlatformModel`], and [`with_model!`].
+//! - [`printed`]: the paper's equations as printed (Eqs. 9, 10, 12, 14, 16), the default.
+//! - [`gauss_markov`]: the printed model with Gauss-Markov bias-instability states.
+//! - [`tangent`]: the printed model's Jacobians in closed form for hot loops.
+//! - [`propagate`]: the one RK4 integrator of state and trajectory sensitivity.
+//! - [`kinematics`]: site, turntable and the rotation kinematics of a time (one place).
+//! - [`state`]: the named quantities, subsets and value vectors of a model's states.
 //! - [`profile`]: rotation profiles ω(t), A(t) in closed form, revolution times.
-//! - [`platform`]: f(X) and h(X) as printed (Eqs. 9, 10, 12, 14, 16), generic over the scalar,
-//!   and their Jacobians by automatic differentiation.
-//! - [`tangent`]: the same Jacobians in closed form for hot loops, pinned to the automatic
-//!   ones by property tests.
+//! - [`units`]: conversions between the field's units and SI (used at the edges only).
 
 pub mod error;
-pub mod platform;
+pub mod gauss_markov;
+pub mod kinematics;
+pub mod model;
+pub mod printed;
 pub mod profile;
+pub mod propagate;
 pub mod state;
 pub mod tangent;
 pub mod units;
 
 pub use error::ModelError;
-pub use platform::{
-    Kinematics, Linearization, PlatformModel, Scalar, Site, current_error, linearize,
-    misalignment_rate,
-};
+pub use kinematics::{Kinematics, Site, Turntable};
+pub use model::{AlignmentModel, Linearization, ModelInfo, ModelKind, PlatformModel, Scalar};
 pub use profile::{RateSegment, RotationProfile};
-pub use state::{
-    ALL_STATES, N_COEFFICIENTS, N_DYNAMIC, N_OUTPUTS, N_STATES, OUTPUT_NAMES, STATE_NAMES, State,
-    StateKind, StateSet, StateValues,
-};
+pub use propagate::{Augmented, Midpoint, Propagator, StepSensitivity, propagate_step, rk4_step};
+pub use state::{Output, State, StateKind, StateSet, StateValues};

@@ -4,7 +4,8 @@
 //! The model crate derives F and H by forward-mode automatic differentiation: 15-component
 //! dual numbers carried through every operation of f and h, at every RK4 stage. The closed
 //! forms below are a dozen products, so the integrator uses them; the property test
-//! `matches_automatic_jacobians` pins them to `crate::linearize` at random points
+//! `matches_automatic_jacobians` pins them to the automatic linearisation of
+//! [`crate::AlignmentModel::linearize`] at random points
 //! and random kinematics, so they cannot drift from f and h unnoticed.
 //!
 //! With $W = \Omega\cos L$, $V = \omega + \Omega\sin L$, $s = \sin A_t$, $c = \cos A_t$
@@ -36,28 +37,17 @@
 //! $(k_y, k_{g0y}, \Delta_{sy}, \Delta_{oy})$ alone, and each output sees its own gyro's
 //! coefficients directly and the Y gyro's only through the misalignments.
 
-use crate::{Kinematics, N_DYNAMIC, N_OUTPUTS, N_STATES, State};
+use crate::Kinematics;
+use crate::printed::{N_ACTIVE, N_DYNAMIC, N_OUTPUTS, N_STATES};
+use crate::state::State;
 use nalgebra::{Matrix3, SMatrix};
+
+// Positions: the printed model's state order is the catalogue's (`State as usize`), checked by
+// `printed_order_is_the_catalogue_order` below.
 
 /// The coefficients that appear in f (Eq. 12); every other coefficient column of
 /// $\partial f/\partial a$ is identically zero.
 pub const FORCING_COEFFICIENTS: [State; 4] = [State::KY, State::Kg0Y, State::DSy, State::DOy];
-
-/// Number of columns of S = ∂x/∂X₀ that can be non-zero: the three misalignments (the
-/// transition matrix) and the [`FORCING_COEFFICIENTS`]. The other eight stay exactly zero
-/// for all t, since their columns of ∂f/∂a vanish and S starts at [I | 0].
-pub const N_ACTIVE: usize = N_DYNAMIC + FORCING_COEFFICIENTS.len();
-
-/// The states of the active columns of S, in order.
-pub const ACTIVE_COLUMNS: [State; N_ACTIVE] = [
-    State::PhiX,
-    State::PhiY,
-    State::PhiZ,
-    State::KY,
-    State::Kg0Y,
-    State::DSy,
-    State::DOy,
-];
 
 /// The compact dynamics tangent: $\partial f/\partial x$ (3 × 3) and the
 /// [`FORCING_COEFFICIENTS`] columns of $\partial f/\partial a$ (3 × 4), the same entries as
@@ -68,7 +58,7 @@ pub fn dynamics_tangent(
     x: &[f64; N_STATES],
     k: &Kinematics,
 ) -> (Matrix3<f64>, SMatrix<f64, N_DYNAMIC, 4>) {
-    let g = |s: State| x[s.index()];
+    let g = |s: State| x[s as usize];
     let sw = k.sin_azimuth * k.horizontal_earth_rate;
     let cw = k.cos_azimuth * k.horizontal_earth_rate;
     let v = k.vertical_rate;
@@ -84,36 +74,47 @@ pub fn dynamics_tangent(
     (fx, fa)
 }
 
+/// The compact tangent over the active columns (φx, φy, φz, k_y, kg0_y, Δsy, Δoy): 3 × 7.
+#[inline]
+#[must_use]
+pub fn active_tangent(x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_DYNAMIC, N_ACTIVE> {
+    let (fx, fa) = dynamics_tangent(x, k);
+    let mut m = SMatrix::<f64, N_DYNAMIC, N_ACTIVE>::zeros();
+    m.fixed_columns_mut::<N_DYNAMIC>(0).copy_from(&fx);
+    m.fixed_columns_mut::<4>(N_DYNAMIC).copy_from(&fa);
+    m
+}
+
 /// $F = \partial f/\partial X$ (rows φx, φy, φz; 3 × 15) at `x` and the kinematics `k`.
 #[must_use]
 pub fn dynamics_jacobian(x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_DYNAMIC, N_STATES> {
-    let g = |s: State| x[s.index()];
+    let g = |s: State| x[s as usize];
     let sw = k.sin_azimuth * k.horizontal_earth_rate;
     let cw = k.cos_azimuth * k.horizontal_earth_rate;
     let v = k.vertical_rate;
     let (phi_y, k_y, d_sy, d_oy) = (g(State::PhiY), g(State::KY), g(State::DSy), g(State::DOy));
     let mut f = SMatrix::<f64, N_DYNAMIC, N_STATES>::zeros();
     // Eq. 9: φx' = φz V + φy sW
-    f[(0, State::PhiY.index())] = sw;
-    f[(0, State::PhiZ.index())] = v;
+    f[(0, State::PhiY as usize)] = sw;
+    f[(0, State::PhiZ as usize)] = v;
     // Eq. 12
-    f[(1, State::PhiX.index())] = -sw;
-    f[(1, State::PhiY.index())] = -d_oy * sw + d_sy * cw;
-    f[(1, State::PhiZ.index())] = cw;
-    f[(1, State::KY.index())] = -d_oy * cw + v - d_sy * sw;
-    f[(1, State::Kg0Y.index())] = 1.0;
-    f[(1, State::DSy.index())] = phi_y * cw - (1.0 + k_y) * sw;
-    f[(1, State::DOy.index())] = -(1.0 + k_y) * cw - phi_y * sw;
+    f[(1, State::PhiX as usize)] = -sw;
+    f[(1, State::PhiY as usize)] = -d_oy * sw + d_sy * cw;
+    f[(1, State::PhiZ as usize)] = cw;
+    f[(1, State::KY as usize)] = -d_oy * cw + v - d_sy * sw;
+    f[(1, State::Kg0Y as usize)] = 1.0;
+    f[(1, State::DSy as usize)] = phi_y * cw - (1.0 + k_y) * sw;
+    f[(1, State::DOy as usize)] = -(1.0 + k_y) * cw - phi_y * sw;
     // Eq. 10: φz' = φy cW − φx V
-    f[(2, State::PhiX.index())] = -v;
-    f[(2, State::PhiY.index())] = cw;
+    f[(2, State::PhiX as usize)] = -v;
+    f[(2, State::PhiY as usize)] = cw;
     f
 }
 
 /// $H = \partial h/\partial X$ (rows ΔIx, ΔIz; 2 × 15) at `x` and the kinematics `k`.
 #[must_use]
 pub fn output_jacobian(x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_OUTPUTS, N_STATES> {
-    let g = |s: State| x[s.index()];
+    let g = |s: State| x[s as usize];
     let sw = k.sin_azimuth * k.horizontal_earth_rate;
     let cw = k.cos_azimuth * k.horizontal_earth_rate;
     let v = k.vertical_rate;
@@ -123,27 +124,50 @@ pub fn output_jacobian(x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_OU
     let mut h = SMatrix::<f64, N_OUTPUTS, N_STATES>::zeros();
     // Eq. 14
     let ox_term = phi_y * cw - sw;
-    h[(0, State::PhiY.index())] = (1.0 + k_x) * (sw - d_ox * cw);
-    h[(0, State::PhiZ.index())] = v;
-    h[(0, State::KX.index())] = cw + phi_y * sw + d_sx * v - d_ox * ox_term;
-    h[(0, State::Kg0X.index())] = 1.0;
-    h[(0, State::DSx.index())] = (1.0 + k_x) * v;
-    h[(0, State::DOx.index())] = -(1.0 + k_x) * ox_term;
+    h[(0, State::PhiY as usize)] = (1.0 + k_x) * (sw - d_ox * cw);
+    h[(0, State::PhiZ as usize)] = v;
+    h[(0, State::KX as usize)] = cw + phi_y * sw + d_sx * v - d_ox * ox_term;
+    h[(0, State::Kg0X as usize)] = 1.0;
+    h[(0, State::DSx as usize)] = (1.0 + k_x) * v;
+    h[(0, State::DOx as usize)] = -(1.0 + k_x) * ox_term;
     // Eq. 16
-    h[(1, State::PhiX.index())] = -v;
-    h[(1, State::PhiY.index())] = (1.0 + k_z) * cw + d_sz * sw;
-    h[(1, State::KZ.index())] = d_sz * cw - d_oz * v + phi_y * cw - sw;
-    h[(1, State::Kg0Z.index())] = 1.0;
-    h[(1, State::DSz.index())] = (1.0 + k_z) * cw + phi_y * sw;
-    h[(1, State::DOz.index())] = -(1.0 + k_z) * v;
+    h[(1, State::PhiX as usize)] = -v;
+    h[(1, State::PhiY as usize)] = (1.0 + k_z) * cw + d_sz * sw;
+    h[(1, State::KZ as usize)] = d_sz * cw - d_oz * v + phi_y * cw - sw;
+    h[(1, State::Kg0Z as usize)] = 1.0;
+    h[(1, State::DSz as usize)] = (1.0 + k_z) * cw + phi_y * sw;
+    h[(1, State::DOz as usize)] = -(1.0 + k_z) * v;
     h
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ALL_STATES;
+    use crate::model::AlignmentModel;
+    use crate::printed::{ACTIVE, Printed, STATES};
+    use crate::{RotationProfile, Site};
     use proptest::prelude::*;
+
+    #[test]
+    fn printed_order_is_the_catalogue_order() {
+        for (i, s) in STATES.iter().enumerate() {
+            assert_eq!(*s as usize, i);
+        }
+        for (c, s) in FORCING_COEFFICIENTS.iter().enumerate() {
+            assert_eq!(ACTIVE[N_DYNAMIC + c], *s as usize);
+        }
+    }
+
+    fn linearize(
+        x: &[f64; N_STATES],
+        k: &Kinematics,
+    ) -> crate::Linearization<N_STATES, N_OUTPUTS, N_DYNAMIC> {
+        // The default (automatic) linearisation of the trait: the kinematics are passed in,
+        // the turntable is not used.
+        let site = Site::new(0.5).unwrap();
+        let profile = RotationProfile::scheme_ii();
+        Printed::new(&site, &profile).linearize(x, k)
+    }
 
     fn kinematics() -> impl Strategy<Value = Kinematics> {
         // W and V far above their physical sizes: the identity is algebraic, and O(1) terms
@@ -169,7 +193,7 @@ mod tests {
             xs in proptest::array::uniform15(-0.5..0.5f64),
             k in kinematics(),
         ) {
-            let lin = crate::linearize(&xs, &k);
+            let lin = linearize(&xs, &k);
             let (f, h) = (dynamics_jacobian(&xs, &k), output_jacobian(&xs, &k));
             let tol = 1e-14;
             for (ad, ours) in [(lin.df.as_slice(), f.as_slice()), (lin.dh.as_slice(), h.as_slice())] {
@@ -188,17 +212,17 @@ mod tests {
             k in kinematics(),
         ) {
             let dense = dynamics_jacobian(&xs, &k);
-            let ad = crate::linearize(&xs, &k).df;
+            let ad = linearize(&xs, &k).df;
             let (fx, fa) = dynamics_tangent(&xs, &k);
             for r in 0..N_DYNAMIC {
                 for c in 0..N_DYNAMIC {
                     prop_assert_eq!(fx[(r, c)], dense[(r, c)]);
                 }
                 for (c, s) in FORCING_COEFFICIENTS.iter().enumerate() {
-                    prop_assert_eq!(fa[(r, c)], dense[(r, s.index())]);
+                    prop_assert_eq!(fa[(r, c)], dense[(r, *s as usize)]);
                 }
-                for s in ALL_STATES.iter().filter(|s| !ACTIVE_COLUMNS.contains(s)) {
-                    prop_assert_eq!(ad[(r, s.index())], 0.0, "∂f/∂{} ≠ 0", s.name());
+                for s in STATES.iter().filter(|s| !ACTIVE.contains(&(**s as usize))) {
+                    prop_assert_eq!(ad[(r, *s as usize)], 0.0, "∂f/∂{} ≠ 0", s.name());
                 }
             }
         }

@@ -1,10 +1,23 @@
 //! The automatic Jacobians against central finite differences and against the appendix.
 
-use alignlab_model::platform::appendix_entries;
-use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
-use alignlab_model::{
-    Kinematics, N_STATES, RotationProfile, Site, State, current_error, linearize, misalignment_rate,
+use alignlab_model::printed::{
+    N_DYNAMIC, N_OUTPUTS, N_STATES, Printed, STATES, appendix_entries, current_error,
+    misalignment_rate,
 };
+use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
+use alignlab_model::{AlignmentModel, Kinematics, Linearization, RotationProfile, Site, State};
+
+/// The printed model's automatic linearisation at given kinematics.
+fn linearize(x: &[f64; N_STATES], k: &Kinematics) -> Linearization<N_STATES, N_OUTPUTS, N_DYNAMIC> {
+    let site = Site::new(0.5).unwrap();
+    let profile = RotationProfile::scheme_ii();
+    Printed::new(&site, &profile).linearize(x, k)
+}
+
+/// Position of a state in the printed model.
+fn pos(s: State) -> usize {
+    alignlab_model::state::position(&STATES, s).unwrap()
+}
 use proptest::prelude::*;
 
 /// A random but physically sized state: misalignments up to 1°, scale factors up to 1e-3,
@@ -73,14 +86,14 @@ proptest! {
         let mut f_seen = [[false; N_STATES]; 3];
         let mut h_seen = [[false; N_STATES]; 2];
         for (row, col, printed) in f {
-            let ad = lin.df[(row, col.index())];
+            let ad = lin.df[(row, pos(col))];
             prop_assert!((ad - printed).abs() <= 1e-12 * printed.abs() + 1e-20, "F row {row} col {col}: ad {ad}, printed {printed}");
-            f_seen[row][col.index()] = true;
+            f_seen[row][pos(col)] = true;
         }
         for (row, col, printed) in h {
-            let ad = lin.dh[(row, col.index())];
+            let ad = lin.dh[(row, pos(col))];
             prop_assert!((ad - printed).abs() <= 1e-12 * printed.abs() + 1e-20, "H row {row} col {col}: ad {ad}, printed {printed}");
-            h_seen[row][col.index()] = true;
+            h_seen[row][pos(col)] = true;
         }
         for (i, row) in f_seen.iter().enumerate() {
             for (j, seen) in row.iter().enumerate() {
@@ -105,8 +118,8 @@ fn bias_columns_are_one() {
     let site = Site::new(45.0 * DEG).unwrap();
     let k = Kinematics::at(&site, &RotationProfile::scheme_ii(), 123.0);
     let lin = linearize(&[0.0; N_STATES], &k);
-    assert_eq!(lin.dh[(0, State::Kg0X.index())], 1.0);
-    assert_eq!(lin.dh[(1, State::Kg0Z.index())], 1.0);
-    assert_eq!(lin.df[(1, State::Kg0Y.index())], 1.0);
-    assert_eq!(lin.dh[(0, State::Kg0Z.index())], 0.0);
+    assert_eq!(lin.dh[(0, pos(State::Kg0X))], 1.0);
+    assert_eq!(lin.dh[(1, pos(State::Kg0Z))], 1.0);
+    assert_eq!(lin.df[(1, pos(State::Kg0Y))], 1.0);
+    assert_eq!(lin.dh[(0, pos(State::Kg0Z))], 0.0);
 }

@@ -1,4 +1,5 @@
-//! The platform error model of the paper's Section 2.2, exactly as printed.
+//! The `printed` model: the platform error model of the paper's Section 2.2, exactly as
+//! printed.
 //!
 //! Shorthand (NOTES): $W = \Omega\cos L$, $V = \omega(t) + \Omega\sin L$, $s = \sin A_t$,
 //! $c = \cos A_t$, with Ω the earth rate, L the latitude and $A_t$ the platform azimuth.
@@ -38,111 +39,57 @@
 //! forward-mode automatic differentiation (num-dual) of the same generic functions, so they
 //! cannot drift from f and h.
 
-use crate::error::ModelError;
+use crate::kinematics::{Kinematics, Site, Turntable};
+use crate::model::{AlignmentModel, Scalar};
 use crate::profile::RotationProfile;
-use crate::state::{N_DYNAMIC, N_OUTPUTS, N_STATES, State};
-use crate::units::EARTH_RATE;
+use crate::state::{Output, State};
+use crate::tangent;
 use nalgebra::SMatrix;
-use num_dual::{DualNum, DualSVec64};
-use serde::{Deserialize, Serialize};
 
-/// The scalar the model is generic over: f64, or a dual number for derivatives.
-pub trait Scalar: DualNum<Primitive = f64> + Copy {}
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+/// Number of states (Eq. 18).
+pub const N_STATES: usize = 15;
+/// Number of states with dynamics (the misalignments φx, φy, φz).
+pub const N_DYNAMIC: usize = 3;
+/// Number of outputs: the X and Z gyro torque-current errors.
+pub const N_OUTPUTS: usize = 2;
+/// Number of sensitivity columns that can be non-zero: the three misalignments and the
+/// four coefficients that appear in f (Eq. 12: k_y, kg0_y, Δsy, Δoy).
+pub const N_ACTIVE: usize = 7;
 
-/// Where the platform stands: the latitude decides the earth-rate components.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Site {
-    latitude: f64,
-    earth_rate: f64,
-}
+/// The 15 states in the order of Eq. 18.
+pub const STATES: [State; N_STATES] = [
+    State::PhiX,
+    State::PhiY,
+    State::PhiZ,
+    State::KX,
+    State::KY,
+    State::KZ,
+    State::Kg0X,
+    State::Kg0Y,
+    State::Kg0Z,
+    State::DSx,
+    State::DSy,
+    State::DSz,
+    State::DOx,
+    State::DOy,
+    State::DOz,
+];
 
-impl Site {
-    /// A site at `latitude` (rad), with the standard earth rate.
-    ///
-    /// # Errors
-    /// A latitude outside [-π/2, π/2] or not finite.
-    pub fn new(latitude: f64) -> Result<Self, ModelError> {
-        Self::with_earth_rate(latitude, EARTH_RATE)
-    }
+/// The outputs, Eq. 19 read as [ΔIx, ΔIz].
+pub const OUTPUTS: [Output; N_OUTPUTS] = [Output::DIx, Output::DIz];
 
-    /// A site with a stated earth rate (rad/s), for studies of the rate's effect.
-    ///
-    /// # Errors
-    /// A latitude outside [-π/2, π/2], or a non-finite or negative earth rate.
-    pub fn with_earth_rate(latitude: f64, earth_rate: f64) -> Result<Self, ModelError> {
-        if !(latitude.is_finite() && latitude.abs() <= std::f64::consts::FRAC_PI_2) {
-            return Err(ModelError::InvalidParameter {
-                name: "latitude",
-                value: latitude,
-                expected: "a latitude within ±90°",
-            });
-        }
-        if !(earth_rate.is_finite() && earth_rate >= 0.0) {
-            return Err(ModelError::InvalidParameter {
-                name: "earth_rate",
-                value: earth_rate,
-                expected: "a finite rate ≥ 0",
-            });
-        }
-        Ok(Self {
-            latitude,
-            earth_rate,
-        })
-    }
+/// The misalignments have dynamics (Eqs. 9, 10, 12); the 12 coefficients are constants.
+pub const DYNAMIC: [usize; N_DYNAMIC] = [0, 1, 2];
 
-    /// Latitude L, rad.
-    #[must_use]
-    pub fn latitude(&self) -> f64 {
-        self.latitude
-    }
+/// φx, φy, φz, then k_y, kg0_y, Δsy, Δoy: the columns of ∂f/∂X that are not identically zero.
+pub const ACTIVE: [usize; N_ACTIVE] = [0, 1, 2, 4, 7, 10, 13];
 
-    /// Earth rate Ω, rad/s.
-    #[must_use]
-    pub fn earth_rate(&self) -> f64 {
-        self.earth_rate
-    }
+/// What `alignlab models` says of this model.
+pub const DESCRIPTION: &str = "the paper's error model exactly as printed (Eqs. 9, 10, 12, 14, \
+                               16): 3 misalignments with dynamics, 12 constant gyro coefficients";
 
-    /// Horizontal (north) earth rate W = Ω cos L (Eq. 3).
-    #[must_use]
-    pub fn horizontal_earth_rate(&self) -> f64 {
-        self.earth_rate * self.latitude.cos()
-    }
-
-    /// Vertical earth rate Ω sin L (Eq. 3).
-    #[must_use]
-    pub fn vertical_earth_rate(&self) -> f64 {
-        self.earth_rate * self.latitude.sin()
-    }
-}
-
-/// The time-dependent quantities of the model at one instant.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kinematics {
-    /// s = sin A_t.
-    pub sin_azimuth: f64,
-    /// c = cos A_t.
-    pub cos_azimuth: f64,
-    /// W = Ω cos L, rad/s.
-    pub horizontal_earth_rate: f64,
-    /// V = ω(t) + Ω sin L: the platform's rate about its vertical axis, rad/s.
-    pub vertical_rate: f64,
-}
-
-impl Kinematics {
-    /// The kinematics of `profile` at `site` and time `t` (s).
-    #[must_use]
-    pub fn at(site: &Site, profile: &RotationProfile, t: f64) -> Self {
-        let a = profile.azimuth(t);
-        let (s, c) = a.sin_cos();
-        Self {
-            sin_azimuth: s,
-            cos_azimuth: c,
-            horizontal_earth_rate: site.horizontal_earth_rate(),
-            vertical_rate: profile.rate(t) + site.vertical_earth_rate(),
-        }
-    }
-}
+/// The frame in which the printed equations are taken to hold.
+pub const FRAME: &str = "platform (p): the equations hold in the platform frame";
 
 /// $f(X)$: the misalignment rates $[\dot\varphi_x, \dot\varphi_y, \dot\varphi_z]$
 /// (Eqs. 9, 12, 10, in the state order of Eq. 18).
@@ -215,90 +162,60 @@ pub fn current_error<D: Scalar>(x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTP
     [d_ix, d_iz]
 }
 
-/// The model linearised at one point and time.
+/// The printed model of a platform at a site, turned by a rotation profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Linearization {
-    /// f(X) at the point.
-    pub f: [f64; N_DYNAMIC],
-    /// h(X) at the point.
-    pub h: [f64; N_OUTPUTS],
-    /// The non-zero rows of F = ∂f/∂X (rows φx, φy, φz; the coefficient rows are zero).
-    pub df: SMatrix<f64, N_DYNAMIC, N_STATES>,
-    /// H = ∂h/∂X.
-    pub dh: SMatrix<f64, N_OUTPUTS, N_STATES>,
+pub struct Printed<'a> {
+    turntable: Turntable<'a>,
 }
 
-/// f, h and their Jacobians at `x` by forward-mode automatic differentiation.
-#[must_use]
-pub fn linearize(x: &[f64; N_STATES], k: &Kinematics) -> Linearization {
-    type D = DualSVec64<N_STATES>;
-    let xd: [D; N_STATES] = std::array::from_fn(|i| D::from_re(x[i]).derivative(i));
-    let fd = misalignment_rate(&xd, k);
-    let hd = current_error(&xd, k);
-    let mut df = SMatrix::<f64, N_DYNAMIC, N_STATES>::zeros();
-    let mut dh = SMatrix::<f64, N_OUTPUTS, N_STATES>::zeros();
-    let row = |d: &D| -> [f64; N_STATES] {
-        let v = d
-            .eps
-            .unwrap_generic(nalgebra::Const::<N_STATES>, nalgebra::U1);
-        std::array::from_fn(|j| v[j])
-    };
-    for (i, d) in fd.iter().enumerate() {
-        for (j, v) in row(d).into_iter().enumerate() {
-            df[(i, j)] = v;
+impl<'a> Printed<'a> {
+    /// The printed model of `profile` at `site`.
+    #[must_use]
+    pub fn new(site: &Site, profile: &'a RotationProfile) -> Self {
+        Self {
+            turntable: Turntable::new(site, profile),
         }
     }
-    for (i, d) in hd.iter().enumerate() {
-        for (j, v) in row(d).into_iter().enumerate() {
-            dh[(i, j)] = v;
-        }
-    }
-    Linearization {
-        f: fd.map(|d| d.re),
-        h: hd.map(|d| d.re),
-        df,
-        dh,
-    }
 }
 
-/// A platform on a stationary base at a site, turned by a rotation profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PlatformModel {
-    /// Where the platform stands.
-    pub site: Site,
-    /// How it is turned about its azimuth axis.
-    pub profile: RotationProfile,
-}
+impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Printed<'_> {
+    const STATES: [State; N_STATES] = STATES;
+    const OUTPUTS: [Output; N_OUTPUTS] = OUTPUTS;
+    const DYNAMIC: [usize; N_DYNAMIC] = DYNAMIC;
+    const ACTIVE: [usize; N_ACTIVE] = ACTIVE;
 
-impl PlatformModel {
-    /// The model of `profile` at `site`.
-    #[must_use]
-    pub fn new(site: Site, profile: RotationProfile) -> Self {
-        Self { site, profile }
+    #[inline]
+    fn turntable(&self) -> Turntable<'_> {
+        self.turntable
     }
 
-    /// Kinematics at time `t`.
-    #[must_use]
-    pub fn kinematics(&self, t: f64) -> Kinematics {
-        Kinematics::at(&self.site, &self.profile, t)
+    #[inline]
+    fn rates<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
+        misalignment_rate(x, k)
     }
 
-    /// f(X, t): misalignment rates.
-    #[must_use]
-    pub fn misalignment_rate<D: Scalar>(&self, x: &[D; N_STATES], t: f64) -> [D; N_DYNAMIC] {
-        misalignment_rate(x, &self.kinematics(t))
+    #[inline]
+    fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
+        current_error(x, k)
     }
 
-    /// h(X, t): gyro current errors.
-    #[must_use]
-    pub fn current_error<D: Scalar>(&self, x: &[D; N_STATES], t: f64) -> [D; N_OUTPUTS] {
-        current_error(x, &self.kinematics(t))
+    #[inline]
+    fn dynamics_jacobian(
+        &self,
+        x: &[f64; N_STATES],
+        k: &Kinematics,
+    ) -> SMatrix<f64, N_DYNAMIC, N_STATES> {
+        tangent::dynamics_jacobian(x, k)
     }
 
-    /// f, h, F and H at (X, t).
-    #[must_use]
-    pub fn linearize(&self, x: &[f64; N_STATES], t: f64) -> Linearization {
-        linearize(x, &self.kinematics(t))
+    #[inline]
+    fn output_jacobian(&self, x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_OUTPUTS, N_STATES> {
+        tangent::output_jacobian(x, k)
+    }
+
+    #[inline]
+    fn active_tangent(&self, x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_DYNAMIC, N_ACTIVE> {
+        tangent::active_tangent(x, k)
     }
 }
 
@@ -315,7 +232,7 @@ pub fn appendix_entries(
     x: &[f64; N_STATES],
     k: &Kinematics,
 ) -> (Vec<AppendixEntry>, Vec<AppendixEntry>) {
-    let g = |s: State| x[s.index()];
+    let g = |s: State| x[s as usize];
     let sw = k.sin_azimuth * k.horizontal_earth_rate;
     let cw = k.cos_azimuth * k.horizontal_earth_rate;
     let v = k.vertical_rate;

@@ -1,0 +1,377 @@
+//! The model interface every analysis is written against.
+//!
+//! A model of the platform's error behaviour is a state vector $X \in \mathbb{R}^{N_X}$ of
+//! named quantities, of which $N_D$ have dynamics and the rest are constants, and
+//!
+//! $$ \dot X_D = f(X, t), \qquad \dot X_C = 0, \qquad y = h(X, t) \in \mathbb{R}^{N_Y}, $$
+//!
+//! with t entering only through the [`Kinematics`] of the turntable (site and rotation
+//! profile, the model's inputs). [`AlignmentModel`] declares the states, outputs and the
+//! positions of the dynamic ones as associated constants, and f and h generic over the scalar,
+//! so Jacobians come from forward-mode automatic differentiation (num-dual) and cannot drift
+//! from f and h. A model may override the Jacobians with closed forms for the hot loops;
+//! property tests pin those to the automatic ones.
+//!
+//! Structure the analyses exploit, declared rather than assumed: the columns of the
+//! sensitivity $S = \partial X_D/\partial X(0)$ that can be non-zero are the dynamic states
+//! and the constants that appear in f ([`AlignmentModel::ACTIVE`]); the others stay exactly
+//! zero because their columns of ∂f/∂X vanish and S starts at $[I \mid 0]$.
+//!
+//! The sizes are const generic parameters of the trait — $N_X$ states, $N_Y$ outputs,
+//! $N_D$ dynamic states, $N_A$ active sensitivity columns — so the per-step work stays on
+//! fixed-size, stack-allocated matrices. Runtime selection (`model = "NAME"` in analysis
+//! files) goes through [`ModelKind`] and [`with_model!`](crate::with_model), which
+//! monomorphises the analysis for each model.
+
+use crate::kinematics::{Kinematics, Site, Turntable};
+use crate::profile::RotationProfile;
+use crate::state::{Output, State};
+use crate::{ModelError, gauss_markov, printed};
+use nalgebra::SMatrix;
+use num_dual::{DualNum, DualSVec64};
+use serde::{Deserialize, Serialize};
+
+/// The scalar a model is generic over: f64, or a dual number for derivatives.
+pub trait Scalar: DualNum<Primitive = f64> + Copy {}
+impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// f, h and their Jacobians at one point and time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Linearization<const NX: usize, const NY: usize, const ND: usize> {
+    /// f(X): the rates of the dynamic states.
+    pub f: [f64; ND],
+    /// h(X): the outputs.
+    pub h: [f64; NY],
+    /// ∂f/∂X (rows: the dynamic states; the constant states' rows are zero).
+    pub df: SMatrix<f64, ND, NX>,
+    /// H = ∂h/∂X.
+    pub dh: SMatrix<f64, NY, NX>,
+}
+
+/// A model of the platform's errors: states, outputs, dynamics f and output h.
+///
+/// `NX` states, `NY` outputs, `ND` of the states with dynamics, `NA` columns of the state
+/// sensitivity that can be non-zero (module docs).
+pub trait AlignmentModel<const NX: usize, const NY: usize, const ND: usize, const NA: usize>:
+    Clone + std::fmt::Debug + Send + Sync
+{
+    /// The states, in the model's order.
+    const STATES: [State; NX];
+    /// The outputs, in the model's order.
+    const OUTPUTS: [Output; NY];
+    /// Positions (in [`Self::STATES`]) of the states with dynamics, increasing.
+    const DYNAMIC: [usize; ND];
+    /// Positions of the sensitivity columns that can be non-zero: [`Self::DYNAMIC`] first, in
+    /// order, then every constant state that appears in f.
+    const ACTIVE: [usize; NA];
+
+    /// The site and rotation profile the model is driven by.
+    fn turntable(&self) -> Turntable<'_>;
+
+    /// The kinematics at `t`, s.
+    #[inline]
+    fn kinematics(&self, t: f64) -> Kinematics {
+        self.turntable().at(t)
+    }
+
+    /// f(X): the rates of the dynamic states, in the order of [`Self::DYNAMIC`].
+    fn rates<D: Scalar>(&self, x: &[D; NX], k: &Kinematics) -> [D; ND];
+
+    /// h(X): the outputs, in the order of [`Self::OUTPUTS`].
+    fn outputs<D: Scalar>(&self, x: &[D; NX], k: &Kinematics) -> [D; NY];
+
+    /// f, h, ∂f/∂X and ∂h/∂X at `x` by forward-mode automatic differentiation.
+    fn linearize(&self, x: &[f64; NX], k: &Kinematics) -> Linearization<NX, NY, ND> {
+        let xd: [DualSVec64<NX>; NX] =
+            std::array::from_fn(|i| DualSVec64::<NX>::from_re(x[i]).derivative(i));
+        let fd = self.rates(&xd, k);
+        let hd = self.outputs(&xd, k);
+        Linearization {
+            f: fd.map(|d| d.re),
+            h: hd.map(|d| d.re),
+            df: jacobian_rows(&fd),
+            dh: jacobian_rows(&hd),
+        }
+    }
+
+    /// ∂f/∂X (ND × NX). Default: automatic differentiation; models override it with a closed
+    /// form for hot loops.
+    fn dynamics_jacobian(&self, x: &[f64; NX], k: &Kinematics) -> SMatrix<f64, ND, NX> {
+        self.linearize(x, k).df
+    }
+
+    /// H = ∂h/∂X (NY × NX). Default: automatic differentiation.
+    fn output_jacobian(&self, x: &[f64; NX], k: &Kinematics) -> SMatrix<f64, NY, NX> {
+        self.linearize(x, k).dh
+    }
+
+    /// ∂f/∂X restricted to the [`Self::ACTIVE`] columns (ND × NA): the compact tangent the
+    /// sensitivity integrator runs on. Default: from [`Self::dynamics_jacobian`].
+    #[inline]
+    fn active_tangent(&self, x: &[f64; NX], k: &Kinematics) -> SMatrix<f64, ND, NA> {
+        let full = self.dynamics_jacobian(x, k);
+        SMatrix::from_fn(|i, j| full[(i, Self::ACTIVE[j])])
+    }
+}
+
+fn jacobian_rows<const NX: usize, const R: usize>(
+    d: &[DualSVec64<NX>; R],
+) -> SMatrix<f64, R, NX> {
+    SMatrix::from_fn(|i, j| {
+        d[i].eps
+            .unwrap_generic(nalgebra::Const::<NX>, nalgebra::U1)[j]
+    })
+}
+
+/// The models alignlab has, as analysis files name them (`model = "NAME"`).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "snake_case")]
+pub enum ModelKind {
+    /// The paper's equations exactly as printed (Eqs. 9, 10, 12, 14, 16). The default.
+    #[default]
+    Printed,
+    /// The printed model with a first-order Gauss-Markov bias-instability state per gyro.
+    PrintedGaussMarkov {
+        /// Correlation time τ of the three bias processes, s.
+        bias_correlation_time_s: f64,
+    },
+}
+
+/// What `alignlab models` lists of a model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelInfo {
+    /// The name used in analysis files.
+    pub name: &'static str,
+    /// One sentence on what the model is.
+    pub description: &'static str,
+    /// The states, in the model's order.
+    pub states: Vec<&'static str>,
+    /// The states with dynamics.
+    pub dynamic_states: Vec<&'static str>,
+    /// The outputs.
+    pub outputs: Vec<&'static str>,
+    /// The frame in which the model's equations hold.
+    pub frame: &'static str,
+}
+
+/// Default correlation time of the Gauss-Markov bias states, s (one hour: a typical
+/// navigation-grade bias-instability time constant).
+pub const DEFAULT_BIAS_CORRELATION_TIME_S: f64 = 3600.0;
+
+impl ModelKind {
+    /// The names of every model, in a fixed order.
+    pub const NAMES: [&'static str; 2] = ["printed", "printed_gauss_markov"];
+
+    /// The model called `name`, with its parameters at their defaults.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownModel`] for a name that is not one of [`ModelKind::NAMES`].
+    pub fn from_name(name: &str) -> Result<Self, ModelError> {
+        match name {
+            "printed" => Ok(Self::Printed),
+            "printed_gauss_markov" => Ok(Self::PrintedGaussMarkov {
+                bias_correlation_time_s: DEFAULT_BIAS_CORRELATION_TIME_S,
+            }),
+            _ => Err(ModelError::UnknownModel {
+                name: name.to_owned(),
+                expected: Self::NAMES.join(" "),
+            }),
+        }
+    }
+
+    /// The printed model with Gauss-Markov bias states of correlation time `tau_s`.
+    ///
+    /// # Errors
+    /// A non-finite or non-positive correlation time.
+    pub fn printed_gauss_markov(tau_s: f64) -> Result<Self, ModelError> {
+        if !(tau_s.is_finite() && tau_s > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "bias_correlation_time_s",
+                value: tau_s,
+                expected: "a finite correlation time > 0 s",
+            });
+        }
+        Ok(Self::PrintedGaussMarkov {
+            bias_correlation_time_s: tau_s,
+        })
+    }
+
+    /// Every model, with default parameters.
+    #[must_use]
+    pub fn all() -> Vec<Self> {
+        Self::NAMES
+            .iter()
+            .map(|n| Self::from_name(n).expect("every listed name is a model"))
+            .collect()
+    }
+
+    /// Whether this is the paper's printed model (the default).
+    #[must_use]
+    pub fn is_printed(&self) -> bool {
+        matches!(self, Self::Printed)
+    }
+
+    /// The name used in analysis files.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Printed => Self::NAMES[0],
+            Self::PrintedGaussMarkov { .. } => Self::NAMES[1],
+        }
+    }
+
+    /// The model's states, in its order.
+    #[must_use]
+    pub fn states(&self) -> &'static [State] {
+        match self {
+            Self::Printed => &printed::STATES,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::STATES,
+        }
+    }
+
+    /// The model's outputs, in its order.
+    #[must_use]
+    pub fn outputs(&self) -> &'static [Output] {
+        match self {
+            Self::Printed => &printed::OUTPUTS,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::OUTPUTS,
+        }
+    }
+
+    /// The positions of the states with dynamics.
+    #[must_use]
+    pub fn dynamic_positions(&self) -> &'static [usize] {
+        match self {
+            Self::Printed => &printed::DYNAMIC,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::DYNAMIC,
+        }
+    }
+
+    /// Whether `state` is one of the model's states with dynamics.
+    #[must_use]
+    pub fn is_dynamic(&self, state: State) -> bool {
+        crate::state::position(self.states(), state)
+            .is_some_and(|i| self.dynamic_positions().contains(&i))
+    }
+
+    /// The description `alignlab models` lists.
+    #[must_use]
+    pub fn info(&self) -> ModelInfo {
+        let (description, frame) = match self {
+            Self::Printed => (printed::DESCRIPTION, printed::FRAME),
+            Self::PrintedGaussMarkov { .. } => (gauss_markov::DESCRIPTION, gauss_markov::FRAME),
+        };
+        let states = self.states();
+        ModelInfo {
+            name: self.name(),
+            description,
+            states: states.iter().map(|s| s.name()).collect(),
+            dynamic_states: self
+                .dynamic_positions()
+                .iter()
+                .map(|&i| states[i].name())
+                .collect(),
+            outputs: self.outputs().iter().map(|o| o.name()).collect(),
+            frame,
+        }
+    }
+}
+
+/// A platform on a stationary base at a site, turned by a rotation profile, described by
+/// one of the models: what every analysis takes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlatformModel {
+    /// Where the platform stands.
+    pub site: Site,
+    /// How it is turned about its azimuth axis.
+    pub profile: RotationProfile,
+    /// Which model describes its errors (the printed one unless stated).
+    #[serde(default, skip_serializing_if = "ModelKind::is_printed")]
+    pub kind: ModelKind,
+}
+
+impl PlatformModel {
+    /// The printed model of `profile` at `site`.
+    #[must_use]
+    pub fn new(site: Site, profile: RotationProfile) -> Self {
+        Self {
+            site,
+            profile,
+            kind: ModelKind::Printed,
+        }
+    }
+
+    /// The same platform described by the model `kind`.
+    #[must_use]
+    pub fn with_kind(mut self, kind: ModelKind) -> Self {
+        self.kind = kind;
+        self
+    }
+
+    /// The turntable (site and profile).
+    #[must_use]
+    pub fn turntable(&self) -> Turntable<'_> {
+        Turntable::new(&self.site, &self.profile)
+    }
+
+    /// Kinematics at time `t`.
+    #[must_use]
+    pub fn kinematics(&self, t: f64) -> Kinematics {
+        self.turntable().at(t)
+    }
+
+    /// The model's states, in its order.
+    #[must_use]
+    pub fn states(&self) -> &'static [State] {
+        self.kind.states()
+    }
+
+    /// The model's outputs, in its order.
+    #[must_use]
+    pub fn outputs(&self) -> &'static [Output] {
+        self.kind.outputs()
+    }
+}
+
+/// Run `$body` with `$m` bound to the concrete model of a [`PlatformModel`]: the one place
+/// runtime model selection becomes a monomorphised analysis. Every arm is listed, so a new
+/// model does not compile until it is handled here.
+///
+/// ```
+/// use alignlab_model::{AlignmentModel, PlatformModel, RotationProfile, Site, with_model};
+///
+/// // An analysis written once, for any model; the sizes are inferred from the model.
+/// fn output_count<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+///     m: &M,
+/// ) -> usize
+/// where
+///     M: AlignmentModel<NX, NY, ND, NA>,
+/// {
+///     m.outputs(&[0.0; NX], &m.kinematics(1.0)).len()
+/// }
+///
+/// let platform = PlatformModel::new(Site::new(0.7).unwrap(), RotationProfile::scheme_ii());
+/// assert_eq!(with_model!(&platform, |m| output_count(&m)), 2);
+/// ```
+#[macro_export]
+macro_rules! with_model {
+    ($platform:expr, |$m:ident| $body:expr) => {{
+        let platform: &$crate::PlatformModel = $platform;
+        match platform.kind {
+            $crate::ModelKind::Printed => {
+                let $m = $crate::printed::Printed::new(&platform.site, &platform.profile);
+                $body
+            }
+            $crate::ModelKind::PrintedGaussMarkov {
+                bias_correlation_time_s,
+            } => {
+                let $m = $crate::gauss_markov::PrintedGaussMarkov::new(
+                    &platform.site,
+                    &platform.profile,
+                    bias_correlation_time_s,
+                );
+                $body
+            }
+        }
+    }};
+}
