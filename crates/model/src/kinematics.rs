@@ -110,7 +110,6 @@ impl Kinematics {
     }
 }
 
-
 /// A site and a rotation profile, with the site's earth-rate components computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Turntable<'a> {

@@ -114,13 +114,8 @@ pub trait AlignmentModel<const NX: usize, const NY: usize, const ND: usize, cons
     }
 }
 
-fn jacobian_rows<const NX: usize, const R: usize>(
-    d: &[DualSVec64<NX>; R],
-) -> SMatrix<f64, R, NX> {
-    SMatrix::from_fn(|i, j| {
-        d[i].eps
-            .unwrap_generic(nalgebra::Const::<NX>, nalgebra::U1)[j]
-    })
+fn jacobian_rows<const NX: usize, const R: usize>(d: &[DualSVec64<NX>; R]) -> SMatrix<f64, R, NX> {
+    SMatrix::from_fn(|i, j| d[i].eps.unwrap_generic(nalgebra::Const::<NX>, nalgebra::U1)[j])
 }
 
 /// The models alignlab has, as analysis files name them (`model = "NAME"`).

@@ -209,12 +209,20 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Printed<'_> {
     }
 
     #[inline]
-    fn output_jacobian(&self, x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_OUTPUTS, N_STATES> {
+    fn output_jacobian(
+        &self,
+        x: &[f64; N_STATES],
+        k: &Kinematics,
+    ) -> SMatrix<f64, N_OUTPUTS, N_STATES> {
         tangent::output_jacobian(x, k)
     }
 
     #[inline]
-    fn active_tangent(&self, x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_DYNAMIC, N_ACTIVE> {
+    fn active_tangent(
+        &self,
+        x: &[f64; N_STATES],
+        k: &Kinematics,
+    ) -> SMatrix<f64, N_DYNAMIC, N_ACTIVE> {
         tangent::active_tangent(x, k)
     }
 }

@@ -112,8 +112,7 @@ impl<const ND: usize, const NA: usize> Augmented<ND, NA> {
 
 /// RK4 of a model's dynamic states with their sensitivity, about one nominal point.
 #[derive(Clone, Copy, Debug)]
-pub struct Propagator<'m, M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>
-{
+pub struct Propagator<'m, M, const NX: usize, const NY: usize, const ND: usize, const NA: usize> {
     model: &'m M,
     /// The full state; the dynamic entries are overwritten with the current ones.
     nominal: [f64; NX],
@@ -239,7 +238,11 @@ where
     /// h and Σ (Eq. 25) at z.
     #[inline]
     #[must_use]
-    pub fn output(&self, z: &Augmented<ND, NA>, k: &Kinematics) -> ([f64; NY], SMatrix<f64, NY, NX>) {
+    pub fn output(
+        &self,
+        z: &Augmented<ND, NA>,
+        k: &Kinematics,
+    ) -> ([f64; NY], SMatrix<f64, NY, NX>) {
         let full = self.full(z);
         let y = self.model.outputs(&full, k);
         let jac = self.model.output_jacobian(&full, k);
@@ -351,7 +354,9 @@ mod tests {
             prop_assert!((u - v).abs() <= 1e-12 * v.abs().max(1e-6), "{u} vs {v}");
         }
         for j in 0..NX {
-            let scale = (0..ND).map(|i| b.jacobian[(i, j)].abs()).fold(1e-12, f64::max);
+            let scale = (0..ND)
+                .map(|i| b.jacobian[(i, j)].abs())
+                .fold(1e-12, f64::max);
             for i in 0..ND {
                 let d = (a.jacobian[(i, j)] - b.jacobian[(i, j)]).abs();
                 prop_assert!(d <= 1e-12 * scale, "({i}, {j}): {d:e} of {scale:e}");

@@ -170,7 +170,11 @@ pub fn position(states: &[State], state: State) -> Option<usize> {
 /// The names of `states`, space-separated (for error messages).
 #[must_use]
 pub fn name_list(states: &[State]) -> String {
-    states.iter().map(|s| s.name()).collect::<Vec<_>>().join(" ")
+    states
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 impl State {
@@ -356,7 +360,10 @@ impl StateSet {
 
     /// The states, in the model's order.
     pub fn iter(self) -> impl Iterator<Item = State> {
-        self.states.iter().copied().filter(move |s| self.contains(*s))
+        self.states
+            .iter()
+            .copied()
+            .filter(move |s| self.contains(*s))
     }
 
     /// The positions of the states in the model's state vector, in order.
@@ -507,7 +514,10 @@ mod tests {
     #[test]
     fn names_round_trip_in_order() {
         for s in State::catalogue() {
-            assert_eq!(State::from_name_in(s.name(), State::catalogue()).unwrap(), *s);
+            assert_eq!(
+                State::from_name_in(s.name(), State::catalogue()).unwrap(),
+                *s
+            );
         }
         assert!(State::from_name_in("phi_w", &STATES).is_err());
         assert!(State::from_name_in("b_x", &STATES).is_err());
@@ -521,7 +531,9 @@ mod tests {
         assert!(StateSet::from_names::<&str>(&STATES, &[]).is_err());
         assert!(StateSet::from_names(&STATES, &["phi_x", "phi_x"]).is_err());
         assert!(StateSet::from_states(&STATES, &[State::BX]).is_err());
-        let t = StateSet::all(&STATES).without(&[State::DSx, State::DOx]).unwrap();
+        let t = StateSet::all(&STATES)
+            .without(&[State::DSx, State::DOx])
+            .unwrap();
         assert_eq!(t.len(), 13);
         assert_eq!(t.complement(), vec![State::DSx, State::DOx]);
     }

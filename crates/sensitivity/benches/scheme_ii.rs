@@ -1,11 +1,10 @@
 //! One full scheme II output-sensitivity run: 360 s, 1 Hz outputs, all 15 parameters, the
 //! default step (latitude 45°, nominal point zero).
 
+use alignlab_model::printed::{N_STATES, Printed};
 use alignlab_model::units::DEG;
-use alignlab_model::{PlatformModel, RotationProfile, Site};
-use alignlab_sensitivity::{
-    SensitivityConfig, SensitivityProblem, SensitivitySeries, propagate_step,
-};
+use alignlab_model::{PlatformModel, RotationProfile, Site, propagate_step};
+use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem, SensitivitySeries};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -14,7 +13,11 @@ fn problem() -> SensitivityProblem {
         Site::new(45.0 * DEG).expect("45° is a valid latitude"),
         RotationProfile::scheme_ii(),
     );
-    SensitivityProblem::new(model, &SensitivityConfig::default()).expect("valid defaults")
+    SensitivityProblem::new(
+        model,
+        &SensitivityConfig::new(&alignlab_model::printed::STATES),
+    )
+    .expect("valid defaults")
 }
 
 fn scheme_ii(c: &mut Criterion) {
@@ -32,9 +35,10 @@ fn scheme_ii(c: &mut Criterion) {
         b.iter(|| black_box(p.characteristic().expect("finite")));
     });
     // One 1 s filter step with its 3 × 15 Jacobian (the filter crate's per-sample call).
-    let x = *p.nominal();
+    let x: [f64; N_STATES] = p.nominal().try_into().expect("printed");
+    let m = Printed::new(&p.model().site, &p.model().profile);
     c.bench_function("scheme_ii/propagate_step_1s", |b| {
-        b.iter(|| black_box(propagate_step(p.model(), black_box(&x), 100.0, 101.0, 2)));
+        b.iter(|| black_box(propagate_step(&m, black_box(&x), 100.0, 101.0, 2)));
     });
     // Everything the CLI prints, including the halved-step convergence check (≈ 3 runs).
     c.bench_function("scheme_ii/analyze", |b| {

@@ -30,10 +30,9 @@
 //! parameter causes, which makes biases, scale factors and angles comparable.
 
 use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H, PPM};
-use alignlab_model::{ALL_STATES, N_OUTPUTS, N_STATES, State, StateKind};
+use alignlab_model::{State, StateKind};
+use nalgebra::DMatrixView;
 use serde::{Deserialize, Serialize};
-
-use crate::integrate::OutputSensitivity;
 
 /// Which Frobenius norm of a column of Σ over the output times is the characteristic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -67,19 +66,23 @@ impl CharacteristicNorm {
     }
 }
 
-/// Running sums of squares of the 15 columns of Σ over output times (allocation-free).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Running sums of squares of the columns of Σ over output times (allocation-free after
+/// the first sample).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ColumnSquares {
-    sums: [f64; N_STATES],
+    sums: Vec<f64>,
     samples: usize,
 }
 
 impl ColumnSquares {
-    /// Add one output time's Σ.
+    /// Add one output time's Σ (outputs × states; every sample must have the same shape).
     #[inline]
-    pub fn add(&mut self, sigma: &OutputSensitivity) {
+    pub fn add(&mut self, sigma: &DMatrixView<'_, f64>) {
+        if self.sums.is_empty() {
+            self.sums = vec![0.0; sigma.ncols()];
+        }
         for (j, sum) in self.sums.iter_mut().enumerate() {
-            for i in 0..N_OUTPUTS {
+            for i in 0..sigma.nrows() {
                 *sum += sigma[(i, j)] * sigma[(i, j)];
             }
         }
@@ -94,49 +97,53 @@ impl ColumnSquares {
 
     /// $\sum_k \sum_i \Sigma_{ij}(t_k)^2$ per column.
     #[must_use]
-    pub fn sums(&self) -> &[f64; N_STATES] {
+    pub fn sums(&self) -> &[f64] {
         &self.sums
     }
 
     /// The characteristic of each column under `norm` for outputs `interval_s` apart.
     #[must_use]
-    pub fn characteristic(&self, norm: CharacteristicNorm, interval_s: f64) -> [f64; N_STATES] {
+    pub fn characteristic(&self, norm: CharacteristicNorm, interval_s: f64) -> Vec<f64> {
         let w = norm.weight(interval_s);
-        self.sums.map(|s| (w * s).sqrt())
+        self.sums.iter().map(|s| (w * s).sqrt()).collect()
     }
 }
 
-/// The states sorted by `values`, largest first; equal values keep the order of Eq. 18.
+/// The model's `states` sorted by `values` (same order), largest first; equal values keep
+/// the model's order.
 #[must_use]
-pub fn ranking(values: &[f64; N_STATES]) -> [State; N_STATES] {
-    let mut order = ALL_STATES;
-    // Stable sort, so ties keep Eq. 18 order. total_cmp is a total order: no panic and a
+pub fn ranking(states: &[State], values: &[f64]) -> Vec<State> {
+    let mut order: Vec<usize> = (0..states.len().min(values.len())).collect();
+    // Stable sort, so ties keep the model's order. total_cmp is a total order: no panic and a
     // deterministic result even for NaN (which the checked inputs never produce).
-    order.sort_by(|a, b| values[b.index()].total_cmp(&values[a.index()]));
-    order
+    order.sort_by(|&a, &b| values[b].total_cmp(&values[a]));
+    order.into_iter().map(|i| states[i]).collect()
 }
 
 /// The raw characteristic of each column times the parameter's a-priori 1σ.
 #[must_use]
-pub fn scaled_characteristic(
-    raw: &[f64; N_STATES],
-    prior_sigma: &[f64; N_STATES],
-) -> [f64; N_STATES] {
-    std::array::from_fn(|j| raw[j] * prior_sigma[j].abs())
+pub fn scaled_characteristic(raw: &[f64], prior_sigma: &[f64]) -> Vec<f64> {
+    raw.iter()
+        .zip(prior_sigma)
+        .map(|(r, s)| r * s.abs())
+        .collect()
 }
 
-/// The default a-priori 1σ per state (SI), for the scaled characteristic. The paper states
-/// none; these are typical of a navigation-grade platform after coarse levelling:
-/// φx, φz 1′, φy 1°, scale factors 100 ppm, biases 0.1 °/h, installation angles 1′ (the
-/// size of the true installation angles in the paper's schemes IV and V).
+/// The default a-priori 1σ of each of `states` (SI), for the scaled characteristic. The
+/// paper states none; these are typical of a navigation-grade platform after coarse
+/// levelling: φx, φz 1′, φy 1°, scale factors 100 ppm, biases 0.1 °/h, installation angles
+/// 1′ (the size of the true installation angles in the paper's schemes IV and V).
 #[must_use]
-pub fn default_prior_sigma() -> [f64; N_STATES] {
-    ALL_STATES.map(|s| match (s, s.kind()) {
-        (State::PhiY, _) => DEG,
-        (_, StateKind::Misalignment | StateKind::InstallationAngle) => ARCMIN,
-        (_, StateKind::ScaleFactor) => 100.0 * PPM,
-        (_, StateKind::Bias) => 0.1 * DEG_PER_H,
-    })
+pub fn default_prior_sigma(states: &[State]) -> Vec<f64> {
+    states
+        .iter()
+        .map(|&s| match (s, s.kind()) {
+            (State::PhiY, _) => DEG,
+            (_, StateKind::Misalignment | StateKind::InstallationAngle) => ARCMIN,
+            (_, StateKind::ScaleFactor) => 100.0 * PPM,
+            (_, StateKind::Bias) => 0.1 * DEG_PER_H,
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -148,14 +155,16 @@ mod tests {
         /// The ranking is a permutation sorted in descending order.
         #[test]
         fn ranking_is_a_descending_permutation(v in proptest::array::uniform15(-1e3..1e3f64)) {
-            let r = ranking(&v);
-            let mut seen = [false; N_STATES];
-            for s in r {
-                prop_assert!(!seen[s.index()]);
-                seen[s.index()] = true;
+            let states = State::catalogue();
+            let r = ranking(&states[..15], &v);
+            let pos = |s: State| alignlab_model::state::position(states, s).unwrap();
+            let mut seen = [false; 15];
+            for s in &r {
+                prop_assert!(!seen[pos(*s)]);
+                seen[pos(*s)] = true;
             }
             for w in r.windows(2) {
-                prop_assert!(v[w[0].index()] >= v[w[1].index()]);
+                prop_assert!(v[pos(w[0])] >= v[pos(w[1])]);
             }
         }
 
@@ -169,14 +178,14 @@ mod tests {
         ) {
             let (mut a, mut b) = (ColumnSquares::default(), ColumnSquares::default());
             for chunk in entries.chunks(30) {
-                let s = OutputSensitivity::from_column_slice(chunk);
-                a.add(&s);
-                b.add(&(s * scale));
+                let s = nalgebra::DMatrix::from_column_slice(2, 15, chunk);
+                a.add(&s.as_view());
+                b.add(&(s * scale).as_view());
             }
             let ca = a.characteristic(CharacteristicNorm::SampleSum, dt);
             let cb = b.characteristic(CharacteristicNorm::SampleSum, dt);
             let ct = a.characteristic(CharacteristicNorm::TimeWeighted, dt);
-            for j in 0..N_STATES {
+            for j in 0..15 {
                 prop_assert!((cb[j] - scale * ca[j]).abs() <= 1e-12 * cb[j].max(1e-300));
                 prop_assert!((ct[j] - dt.sqrt() * ca[j]).abs() <= 1e-12 * ct[j].max(1e-300));
             }

@@ -25,6 +25,16 @@ pub enum SensitivityError {
         /// The offending count.
         found: usize,
     },
+    /// A per-state vector does not have one entry per state of the model.
+    #[error("{key}: {found} values, expected one per state of the model ({expected})")]
+    InvalidLength {
+        /// The vector's name.
+        key: String,
+        /// The number of states of the model.
+        expected: usize,
+        /// The number of values given.
+        found: usize,
+    },
     /// The output window is empty or inverted.
     #[error(
         "output window [{start_s}, {end_s}] s: expected a window with end > start ≥ 0 s \

@@ -47,16 +47,13 @@ use crate::characteristic::{
 };
 use crate::error::SensitivityError;
 use crate::result::{ConvergenceCheck, IntegrationReport, SensitivityResult, SensitivitySeries};
-use crate::tangent::{ACTIVE_COLUMNS, N_ACTIVE, dynamics_tangent, output_jacobian};
-use alignlab_model::{
-    ALL_STATES, Kinematics, N_DYNAMIC, N_OUTPUTS, N_STATES, PlatformModel, current_error,
-    misalignment_rate,
-};
-use nalgebra::SMatrix;
+use alignlab_model::{AlignmentModel, Midpoint, PlatformModel, Propagator, State, with_model};
+use nalgebra::{DMatrixView, Dyn};
 use serde::{Deserialize, Serialize};
 
-/// Output sensitivity at one time: 2 × 15, rows ΔIx, ΔIz, columns in Eq. 18 order.
-pub type OutputSensitivity = SMatrix<f64, N_OUTPUTS, N_STATES>;
+/// Output sensitivity at one time: outputs × states, columns in the model's order (a view
+/// of the integrator's fixed-size matrix).
+pub type OutputSensitivity<'a> = DMatrixView<'a, f64>;
 
 /// Default RK4 substeps per output interval (0.5 s steps at 1 Hz). Scheme II's convergence
 /// check then reports a relative change of Σ of 5e-10 (8.7e-9 with one substep).
@@ -99,11 +96,12 @@ impl Default for OutputWindow {
     }
 }
 
-/// Everything an output-sensitivity analysis needs besides the model. All SI.
+/// Everything an output-sensitivity analysis needs besides the model. All SI; per-state
+/// vectors in the model's order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensitivityConfig {
-    /// The nominal point $X_0$ (initial misalignments and $a_0$), Eq. 18 order. Default 0.
-    pub nominal: [f64; N_STATES],
+    /// The nominal point $X_0$ (initial misalignments and $a_0$). Default 0.
+    pub nominal: Vec<f64>,
     /// Output sampling interval, s. Default 1 s.
     pub sampling_interval_s: f64,
     /// Output window. Default 0 s to the end of one revolution.
@@ -112,19 +110,23 @@ pub struct SensitivityConfig {
     pub substeps: usize,
     /// A-priori 1σ of each state, for the scaled characteristic. Default
     /// [`default_prior_sigma`].
-    pub prior_sigma: [f64; N_STATES],
+    pub prior_sigma: Vec<f64>,
     /// Which norm the characteristic uses. Default [`CharacteristicNorm::SampleSum`].
     pub norm: CharacteristicNorm,
 }
 
-impl Default for SensitivityConfig {
-    fn default() -> Self {
+impl SensitivityConfig {
+    /// The defaults for a model whose states are `states`: nominal point 0, 1 s sampling,
+    /// 0 s to the end of one revolution, [`DEFAULT_SUBSTEPS`],
+    /// [`default_prior_sigma`], [`CharacteristicNorm::SampleSum`].
+    #[must_use]
+    pub fn new(states: &[State]) -> Self {
         Self {
-            nominal: [0.0; N_STATES],
+            nominal: vec![0.0; states.len()],
             sampling_interval_s: DEFAULT_SAMPLING_INTERVAL_S,
             window: OutputWindow::default(),
             substeps: DEFAULT_SUBSTEPS,
-            prior_sigma: default_prior_sigma(),
+            prior_sigma: default_prior_sigma(states),
             norm: CharacteristicNorm::default(),
         }
     }
@@ -333,31 +335,36 @@ impl OutputGrid {
     }
 }
 
-/// Check that every entry of the nominal point is finite, naming the first that is not.
+/// Check that the nominal point has one finite entry per state of the model, naming the
+/// first that is not finite.
 ///
 /// # Errors
-/// [`SensitivityError::InvalidValue`] with key `nominal.<state name>`.
-pub fn check_nominal(nominal: &[f64; N_STATES]) -> Result<(), SensitivityError> {
-    check_finite_states("nominal", nominal, "a finite number (SI)")
+/// [`SensitivityError::InvalidValue`] with key `nominal.<state name>`;
+/// [`SensitivityError::InvalidCount`] for a vector of the wrong length.
+pub fn check_nominal(states: &[State], nominal: &[f64]) -> Result<(), SensitivityError> {
+    check_finite_states("nominal", states, nominal, "a finite number (SI)")
 }
 
-/// A 15-vector (Eq. 18 order) from `base` with the named entries replaced: how a nominal
-/// point or a prior map given by state names (`phi_y = 0.01`, `d_ox = 2.9e-4`, SI) becomes
+/// A model-sized vector from `base` with the named entries replaced: how a nominal point or
+/// a prior map given by state names (`phi_y = 0.01`, `d_ox = 2.9e-4`, SI) becomes
 /// [`SensitivityConfig::nominal`] or [`SensitivityConfig::prior_sigma`]. `what` names the map
-/// in errors (`nominal`, `prior_sigma`).
+/// in errors (`nominal`, `prior_sigma`); `states` are the model's.
 ///
 /// # Errors
 /// An unknown state name ([`SensitivityError::Model`]), a name given twice or a
-/// non-finite value ([`SensitivityError::InvalidValue`]).
+/// non-finite value ([`SensitivityError::InvalidValue`]), a `base` of the wrong length.
 pub fn state_vector_from_names<'a>(
     what: &str,
-    base: [f64; N_STATES],
+    states: &[State],
+    base: Vec<f64>,
     entries: impl IntoIterator<Item = (&'a str, f64)>,
-) -> Result<[f64; N_STATES], SensitivityError> {
+) -> Result<Vec<f64>, SensitivityError> {
+    check_length(what, states, &base)?;
     let mut out = base;
-    let mut seen = [false; N_STATES];
+    let mut seen = vec![false; states.len()];
     for (name, value) in entries {
-        let j = alignlab_model::State::from_name(name)?.index();
+        let s = State::from_name_in(name, states)?;
+        let j = alignlab_model::state::position(states, s).unwrap_or_default();
         if seen[j] {
             return Err(SensitivityError::InvalidValue {
                 key: format!("{what}.{name}"),
@@ -368,167 +375,93 @@ pub fn state_vector_from_names<'a>(
         seen[j] = true;
         out[j] = value;
     }
-    check_finite_states(what, &out, "a finite number (SI)")?;
+    check_finite_states(what, states, &out, "a finite number (SI)")?;
     Ok(out)
+}
+
+fn check_length(what: &str, states: &[State], values: &[f64]) -> Result<(), SensitivityError> {
+    if values.len() == states.len() {
+        Ok(())
+    } else {
+        Err(SensitivityError::InvalidLength {
+            key: what.to_owned(),
+            expected: states.len(),
+            found: values.len(),
+        })
+    }
 }
 
 pub(crate) fn check_finite_states(
     what: &str,
-    values: &[f64; N_STATES],
+    states: &[State],
+    values: &[f64],
     expected: &'static str,
 ) -> Result<(), SensitivityError> {
+    check_length(what, states, values)?;
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(SensitivityError::InvalidValue {
-            key: format!("{what}.{}", ALL_STATES[i].name()),
+            key: format!("{what}.{}", states[i].name()),
             expected,
             found: values[i],
         }),
     }
 }
 
-/// The misalignments and the active columns of their sensitivity S = ∂x/∂X₀: column 0 is
-/// x, columns 1..8 are S's [`ACTIVE_COLUMNS`] (the other eight columns of S are exactly
-/// zero, see [`crate::tangent`]). 3 × 8 numbers instead of 3 × 16.
-pub(crate) type Augmented = SMatrix<f64, N_DYNAMIC, { 1 + N_ACTIVE }>;
-
-/// x₀ with S(0) = [I | 0].
-pub(crate) fn initial_augmented(x0: [f64; N_DYNAMIC]) -> Augmented {
-    let mut z = Augmented::zeros();
-    for i in 0..N_DYNAMIC {
-        z[(i, 0)] = x0[i];
-        z[(i, 1 + i)] = 1.0;
-    }
-    z
-}
-
-/// RK4 of the augmented system for one nominal coefficient vector.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Integrator<'a> {
-    model: &'a PlatformModel,
-    /// The full state; entries 0..3 are overwritten with the current misalignments.
-    nominal: [f64; N_STATES],
-    /// W = Ω cos L and Ω sin L, computed once (`Kinematics::at` recomputes both trig
-    /// functions of the latitude at every call, two thirds of its cost).
-    horizontal_earth_rate: f64,
-    vertical_earth_rate: f64,
-}
-
-impl<'a> Integrator<'a> {
-    pub(crate) fn new(model: &'a PlatformModel, nominal: &[f64; N_STATES]) -> Self {
-        Self {
-            model,
-            nominal: *nominal,
-            horizontal_earth_rate: model.site.horizontal_earth_rate(),
-            vertical_earth_rate: model.site.vertical_earth_rate(),
-        }
-    }
-
-    /// The same numbers as `model.kinematics(t)` (checked bit for bit in the tests).
-    #[inline]
-    pub(crate) fn kinematics(&self, t: f64) -> Kinematics {
-        let (s, c) = self.model.profile.azimuth(t).sin_cos();
-        Kinematics {
-            sin_azimuth: s,
-            cos_azimuth: c,
-            horizontal_earth_rate: self.horizontal_earth_rate,
-            vertical_rate: self.model.profile.rate(t) + self.vertical_earth_rate,
-        }
-    }
-
-    #[inline]
-    fn full(&self, z: &Augmented) -> [f64; N_STATES] {
-        let mut full = self.nominal;
-        for i in 0..N_DYNAMIC {
-            full[i] = z[(i, 0)];
-        }
-        full
-    }
-
-    /// (f, ∂f/∂x·S + [0 | ∂f/∂a]) at z (Eqs. 23, 26), active columns only.
-    #[inline]
-    fn derivative(&self, z: &Augmented, k: &Kinematics) -> Augmented {
-        let full = self.full(z);
-        let f = misalignment_rate(&full, k);
-        let (fx, fa) = dynamics_tangent(&full, k);
-        let s = z.fixed_columns::<N_ACTIVE>(1);
-        let mut d = Augmented::zeros();
-        d.set_column(0, &nalgebra::Vector3::from(f));
-        d.fixed_columns_mut::<N_ACTIVE>(1).copy_from(&(fx * s));
-        // The coefficient columns get the direct forcing ∂f/∂a.
-        d.fixed_columns_mut::<4>(1 + N_DYNAMIC)
-            .zip_apply(&fa, |d, a| *d += a);
-        d
-    }
-
-    /// One RK4 step from `t0` (kinematics `k0`) to `t1`; returns the kinematics at `t1`.
-    #[inline]
-    pub(crate) fn step(&self, z: &mut Augmented, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
-        let h = t1 - t0;
-        let km = self.kinematics(t0 + 0.5 * h);
-        let k1 = self.kinematics(t1);
-        let d1 = self.derivative(z, k0);
-        let d2 = self.derivative(&(*z + d1 * (0.5 * h)), &km);
-        let d3 = self.derivative(&(*z + d2 * (0.5 * h)), &km);
-        let d4 = self.derivative(&(*z + d3 * h), &k1);
-        *z += (d1 + (d2 + d3) * 2.0 + d4) * (h / 6.0);
-        k1
-    }
-
-    /// The misalignments and the full 3 × 15 S of z.
-    pub(crate) fn state_and_sensitivity(
-        z: &Augmented,
-    ) -> ([f64; N_DYNAMIC], SMatrix<f64, N_DYNAMIC, N_STATES>) {
-        let mut s = SMatrix::<f64, N_DYNAMIC, N_STATES>::zeros();
-        for (c, state) in ACTIVE_COLUMNS.iter().enumerate() {
-            s.set_column(state.index(), &z.column(1 + c));
-        }
-        ([z[(0, 0)], z[(1, 0)], z[(2, 0)]], s)
-    }
-
-    /// h and Σ (Eq. 25) at z.
-    #[inline]
-    fn output(&self, z: &Augmented, k: &Kinematics) -> ([f64; N_OUTPUTS], OutputSensitivity) {
-        let full = self.full(z);
-        let y = current_error(&full, k);
-        let jac = output_jacobian(&full, k);
-        let hx = jac.fixed_columns::<N_DYNAMIC>(0).into_owned();
-        let through_state = hx * z.fixed_columns::<N_ACTIVE>(1);
-        // [0 | ∂h/∂a] plus (∂h/∂x) S, S non-zero in the active columns only.
-        let mut sigma = jac;
-        sigma.fixed_columns_mut::<N_DYNAMIC>(0).fill(0.0);
-        for (c, state) in ACTIVE_COLUMNS.iter().enumerate() {
-            let mut col = sigma.column_mut(state.index());
-            col += through_state.column(c);
-        }
-        (y, sigma)
-    }
-}
-
 /// Integrate the state and its sensitivities over `grid` from the nominal point `nominal`
-/// (at t = 0) and call `visit(t, y, Σ)` at every output time, in order: y = h(x(t), a₀, t)
-/// the nominal outputs [ΔIx, ΔIz] (rad/s), Σ the 2 × 15 output sensitivity (Eq. 25).
+/// (at t = 0, the model's order) and call `visit(t, y, Σ)` at every output time, in order:
+/// y = h(X(t), t) the nominal outputs (rad/s), Σ the outputs × states output sensitivity
+/// (Eq. 25).
 ///
 /// Allocation-free: the hot path for Fisher information ($\sum_k \Sigma_k^T R^{-1}\Sigma_k$),
 /// characteristics and sweeps.
 ///
 /// # Errors
-/// A non-finite nominal entry (checked before any work); a state or Σ that overflows to a
-/// non-finite value ([`SensitivityError::NonFinite`]), after which `visit` is not called
-/// again.
+/// A nominal of the wrong length or with a non-finite entry (checked before any work); a
+/// state or Σ that overflows to a non-finite value ([`SensitivityError::NonFinite`]), after
+/// which `visit` is not called again.
 pub fn for_each_output_sensitivity<V>(
     model: &PlatformModel,
-    nominal: &[f64; N_STATES],
+    nominal: &[f64],
+    grid: &OutputGrid,
+    visit: V,
+) -> Result<(), SensitivityError>
+where
+    V: FnMut(f64, &[f64], &OutputSensitivity<'_>),
+{
+    check_nominal(model.states(), nominal)?;
+    with_model!(model, |m| for_each_output_sensitivity_of(
+        &m, nominal, grid, visit
+    ))
+}
+
+/// [`for_each_output_sensitivity`] for a concrete model.
+///
+/// # Errors
+/// As [`for_each_output_sensitivity`].
+pub fn for_each_output_sensitivity_of<
+    M,
+    V,
+    const NX: usize,
+    const NY: usize,
+    const ND: usize,
+    const NA: usize,
+>(
+    model: &M,
+    nominal: &[f64],
     grid: &OutputGrid,
     mut visit: V,
 ) -> Result<(), SensitivityError>
 where
-    V: FnMut(f64, &[f64; N_OUTPUTS], &OutputSensitivity),
+    M: AlignmentModel<NX, NY, ND, NA>,
+    V: FnMut(f64, &[f64], &OutputSensitivity<'_>),
 {
-    check_nominal(nominal)?;
-    let integ = Integrator::new(model, nominal);
-    let mut z = initial_augmented([nominal[0], nominal[1], nominal[2]]);
-    let mut kin = integ.kinematics(0.0);
+    check_nominal(&M::STATES, nominal)?;
+    let nominal: [f64; NX] = std::array::from_fn(|i| nominal[i]);
+    let integ = Propagator::new(model, &nominal, Midpoint::Exact);
+    let tt = model.turntable();
+    let mut z = integ.initial();
+    let mut kin = tt.at(0.0);
     // Lead-in from t = 0 to the window start, no outputs.
     let lead = grid.lead_in_steps();
     for m in 0..lead {
@@ -541,11 +474,14 @@ where
         kin = integ.step(&mut z, &kin, t0, t1);
     }
     let h = grid.step_s();
-    let emit = |z: &Augmented, kin: &Kinematics, t: f64, visit: &mut V| {
+    let emit = |z: &alignlab_model::Augmented<ND, NA>,
+                kin: &alignlab_model::Kinematics,
+                t: f64,
+                visit: &mut V| {
         let (y, sigma) = integ.output(z, kin);
-        if !(0..N_DYNAMIC).all(|i| z[(i, 0)].is_finite()) {
+        if !z.x.iter().all(|v| v.is_finite()) {
             return Err(SensitivityError::NonFinite {
-                key: "misalignment state",
+                key: "dynamic state",
                 time_s: t,
             });
         }
@@ -555,7 +491,8 @@ where
                 time_s: t,
             });
         }
-        visit(t, &y, &sigma);
+        let view = OutputSensitivity::from_slice_generic(sigma.as_slice(), Dyn(NY), Dyn(NX));
+        visit(t, &y, &view);
         Ok(())
     };
     emit(&z, &kin, grid.start_s, &mut visit)?;
@@ -581,9 +518,9 @@ where
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensitivityProblem {
     model: PlatformModel,
-    nominal: [f64; N_STATES],
+    nominal: Vec<f64>,
     grid: OutputGrid,
-    prior_sigma: [f64; N_STATES],
+    prior_sigma: Vec<f64>,
     norm: CharacteristicNorm,
 }
 
@@ -591,14 +528,20 @@ impl SensitivityProblem {
     /// Validate `config` against `model` and resolve the output window.
     ///
     /// # Errors
-    /// Non-finite nominal entries; a non-finite or negative prior 1σ; every error of
-    /// [`OutputGrid::from_window`].
+    /// Nominal or prior vectors not of the model's size; non-finite nominal entries; a
+    /// non-finite or negative prior 1σ; every error of [`OutputGrid::from_window`].
     pub fn new(model: PlatformModel, config: &SensitivityConfig) -> Result<Self, SensitivityError> {
-        check_nominal(&config.nominal)?;
-        check_finite_states("prior_sigma", &config.prior_sigma, "a finite 1σ ≥ 0 (SI)")?;
+        let states = model.states();
+        check_nominal(states, &config.nominal)?;
+        check_finite_states(
+            "prior_sigma",
+            states,
+            &config.prior_sigma,
+            "a finite 1σ ≥ 0 (SI)",
+        )?;
         if let Some(i) = config.prior_sigma.iter().position(|v| *v < 0.0) {
             return Err(SensitivityError::InvalidValue {
-                key: format!("prior_sigma.{}", ALL_STATES[i].name()),
+                key: format!("prior_sigma.{}", states[i].name()),
                 expected: "a finite 1σ ≥ 0 (SI)",
                 found: config.prior_sigma[i],
             });
@@ -611,9 +554,9 @@ impl SensitivityProblem {
         )?;
         Ok(Self {
             model,
-            nominal: config.nominal,
+            nominal: config.nominal.clone(),
             grid,
-            prior_sigma: config.prior_sigma,
+            prior_sigma: config.prior_sigma.clone(),
             norm: config.norm,
         })
     }
@@ -624,9 +567,9 @@ impl SensitivityProblem {
         &self.model
     }
 
-    /// The nominal point X₀, Eq. 18 order.
+    /// The nominal point X₀, the model's order.
     #[must_use]
-    pub fn nominal(&self) -> &[f64; N_STATES] {
+    pub fn nominal(&self) -> &[f64] {
         &self.nominal
     }
 
@@ -638,7 +581,7 @@ impl SensitivityProblem {
 
     /// The a-priori 1σ used by the scaled characteristic.
     #[must_use]
-    pub fn prior_sigma(&self) -> &[f64; N_STATES] {
+    pub fn prior_sigma(&self) -> &[f64] {
         &self.prior_sigma
     }
 
@@ -654,17 +597,17 @@ impl SensitivityProblem {
     /// [`SensitivityError::NonFinite`] if the integration overflows.
     pub fn for_each_output_sensitivity<V>(&self, visit: V) -> Result<(), SensitivityError>
     where
-        V: FnMut(f64, &[f64; N_OUTPUTS], &OutputSensitivity),
+        V: FnMut(f64, &[f64], &OutputSensitivity<'_>),
     {
         for_each_output_sensitivity(&self.model, &self.nominal, &self.grid, visit)
     }
 
-    /// The raw characteristic of each of the 15 states (this problem's norm), without
-    /// storing the series: the allocation-free path for sweeps.
+    /// The raw characteristic of each state (this problem's norm), without storing the
+    /// series.
     ///
     /// # Errors
     /// [`SensitivityError::NonFinite`] if the integration overflows.
-    pub fn characteristic(&self) -> Result<[f64; N_STATES], SensitivityError> {
+    pub fn characteristic(&self) -> Result<Vec<f64>, SensitivityError> {
         let mut acc = ColumnSquares::default();
         self.for_each_output_sensitivity(|_, _, sigma| acc.add(sigma))?;
         Ok(acc.characteristic(self.norm, self.grid.interval_s))
@@ -677,7 +620,13 @@ impl SensitivityProblem {
     /// [`SensitivityError::NonFinite`] if the integration overflows (`series` then holds
     /// the samples before it).
     pub fn evaluate_into(&self, series: &mut SensitivitySeries) -> Result<(), SensitivityError> {
-        series.clear(self.grid.interval_s, self.grid.step_s(), self.grid.samples);
+        series.clear(
+            self.model.states(),
+            self.model.outputs(),
+            self.grid.interval_s,
+            self.grid.step_s(),
+            self.grid.samples,
+        );
         self.for_each_output_sensitivity(|t, y, sigma| series.push(t, y, sigma))
     }
 
@@ -710,14 +659,16 @@ impl SensitivityProblem {
             });
         }
         let fine = self.grid.with_substeps(2 * self.grid.substeps)?;
-        let mut max_diff = [0.0f64; N_STATES];
-        let mut max_abs = [0.0f64; N_STATES];
-        let mut worst_output = [0usize; N_STATES];
+        let (states, outputs) = (self.model.states(), self.model.outputs());
+        let n = states.len();
+        let mut max_diff = vec![0.0f64; n];
+        let mut max_abs = vec![0.0f64; n];
+        let mut worst_output = vec![0usize; n];
         let mut k = 0;
         for_each_output_sensitivity(&self.model, &self.nominal, &fine, |_, _, sigma| {
-            let coarse = &series.sigma()[k];
-            for j in 0..N_STATES {
-                for i in 0..N_OUTPUTS {
+            let coarse = series.sigma(k);
+            for j in 0..n {
+                for i in 0..sigma.nrows() {
                     let d = (coarse[(i, j)] - sigma[(i, j)]).abs();
                     if d > max_diff[j] {
                         max_diff[j] = d;
@@ -732,10 +683,10 @@ impl SensitivityProblem {
             step_s: self.grid.step_s(),
             halved_step_s: fine.step_s(),
             max_relative_change: 0.0,
-            worst_state: ALL_STATES[0],
-            worst_output: 0,
+            worst_state: states[0],
+            worst_output: outputs[0],
         };
-        for j in 0..N_STATES {
+        for j in 0..n {
             // A column that is identically zero on both grids has not changed at all.
             let rel = if max_abs[j] > 0.0 {
                 max_diff[j] / max_abs[j]
@@ -746,8 +697,8 @@ impl SensitivityProblem {
             };
             if rel > check.max_relative_change {
                 check.max_relative_change = rel;
-                check.worst_state = ALL_STATES[j];
-                check.worst_output = worst_output[j];
+                check.worst_state = states[j];
+                check.worst_output = outputs[worst_output[j]];
             }
         }
         Ok(check)
@@ -774,12 +725,12 @@ impl SensitivityProblem {
                 window_end_s: self.grid.end_s(),
                 convergence,
             },
-            ranking_raw: ranking(&raw),
-            ranking_scaled: ranking(&scaled),
+            ranking_raw: ranking(self.model.states(), &raw),
+            ranking_scaled: ranking(self.model.states(), &scaled),
             raw,
             scaled,
-            nominal: self.nominal,
-            prior_sigma: self.prior_sigma,
+            nominal: self.nominal.clone(),
+            prior_sigma: self.prior_sigma.clone(),
             norm: self.norm,
             series,
         })
@@ -789,41 +740,34 @@ impl SensitivityProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use alignlab_model::{RotationProfile, Site};
-    use proptest::prelude::*;
-
-    proptest! {
-        /// The cached kinematics are the model's, bit for bit (same operations).
-        #[test]
-        fn cached_kinematics_equal_the_models(
-            lat in -1.5..1.5f64,
-            w0 in -0.05..0.05f64,
-            a in -1e-3..1e-3f64,
-            t in 0.0..1e4f64,
-        ) {
-            let m = PlatformModel::new(Site::new(lat).unwrap(), RotationProfile::ramp(w0, a).unwrap());
-            let integ = Integrator::new(&m, &[0.0; N_STATES]);
-            prop_assert_eq!(integ.kinematics(t), m.kinematics(t));
-        }
-    }
 
     #[test]
     fn state_vectors_from_names() {
+        let states = alignlab_model::ModelKind::Printed.states();
+        let zero = || vec![0.0; states.len()];
         let v =
-            state_vector_from_names("nominal", [0.0; N_STATES], [("phi_y", 0.5), ("d_oz", -1.0)])
+            state_vector_from_names("nominal", states, zero(), [("phi_y", 0.5), ("d_oz", -1.0)])
                 .unwrap();
         assert_eq!((v[1], v[14], v[0]), (0.5, -1.0, 0.0));
         assert!(matches!(
-            state_vector_from_names("nominal", [0.0; N_STATES], [("phi_w", 0.5)]),
+            state_vector_from_names("nominal", states, zero(), [("phi_w", 0.5)]),
             Err(SensitivityError::Model(_))
         ));
         assert!(matches!(
-            state_vector_from_names("prior_sigma", [0.0; N_STATES], [("k_x", 1.0), ("k_x", 2.0)]),
+            state_vector_from_names("nominal", states, zero(), [("b_x", 0.5)]),
+            Err(SensitivityError::Model(_))
+        ));
+        assert!(matches!(
+            state_vector_from_names("prior_sigma", states, zero(), [("k_x", 1.0), ("k_x", 2.0)]),
             Err(SensitivityError::InvalidValue { key, .. }) if key == "prior_sigma.k_x"
         ));
         assert!(matches!(
-            state_vector_from_names("nominal", [0.0; N_STATES], [("k_x", f64::NAN)]),
+            state_vector_from_names("nominal", states, zero(), [("k_x", f64::NAN)]),
             Err(SensitivityError::InvalidValue { key, .. }) if key == "nominal.k_x"
+        ));
+        assert!(matches!(
+            state_vector_from_names("nominal", states, vec![0.0; 3], []),
+            Err(SensitivityError::InvalidLength { .. })
         ));
     }
 }

@@ -1,7 +1,8 @@
 //! # alignlab-sensitivity
 //!
 //! Output-sensitivity analysis of the platform model (the paper's Eqs. 22-26): how much the
-//! measured gyro currents move per unit change of each of the 15 states of Eq. 18.
+//! measured gyro currents move per unit change of each state of the model (the 15 of Eq. 18
+//! for the printed model).
 //!
 //! With x = (φx, φy, φz) the misalignments, a the 12 constant coefficients (nominal a₀) and
 //! $y = h(x, a, t)$ the two outputs [ΔIx, ΔIz], the paper's sensitivity equations are
@@ -20,16 +21,18 @@
 //!   allocation-free per-sample callback and the halved-step convergence check.
 //! - [`characteristic`]: the Frobenius-norm characteristic, its ranking and scaled variant.
 //! - [`result`]: the stored series and the serde result for JSON output.
-//! - [`tangent`]: closed-form Jacobians F and H (pinned to the model's automatic ones).
-//! - [`propagation`]: RK4 steps of the misalignments with their step Jacobians, shared with
-//!   the filter crate.
+//!
+//! The integration itself is the model crate's one integrator
+//! ([`alignlab_model::propagate`]); this crate adds the output grid, the per-sample driver,
+//! the characteristic and the result.
 //!
 //! ```
 //! use alignlab_model::{PlatformModel, RotationProfile, Site, State, units::DEG};
 //! use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem};
 //!
 //! let model = PlatformModel::new(Site::new(45.0 * DEG)?, RotationProfile::scheme_ii());
-//! let problem = SensitivityProblem::new(model, &SensitivityConfig::default())?;
+//! let config = SensitivityConfig::new(model.states());
+//! let problem = SensitivityProblem::new(model, &config)?;
 //! let result = problem.analyze()?;
 //! assert_eq!(result.series.len(), 361); // 0, 1, …, 360 s
 //! assert_eq!(result.ranking_raw[0], State::Kg0X);
@@ -39,9 +42,7 @@
 pub mod characteristic;
 pub mod error;
 pub mod integrate;
-pub mod propagation;
 pub mod result;
-pub use alignlab_model::tangent;
 
 pub use characteristic::{
     CharacteristicNorm, ColumnSquares, default_prior_sigma, ranking, scaled_characteristic,
@@ -50,9 +51,8 @@ pub use error::SensitivityError;
 pub use integrate::{
     DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputSensitivity, OutputWindow,
     SensitivityConfig, SensitivityProblem, WindowEnd, check_nominal, for_each_output_sensitivity,
-    state_vector_from_names,
+    for_each_output_sensitivity_of, state_vector_from_names,
 };
-pub use propagation::{StepSensitivity, propagate_step, rk4_step};
 pub use result::{
     ConvergenceCheck, IntegrationReport, ParameterCharacteristic, SensitivityResult,
     SensitivitySeries,

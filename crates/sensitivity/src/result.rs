@@ -1,6 +1,7 @@
 //! The series of output sensitivities and the serialisable analysis result.
 //!
-//! JSON shape of [`SensitivityResult`] (all SI; states always in Eq. 18 order):
+//! JSON shape of [`SensitivityResult`] (all SI; states always in the model's order, Eq. 18 for
+//! the printed model):
 //!
 //! ```text
 //! { "times_s": [..],
@@ -19,38 +20,64 @@
 //! ```
 
 use crate::characteristic::{CharacteristicNorm, ColumnSquares};
-use crate::integrate::OutputSensitivity;
-use alignlab_model::{ALL_STATES, N_OUTPUTS, N_STATES, OUTPUT_NAMES, State};
+use alignlab_model::state::position;
+use alignlab_model::{Output, State};
+use nalgebra::DMatrixView;
 use serde::ser::{SerializeMap, SerializeStruct};
 use serde::{Serialize, Serializer};
 
 /// The output times with the nominal outputs and Σ at each; reusable as a workspace
-/// ([`crate::SensitivityProblem::evaluate_into`] keeps its allocations).
+/// ([`crate::SensitivityProblem::evaluate_into`] keeps its allocations). Stored flat (one
+/// allocation per quantity, not per sample): Σ column-major, outputs × states per sample.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SensitivitySeries {
+    states: &'static [State],
+    output_names: &'static [Output],
     times_s: Vec<f64>,
-    outputs: Vec<[f64; N_OUTPUTS]>,
-    sigma: Vec<OutputSensitivity>,
+    outputs: Vec<f64>,
+    sigma: Vec<f64>,
     interval_s: f64,
     step_s: f64,
 }
 
 impl SensitivitySeries {
-    pub(crate) fn clear(&mut self, interval_s: f64, step_s: f64, capacity: usize) {
+    pub(crate) fn clear(
+        &mut self,
+        states: &'static [State],
+        output_names: &'static [Output],
+        interval_s: f64,
+        step_s: f64,
+        capacity: usize,
+    ) {
+        self.states = states;
+        self.output_names = output_names;
         self.times_s.clear();
         self.outputs.clear();
         self.sigma.clear();
         self.times_s.reserve(capacity);
-        self.outputs.reserve(capacity);
-        self.sigma.reserve(capacity);
+        self.outputs.reserve(capacity * output_names.len());
+        self.sigma
+            .reserve(capacity * output_names.len() * states.len());
         self.interval_s = interval_s;
         self.step_s = step_s;
     }
 
-    pub(crate) fn push(&mut self, t: f64, y: &[f64; N_OUTPUTS], sigma: &OutputSensitivity) {
+    pub(crate) fn push(&mut self, t: f64, y: &[f64], sigma: &DMatrixView<'_, f64>) {
         self.times_s.push(t);
-        self.outputs.push(*y);
-        self.sigma.push(*sigma);
+        self.outputs.extend_from_slice(y);
+        self.sigma.extend(sigma.iter());
+    }
+
+    /// The model's states (the columns of Σ).
+    #[must_use]
+    pub fn states(&self) -> &'static [State] {
+        self.states
+    }
+
+    /// The model's outputs (the rows of Σ).
+    #[must_use]
+    pub fn output_names(&self) -> &'static [Output] {
+        self.output_names
     }
 
     /// Number of output times.
@@ -71,16 +98,25 @@ impl SensitivitySeries {
         &self.times_s
     }
 
-    /// The nominal outputs [ΔIx, ΔIz] (rad/s) at the output times.
-    #[must_use]
-    pub fn outputs(&self) -> &[[f64; N_OUTPUTS]] {
-        &self.outputs
+    /// The nominal outputs (rad/s) at the output times, one slice per time in the order of
+    /// [`SensitivitySeries::output_names`].
+    pub fn outputs(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        self.outputs.chunks_exact(self.output_names.len().max(1))
     }
 
-    /// Σ (2 × 15) at the output times.
+    /// Σ (outputs × states) at output time `k`.
+    ///
+    /// # Panics
+    /// When `k` is not below [`SensitivitySeries::len`].
     #[must_use]
-    pub fn sigma(&self) -> &[OutputSensitivity] {
-        &self.sigma
+    pub fn sigma(&self, k: usize) -> DMatrixView<'_, f64> {
+        let (r, c) = (self.output_names.len(), self.states.len());
+        DMatrixView::from_slice(&self.sigma[k * r * c..(k + 1) * r * c], r, c)
+    }
+
+    /// Σ at every output time, in order.
+    pub fn sigmas(&self) -> impl ExactSizeIterator<Item = DMatrixView<'_, f64>> + '_ {
+        (0..self.len()).map(|k| self.sigma(k))
     }
 
     /// The sampling interval the series was computed with, s.
@@ -95,24 +131,25 @@ impl SensitivitySeries {
         self.step_s
     }
 
-    /// One curve of Figs. 2-6: ∂(output)/∂(state) over the output times, for output 0
-    /// (ΔIx) or 1 (ΔIz); `None` for any other output index.
+    /// One curve of Figs. 2-6: ∂(output)/∂(state) over the output times; `None` for a state
+    /// or output the model does not have.
     #[must_use]
     pub fn curve(
         &self,
         state: State,
-        output: usize,
+        output: Output,
     ) -> Option<impl ExactSizeIterator<Item = f64> + '_> {
-        let j = state.index();
-        (output < N_OUTPUTS).then(|| self.sigma.iter().map(move |s| s[(output, j)]))
+        let j = position(self.states, state)?;
+        let i = self.output_names.iter().position(|o| *o == output)?;
+        Some(self.sigmas().map(move |s| s[(i, j)]))
     }
 
-    /// The characteristic of each of the 15 columns under `norm`.
+    /// The characteristic of each column under `norm`.
     #[must_use]
-    pub fn characteristic(&self, norm: CharacteristicNorm) -> [f64; N_STATES] {
+    pub fn characteristic(&self, norm: CharacteristicNorm) -> Vec<f64> {
         let mut acc = ColumnSquares::default();
-        for s in &self.sigma {
-            acc.add(s);
+        for s in self.sigmas() {
+            acc.add(&s);
         }
         acc.characteristic(norm, self.interval_s)
     }
@@ -129,8 +166,8 @@ pub struct ConvergenceCheck {
     pub max_relative_change: f64,
     /// The column where it occurs.
     pub worst_state: State,
-    /// The output row (0 = ΔIx, 1 = ΔIz) of the largest change in that column.
-    pub worst_output: usize,
+    /// The output of the largest change in that column.
+    pub worst_output: Output,
 }
 
 impl Serialize for ConvergenceCheck {
@@ -140,7 +177,7 @@ impl Serialize for ConvergenceCheck {
         s.serialize_field("halved_step_s", &self.halved_step_s)?;
         s.serialize_field("max_relative_change", &self.max_relative_change)?;
         s.serialize_field("worst_state", self.worst_state.name())?;
-        s.serialize_field("worst_output", OUTPUT_NAMES[self.worst_output])?;
+        s.serialize_field("worst_output", self.worst_output.name())?;
         s.end()
     }
 }
@@ -173,97 +210,101 @@ pub struct ParameterCharacteristic {
     pub scaled: f64,
 }
 
-/// The full output-sensitivity analysis (see the module docs for its JSON shape).
+/// The full output-sensitivity analysis (see the module docs for its JSON shape). Every
+/// per-state vector is in the model's order ([`SensitivitySeries::states`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensitivityResult {
     /// Times, nominal outputs and Σ.
     pub series: SensitivitySeries,
-    /// Raw characteristic per state, Eq. 18 order.
-    pub raw: [f64; N_STATES],
+    /// Raw characteristic per state.
+    pub raw: Vec<f64>,
     /// Scaled characteristic per state.
-    pub scaled: [f64; N_STATES],
-    /// All 15 states by raw characteristic, largest first.
-    pub ranking_raw: [State; N_STATES],
-    /// All 15 states by scaled characteristic, largest first.
-    pub ranking_scaled: [State; N_STATES],
+    pub scaled: Vec<f64>,
+    /// All states by raw characteristic, largest first.
+    pub ranking_raw: Vec<State>,
+    /// All states by scaled characteristic, largest first.
+    pub ranking_scaled: Vec<State>,
     /// How the series was integrated, with the convergence check.
     pub integration: IntegrationReport,
     /// The nominal point X₀.
-    pub nominal: [f64; N_STATES],
+    pub nominal: Vec<f64>,
     /// The a-priori 1σ used for scaling.
-    pub prior_sigma: [f64; N_STATES],
+    pub prior_sigma: Vec<f64>,
     /// The characteristic's norm.
     pub norm: CharacteristicNorm,
 }
 
 impl SensitivityResult {
-    /// Raw and scaled characteristic of `state`.
+    /// The model's states.
     #[must_use]
-    pub fn characteristic(&self, state: State) -> ParameterCharacteristic {
-        ParameterCharacteristic {
-            raw: self.raw[state.index()],
-            scaled: self.scaled[state.index()],
-        }
+    pub fn states(&self) -> &'static [State] {
+        self.series.states()
     }
 
-    /// The 12 coefficients (no misalignments) by raw characteristic, largest first.
+    /// Raw and scaled characteristic of `state`; `None` for a state the model does not have.
+    #[must_use]
+    pub fn characteristic(&self, state: State) -> Option<ParameterCharacteristic> {
+        let j = position(self.states(), state)?;
+        Some(ParameterCharacteristic {
+            raw: self.raw[j],
+            scaled: self.scaled[j],
+        })
+    }
+
+    /// The coefficients (every state but the misalignments) by raw characteristic, largest
+    /// first.
     #[must_use]
     pub fn coefficient_ranking_raw(&self) -> Vec<State> {
         coefficients_only(&self.ranking_raw)
     }
 
-    /// The 12 coefficients by scaled characteristic, largest first.
+    /// The coefficients by scaled characteristic, largest first.
     #[must_use]
     pub fn coefficient_ranking_scaled(&self) -> Vec<State> {
         coefficients_only(&self.ranking_scaled)
     }
 }
 
-fn coefficients_only(r: &[State; N_STATES]) -> Vec<State> {
-    r.iter().copied().filter(|s| !s.is_dynamic()).collect()
+fn coefficients_only(r: &[State]) -> Vec<State> {
+    r.iter().copied().filter(|s| !s.is_misalignment()).collect()
 }
 
-/// A map over the 15 states in Eq. 18 order, values from a closure.
-struct StateMap<F>(F);
+/// A map over the model's states in order, values from a closure of the position.
+struct StateMap<F>(&'static [State], F);
 
 impl<F, V> Serialize for StateMap<F>
 where
-    F: Fn(State) -> V,
+    F: Fn(usize) -> V,
     V: Serialize,
 {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut m = serializer.serialize_map(Some(N_STATES))?;
-        for s in ALL_STATES {
-            m.serialize_entry(s.name(), &(self.0)(s))?;
+        let mut m = serializer.serialize_map(Some(self.0.len()))?;
+        for (j, s) in self.0.iter().enumerate() {
+            m.serialize_entry(s.name(), &(self.1)(j))?;
         }
         m.end()
     }
 }
 
 /// The curves of one column, {"dIx": [..], "dIz": [..]}.
-struct OutputCurves<'a, F>(&'a [OutputSensitivity], F);
+struct OutputCurves<'a>(&'a SensitivitySeries, usize);
 
-impl<F> Serialize for OutputCurves<'_, F>
-where
-    F: Fn(&OutputSensitivity, usize) -> f64,
-{
+impl Serialize for OutputCurves<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut m = serializer.serialize_map(Some(N_OUTPUTS))?;
-        for (i, name) in OUTPUT_NAMES.iter().enumerate() {
-            m.serialize_entry(name, &Seq(self.0, &self.1, i))?;
+        let names = self.0.output_names();
+        let mut m = serializer.serialize_map(Some(names.len()))?;
+        for (i, name) in names.iter().enumerate() {
+            m.serialize_entry(name.name(), &Seq(self.0, i, self.1))?;
         }
         m.end()
     }
 }
 
-struct Seq<'a, F>(&'a [OutputSensitivity], &'a F, usize);
+struct Seq<'a>(&'a SensitivitySeries, usize, usize);
 
-impl<F> Serialize for Seq<'_, F>
-where
-    F: Fn(&OutputSensitivity, usize) -> f64,
-{
+impl Serialize for Seq<'_> {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.collect_seq(self.0.iter().map(|s| (self.1)(s, self.2)))
+        serializer.collect_seq(self.0.sigmas().map(|s| s[(self.1, self.2)]))
     }
 }
 
@@ -277,25 +318,27 @@ impl Serialize for Names<'_> {
 
 impl Serialize for SensitivityResult {
     fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        let sigma = self.series.sigma();
+        let states = self.states();
         let mut m = serializer.serialize_map(Some(9))?;
         m.serialize_entry("times_s", self.series.times_s())?;
         m.serialize_entry(
             "output_sensitivity",
-            &StateMap(|s: State| {
-                let j = s.index();
-                OutputCurves(sigma, move |x: &OutputSensitivity, i| x[(i, j)])
-            }),
+            &StateMap(states, |j| OutputCurves(&self.series, j)),
         )?;
-        let outputs = self.series.outputs();
         let mut nominal_output = std::collections::BTreeMap::new();
-        for (i, name) in OUTPUT_NAMES.iter().enumerate() {
-            nominal_output.insert(*name, outputs.iter().map(|y| y[i]).collect::<Vec<_>>());
+        for (i, name) in self.series.output_names().iter().enumerate() {
+            nominal_output.insert(
+                name.name(),
+                self.series.outputs().map(|y| y[i]).collect::<Vec<_>>(),
+            );
         }
         m.serialize_entry("nominal_output", &nominal_output)?;
         m.serialize_entry(
             "characteristic",
-            &StateMap(|s: State| self.characteristic(s)),
+            &StateMap(states, |j| ParameterCharacteristic {
+                raw: self.raw[j],
+                scaled: self.scaled[j],
+            }),
         )?;
         let mut norm = std::collections::BTreeMap::new();
         norm.insert("kind", norm_name(self.norm));
@@ -311,11 +354,8 @@ impl Serialize for SensitivityResult {
         ranking.insert("coefficients_raw", Names(&cr));
         ranking.insert("coefficients_scaled", Names(&cs));
         m.serialize_entry("ranking", &ranking)?;
-        m.serialize_entry("nominal", &StateMap(|s: State| self.nominal[s.index()]))?;
-        m.serialize_entry(
-            "prior_sigma",
-            &StateMap(|s: State| self.prior_sigma[s.index()]),
-        )?;
+        m.serialize_entry("nominal", &StateMap(states, |j| self.nominal[j]))?;
+        m.serialize_entry("prior_sigma", &StateMap(states, |j| self.prior_sigma[j]))?;
         m.serialize_entry("integration", &self.integration)?;
         m.end()
     }

@@ -1,7 +1,12 @@
 //! The JSON shape the CLI and the report crate rely on.
 
 use alignlab_model::units::DEG;
-use alignlab_model::{PlatformModel, RotationProfile, STATE_NAMES, Site};
+use alignlab_model::{PlatformModel, RotationProfile, Site};
+
+const STATE_NAMES: [&str; 15] = [
+    "phi_x", "phi_y", "phi_z", "k_x", "k_y", "k_z", "kg0_x", "kg0_y", "kg0_z", "d_sx", "d_sy",
+    "d_sz", "d_ox", "d_oy", "d_oz",
+];
 use alignlab_sensitivity::{OutputWindow, SensitivityConfig, SensitivityProblem, WindowEnd};
 use serde_json::Value;
 
@@ -12,7 +17,7 @@ fn result_json() -> (String, Value) {
             start_s: 0.0,
             end: WindowEnd::AtTime(20.0),
         },
-        ..SensitivityConfig::default()
+        ..SensitivityConfig::new(&alignlab_model::printed::STATES)
     };
     let r = SensitivityProblem::new(model, &config)
         .unwrap()

@@ -25,16 +25,19 @@ use alignlab_sensitivity::{SensitivityConfig, SensitivityProblem, SensitivityRes
 
 fn scheme_ii() -> SensitivityResult {
     let model = PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii());
-    SensitivityProblem::new(model, &SensitivityConfig::default())
-        .unwrap()
-        .analyze()
-        .unwrap()
+    SensitivityProblem::new(
+        model,
+        &SensitivityConfig::new(&alignlab_model::printed::STATES),
+    )
+    .unwrap()
+    .analyze()
+    .unwrap()
 }
 
 fn table(r: &SensitivityResult, ranking: &[State]) -> String {
     let mut s = String::from("rank state   raw          scaled\n");
     for (k, st) in ranking.iter().enumerate() {
-        let c = r.characteristic(*st);
+        let c = r.characteristic(*st).expect("printed state");
         s += &format!(
             "{:>4} {:7} {:.6e} {:.6e}\n",
             k + 1,
@@ -67,7 +70,7 @@ fn paper_high_sensitivity_parameters_rank_high() {
         );
     }
     // Within its own kind (same unit), each is the strongest by a wide margin.
-    let c = |s: State| r.characteristic(s).raw;
+    let c = |s: State| r.characteristic(s).expect("printed state").raw;
     assert!(
         c(State::KY) > 10.0 * c(State::KX).max(c(State::KZ)),
         "{shown}"

@@ -3,24 +3,37 @@
 
 mod common;
 
-use alignlab_model::{N_DYNAMIC, N_STATES, State, linearize};
+use alignlab_model::printed::{N_DYNAMIC, N_STATES, Printed};
+use alignlab_model::{AlignmentModel, Output, State};
 use alignlab_sensitivity::{
     CharacteristicNorm, OutputWindow, SensitivityConfig, SensitivityProblem, SensitivitySeries,
     WindowEnd,
 };
+use common::pos;
 use proptest::prelude::*;
+
+/// The printed model's automatic linearisation at `x` and the model's kinematics at `t`.
+fn linearize(
+    model: &alignlab_model::PlatformModel,
+    x: &[f64],
+    t: f64,
+) -> alignlab_model::Linearization<N_STATES, 2, N_DYNAMIC> {
+    let m = Printed::new(&model.site, &model.profile);
+    let x: [f64; N_STATES] = x.try_into().expect("a printed-model state");
+    m.linearize(&x, &m.kinematics(t))
+}
 
 const DIX: usize = 0;
 const DIZ: usize = 1;
 
-fn short_window(nominal: [f64; N_STATES], start: f64) -> SensitivityConfig {
+fn short_window(nominal: Vec<f64>, start: f64) -> SensitivityConfig {
     SensitivityConfig {
         nominal,
         window: OutputWindow {
             start_s: start,
             end: WindowEnd::AtTime(start + 90.0),
         },
-        ..SensitivityConfig::default()
+        ..SensitivityConfig::new(&alignlab_model::printed::STATES)
     }
 }
 
@@ -37,16 +50,16 @@ proptest! {
         x0 in common::nominal(),
         start in 0.0..50.0f64,
     ) {
-        let p = SensitivityProblem::new(model, &short_window(x0, start)).unwrap();
+        let p = SensitivityProblem::new(model, &short_window(x0.clone(), start)).unwrap();
         p.for_each_output_sensitivity(|t, _, sigma| {
             for s in [State::KX, State::Kg0X, State::DSx, State::DOx] {
-                assert_eq!(sigma[(DIZ, s.index())], 0.0, "∂dIz/∂{} at {t}", s.name());
+                assert_eq!(sigma[(DIZ, pos(s))], 0.0, "∂dIz/∂{} at {t}", s.name());
             }
             for s in [State::KZ, State::Kg0Z, State::DSz, State::DOz] {
-                assert_eq!(sigma[(DIX, s.index())], 0.0, "∂dIx/∂{} at {t}", s.name());
+                assert_eq!(sigma[(DIX, pos(s))], 0.0, "∂dIx/∂{} at {t}", s.name());
             }
-            assert_eq!(sigma[(DIX, State::Kg0X.index())], 1.0);
-            assert_eq!(sigma[(DIZ, State::Kg0Z.index())], 1.0);
+            assert_eq!(sigma[(DIX, pos(State::Kg0X))], 1.0);
+            assert_eq!(sigma[(DIZ, pos(State::Kg0Z))], 1.0);
         }).unwrap();
     }
 
@@ -61,19 +74,19 @@ proptest! {
         t in 0.0..400.0f64,
     ) {
         let y_gyro = [State::KY, State::Kg0Y, State::DSy, State::DOy];
-        let lin = linearize(&x0, &model.kinematics(t));
+        let lin = linearize(&model, &x0, t);
         for s in y_gyro {
-            prop_assert_eq!(lin.dh[(DIX, s.index())], 0.0);
-            prop_assert_eq!(lin.dh[(DIZ, s.index())], 0.0);
-            prop_assert_eq!(lin.df[(0, s.index())], 0.0);
-            prop_assert_eq!(lin.df[(2, s.index())], 0.0);
+            prop_assert_eq!(lin.dh[(DIX, pos(s))], 0.0);
+            prop_assert_eq!(lin.dh[(DIZ, pos(s))], 0.0);
+            prop_assert_eq!(lin.df[(0, pos(s))], 0.0);
+            prop_assert_eq!(lin.df[(2, pos(s))], 0.0);
         }
-        let p = SensitivityProblem::new(model.clone(), &short_window(x0, 0.0)).unwrap();
+        let p = SensitivityProblem::new(model.clone(), &short_window(x0.clone(), 0.0)).unwrap();
         let series = p.evaluate().unwrap();
-        let at0 = linearize(&x0, &model.kinematics(0.0)).dh;
-        let sigma0 = series.sigma()[0];
+        let at0 = linearize(&model, &x0, 0.0).dh;
+        let sigma0 = series.sigma(0);
         for s in y_gyro {
-            prop_assert_eq!(sigma0.column(s.index()).amax(), 0.0);
+            prop_assert_eq!(sigma0.column(pos(s)).amax(), 0.0);
         }
         for j in 0..N_DYNAMIC {
             for i in 0..2 {
@@ -82,8 +95,8 @@ proptest! {
             }
         }
         // And they do act later: the Y-gyro bias drives φy, which both outputs see.
-        let last = series.sigma()[series.len() - 1];
-        prop_assert!(last.column(State::Kg0Y.index()).amax() > 0.0);
+        let last = series.sigma(series.len() - 1);
+        prop_assert!(last.column(pos(State::Kg0Y)).amax() > 0.0);
     }
 
     /// A window that starts late reproduces the samples of a window from 0 (the lead-in
@@ -94,20 +107,20 @@ proptest! {
         x0 in common::nominal(),
         start_k in 1usize..60,
     ) {
-        let full = SensitivityProblem::new(model.clone(), &short_window(x0, 0.0))
+        let full = SensitivityProblem::new(model.clone(), &short_window(x0.clone(), 0.0))
             .unwrap()
             .evaluate()
             .unwrap();
         let late = SensitivityProblem::new(model, &SensitivityConfig {
             window: OutputWindow { start_s: start_k as f64, end: WindowEnd::AtTime(90.0) },
-            ..short_window(x0, 0.0)
+            ..short_window(x0.clone(), 0.0)
         })
         .unwrap()
         .evaluate()
         .unwrap();
         prop_assert_eq!(late.len() + start_k, full.len());
-        for (k, s) in late.sigma().iter().enumerate() {
-            let f = &full.sigma()[k + start_k];
+        for (k, s) in late.sigmas().enumerate() {
+            let f = &full.sigma(k + start_k);
             prop_assert_eq!(late.times_s()[k], full.times_s()[k + start_k]);
             for j in 0..N_STATES {
                 let scale = f.column(j).amax().max(1e-300);
@@ -127,7 +140,7 @@ fn characteristic_paths_agree_and_workspace_reuse_is_exact() {
     );
     let config = SensitivityConfig {
         sampling_interval_s: 2.0,
-        ..SensitivityConfig::default()
+        ..SensitivityConfig::new(&alignlab_model::printed::STATES)
     };
     let p = SensitivityProblem::new(model, &config).unwrap();
     let fast = p.characteristic().unwrap();
@@ -138,10 +151,10 @@ fn characteristic_paths_agree_and_workspace_reuse_is_exact() {
     assert_eq!(first, ws);
     let result = p.analyze().unwrap();
     assert_eq!(result.series, ws);
-    let curve: Vec<f64> = ws.curve(State::DOz, DIZ).unwrap().collect();
+    let curve: Vec<f64> = ws.curve(State::DOz, Output::DIz).unwrap().collect();
     assert_eq!(curve.len(), ws.len());
-    assert_eq!(curve[17], ws.sigma()[17][(DIZ, State::DOz.index())]);
-    assert!(ws.curve(State::DOz, 2).is_none());
+    assert_eq!(curve[17], ws.sigma(17)[(DIZ, pos(State::DOz))]);
+    assert!(ws.curve(State::BZ, Output::DIz).is_none());
     let stored = ws.characteristic(CharacteristicNorm::SampleSum);
     let weighted = ws.characteristic(CharacteristicNorm::TimeWeighted);
     for j in 0..N_STATES {
@@ -166,7 +179,7 @@ fn convergence_check_shows_fourth_order() {
             model.clone(),
             &SensitivityConfig {
                 substeps,
-                ..SensitivityConfig::default()
+                ..SensitivityConfig::new(&alignlab_model::printed::STATES)
             },
         )
         .unwrap();

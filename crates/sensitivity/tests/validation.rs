@@ -1,7 +1,8 @@
 //! Bad input is an error naming the input, never a panic.
 
+use alignlab_model::printed::N_STATES;
 use alignlab_model::units::DEG;
-use alignlab_model::{N_STATES, PlatformModel, RotationProfile, Site};
+use alignlab_model::{PlatformModel, RotationProfile, Site};
 use alignlab_sensitivity::{
     OutputGrid, OutputWindow, SensitivityConfig, SensitivityError, SensitivityProblem, WindowEnd,
     for_each_output_sensitivity,
@@ -26,11 +27,11 @@ fn window(start_s: f64, end_s: f64) -> OutputWindow {
 #[test]
 fn non_finite_nominal_values_name_the_state() {
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-        let mut nominal = [0.0; N_STATES];
+        let mut nominal = vec![0.0; N_STATES];
         nominal[12] = bad;
         match err(SensitivityConfig {
-            nominal,
-            ..SensitivityConfig::default()
+            nominal: nominal.clone(),
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }) {
             SensitivityError::InvalidValue { key, .. } => assert_eq!(key, "nominal.d_ox"),
             e => panic!("{e}"),
@@ -49,7 +50,7 @@ fn bad_sampling_intervals_are_rejected() {
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         match err(SensitivityConfig {
             sampling_interval_s: bad,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }) {
             SensitivityError::InvalidValue { key, .. } => assert_eq!(key, "sampling_interval_s"),
             e => panic!("{bad}: {e}"),
@@ -64,7 +65,7 @@ fn empty_inverted_or_negative_windows_are_rejected() {
             matches!(
                 err(SensitivityConfig {
                     window: window(start, end),
-                    ..SensitivityConfig::default()
+                    ..SensitivityConfig::new(&alignlab_model::printed::STATES)
                 }),
                 SensitivityError::EmptyWindow { .. }
             ),
@@ -81,7 +82,7 @@ fn empty_inverted_or_negative_windows_are_rejected() {
             matches!(
                 err(SensitivityConfig {
                     window: window(start, end),
-                    ..SensitivityConfig::default()
+                    ..SensitivityConfig::new(&alignlab_model::printed::STATES)
                 }),
                 SensitivityError::InvalidValue { .. }
             ),
@@ -95,7 +96,7 @@ fn zero_substeps_is_rejected() {
     assert!(matches!(
         err(SensitivityConfig {
             substeps: 0,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }),
         SensitivityError::InvalidCount {
             key: "substeps",
@@ -107,11 +108,11 @@ fn zero_substeps_is_rejected() {
 
 #[test]
 fn bad_priors_and_absurd_sizes_are_rejected() {
-    let mut prior = alignlab_sensitivity::default_prior_sigma();
+    let mut prior = alignlab_sensitivity::default_prior_sigma(&alignlab_model::printed::STATES);
     prior[4] = -1.0;
     match err(SensitivityConfig {
         prior_sigma: prior,
-        ..SensitivityConfig::default()
+        ..SensitivityConfig::new(&alignlab_model::printed::STATES)
     }) {
         SensitivityError::InvalidValue { key, .. } => assert_eq!(key, "prior_sigma.k_y"),
         e => panic!("{e}"),
@@ -119,14 +120,14 @@ fn bad_priors_and_absurd_sizes_are_rejected() {
     assert!(matches!(
         err(SensitivityConfig {
             sampling_interval_s: 1e-9,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }),
         SensitivityError::TooLarge { .. }
     ));
     assert!(matches!(
         err(SensitivityConfig {
             substeps: usize::MAX,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }),
         SensitivityError::TooLarge { .. }
     ));
@@ -139,7 +140,10 @@ fn a_profile_that_never_turns_is_a_model_error() {
         RotationProfile::constant(0.0).unwrap(),
     );
     assert!(matches!(
-        SensitivityProblem::new(still.clone(), &SensitivityConfig::default()),
+        SensitivityProblem::new(
+            still.clone(),
+            &SensitivityConfig::new(&alignlab_model::printed::STATES)
+        ),
         Err(SensitivityError::Model(_))
     ));
     // With an explicit end time it is a valid (if unobservable) run.
@@ -147,7 +151,7 @@ fn a_profile_that_never_turns_is_a_model_error() {
         still,
         &SensitivityConfig {
             window: window(0.0, 60.0),
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         },
     )
     .unwrap();
@@ -157,14 +161,14 @@ fn a_profile_that_never_turns_is_a_model_error() {
 #[test]
 fn overflow_during_integration_is_an_error() {
     // Finite but absurd: the small-angle model's states overflow within the window.
-    let mut nominal = [0.0; N_STATES];
+    let mut nominal = vec![0.0; N_STATES];
     nominal[7] = 1e306;
     nominal[1] = 1e306;
     let p = SensitivityProblem::new(
         model(),
         &SensitivityConfig {
             nominal,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         },
     )
     .unwrap();
@@ -190,7 +194,7 @@ proptest! {
             sampling_interval_s: interval,
             window: window(start, end),
             substeps,
-            ..SensitivityConfig::default()
+            ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         };
         if let Ok(p) = SensitivityProblem::new(model(), &config) {
             let g = p.grid();
