@@ -7,6 +7,7 @@ use alignlab_filter::{
     simulate_truth,
 };
 use alignlab_model::StateSet;
+use alignlab_model::printed::STATES;
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -16,10 +17,10 @@ fn ekf_15_states(c: &mut Criterion) {
     let meas = measure(&truth, sc.noise_sigma, &mut run_rng(1, 0));
     let cfg = EkfConfig {
         model: &sc.model,
-        estimated: StateSet::all(),
-        initial: sc.prior_mean,
-        prior_sigma: sc.prior_sigma,
-        process_noise_psd: sc.process_noise_psd,
+        estimated: StateSet::all(&STATES),
+        initial: sc.prior_mean.clone(),
+        prior_sigma: sc.prior_sigma.clone(),
+        process_noise_psd: sc.process_noise_psd.clone(),
         noise_sigma: sc.noise_sigma,
         substeps: sc.filter_substeps,
     };
@@ -38,10 +39,10 @@ fn monte_carlo_1000(c: &mut Criterion) {
     let mut g = c.benchmark_group("monte_carlo_1000_runs");
     g.sample_size(10);
     g.bench_function("scheme_ii", |b| {
-        b.iter(|| monte_carlo(&sc, &[Scheme::ii()], black_box(&truth), &mc).unwrap());
+        b.iter(|| monte_carlo(&sc, &[Scheme::ii(&STATES)], black_box(&truth), &mc).unwrap());
     });
     g.bench_function("schemes_ii_to_v", |b| {
-        b.iter(|| monte_carlo(&sc, &Scheme::paper(), black_box(&truth), &mc).unwrap());
+        b.iter(|| monte_carlo(&sc, &Scheme::paper(&STATES), black_box(&truth), &mc).unwrap());
     });
     g.finish();
 }

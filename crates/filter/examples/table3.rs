@@ -19,7 +19,8 @@ fn main() {
         ..MonteCarloConfig::default()
     };
     let t = std::time::Instant::now();
-    let a = analyze(&scenario, &Scheme::paper(), &mc).expect("analysis");
+    let schemes = Scheme::paper(scenario.model.states());
+    let a = analyze(&scenario, &schemes, &mc).expect("analysis");
     eprintln!(
         "analysis of {runs} runs: {:.2} s",
         t.elapsed().as_secs_f64()

@@ -12,18 +12,21 @@
 //! ν = N·n ≥ 12, in practice hundreds to thousands).
 //!
 //! Run r of a Monte Carlo with seed s draws, from its own stream ([`crate::truth::run_rng`]),
-//! first 15 standard normals (the prior offset, used when
+//! first one standard normal per state of the model (the prior offset, used when
 //! [`MonteCarloConfig::randomize_prior`] is set) and then the measurement noise. Runs are
 //! computed in parallel (rayon) but reduced in run order, so the numbers are identical for any
 //! thread count. The single run reported (and recorded for the figures) is run 0.
 
 use crate::error::FilterError;
-use crate::frame::{FrameResiduals, VirtualFrame, dynamics_mismatch, output_mismatch};
+use crate::fixed;
+use crate::frame::{
+    FrameResiduals, FrameStates, VirtualFrame, dynamics_mismatch_in, output_mismatch_in,
+};
 use crate::information::{Bound, information_analysis};
 use crate::scenario::FilterScenario;
 use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
 use crate::truth::{Measurements, TruthTrajectory, measure, run_rng, simulate_truth};
-use alignlab_model::{ALL_STATES, N_STATES, State, StateSet};
+use alignlab_model::{AlignmentModel, State, StateSet, with_model};
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::ser::{SerializeMap, Serializer};
@@ -52,7 +55,8 @@ impl Default for MonteCarloConfig {
     }
 }
 
-/// A map from state name to value, serialised in the order of Eq. 18.
+/// A map from state name to value, serialised in the model's order (for the printed model
+/// that of Eq. 18).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct StateMap(pub Vec<(&'static str, f64)>);
 
@@ -148,7 +152,7 @@ pub fn nees_interval(runs: usize, states: usize) -> (f64, f64) {
     )
 }
 
-/// One scheme's results (all values SI, maps ordered by Eq. 18).
+/// One scheme's results (all values SI, maps in the model's state order).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SchemeReport {
     /// Scheme name.
@@ -190,10 +194,11 @@ pub struct FrameSummary {
     pub second_order_residual: f64,
     /// Δsx', Δox', Δoz' by exact geometry in the first-order frame (second-order small), rad.
     pub exact_zeroed_angles: [f64; 3],
-    /// max_t |f(x', t) − f(x, t)| per misalignment (φx, φy, φz), rad/s.
-    pub dynamics_mismatch: [f64; 3],
-    /// max_t |h(x', t) − h(x, t)| per output (ΔIx, ΔIz), rad/s.
-    pub output_mismatch: [f64; 2],
+    /// max_t |f(x', t) − f(x, t)| per state with dynamics, in the model's order (for the
+    /// printed model φx, φy, φz), rad/s.
+    pub dynamics_mismatch: Vec<f64>,
+    /// max_t |h(x', t) − h(x, t)| per output, in the model's order (ΔIx, ΔIz), rad/s.
+    pub output_mismatch: Vec<f64>,
 }
 
 /// The whole study: every scheme, plus the frame diagnostics.
@@ -266,12 +271,12 @@ pub struct FilterAnalysis {
 }
 
 /// The final results of one scheme in one run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RunOutcome {
-    /// Final error of every state (0 for held ones).
-    pub error: [f64; N_STATES],
-    /// Final variance of every state.
-    pub variance: [f64; N_STATES],
+    /// Final error of every state (0 for held ones; model order).
+    pub error: Vec<f64>,
+    /// Final variance of every state (model order).
+    pub variance: Vec<f64>,
     /// Final NEES.
     pub nees: f64,
 }
@@ -285,25 +290,27 @@ fn one_run(
     record: bool,
 ) -> Result<(Vec<SchemeRun>, Measurements), FilterError> {
     let mut rng = run_rng(mc.seed, run as u64);
-    let offset: [f64; N_STATES] = std::array::from_fn(|_| StandardNormal.sample(&mut rng));
+    let offset: Vec<f64> = (0..scenario.model.states().len())
+        .map(|_| StandardNormal.sample(&mut rng))
+        .collect();
     let meas = measure(truth, scenario.noise_sigma, &mut rng);
     let runs = run_schemes(
         scenario,
         schemes,
         &meas,
         &truth.states[0],
-        &truth.final_state(),
-        mc.randomize_prior.then_some(&offset),
+        truth.final_state(),
+        mc.randomize_prior.then_some(offset.as_slice()),
         record,
     )?;
     Ok((runs, meas))
 }
 
 fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
-    let t = r.ekf.covariance;
+    let t = &r.ekf.covariance;
     Ok(RunOutcome {
         error: r.final_error(),
-        variance: std::array::from_fn(|i| t[(i, i)]),
+        variance: (0..t.nrows()).map(|i| t[(i, i)]).collect(),
         nees: r.ekf.nees(&r.truth_final, final_time)?,
     })
 }
@@ -320,7 +327,7 @@ pub fn monte_carlo(
     mc: &MonteCarloConfig,
 ) -> Result<Vec<Vec<RunOutcome>>, FilterError> {
     scenario.validate()?;
-    validate_schemes(schemes)?;
+    validate_schemes(scenario.model.states(), schemes)?;
     if mc.runs == 0 || mc.runs > 100_000_000 {
         return Err(FilterError::InvalidCount {
             key: "runs",
@@ -338,12 +345,15 @@ pub fn monte_carlo(
         .collect()
 }
 
-fn history(r: &SchemeRun, truth: &TruthTrajectory) -> History {
+fn history(r: &SchemeRun, truth: &TruthTrajectory, at: &FrameStates) -> History {
     let set = r.ekf.estimated;
     let idx = set.indices();
     let trace = r.ekf.trace.as_ref().expect("recorded run");
-    let truth_v: Vec<[f64; N_STATES]> =
-        truth.states.iter().map(|x| r.frame.to_virtual(x)).collect();
+    let truth_v: Vec<Vec<f64>> = truth
+        .states
+        .iter()
+        .map(|x| r.frame.to_virtual(at, x))
+        .collect();
     History {
         scheme: r.name.clone(),
         times: trace.times.clone(),
@@ -363,32 +373,49 @@ fn history(r: &SchemeRun, truth: &TruthTrajectory) -> History {
     }
 }
 
-fn frame_summary(scenario: &FilterScenario, truth: &TruthTrajectory) -> FrameSummary {
-    let frame = VirtualFrame::gyro_axes(&scenario.truth);
-    let res = FrameResiduals::of(&scenario.truth, &frame);
-    let mut dyn_max = [0.0f64; 3];
-    let mut out_max = [0.0f64; 2];
+fn frame_summary(
+    scenario: &FilterScenario,
+    truth: &TruthTrajectory,
+    at: &FrameStates,
+) -> Result<FrameSummary, FilterError> {
+    let frame = VirtualFrame::gyro_axes(at, &scenario.truth);
+    let res = FrameResiduals::of(at, &scenario.truth, &frame);
+    let (dyn_max, out_max) =
+        with_model!(&scenario.model, |m| mismatch_maxima(&m, at, &frame, truth))?;
+    let exact = |s: State| res.exact[at.position(s).expect("a frame state")];
+    Ok(FrameSummary {
+        theta: frame.theta,
+        second_order_residual: res.max_abs,
+        exact_zeroed_angles: [exact(State::DSx), exact(State::DOx), exact(State::DOz)],
+        dynamics_mismatch: dyn_max,
+        output_mismatch: out_max,
+    })
+}
+
+/// max_t of |f(x', t) − f(x, t)| and |h(x', t) − h(x, t)| along the truth.
+fn mismatch_maxima<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    at: &FrameStates,
+    frame: &VirtualFrame,
+    truth: &TruthTrajectory,
+) -> Result<(Vec<f64>, Vec<f64>), FilterError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let mut dyn_max = [0.0f64; ND];
+    let mut out_max = [0.0f64; NY];
     for (x, &t) in truth.states.iter().zip(&truth.times) {
-        let d = dynamics_mismatch(&scenario.model, x, &frame, t);
-        let o = output_mismatch(&scenario.model, x, &frame, t);
-        for i in 0..3 {
+        let x: [f64; NX] = fixed("truth state", x)?;
+        let d = dynamics_mismatch_in(model, at, &x, frame, t);
+        let o = output_mismatch_in(model, at, &x, frame, t);
+        for i in 0..ND {
             dyn_max[i] = dyn_max[i].max(d[i].abs());
         }
-        for i in 0..2 {
+        for i in 0..NY {
             out_max[i] = out_max[i].max(o[i].abs());
         }
     }
-    FrameSummary {
-        theta: frame.theta,
-        second_order_residual: res.max_abs,
-        exact_zeroed_angles: [
-            res.exact[State::DSx.index()],
-            res.exact[State::DOx.index()],
-            res.exact[State::DOz.index()],
-        ],
-        dynamics_mismatch: dyn_max,
-        output_mismatch: out_max,
-    }
+    Ok((dyn_max.to_vec(), out_max.to_vec()))
 }
 
 /// The covariance analysis of one scheme: bound, consider terms, degree of observability.
@@ -397,11 +424,13 @@ fn covariance_analysis(
     scheme: &Scheme,
     truth: &TruthTrajectory,
     earlier: &[(String, StateSet, Bound)],
+    at: &FrameStates,
 ) -> Result<(Bound, NamedMaps), FilterError> {
-    let set = scheme.state_set()?;
-    let frame = scheme.frame_of(&scenario.truth);
-    let x0 = frame.to_virtual(&scenario.truth);
-    let x1 = frame.to_virtual(&truth.final_state());
+    let states = scenario.model.states();
+    let set = scheme.state_set(states)?;
+    let frame = scheme.frame_of(at, &scenario.truth);
+    let x0 = frame.to_virtual(at, &scenario.truth);
+    let x1 = frame.to_virtual(at, truth.final_state());
     let times = &truth.times[1..];
     let info = information_analysis(
         &scenario.model,
@@ -412,8 +441,11 @@ fn covariance_analysis(
     )?;
     let bound = info.bound(set, &scenario.prior_sigma)?;
     let mut consider = Vec::new();
-    for c in ALL_STATES.into_iter().filter(|s| !set.contains(*s)) {
-        let i = c.index();
+    for (i, &c) in states
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !set.contains(**s))
+    {
         let delta = match scheme.held_value(c) {
             HeldValue::Zero => x0[i],
             HeldValue::PriorMean => x0[i] - scenario.prior_mean[i],
@@ -430,16 +462,21 @@ fn covariance_analysis(
                 eb.final_covariance[(pos, pos)].sqrt()
             }
         };
-        let bias = info.consider_bias(&bound, c, delta);
+        let bias = info.consider_bias(&bound, c, delta)?;
         consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
     }
-    let residuals: Vec<[f64; 2]> = truth
+    let residuals: Vec<Vec<f64>> = truth
         .outputs
         .iter()
         .zip(&info.nominal_outputs)
-        .map(|(y, m)| [y[0] - m[0], y[1] - m[1]])
+        .map(|(y, m)| y.iter().zip(m).map(|(a, b)| a - b).collect())
         .collect();
-    let offset: [f64; N_STATES] = std::array::from_fn(|i| info.nominal_final[i] - x1[i]);
+    let offset: Vec<f64> = info
+        .nominal_final
+        .iter()
+        .zip(&x1)
+        .map(|(a, b)| a - b)
+        .collect();
     let mm = info.residual_bias(&bound, &residuals, &offset)?;
     consider.push(("model_mismatch".to_owned(), StateMap::from_set(set, &mm)));
     Ok((bound, NamedMaps(consider)))
@@ -456,7 +493,11 @@ pub fn analyze(
     mc: &MonteCarloConfig,
 ) -> Result<FilterAnalysis, FilterError> {
     scenario.validate()?;
-    validate_schemes(schemes)?;
+    let states = scenario.model.states();
+    validate_schemes(states, schemes)?;
+    // The study reports the gyro-axes frame diagnostics: the model must carry the frame's
+    // states (misalignments and installation angles).
+    let at = FrameStates::of(states)?;
     let truth = simulate_truth(scenario)?;
     let outcomes = monte_carlo(scenario, schemes, &truth, mc)?;
     let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
@@ -464,9 +505,9 @@ pub fn analyze(
     let mut reports = Vec::with_capacity(schemes.len());
     let n_runs = outcomes.len();
     for (j, s) in schemes.iter().enumerate() {
-        let set = s.state_set()?;
+        let set = s.state_set(states)?;
         let idx = set.indices();
-        let (bound, consider) = covariance_analysis(scenario, s, &truth, &earlier)?;
+        let (bound, consider) = covariance_analysis(scenario, s, &truth, &earlier, &at)?;
         let nf = n_runs as f64;
         let col = |f: &dyn Fn(&RunOutcome, usize) -> f64| -> Vec<f64> {
             idx.iter()
@@ -522,12 +563,12 @@ pub fn analyze(
         });
         earlier.push((s.name.clone(), set, bound));
     }
-    let histories = single.iter().map(|r| history(r, &truth)).collect();
+    let histories = single.iter().map(|r| history(r, &truth, &at)).collect();
     Ok(FilterAnalysis {
         report: FilterReport {
             monte_carlo: *mc,
             schemes: reports,
-            frame: frame_summary(scenario, &truth),
+            frame: frame_summary(scenario, &truth, &at)?,
         },
         histories,
     })

@@ -1,50 +1,59 @@
-//! The extended Kalman filter on any subset of the 15 states.
+//! The extended Kalman filter on any subset of a model's states.
 //!
-//! The filter state is the full X of Eq. 18 in the frame the scheme runs in; the states
-//! outside the estimated subset e are held at their assumed values and carry no covariance
-//! (their rows and columns of P are zero, so their gain is zero). With the coefficients
-//! constant (Eq. 17) the transition over one interval is
+//! The filter state is the model's full X (for the printed model Eq. 18) in the frame the
+//! scheme runs in; the states outside the estimated subset e are held at their assumed values
+//! and carry no covariance (their rows and columns of P are zero, so their gain is zero).
+//! Only the model's dynamic states D change over an interval (the others are constants,
+//! Eq. 17), so the transition over one interval is
 //!
-//! $$ \Psi_k = \begin{bmatrix} \Phi_k & \Gamma_k \\ 0 & I_{12} \end{bmatrix},\qquad
-//!    [\Phi_k\ \Gamma_k] = \frac{\partial x(t_k)}{\partial X(t_{k-1})} $$
+//! $$ \Psi_k = \begin{bmatrix} \Phi_k & \Gamma_k \\ 0 & I \end{bmatrix},\qquad
+//!    [\Phi_k\ \Gamma_k] = \frac{\partial X_D(t_k)}{\partial X(t_{k-1})} $$
 //!
-//! from [`alignlab_sensitivity::propagate_step`] (RK4 differentiated by dual numbers), so
-//! $P^- = \Psi P \Psi^T + Q\,\Delta t$ only touches the first three rows and columns:
-//! with $A = [\Phi\ \Gamma]P$ (3×15), $P^-_{0:3,0:3} = A[\Phi\ \Gamma]^T$ and
-//! $P^-_{0:3,3:15} = A_{:,3:15}$. The update at $t_k$ with $H_k = \partial h/\partial X$ at the
+//! (rows and columns ordered dynamic first for the picture; in the code they stay at the
+//! model's positions) from [`alignlab_model::propagate_step`] (RK4 of the state and its
+//! variational equation), so $P^- = \Psi P \Psi^T + Q\,\Delta t$ only touches the dynamic rows
+//! and columns: with $A = [\Phi\ \Gamma]P$ ($N_D \times N_X$), $P^-_{DD} = A[\Phi\ \Gamma]^T$
+//! and $P^-_{DC} = A_{:,C}$. The update at $t_k$ with $H_k = \partial h/\partial X$ at the
 //! prediction, $S = HP^-H^T + R$, $K = P^-H^TS^{-1}$, is the Joseph form
 //!
 //! $$ P^+ = (I - KH)P^-(I - KH)^T + KRK^T, $$
 //!
-//! evaluated as two rank-2 corrections ($P_1 = P^- - K(HP^-)$,
+//! evaluated as two rank-$N_Y$ corrections ($P_1 = P^- - K(HP^-)$,
 //! $P_2 = P_1 - (P_1H^T)K^T$, $P^+ = P_2 + KRK^T$), which is the same product without forming
-//! the 15×15 matrix $I - KH$. P is symmetrised after every step, its diagonal checked positive
-//! at every step and its estimated block checked positive definite (Cholesky) at the end.
-//! $R = \sigma^2 I_2$; the process noise is $Q = \mathrm{diag}(q)$ (PSD) on the estimated states.
+//! the $N_X \times N_X$ matrix $I - KH$. P is symmetrised after every step, its diagonal
+//! checked positive at every step and its estimated block checked positive definite
+//! (Cholesky) at the end. $R = \sigma^2 I$ (one σ for every output); the process noise is
+//! $Q = \mathrm{diag}(q)$ (PSD) on the estimated states.
+//!
+//! Inside, the filter runs on the fixed-size matrices of the model's sizes
+//! ([`alignlab_model::with_model`]); the results are model-sized vectors and matrices.
 
 use crate::error::FilterError;
+use crate::fixed;
 use crate::truth::Measurements;
-use alignlab_model::{N_OUTPUTS, N_STATES, PlatformModel, StateSet};
-use alignlab_sensitivity::propagate_step;
+use alignlab_model::state::name_list;
+use alignlab_model::{AlignmentModel, PlatformModel, StateSet, propagate_step, with_model};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
-/// 15 × 15 covariance.
-pub type Covariance = SMatrix<f64, N_STATES, N_STATES>;
+/// A covariance over a model's states (model order, N_X × N_X).
+pub type Covariance = DMatrix<f64>;
 
 /// The settings of one EKF run.
 #[derive(Clone, Debug)]
 pub struct EkfConfig<'a> {
     /// The model the filter uses (same equations as the truth).
     pub model: &'a PlatformModel,
-    /// The states estimated; the others are held at their values in `initial`.
+    /// The states estimated (a subset of the model's); the others are held at their values in
+    /// `initial`.
     pub estimated: StateSet,
-    /// Prior mean of the estimated states and the assumed values of the held ones, at t = 0.
-    pub initial: [f64; N_STATES],
-    /// Prior 1σ of the estimated states (> 0); ignored for held states.
-    pub prior_sigma: [f64; N_STATES],
-    /// Process-noise PSD per state (≥ 0), units²/s.
-    pub process_noise_psd: [f64; N_STATES],
+    /// Prior mean of the estimated states and the assumed values of the held ones, at t = 0
+    /// (one per state of the model, model order).
+    pub initial: Vec<f64>,
+    /// Prior 1σ of the estimated states (> 0); ignored for held states (model order).
+    pub prior_sigma: Vec<f64>,
+    /// Process-noise PSD per state (≥ 0), units²/s (model order).
+    pub process_noise_psd: Vec<f64>,
     /// Measurement noise 1σ on each output, rad/s.
     pub noise_sigma: f64,
     /// RK4 sub-steps per interval.
@@ -56,10 +65,10 @@ pub struct EkfConfig<'a> {
 pub struct EkfTrace {
     /// $t_0 = 0, t_1 \dots t_N$, s.
     pub times: Vec<f64>,
-    /// The filter's full state after each update (prior at $t_0$).
-    pub estimates: Vec<[f64; N_STATES]>,
-    /// $\sqrt{P_{ii}}$ after each update (0 for held states).
-    pub sigmas: Vec<[f64; N_STATES]>,
+    /// The filter's full state after each update (prior at $t_0$; model order).
+    pub estimates: Vec<Vec<f64>>,
+    /// $\sqrt{P_{ii}}$ after each update (0 for held states; model order).
+    pub sigmas: Vec<Vec<f64>>,
 }
 
 /// The outcome of one EKF run.
@@ -67,9 +76,9 @@ pub struct EkfTrace {
 pub struct EkfRun {
     /// The estimated subset.
     pub estimated: StateSet,
-    /// The final state estimate (held states at their assumed values).
-    pub estimate: [f64; N_STATES],
-    /// The final covariance (zero rows/columns for held states).
+    /// The final state estimate (held states at their assumed values; model order).
+    pub estimate: Vec<f64>,
+    /// The final covariance (model order; zero rows/columns for held states).
     pub covariance: Covariance,
     /// The per-step trace, when asked for.
     pub trace: Option<EkfTrace>,
@@ -77,11 +86,19 @@ pub struct EkfRun {
 
 impl EkfRun {
     /// The normalised estimation error squared $e^T P_e^{-1} e$ over the estimated states,
-    /// for the true state `truth` (same frame as the filter).
+    /// for the true state `truth` (same frame and model as the filter).
     ///
     /// # Errors
+    /// [`FilterError::WrongLength`] if `truth` is not of the model's size;
     /// [`FilterError::NotPositiveDefinite`] if the estimated block of P is not.
-    pub fn nees(&self, truth: &[f64; N_STATES], time_s: f64) -> Result<f64, FilterError> {
+    pub fn nees(&self, truth: &[f64], time_s: f64) -> Result<f64, FilterError> {
+        if truth.len() != self.estimate.len() {
+            return Err(FilterError::WrongLength {
+                key: "truth".into(),
+                expected: self.estimate.len(),
+                found: truth.len(),
+            });
+        }
         let idx = self.estimated.indices();
         let n = idx.len();
         let p = DMatrix::from_fn(n, n, |i, j| self.covariance[(idx[i], idx[j])]);
@@ -103,7 +120,7 @@ impl EkfRun {
     }
 }
 
-/// Cholesky of a covariance after scaling it to unit diagonal (the 15 states differ by
+/// Cholesky of a covariance after scaling it to unit diagonal (the states differ by
 /// ten orders of magnitude in SI units): returns (L, d) with $P = D L L^T D$, D = diag(d).
 pub(crate) fn scaled_cholesky(p: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64>)> {
     let n = p.nrows();
@@ -118,6 +135,8 @@ pub(crate) fn scaled_cholesky(p: &DMatrix<f64>) -> Option<(DMatrix<f64>, Vec<f64
 /// Run the EKF over `measurements` (times must be increasing, first after t = 0).
 ///
 /// # Errors
+/// [`FilterError::WrongLength`] for a per-state list or a measurement that does not fit the
+/// model; [`FilterError::WrongModel`] for an estimated set of another model;
 /// [`FilterError::InvalidValue`] for a non-positive noise or prior σ of an estimated state,
 /// a negative process noise, non-finite inputs or a non-increasing time;
 /// [`FilterError::InvalidCount`] for zero sub-steps;
@@ -128,14 +147,27 @@ pub fn run_ekf(
     record: bool,
 ) -> Result<EkfRun, FilterError> {
     validate(cfg, measurements)?;
-    let mask: [bool; N_STATES] = std::array::from_fn(|i| {
-        alignlab_model::State::from_index(i).is_some_and(|s| cfg.estimated.contains(s))
-    });
-    let mut x = cfg.initial;
-    let mut p = Covariance::zeros();
-    for i in 0..N_STATES {
+    with_model!(cfg.model, |m| run(&m, cfg, measurements, record))
+}
+
+fn run<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    cfg: &EkfConfig<'_>,
+    measurements: &Measurements,
+    record: bool,
+) -> Result<EkfRun, FilterError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let mask: [bool; NX] = std::array::from_fn(|i| cfg.estimated.contains_position(i));
+    let dynamic: [bool; NX] = std::array::from_fn(|i| M::DYNAMIC.contains(&i));
+    let prior_sigma: [f64; NX] = fixed("prior_sigma", &cfg.prior_sigma)?;
+    let q: [f64; NX] = fixed("process_noise_psd", &cfg.process_noise_psd)?;
+    let mut x: [f64; NX] = fixed("prior_mean", &cfg.initial)?;
+    let mut p = SMatrix::<f64, NX, NX>::zeros();
+    for i in 0..NX {
         if mask[i] {
-            p[(i, i)] = cfg.prior_sigma[i] * cfg.prior_sigma[i];
+            p[(i, i)] = prior_sigma[i] * prior_sigma[i];
         }
     }
     let r = cfg.noise_sigma * cfg.noise_sigma;
@@ -146,60 +178,60 @@ pub fn run_ekf(
             sigmas: Vec::with_capacity(measurements.times.len() + 1),
         };
         t.times.push(0.0);
-        t.estimates.push(x);
-        t.sigmas.push(std::array::from_fn(|i| p[(i, i)].sqrt()));
+        t.estimates.push(x.to_vec());
+        t.sigmas.push((0..NX).map(|i| p[(i, i)].sqrt()).collect());
         t
     });
     let mut t_prev = 0.0;
-    for (&t, y) in measurements.times.iter().zip(&measurements.values) {
-        // Prediction: only the misalignment rows change (module docs).
-        let step = propagate_step(cfg.model, &x, t_prev, t, cfg.substeps);
-        x[..3].copy_from_slice(&step.x);
+    for (&t, y) in measurements.times.iter().zip(measurements.values()) {
+        // Prediction: only the dynamic rows change (module docs).
+        let step = propagate_step(model, &x, t_prev, t, cfg.substeps);
+        for (i, &d) in M::DYNAMIC.iter().enumerate() {
+            x[d] = step.x[i];
+        }
         let j = step.jacobian;
         let a = j * p;
         let top = a * j.transpose();
-        for i in 0..3 {
-            for c in 3..N_STATES {
-                p[(i, c)] = a[(i, c)];
-                p[(c, i)] = a[(i, c)];
+        for (i, &d) in M::DYNAMIC.iter().enumerate() {
+            for c in (0..NX).filter(|&c| !dynamic[c]) {
+                p[(d, c)] = a[(i, c)];
+                p[(c, d)] = a[(i, c)];
             }
-            for l in 0..3 {
-                p[(i, l)] = 0.5 * (top[(i, l)] + top[(l, i)]);
+            for (l, &e) in M::DYNAMIC.iter().enumerate() {
+                p[(d, e)] = 0.5 * (top[(i, l)] + top[(l, i)]);
             }
         }
         let dt = t - t_prev;
-        for i in 0..N_STATES {
+        for i in 0..NX {
             if mask[i] {
-                p[(i, i)] += cfg.process_noise_psd[i] * dt;
+                p[(i, i)] += q[i] * dt;
             } else {
-                // A held misalignment stays known: no covariance leaks into it.
-                for c in 0..N_STATES {
+                // A held dynamic state stays known: no covariance leaks into it.
+                for c in 0..NX {
                     p[(i, c)] = 0.0;
                     p[(c, i)] = 0.0;
                 }
             }
         }
         // Update.
-        let lin = cfg.model.linearize(&x, t);
+        let lin = model.linearize(&x, &model.kinematics(t));
         let mut h = lin.dh;
-        for c in 0..N_STATES {
-            if !mask[c] {
-                h[(0, c)] = 0.0;
-                h[(1, c)] = 0.0;
-            }
+        for (c, _) in mask.iter().enumerate().filter(|(_, m)| !**m) {
+            h.column_mut(c).fill(0.0);
         }
-        let nu = SVector::<f64, N_OUTPUTS>::new(y[0] - lin.h[0], y[1] - lin.h[1]);
+        let nu = SVector::<f64, NY>::from_fn(|i, _| y[i] - lin.h[i]);
         let ph = p * h.transpose();
         let mut s = h * ph;
-        s[(0, 0)] += r;
-        s[(1, 1)] += r;
+        for i in 0..NY {
+            s[(i, i)] += r;
+        }
         let s_inv = s.try_inverse().ok_or(FilterError::NotPositiveDefinite {
             what: "innovation covariance",
             time_s: t,
         })?;
         let k = ph * s_inv;
         let dx = k * nu;
-        for i in 0..N_STATES {
+        for i in 0..NX {
             if mask[i] {
                 x[i] += dx[i];
             }
@@ -209,7 +241,7 @@ pub fn run_ekf(
         let p2 = p1 - p1h * k.transpose();
         p = p2 + (k * k.transpose()) * r;
         p = 0.5 * (p + p.transpose());
-        for i in 0..N_STATES {
+        for i in 0..NX {
             let d = p[(i, i)];
             if !(d.is_finite() && x[i].is_finite()) {
                 return Err(FilterError::NonFinite {
@@ -226,9 +258,9 @@ pub fn run_ekf(
         }
         if let Some(tr) = trace.as_mut() {
             tr.times.push(t);
-            tr.estimates.push(x);
+            tr.estimates.push(x.to_vec());
             tr.sigmas
-                .push(std::array::from_fn(|i| p[(i, i)].max(0.0).sqrt()));
+                .push((0..NX).map(|i| p[(i, i)].max(0.0).sqrt()).collect());
         }
         t_prev = t;
     }
@@ -243,8 +275,8 @@ pub fn run_ekf(
     }
     Ok(EkfRun {
         estimated: cfg.estimated,
-        estimate: x,
-        covariance: p,
+        estimate: x.to_vec(),
+        covariance: DMatrix::from_column_slice(NX, NX, p.as_slice()),
         trace,
     })
 }
@@ -269,8 +301,22 @@ fn validate(cfg: &EkfConfig<'_>, m: &Measurements) -> Result<(), FilterError> {
             found: 0,
         });
     }
-    for s in alignlab_model::ALL_STATES {
-        let i = s.index();
+    let states = cfg.model.states();
+    if cfg.estimated.model_states() != states {
+        return Err(FilterError::WrongModel {
+            key: "estimated",
+            expected: name_list(states),
+            found: name_list(cfg.estimated.model_states()),
+        });
+    }
+    for (key, v) in [
+        ("prior_mean", &cfg.initial),
+        ("prior_sigma", &cfg.prior_sigma),
+        ("process_noise_psd", &cfg.process_noise_psd),
+    ] {
+        crate::scenario::check_length(key, v, states)?;
+    }
+    for (i, s) in states.iter().enumerate() {
         if !cfg.initial[i].is_finite() {
             return Err(bad(
                 format!("prior_mean.{}", s.name()),
@@ -287,7 +333,7 @@ fn validate(cfg: &EkfConfig<'_>, m: &Measurements) -> Result<(), FilterError> {
             ));
         }
         let sd = cfg.prior_sigma[i];
-        if cfg.estimated.contains(s) && !(sd.is_finite() && sd > 0.0) {
+        if cfg.estimated.contains(*s) && !(sd.is_finite() && sd > 0.0) {
             return Err(bad(
                 format!("prior_sigma.{}", s.name()),
                 "a finite value > 0 (the prior covariance must be positive definite)",
@@ -295,14 +341,22 @@ fn validate(cfg: &EkfConfig<'_>, m: &Measurements) -> Result<(), FilterError> {
             ));
         }
     }
-    if m.times.len() != m.values.len() {
+    if m.values().len() != m.times.len() {
         return Err(FilterError::MeasurementCount {
             expected: m.times.len(),
-            found: m.values.len(),
+            found: m.values().len(),
+        });
+    }
+    let outputs = cfg.model.outputs().len();
+    if !m.is_empty() && m.output_count() != outputs {
+        return Err(FilterError::WrongLength {
+            key: "measurement value".into(),
+            expected: outputs,
+            found: m.output_count(),
         });
     }
     let mut prev = 0.0;
-    for (t, y) in m.times.iter().zip(&m.values) {
+    for (t, y) in m.times.iter().zip(m.values()) {
         if !(t.is_finite() && *t > prev) {
             return Err(bad(
                 "measurement time".into(),
@@ -310,12 +364,8 @@ fn validate(cfg: &EkfConfig<'_>, m: &Measurements) -> Result<(), FilterError> {
                 *t,
             ));
         }
-        if !(y[0].is_finite() && y[1].is_finite()) {
-            return Err(bad(
-                "measurement value".into(),
-                "a finite rate",
-                if y[0].is_finite() { y[1] } else { y[0] },
-            ));
+        if let Some(v) = y.iter().find(|v| !v.is_finite()) {
+            return Err(bad("measurement value".into(), "a finite rate", *v));
         }
         prev = *t;
     }

@@ -67,6 +67,40 @@ pub enum FilterError {
         /// Samples given.
         found: usize,
     },
+    /// A per-state (or per-output) list does not have one value per state (output) of the model.
+    #[error(
+        "{key}: expected {expected} values (one per state or output of the model, in its order), found {found}"
+    )]
+    WrongLength {
+        /// The configuration key (`truth`, `prior_sigma`, `measurement value`, ...).
+        key: String,
+        /// The model's number of states (or outputs).
+        expected: usize,
+        /// The number given.
+        found: usize,
+    },
+    /// A state set or value list belongs to a model with other states.
+    #[error("{key} is for another model: expected the states {expected}, found {found}")]
+    WrongModel {
+        /// What was given (`estimated`, `bound`, ...).
+        key: &'static str,
+        /// The model's states, space-separated.
+        expected: String,
+        /// The states of the given set, space-separated.
+        found: String,
+    },
+    /// A computation needs a named state the model does not carry.
+    #[error(
+        "{key} needs the state `{expected}`, which the model does not carry (its states: {found})"
+    )]
+    MissingState {
+        /// What needs it (`the gyro-axes frame`, `consider analysis`, ...).
+        key: &'static str,
+        /// The state needed.
+        expected: &'static str,
+        /// The model's states, space-separated.
+        found: String,
+    },
     /// An error from the model crate (profile, site, state names).
     #[error(transparent)]
     Model(#[from] ModelError),

@@ -59,10 +59,88 @@
 //! *first order* in the installation angles: Eqs. 9-12 can hold in p or in p', not in both.
 //! [`crate::scenario::TransportFrame`] states which one the truth obeys, and
 //! [`dynamics_mismatch`] evaluates the difference.
+//!
+//! # Which states
+//! The frame is defined by the named states it touches — the misalignments φx, φy, φz and the
+//! six installation angles — wherever a model keeps them in its state vector
+//! ([`FrameStates`]); every other state (scale factors, biases, the bias-instability states of
+//! other models) is a property of the instruments and is left as it is.
 
-use alignlab_model::{N_DYNAMIC, N_OUTPUTS, N_STATES, PlatformModel, State};
+use crate::error::FilterError;
+use crate::fixed;
+use alignlab_model::state::name_list;
+use alignlab_model::{AlignmentModel, PlatformModel, State, with_model};
 use nalgebra::{Rotation3, Vector3};
 use serde::Serialize;
+
+/// Where one model keeps the states a change of platform frame touches: the misalignments
+/// and the installation angles, looked up by name among the model's states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameStates {
+    /// Positions of φx, φy, φz.
+    phi: [usize; 3],
+    /// Positions of Δsx, Δsy, Δsz.
+    ds: [usize; 3],
+    /// Positions of Δox, Δoy, Δoz.
+    dor: [usize; 3],
+    /// The length of the model's state vector.
+    len: usize,
+}
+
+impl FrameStates {
+    /// The positions in the model whose state list is `states`.
+    ///
+    /// # Errors
+    /// [`FilterError::MissingState`] when the model does not carry one of the nine states.
+    pub fn of(states: &[State]) -> Result<Self, FilterError> {
+        let at = |s: State| {
+            alignlab_model::state::position(states, s).ok_or_else(|| FilterError::MissingState {
+                key: "a change of platform frame",
+                expected: s.name(),
+                found: name_list(states),
+            })
+        };
+        Ok(Self {
+            phi: [at(State::PhiX)?, at(State::PhiY)?, at(State::PhiZ)?],
+            ds: [at(State::DSx)?, at(State::DSy)?, at(State::DSz)?],
+            dor: [at(State::DOx)?, at(State::DOy)?, at(State::DOz)?],
+            len: states.len(),
+        })
+    }
+
+    /// The position of one of the nine states (`None` for any other state).
+    #[must_use]
+    pub fn position(&self, s: State) -> Option<usize> {
+        Some(match s {
+            State::PhiX => self.phi[0],
+            State::PhiY => self.phi[1],
+            State::PhiZ => self.phi[2],
+            State::DSx => self.ds[0],
+            State::DSy => self.ds[1],
+            State::DSz => self.ds[2],
+            State::DOx => self.dor[0],
+            State::DOy => self.dor[1],
+            State::DOz => self.dor[2],
+            _ => return None,
+        })
+    }
+
+    /// Whether model position `i` is a misalignment or an installation angle.
+    #[must_use]
+    pub fn touches(&self, i: usize) -> bool {
+        self.phi.contains(&i) || self.ds.contains(&i) || self.dor.contains(&i)
+    }
+
+    /// The length of the model's state vector.
+    #[must_use]
+    pub fn state_count(&self) -> usize {
+        self.len
+    }
+
+    fn get(&self, x: &[f64], s: State) -> f64 {
+        x[self.position(s).expect("one of the nine frame states")]
+    }
+}
 
 /// A frame fixed to the platform, turned from the platform frame p by the small rotation θ
 /// (rad, components in p).
@@ -80,49 +158,74 @@ impl VirtualFrame {
     }
 
     /// The frame built on the gyro input axes (X' on the X gyro, Z' in the X-Z gyro plane)
-    /// for the installation angles in `x` (Eq. 18 order): θ = (Δoz, Δox, Δsx).
+    /// for the installation angles in `x` (a state of the model `at` was built for):
+    /// θ = (Δoz, Δox, Δsx).
+    ///
+    /// # Panics
+    /// If `x` is shorter than the model's state vector.
     #[must_use]
-    pub fn gyro_axes(x: &[f64; N_STATES]) -> Self {
+    pub fn gyro_axes(at: &FrameStates, x: &[f64]) -> Self {
         Self {
             theta: [
-                x[State::DOz.index()],
-                x[State::DOx.index()],
-                x[State::DSx.index()],
+                at.get(x, State::DOz),
+                at.get(x, State::DOx),
+                at.get(x, State::DSx),
             ],
         }
     }
 
-    /// A state of Eq. 18 expressed in this frame, to first order: φ' = φ + θ and the
-    /// installation angles of the module docs; k and kg0 unchanged.
+    /// A state expressed in this frame, to first order: φ' = φ + θ and the installation
+    /// angles of the module docs; every other state unchanged.
+    ///
+    /// # Panics
+    /// If `x` is shorter than the model's state vector.
     #[must_use]
-    pub fn to_virtual(&self, x: &[f64; N_STATES]) -> [f64; N_STATES] {
-        self.turn(x, 1.0)
+    pub fn to_virtual(&self, at: &FrameStates, x: &[f64]) -> Vec<f64> {
+        let mut y = x.to_vec();
+        self.turn(at, &mut y, 1.0);
+        y
     }
 
     /// The inverse of [`Self::to_virtual`] (exact inverse of the first-order map).
+    ///
+    /// # Panics
+    /// If `x_virtual` is shorter than the model's state vector.
     #[must_use]
-    pub fn to_platform(&self, x_virtual: &[f64; N_STATES]) -> [f64; N_STATES] {
-        self.turn(x_virtual, -1.0)
+    pub fn to_platform(&self, at: &FrameStates, x_virtual: &[f64]) -> Vec<f64> {
+        let mut y = x_virtual.to_vec();
+        self.turn(at, &mut y, -1.0);
+        y
     }
 
-    fn turn(&self, x: &[f64; N_STATES], sign: f64) -> [f64; N_STATES] {
+    /// [`Self::to_virtual`] in place.
+    pub fn to_virtual_in_place(&self, at: &FrameStates, x: &mut [f64]) {
+        self.turn(at, x, 1.0);
+    }
+
+    /// [`Self::to_platform`] in place.
+    pub fn to_platform_in_place(&self, at: &FrameStates, x: &mut [f64]) {
+        self.turn(at, x, -1.0);
+    }
+
+    fn turn(&self, at: &FrameStates, y: &mut [f64], sign: f64) {
         let [tx, ty, tz] = self.theta.map(|t| sign * t);
-        let mut y = *x;
-        y[State::PhiX.index()] += tx;
-        y[State::PhiY.index()] += ty;
-        y[State::PhiZ.index()] += tz;
-        y[State::DSx.index()] -= tz;
-        y[State::DOx.index()] -= ty;
-        y[State::DOy.index()] -= tz;
-        y[State::DSy.index()] -= tx;
-        y[State::DSz.index()] -= ty;
-        y[State::DOz.index()] -= tx;
-        y
+        let [px, py, pz] = at.phi;
+        let [sx, sy, sz] = at.ds;
+        let [ox, oy, oz] = at.dor;
+        y[px] += tx;
+        y[py] += ty;
+        y[pz] += tz;
+        y[sx] -= tz;
+        y[ox] -= ty;
+        y[oy] -= tz;
+        y[sy] -= tx;
+        y[sz] -= ty;
+        y[oz] -= tx;
     }
 
     /// The misalignments alone turned into this frame: φ' = φ + θ.
     #[must_use]
-    pub fn misalignment(&self, phi: [f64; N_DYNAMIC]) -> [f64; N_DYNAMIC] {
+    pub fn misalignment(&self, phi: [f64; 3]) -> [f64; 3] {
         [
             phi[0] + self.theta[0],
             phi[1] + self.theta[1],
@@ -133,8 +236,8 @@ impl VirtualFrame {
 
 /// Unit input axes (components in p) of the X, Y, Z gyros for the installation angles of `x`,
 /// in the sign convention of the model (module docs).
-fn input_axes(x: &[f64; N_STATES]) -> [Vector3<f64>; 3] {
-    let g = |s: State| x[s.index()];
+fn input_axes(at: &FrameStates, x: &[f64]) -> [Vector3<f64>; 3] {
+    let g = |s: State| at.get(x, s);
     [
         Vector3::new(1.0, g(State::DSx), -g(State::DOx)).normalize(),
         Vector3::new(-g(State::DOy), 1.0, g(State::DSy)).normalize(),
@@ -142,50 +245,59 @@ fn input_axes(x: &[f64; N_STATES]) -> [Vector3<f64>; 3] {
     ]
 }
 
-/// The state of Eq. 18 in the frame `frame`, by exact geometry: unit input axes turned by the
+/// The state `x` in the frame `frame`, by exact geometry: unit input axes turned by the
 /// rotation matrix $C_p^{p'} = \exp(-[\theta\times])$, installation angles read back as the
 /// ratios the model's small-angle forms stand for (e.g. $\Delta_{sx}' = u'_{x,y}/u'_{x,x}$),
 /// and $\varphi' = -\log(C_p^{p'}\,C_c^p)$ with $C_c^p = \exp(-[\varphi\times])$.
+///
+/// # Panics
+/// If `x` is shorter than the model's state vector.
 #[must_use]
-pub fn exact_virtual_state(x: &[f64; N_STATES], frame: &VirtualFrame) -> [f64; N_STATES] {
+pub fn exact_virtual_state(at: &FrameStates, x: &[f64], frame: &VirtualFrame) -> Vec<f64> {
     let theta = Vector3::from(frame.theta);
     let c_p_pv = Rotation3::new(-theta);
-    let phi = Vector3::new(x[0], x[1], x[2]);
+    let [px, py, pz] = at.phi;
+    let phi = Vector3::new(x[px], x[py], x[pz]);
     let c_c_pv = c_p_pv * Rotation3::new(-phi);
     let phi_v = -c_c_pv.scaled_axis();
-    let [ux, uy, uz] = input_axes(x).map(|u| c_p_pv * u);
-    let mut y = *x;
-    y[0] = phi_v.x;
-    y[1] = phi_v.y;
-    y[2] = phi_v.z;
-    y[State::DSx.index()] = ux.y / ux.x;
-    y[State::DOx.index()] = -ux.z / ux.x;
-    y[State::DOy.index()] = -uy.x / uy.y;
-    y[State::DSy.index()] = uy.z / uy.y;
-    y[State::DSz.index()] = uz.x / uz.z;
-    y[State::DOz.index()] = -uz.y / uz.z;
+    let [ux, uy, uz] = input_axes(at, x).map(|u| c_p_pv * u);
+    let mut y = x.to_vec();
+    y[px] = phi_v.x;
+    y[py] = phi_v.y;
+    y[pz] = phi_v.z;
+    let [sx, sy, sz] = at.ds;
+    let [ox, oy, oz] = at.dor;
+    y[sx] = ux.y / ux.x;
+    y[ox] = -ux.z / ux.x;
+    y[oy] = -uy.x / uy.y;
+    y[sy] = uy.z / uy.y;
+    y[sz] = uz.x / uz.z;
+    y[oz] = -uz.y / uz.z;
     y
 }
 
 /// How far the first-order transformation is from exact geometry, per state (rad).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameResiduals {
-    /// The state in the virtual frame by the first-order formulas.
-    pub first_order: [f64; N_STATES],
+    /// The state in the virtual frame by the first-order formulas (model order).
+    pub first_order: Vec<f64>,
     /// The state in the virtual frame by exact geometry ([`exact_virtual_state`]).
-    pub exact: [f64; N_STATES],
+    pub exact: Vec<f64>,
     /// Largest |exact − first order| over the misalignments and installation angles, rad.
     pub max_abs: f64,
 }
 
 impl FrameResiduals {
     /// Residuals for the physical state `x` and the frame `frame`.
+    ///
+    /// # Panics
+    /// If `x` is shorter than the model's state vector.
     #[must_use]
-    pub fn of(x: &[f64; N_STATES], frame: &VirtualFrame) -> Self {
-        let first_order = frame.to_virtual(x);
-        let exact = exact_virtual_state(x, frame);
-        let max_abs = (0..N_STATES)
-            .filter(|&i| matches!(i, 0..=2 | 9..=14))
+    pub fn of(at: &FrameStates, x: &[f64], frame: &VirtualFrame) -> Self {
+        let first_order = frame.to_virtual(at, x);
+        let exact = exact_virtual_state(at, x, frame);
+        let max_abs = (0..first_order.len())
+            .filter(|&i| at.touches(i))
             .map(|i| (exact[i] - first_order[i]).abs())
             .fold(0.0, f64::max);
         Self {
@@ -196,29 +308,90 @@ impl FrameResiduals {
     }
 }
 
-/// $f(x', t) - f(x, t)$: the dynamics mismatch of the model written in `frame` (module docs),
-/// for the physical state `x` at time `t`, rad/s.
-#[must_use]
-pub fn dynamics_mismatch(
-    model: &PlatformModel,
-    x: &[f64; N_STATES],
+/// $f(x', t) - f(x, t)$ for a model with fixed sizes (one entry per dynamic state).
+pub(crate) fn dynamics_mismatch_in<
+    M,
+    const NX: usize,
+    const NY: usize,
+    const ND: usize,
+    const NA: usize,
+>(
+    m: &M,
+    at: &FrameStates,
+    x: &[f64; NX],
     frame: &VirtualFrame,
     t: f64,
-) -> [f64; N_DYNAMIC] {
-    let a = model.misalignment_rate(&frame.to_virtual(x), t);
-    let b = model.misalignment_rate(x, t);
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+) -> [f64; ND]
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let mut xv = *x;
+    frame.to_virtual_in_place(at, &mut xv);
+    let k = m.kinematics(t);
+    let a = m.rates(&xv, &k);
+    let b = m.rates(x, &k);
+    std::array::from_fn(|i| a[i] - b[i])
 }
 
-/// $h(x', t) - h(x, t)$: the output mismatch (second order in the angles), rad/s.
-#[must_use]
-pub fn output_mismatch(
-    model: &PlatformModel,
-    x: &[f64; N_STATES],
+/// $h(x', t) - h(x, t)$ for a model with fixed sizes (one entry per output).
+pub(crate) fn output_mismatch_in<
+    M,
+    const NX: usize,
+    const NY: usize,
+    const ND: usize,
+    const NA: usize,
+>(
+    m: &M,
+    at: &FrameStates,
+    x: &[f64; NX],
     frame: &VirtualFrame,
     t: f64,
-) -> [f64; N_OUTPUTS] {
-    let a = model.current_error(&frame.to_virtual(x), t);
-    let b = model.current_error(x, t);
-    [a[0] - b[0], a[1] - b[1]]
+) -> [f64; NY]
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let mut xv = *x;
+    frame.to_virtual_in_place(at, &mut xv);
+    let k = m.kinematics(t);
+    let a = m.outputs(&xv, &k);
+    let b = m.outputs(x, &k);
+    std::array::from_fn(|i| a[i] - b[i])
+}
+
+/// $f(x', t) - f(x, t)$: the dynamics mismatch of the model written in `frame` (module docs),
+/// for the physical state `x` (model order) at time `t`, one entry per state with dynamics
+/// (the model's order), rad/s.
+///
+/// # Errors
+/// [`FilterError::WrongLength`] when `x` does not have one value per state of the model;
+/// [`FilterError::MissingState`] when the model lacks one of the frame's states.
+pub fn dynamics_mismatch(
+    model: &PlatformModel,
+    x: &[f64],
+    frame: &VirtualFrame,
+    t: f64,
+) -> Result<Vec<f64>, FilterError> {
+    let at = FrameStates::of(model.states())?;
+    with_model!(model, |m| {
+        let x = fixed("state", x)?;
+        Ok(dynamics_mismatch_in(&m, &at, &x, frame, t).to_vec())
+    })
+}
+
+/// $h(x', t) - h(x, t)$: the output mismatch (second order in the angles), one entry per
+/// output of the model, rad/s.
+///
+/// # Errors
+/// As [`dynamics_mismatch`].
+pub fn output_mismatch(
+    model: &PlatformModel,
+    x: &[f64],
+    frame: &VirtualFrame,
+    t: f64,
+) -> Result<Vec<f64>, FilterError> {
+    let at = FrameStates::of(model.states())?;
+    with_model!(model, |m| {
+        let x = fixed("state", x)?;
+        Ok(output_mismatch_in(&m, &at, &x, frame, t).to_vec())
+    })
 }

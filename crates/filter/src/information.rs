@@ -2,11 +2,11 @@
 //! consider (Schmidt) error budget of a reduced filter.
 //!
 //! Linearised about a nominal trajectory $X^\circ(t)$, the output at $t_k$ moves with the
-//! initial state as $S_k = \partial y(t_k)/\partial X(0) = H_k\Psi_k$ (2 × 15), where
+//! initial state as $S_k = \partial y(t_k)/\partial X(0) = H_k\Psi_k$ ($N_Y \times N_X$), where
 //! $\Psi_k = \partial X(t_k)/\partial X(0)$ is accumulated from the step Jacobians of
-//! [`alignlab_sensitivity::propagate_step`] (this is the output sensitivity of Eqs. 24-26 with
-//! the initial misalignments included). With $R = \sigma^2 I_2$ the information of all 15
-//! states is
+//! [`alignlab_model::propagate_step`] (this is the output sensitivity of Eqs. 24-26 with
+//! the initial dynamic states included). With $R = \sigma^2 I$ the information of all the
+//! model's states is
 //!
 //! $$ G = \sum_k S_k^T R^{-1} S_k, $$
 //!
@@ -37,25 +37,28 @@
 
 use crate::ekf::scaled_cholesky;
 use crate::error::FilterError;
-use alignlab_model::{N_OUTPUTS, N_STATES, PlatformModel, State, StateSet};
-use alignlab_sensitivity::propagate_step;
+use crate::fixed;
+use crate::scenario::check_length;
+use alignlab_model::state::name_list;
+use alignlab_model::{AlignmentModel, PlatformModel, State, StateSet, propagate_step, with_model};
 use nalgebra::{DMatrix, SMatrix};
 
-type M15 = SMatrix<f64, N_STATES, N_STATES>;
-
-/// The information of all 15 states along one nominal trajectory.
+/// The information of all the model's states along one nominal trajectory (matrices and
+/// vectors in the model's state and output order).
 #[derive(Clone, Debug, PartialEq)]
 pub struct InformationAnalysis {
-    /// $G = \sum_k S_k^TR^{-1}S_k$ about X(0).
-    pub information: M15,
-    /// $\Psi_N = \partial X(t_N)/\partial X(0)$.
-    pub final_transition: M15,
-    /// $S_k$ at each sample time.
-    pub output_sensitivities: Vec<SMatrix<f64, N_OUTPUTS, N_STATES>>,
+    /// The model's states (the order of every row and column below).
+    pub states: &'static [State],
+    /// $G = \sum_k S_k^TR^{-1}S_k$ about X(0) ($N_X \times N_X$).
+    pub information: DMatrix<f64>,
+    /// $\Psi_N = \partial X(t_N)/\partial X(0)$ ($N_X \times N_X$).
+    pub final_transition: DMatrix<f64>,
+    /// $S_k$ at each sample time ($N_Y \times N_X$).
+    pub output_sensitivities: Vec<DMatrix<f64>>,
     /// The nominal outputs $h(X^\circ(t_k), t_k)$.
-    pub nominal_outputs: Vec<[f64; N_OUTPUTS]>,
+    pub nominal_outputs: Vec<Vec<f64>>,
     /// The nominal state at $t_N$.
-    pub nominal_final: [f64; N_STATES],
+    pub nominal_final: Vec<f64>,
     /// Measurement noise 1σ, rad/s.
     pub noise_sigma: f64,
     /// Final sample time, s.
@@ -67,7 +70,7 @@ pub struct InformationAnalysis {
 pub struct Bound {
     /// The estimated states.
     pub estimated: StateSet,
-    /// $J^{-1}$, the bound on the covariance of $\hat X_e(0)$ (n × n, order of Eq. 18).
+    /// $J^{-1}$, the bound on the covariance of $\hat X_e(0)$ (n × n, the model's order).
     pub initial_covariance: DMatrix<f64>,
     /// $\Psi_{N,ee}J^{-1}\Psi_{N,ee}^T$, the bound at the final time.
     pub final_covariance: DMatrix<f64>,
@@ -93,14 +96,16 @@ impl Bound {
     }
 }
 
-/// Compute the information along the nominal trajectory from `x_nominal` at t = 0.
+/// Compute the information along the nominal trajectory from `x_nominal` (one value per state
+/// of `model`, model order) at t = 0.
 ///
 /// # Errors
+/// [`FilterError::WrongLength`] for a nominal state that does not fit the model;
 /// [`FilterError::InvalidValue`] for a non-finite nominal, a non-positive noise, or
 /// non-increasing times; [`FilterError::InvalidCount`] for zero sub-steps or no samples.
 pub fn information_analysis(
     model: &PlatformModel,
-    x_nominal: &[f64; N_STATES],
+    x_nominal: &[f64],
     times: &[f64],
     noise_sigma: f64,
     substeps: usize,
@@ -119,6 +124,7 @@ pub fn information_analysis(
             found: 0,
         });
     }
+    check_length("nominal state", x_nominal, model.states())?;
     if let Some(v) = x_nominal.iter().find(|v| !v.is_finite()) {
         return Err(FilterError::InvalidValue {
             key: "nominal state".into(),
@@ -126,10 +132,32 @@ pub fn information_analysis(
             found: *v,
         });
     }
+    let states = model.states();
+    with_model!(model, |m| analyse(
+        &m,
+        states,
+        x_nominal,
+        times,
+        noise_sigma,
+        substeps
+    ))
+}
+
+fn analyse<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    states: &'static [State],
+    x_nominal: &[f64],
+    times: &[f64],
+    noise_sigma: f64,
+    substeps: usize,
+) -> Result<InformationAnalysis, FilterError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
     let w = 1.0 / (noise_sigma * noise_sigma);
-    let mut x = *x_nominal;
-    let mut psi = M15::identity();
-    let mut g = M15::zeros();
+    let mut x: [f64; NX] = fixed("nominal state", x_nominal)?;
+    let mut psi = SMatrix::<f64, NX, NX>::identity();
+    let mut g = SMatrix::<f64, NX, NX>::zeros();
     let mut sens = Vec::with_capacity(times.len());
     let mut outs = Vec::with_capacity(times.len());
     let mut t_prev = 0.0;
@@ -142,51 +170,55 @@ pub fn information_analysis(
             });
         }
         let step = propagate_step(model, &x, t_prev, t, substeps);
-        x[..3].copy_from_slice(&step.x);
-        // Ψ_k top rows = [Φ Γ] Ψ_{k-1} (the coefficient rows stay [0 I]).
+        for (i, &d) in M::DYNAMIC.iter().enumerate() {
+            x[d] = step.x[i];
+        }
+        // Ψ_k dynamic rows = [Φ Γ] Ψ_{k-1} (the constant rows stay [0 I]).
         let top = step.jacobian * psi;
-        for i in 0..3 {
-            for c in 0..N_STATES {
-                psi[(i, c)] = top[(i, c)];
+        for (i, &d) in M::DYNAMIC.iter().enumerate() {
+            for c in 0..NX {
+                psi[(d, c)] = top[(i, c)];
             }
         }
-        let lin = model.linearize(&x, t);
+        let lin = model.linearize(&x, &model.kinematics(t));
         let s = lin.dh * psi;
         g += (s.transpose() * s) * w;
-        sens.push(s);
-        outs.push(lin.h);
+        sens.push(DMatrix::from_column_slice(NY, NX, s.as_slice()));
+        outs.push(lin.h.to_vec());
         t_prev = t;
     }
+    let g = 0.5 * (g + g.transpose());
     Ok(InformationAnalysis {
-        information: 0.5 * (g + g.transpose()),
-        final_transition: psi,
+        states,
+        information: DMatrix::from_column_slice(NX, NX, g.as_slice()),
+        final_transition: DMatrix::from_column_slice(NX, NX, psi.as_slice()),
         output_sensitivities: sens,
         nominal_outputs: outs,
-        nominal_final: x,
+        nominal_final: x.to_vec(),
         noise_sigma,
         final_time: t_prev,
     })
 }
 
 impl InformationAnalysis {
-    /// The bound for the subset `estimated` with diagonal prior σ `prior_sigma` (full 15,
-    /// only the estimated entries used).
+    /// The bound for the subset `estimated` (of the model's states) with diagonal prior σ
+    /// `prior_sigma` (one per state of the model, only the estimated entries used).
     ///
     /// # Errors
+    /// [`FilterError::WrongModel`] for a subset of another model's states;
+    /// [`FilterError::WrongLength`] for a prior σ list that does not fit the model;
     /// [`FilterError::InvalidValue`] for a non-positive prior σ of an estimated state;
     /// [`FilterError::NotPositiveDefinite`] if J cannot be factorised.
-    pub fn bound(
-        &self,
-        estimated: StateSet,
-        prior_sigma: &[f64; N_STATES],
-    ) -> Result<Bound, FilterError> {
+    pub fn bound(&self, estimated: StateSet, prior_sigma: &[f64]) -> Result<Bound, FilterError> {
+        self.check_set("estimated", estimated)?;
+        check_length("prior_sigma", prior_sigma, self.states)?;
         let idx = estimated.indices();
         let n = idx.len();
         let sd: Vec<f64> = idx.iter().map(|&i| prior_sigma[i]).collect();
         for (&i, &s) in idx.iter().zip(&sd) {
             if !(s.is_finite() && s > 0.0) {
                 return Err(FilterError::InvalidValue {
-                    key: format!("prior_sigma.{}", alignlab_model::STATE_NAMES[i]),
+                    key: format!("prior_sigma.{}", self.states[i].name()),
                     expected: "a finite value > 0 (the prior covariance must be positive definite)",
                     found: s,
                 });
@@ -217,34 +249,54 @@ impl InformationAnalysis {
     /// The final-time error (estimate − truth) of each estimated state caused by the omitted
     /// state `omitted` being off by `delta` (true − assumed): $(\Psi_{N,ee}J^{-1}G_{ec} -
     /// \Psi_{N,ec})\,\delta c$, in the order of `bound.estimated`.
-    #[must_use]
-    pub fn consider_bias(&self, bound: &Bound, omitted: State, delta: f64) -> Vec<f64> {
+    ///
+    /// # Errors
+    /// [`FilterError::WrongModel`] for a bound of another model's states;
+    /// [`FilterError::MissingState`] when the model does not carry `omitted`.
+    pub fn consider_bias(
+        &self,
+        bound: &Bound,
+        omitted: State,
+        delta: f64,
+    ) -> Result<Vec<f64>, FilterError> {
+        self.check_set("bound", bound.estimated)?;
         let idx = bound.estimated.indices();
-        let c = omitted.index();
+        let c = alignlab_model::state::position(self.states, omitted).ok_or_else(|| {
+            FilterError::MissingState {
+                key: "the consider analysis",
+                expected: omitted.name(),
+                found: name_list(self.states),
+            }
+        })?;
         let n = idx.len();
         let g_ec = DMatrix::from_fn(n, 1, |i, _| self.information[(idx[i], c)]);
         let dx0 = &bound.initial_covariance * g_ec * delta;
-        (0..n)
+        Ok((0..n)
             .map(|i| {
                 let through: f64 = (0..n)
                     .map(|j| self.final_transition[(idx[i], idx[j])] * dx0[j])
                     .sum();
                 through - self.final_transition[(idx[i], c)] * delta
             })
-            .collect()
+            .collect())
     }
 
     /// The final-time error of the estimated states caused by residuals $r_k$ (truth outputs
     /// minus the filter model's outputs at the true parameters) and by `final_offset` (the
     /// filter model's final state minus the true final state, both at the true parameters).
     ///
+    /// `residuals` holds one entry per output of the model per sample; `final_offset` one
+    /// value per state of the model.
+    ///
     /// # Errors
-    /// [`FilterError::MeasurementCount`] if `residuals` does not have one entry per sample.
+    /// [`FilterError::MeasurementCount`] if `residuals` does not have one entry per sample;
+    /// [`FilterError::WrongLength`] for a residual or offset that does not fit the model;
+    /// [`FilterError::WrongModel`] for a bound of another model's states.
     pub fn residual_bias(
         &self,
         bound: &Bound,
-        residuals: &[[f64; N_OUTPUTS]],
-        final_offset: &[f64; N_STATES],
+        residuals: &[Vec<f64>],
+        final_offset: &[f64],
     ) -> Result<Vec<f64>, FilterError> {
         if residuals.len() != self.output_sensitivities.len() {
             return Err(FilterError::MeasurementCount {
@@ -252,13 +304,27 @@ impl InformationAnalysis {
                 found: residuals.len(),
             });
         }
+        self.check_set("bound", bound.estimated)?;
+        check_length("final offset", final_offset, self.states)?;
         let idx = bound.estimated.indices();
         let n = idx.len();
         let w = 1.0 / (self.noise_sigma * self.noise_sigma);
         let mut b = DMatrix::<f64>::zeros(n, 1);
         for (s, r) in self.output_sensitivities.iter().zip(residuals) {
+            if r.len() != s.nrows() || r.is_empty() {
+                return Err(FilterError::WrongLength {
+                    key: "residual".into(),
+                    expected: s.nrows(),
+                    found: r.len(),
+                });
+            }
             for (i, &c) in idx.iter().enumerate() {
-                b[i] += w * (s[(0, c)] * r[0] + s[(1, c)] * r[1]);
+                // Σ_o S_oc r_o, summed in output order.
+                let mut dot = s[(0, c)] * r[0];
+                for (o, ro) in r.iter().enumerate().skip(1) {
+                    dot += s[(o, c)] * ro;
+                }
+                b[i] += w * dot;
             }
         }
         let dx0 = &bound.initial_covariance * b;
@@ -270,6 +336,20 @@ impl InformationAnalysis {
                 through + final_offset[idx[i]]
             })
             .collect())
+    }
+}
+
+impl InformationAnalysis {
+    fn check_set(&self, key: &'static str, set: StateSet) -> Result<(), FilterError> {
+        if set.model_states() == self.states {
+            Ok(())
+        } else {
+            Err(FilterError::WrongModel {
+                key,
+                expected: name_list(self.states),
+                found: name_list(set.model_states()),
+            })
+        }
     }
 }
 

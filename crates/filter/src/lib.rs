@@ -2,7 +2,8 @@
 //!
 //! Kalman-filter simulations of the paper's Section 4 (Table 3, Figs. 7-11): a truth
 //! simulation of the nonlinear platform model, an extended Kalman filter on any subset of the
-//! 15 states of Eq. 18, the schemes II-V as data ([`scheme`]), the virtual gyro-axes frame of
+//! model's states (for the printed model the 15 of Eq. 18), the schemes II-V as data
+//! ([`scheme`]), the virtual gyro-axes frame of
 //! scheme III ([`frame`]), a Fisher-information (Cramér-Rao) and consider (Schmidt) covariance
 //! analysis ([`information`]) and a seeded, thread-count-independent Monte Carlo with NEES
 //! consistency ([`analysis`]).
@@ -24,6 +25,13 @@
 //! and III grossly biased; [`TransportFrame::GyroAxes`] makes III consistent and the
 //! platform-frame schemes biased by about θ. Both are reported; neither is tuned.
 //!
+//! # Models
+//! Every analysis is written once against [`alignlab_model::AlignmentModel`] and runs on the
+//! fixed-size matrices of the model's sizes; the public entry points take the runtime
+//! [`alignlab_model::PlatformModel`] (a field of [`FilterScenario`]) and dispatch with
+//! [`alignlab_model::with_model`]. Per-state values are `Vec<f64>` in the model's state order
+//! (checked against the model, the error naming the key); per-output values likewise.
+//!
 //! Everything is SI inside (rad, rad/s, s); the library never prints and never touches files.
 
 pub mod analysis;
@@ -35,14 +43,24 @@ pub mod scenario;
 pub mod scheme;
 pub mod truth;
 
+pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
     FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
     RunOutcome, SchemeReport, StateMap, analyze, chi_square_quantile, monte_carlo, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
-pub use frame::{FrameResiduals, VirtualFrame, exact_virtual_state};
+pub use frame::{FrameResiduals, FrameStates, VirtualFrame, exact_virtual_state};
 pub use information::{Bound, InformationAnalysis, information_analysis};
-pub use scenario::{FilterScenario, TransportFrame};
+pub use scenario::{FilterScenario, TransportFrame, default_truth};
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
 pub use truth::{Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_truth};
+
+/// `x` as the fixed-size array of a model's size, or an error naming `key`.
+pub(crate) fn fixed<const N: usize>(key: &str, x: &[f64]) -> Result<[f64; N], FilterError> {
+    <[f64; N]>::try_from(x).map_err(|_| FilterError::WrongLength {
+        key: key.to_owned(),
+        expected: N,
+        found: x.len(),
+    })
+}

@@ -13,7 +13,7 @@
 
 use crate::error::FilterError;
 use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
-use alignlab_model::{N_STATES, PlatformModel, RotationProfile, STATE_NAMES, Site};
+use alignlab_model::{ModelKind, PlatformModel, RotationProfile, Site, State};
 use serde::{Deserialize, Serialize};
 
 /// Which frame obeys the printed horizontal transport equations (Eqs. 9, 10) in the *truth*.
@@ -38,36 +38,60 @@ pub enum TransportFrame {
 }
 
 /// Everything a filter simulation needs. All values SI (rad, rad/s, s, dimensionless).
+///
+/// The per-state lists (`truth`, `prior_mean`, `prior_sigma`, `process_noise_psd`) hold one
+/// value per state of [`Self::model`], in the model's order ([`PlatformModel::states`]);
+/// [`Self::validate`] checks their lengths and names the key of a list that does not fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FilterScenario {
-    /// Site and rotation profile.
+    /// Site, rotation profile and error model.
     pub model: PlatformModel,
     /// Length of the run, s (the last sample is at ⌊duration / interval⌋·interval).
     pub duration: f64,
     /// Sampling interval of the gyro outputs, s.
     pub sample_interval: f64,
-    /// 1σ white noise on each of the two gyro outputs (as a rate), rad/s.
+    /// 1σ white noise on each gyro output (as a rate), rad/s.
     pub noise_sigma: f64,
-    /// The true initial state X(0) of Eq. 18, in the physical platform frame p.
-    pub truth: [f64; N_STATES],
+    /// The true initial state X(0), in the physical platform frame p (model order).
+    pub truth: Vec<f64>,
     /// Which frame obeys Eqs. 9-12 in the truth.
     pub transport_frame: TransportFrame,
     /// RK4 sub-steps per sample interval for the truth.
     pub truth_substeps: usize,
     /// The filter's prior mean of X(0) (the assumed value of every state it does not estimate,
-    /// unless a scheme overrides it).
-    pub prior_mean: [f64; N_STATES],
-    /// The filter's prior 1σ of X(0) (diagonal covariance).
-    pub prior_sigma: [f64; N_STATES],
-    /// Process-noise power spectral density per state (units²/s); the discrete process noise
-    /// over an interval Δt is diag(q)·Δt.
-    pub process_noise_psd: [f64; N_STATES],
+    /// unless a scheme overrides it; model order).
+    pub prior_mean: Vec<f64>,
+    /// The filter's prior 1σ of X(0) (diagonal covariance; model order).
+    pub prior_sigma: Vec<f64>,
+    /// Process-noise power spectral density per state (units²/s; model order); the discrete
+    /// process noise over an interval Δt is diag(q)·Δt.
+    pub process_noise_psd: Vec<f64>,
     /// RK4 sub-steps per sample interval in the filter's propagation.
     pub filter_substeps: usize,
 }
 
+/// The default true value of a state at t = 0 (see [`FilterScenario::default`]).
+#[must_use]
+pub fn default_truth(s: State) -> f64 {
+    match s {
+        State::PhiX => 2.0 * ARCMIN,
+        State::PhiY => 5.0 * ARCMIN,
+        State::PhiZ => -3.0 * ARCMIN,
+        State::KX => 5e-5,
+        State::KY => 8e-5,
+        State::KZ => -6e-5,
+        State::Kg0X => 0.02 * DEG_PER_H,
+        State::Kg0Y => -0.03 * DEG_PER_H,
+        State::Kg0Z => 0.04 * DEG_PER_H,
+        State::DSx | State::DSy | State::DOx | State::DOy => ARCMIN,
+        State::DSz | State::DOz => -ARCMIN,
+        State::BX | State::BY | State::BZ => 0.0,
+    }
+}
+
 impl Default for FilterScenario {
-    /// The defaults (paper values where it states them, chosen values marked *chosen*):
+    /// The defaults for the printed model (paper values where it states them, chosen values
+    /// marked *chosen*):
     ///
     /// | quantity | value |
     /// |---|---|
@@ -81,68 +105,63 @@ impl Default for FilterScenario {
     /// | true kg0x, kg0y, kg0z | 0.02, −0.03, 0.04 °/h (*chosen*) |
     /// | true Δsx, Δsy, Δsz | 1′, 1′, −1′ (*chosen*; Δsy = 1′ as scheme V states) |
     /// | true Δox, Δoy, Δoz | 1′, 1′, −1′ (*chosen*; Δox = Δoy = 1′ as schemes IV, V state) |
+    /// | true bx, by, bz (models that carry them) | 0 (*chosen*) |
     /// | truth transport frame | platform p (*chosen*, see [`TransportFrame`]) |
     /// | truth RK4 sub-steps | 10 per interval (*chosen*) |
-    /// | prior mean | 0 for all 15 states (*chosen*) |
+    /// | prior mean | 0 for every state (*chosen*) |
     /// | prior σ φx, φz | 10′ (*chosen*) |
     /// | prior σ φy | 1° (*chosen*) |
     /// | prior σ kx, ky, kz | 2e-4 (*chosen*) |
     /// | prior σ kg0 | 0.1 °/h (*chosen*) |
     /// | prior σ Δs, Δo | 5′ (*chosen*) |
+    /// | prior σ bx, by, bz (models that carry them) | 0.01 °/h (*chosen*) |
     /// | process noise | 0 (*chosen*: Eq. 17 makes the coefficients constant and Eqs. 9-12 carry no noise) |
     /// | filter RK4 sub-steps | 1 per interval (*chosen*; RK4 at ω·Δt ≤ 0.03 rad has a relative local error ~1e-10) |
     fn default() -> Self {
-        let model = PlatformModel::new(
+        Self::for_model(PlatformModel::new(
             Site::new(45.0 * DEG).expect("45° is a valid latitude"),
             RotationProfile::scheme_ii(),
-        );
-        let truth = [
-            2.0 * ARCMIN,
-            5.0 * ARCMIN,
-            -3.0 * ARCMIN,
-            5e-5,
-            8e-5,
-            -6e-5,
-            0.02 * DEG_PER_H,
-            -0.03 * DEG_PER_H,
-            0.04 * DEG_PER_H,
-            ARCMIN,
-            ARCMIN,
-            -ARCMIN,
-            ARCMIN,
-            ARCMIN,
-            -ARCMIN,
-        ];
-        let prior_sigma = [
-            10.0 * ARCMIN,
-            DEG,
-            10.0 * ARCMIN,
-            2e-4,
-            2e-4,
-            2e-4,
-            0.1 * DEG_PER_H,
-            0.1 * DEG_PER_H,
-            0.1 * DEG_PER_H,
-            5.0 * ARCMIN,
-            5.0 * ARCMIN,
-            5.0 * ARCMIN,
-            5.0 * ARCMIN,
-            5.0 * ARCMIN,
-            5.0 * ARCMIN,
-        ];
+        ))
+    }
+}
+
+impl FilterScenario {
+    /// The defaults of [`FilterScenario::default`] for `model` (site, profile and error
+    /// model), with one value per state of the model.
+    #[must_use]
+    pub fn for_model(model: PlatformModel) -> Self {
+        let states = model.states();
+        let per_state = |f: fn(State) -> f64| states.iter().map(|&s| f(s)).collect::<Vec<_>>();
         Self {
-            model,
             duration: 360.0,
             sample_interval: 1.0,
             noise_sigma: 0.01 * DEG_PER_H,
-            truth,
+            truth: per_state(default_truth),
             transport_frame: TransportFrame::Platform,
             truth_substeps: 10,
-            prior_mean: [0.0; N_STATES],
-            prior_sigma,
-            process_noise_psd: [0.0; N_STATES],
+            prior_mean: vec![0.0; states.len()],
+            prior_sigma: per_state(alignlab_model::state::default_prior_sigma),
+            process_noise_psd: vec![0.0; states.len()],
             filter_substeps: 1,
+            model,
         }
+    }
+
+    /// The value of `state` in the per-state list `values` of this scenario (`None` when the
+    /// model does not carry the state or the list does not fit the model).
+    #[must_use]
+    pub fn value_of(&self, values: &[f64], state: State) -> Option<f64> {
+        let states = self.model.states();
+        if values.len() != states.len() {
+            return None;
+        }
+        alignlab_model::state::position(states, state).map(|i| values[i])
+    }
+
+    /// The position of `state` in the model's state vector.
+    #[must_use]
+    pub fn position(&self, state: State) -> Option<usize> {
+        alignlab_model::state::position(self.model.states(), state)
     }
 }
 
@@ -158,17 +177,32 @@ fn check_positive(key: &str, v: f64) -> Result<(), FilterError> {
     }
 }
 
+/// Check that the per-state list `v` (key `key`) has one value per state of `states`.
+pub(crate) fn check_length(key: &str, v: &[f64], states: &[State]) -> Result<(), FilterError> {
+    if v.len() == states.len() {
+        Ok(())
+    } else {
+        Err(FilterError::WrongLength {
+            key: key.to_owned(),
+            expected: states.len(),
+            found: v.len(),
+        })
+    }
+}
+
 fn check_vector(
     key: &str,
-    v: &[f64; N_STATES],
+    v: &[f64],
+    states: &[State],
     positive: bool,
     non_negative: bool,
 ) -> Result<(), FilterError> {
-    for (name, &x) in STATE_NAMES.iter().zip(v) {
+    check_length(key, v, states)?;
+    for (s, &x) in states.iter().zip(v) {
         let ok = x.is_finite() && (!positive || x > 0.0) && (!non_negative || x >= 0.0);
         if !ok {
             return Err(FilterError::InvalidValue {
-                key: format!("{key}.{name}"),
+                key: format!("{key}.{}", s.name()),
                 expected: if positive {
                     "a finite value > 0 (the prior covariance must be positive definite)"
                 } else if non_negative {
@@ -184,21 +218,49 @@ fn check_vector(
 }
 
 impl FilterScenario {
+    /// Check that every per-state list has one value per state of the model (cheap; the
+    /// entry points that take a scenario call it, or [`Self::validate`]).
+    ///
+    /// # Errors
+    /// [`FilterError::WrongLength`] naming the list.
+    pub fn check_sizes(&self) -> Result<(), FilterError> {
+        let states = self.model.states();
+        check_length("truth", &self.truth, states)?;
+        check_length("prior_mean", &self.prior_mean, states)?;
+        check_length("prior_sigma", &self.prior_sigma, states)?;
+        check_length("process_noise_psd", &self.process_noise_psd, states)
+    }
+
     /// Check every value before any heavy work.
     ///
     /// # Errors
+    /// [`FilterError::WrongLength`] for a per-state list that does not fit the model;
     /// [`FilterError::InvalidValue`] for a non-finite value, a non-positive duration, interval,
     /// noise or prior σ (a prior that is not positive definite), a negative process noise;
-    /// [`FilterError::InvalidCount`] for zero sub-steps or an interval longer than the run.
+    /// [`FilterError::InvalidCount`] for zero sub-steps or an interval longer than the run;
+    /// [`FilterError::Model`] for an invalid profile or model parameter.
     pub fn validate(&self) -> Result<(), FilterError> {
         self.model.profile.clone().validated()?;
+        if let ModelKind::PrintedGaussMarkov {
+            bias_correlation_time_s,
+        } = self.model.kind
+        {
+            ModelKind::printed_gauss_markov(bias_correlation_time_s)?;
+        }
         check_positive("duration", self.duration)?;
         check_positive("sample_interval", self.sample_interval)?;
         check_positive("noise_sigma", self.noise_sigma)?;
-        check_vector("truth", &self.truth, false, false)?;
-        check_vector("prior_mean", &self.prior_mean, false, false)?;
-        check_vector("prior_sigma", &self.prior_sigma, true, false)?;
-        check_vector("process_noise_psd", &self.process_noise_psd, false, true)?;
+        let states = self.model.states();
+        check_vector("truth", &self.truth, states, false, false)?;
+        check_vector("prior_mean", &self.prior_mean, states, false, false)?;
+        check_vector("prior_sigma", &self.prior_sigma, states, true, false)?;
+        check_vector(
+            "process_noise_psd",
+            &self.process_noise_psd,
+            states,
+            false,
+            true,
+        )?;
         for (key, n) in [
             ("truth_substeps", self.truth_substeps),
             ("filter_substeps", self.filter_substeps),

@@ -1,22 +1,25 @@
 //! Filter schemes as data: which states are estimated, in which frame, and what the others
 //! are held at.
 //!
-//! | scheme | states | frame | held |
+//! | scheme | states (printed model) | frame | held |
 //! |---|---|---|---|
-//! | II | 15 | platform p | — |
+//! | II | all 15 | platform p | — |
 //! | III | 12 | gyro axes p' ([`crate::frame`]) | Δsx', Δox', Δoz' = 0 (zero by construction) |
 //! | IV | 12 | platform p | Δsx, Δoz ← scheme II's estimates on the same data; Δox = 0 (true 1′) |
 //! | V | 13 | platform p | Δsy = Δoy = 0 (true 1′ each) |
+//!
+//! The paper's schemes are defined for any model that carries the printed states: II
+//! estimates every state of the model, III-V every state but the ones they leave out.
 //!
 //! Schemes run in order on the same measurements; a scheme may take held values from the
 //! final estimates of an earlier one ([`HeldValue::FromScheme`]).
 
 use crate::ekf::{EkfConfig, EkfRun, run_ekf};
 use crate::error::FilterError;
-use crate::frame::VirtualFrame;
+use crate::frame::{FrameStates, VirtualFrame};
 use crate::scenario::FilterScenario;
 use crate::truth::Measurements;
-use alignlab_model::{ALL_STATES, N_STATES, State, StateSet};
+use alignlab_model::{State, StateSet};
 use serde::{Deserialize, Serialize};
 
 /// The frame a scheme's filter runs in.
@@ -59,7 +62,7 @@ pub struct HeldState {
 pub struct Scheme {
     /// Name (`II`, `III`, ...), unique in a list.
     pub name: String,
-    /// The estimated states (any order; kept in the order of Eq. 18).
+    /// The estimated states (any order; kept in the model's order).
     pub estimated: Vec<State>,
     /// The frame the filter runs in.
     #[serde(default)]
@@ -70,12 +73,12 @@ pub struct Scheme {
 }
 
 impl Scheme {
-    /// Scheme II: all 15 states.
+    /// Scheme II: every state of the model whose states are `states` (the printed model's 15).
     #[must_use]
-    pub fn ii() -> Self {
+    pub fn ii(states: &[State]) -> Self {
         Self {
             name: "II".into(),
-            estimated: ALL_STATES.to_vec(),
+            estimated: states.to_vec(),
             frame: SchemeFrame::Platform,
             held: Vec::new(),
         }
@@ -83,11 +86,11 @@ impl Scheme {
 
     /// Scheme III: 12 states in the gyro-axes frame (Δsx', Δox', Δoz' vanish there).
     #[must_use]
-    pub fn iii() -> Self {
+    pub fn iii(states: &[State]) -> Self {
         let gone = [State::DSx, State::DOx, State::DOz];
         Self {
             name: "III".into(),
-            estimated: without(&gone),
+            estimated: without(states, &gone),
             frame: SchemeFrame::GyroAxes,
             held: gone
                 .iter()
@@ -102,10 +105,10 @@ impl Scheme {
     /// Scheme IV: 12 states; Δsx and Δoz compensated with scheme II's estimates, Δox left out
     /// (assumed 0).
     #[must_use]
-    pub fn iv() -> Self {
+    pub fn iv(states: &[State]) -> Self {
         Self {
             name: "IV".into(),
-            estimated: without(&[State::DSx, State::DOx, State::DOz]),
+            estimated: without(states, &[State::DSx, State::DOx, State::DOz]),
             frame: SchemeFrame::Platform,
             held: vec![
                 HeldState {
@@ -126,11 +129,11 @@ impl Scheme {
 
     /// Scheme V: 13 states; Δsy and Δoy left out (assumed 0).
     #[must_use]
-    pub fn v() -> Self {
+    pub fn v(states: &[State]) -> Self {
         let gone = [State::DSy, State::DOy];
         Self {
             name: "V".into(),
-            estimated: without(&gone),
+            estimated: without(states, &gone),
             frame: SchemeFrame::Platform,
             held: gone
                 .iter()
@@ -142,18 +145,25 @@ impl Scheme {
         }
     }
 
-    /// The paper's schemes II-V, in the order they must run.
+    /// The paper's schemes II-V for the model whose states are `states`, in the order they
+    /// must run.
     #[must_use]
-    pub fn paper() -> Vec<Self> {
-        vec![Self::ii(), Self::iii(), Self::iv(), Self::v()]
+    pub fn paper(states: &[State]) -> Vec<Self> {
+        vec![
+            Self::ii(states),
+            Self::iii(states),
+            Self::iv(states),
+            Self::v(states),
+        ]
     }
 
-    /// The estimated subset.
+    /// The estimated subset of the model's `states`.
     ///
     /// # Errors
-    /// [`FilterError::InvalidScheme`] for an empty or repeated list.
-    pub fn state_set(&self) -> Result<StateSet, FilterError> {
-        StateSet::from_states(&self.estimated).map_err(|e| FilterError::InvalidScheme {
+    /// [`FilterError::InvalidScheme`] for an empty or repeated list, or a state the model does
+    /// not carry.
+    pub fn state_set(&self, states: &'static [State]) -> Result<StateSet, FilterError> {
+        StateSet::from_states(states, &self.estimated).map_err(|e| FilterError::InvalidScheme {
             scheme: self.name.clone(),
             reason: e.to_string(),
         })
@@ -168,29 +178,35 @@ impl Scheme {
             .map_or(HeldValue::Zero, |h| h.value.clone())
     }
 
-    /// The frame transformation from p to this scheme's frame, for the physical state `truth`.
+    /// The frame transformation from p to this scheme's frame, for the physical state `truth`
+    /// (of the model `at` was built for).
+    ///
+    /// # Panics
+    /// If `truth` is shorter than the model's state vector.
     #[must_use]
-    pub fn frame_of(&self, truth: &[f64; N_STATES]) -> VirtualFrame {
+    pub fn frame_of(&self, at: &FrameStates, truth: &[f64]) -> VirtualFrame {
         match self.frame {
             SchemeFrame::Platform => VirtualFrame::identity(),
-            SchemeFrame::GyroAxes => VirtualFrame::gyro_axes(truth),
+            SchemeFrame::GyroAxes => VirtualFrame::gyro_axes(at, truth),
         }
     }
 }
 
-fn without(gone: &[State]) -> Vec<State> {
-    ALL_STATES
-        .into_iter()
+fn without(states: &[State], gone: &[State]) -> Vec<State> {
+    states
+        .iter()
+        .copied()
         .filter(|s| !gone.contains(s))
         .collect()
 }
 
-/// Check a list of schemes: unique names, valid subsets, held values only for states outside
-/// the subset, finite values, and every [`HeldValue::FromScheme`] naming an earlier scheme.
+/// Check a list of schemes for the model whose states are `states`: unique names, valid
+/// subsets, held values only for states of the model outside the subset, finite values, and
+/// every [`HeldValue::FromScheme`] naming an earlier scheme.
 ///
 /// # Errors
 /// [`FilterError::InvalidScheme`] or [`FilterError::MissingEarlierRun`].
-pub fn validate_schemes(schemes: &[Scheme]) -> Result<(), FilterError> {
+pub fn validate_schemes(states: &'static [State], schemes: &[Scheme]) -> Result<(), FilterError> {
     if schemes.is_empty() {
         return Err(FilterError::InvalidCount {
             key: "schemes",
@@ -199,7 +215,7 @@ pub fn validate_schemes(schemes: &[Scheme]) -> Result<(), FilterError> {
         });
     }
     for (i, s) in schemes.iter().enumerate() {
-        let set = s.state_set()?;
+        let set = s.state_set(states)?;
         if schemes[..i].iter().any(|e| e.name == s.name) {
             return Err(FilterError::InvalidScheme {
                 scheme: s.name.clone(),
@@ -207,6 +223,15 @@ pub fn validate_schemes(schemes: &[Scheme]) -> Result<(), FilterError> {
             });
         }
         for h in &s.held {
+            if alignlab_model::state::position(states, h.state).is_none() {
+                return Err(FilterError::InvalidScheme {
+                    scheme: s.name.clone(),
+                    reason: format!(
+                        "`{}` is held but is not a state of the model",
+                        h.state.name()
+                    ),
+                });
+            }
             if set.contains(h.state) {
                 return Err(FilterError::InvalidScheme {
                     scheme: s.name.clone(),
@@ -231,7 +256,7 @@ pub fn validate_schemes(schemes: &[Scheme]) -> Result<(), FilterError> {
                             });
                         }
                         Some(e) => {
-                            if !e.state_set()?.contains(h.state) || e.frame != s.frame {
+                            if !e.state_set(states)?.contains(h.state) || e.frame != s.frame {
                                 return Err(FilterError::InvalidScheme {
                                     scheme: s.name.clone(),
                                     reason: format!(
@@ -257,25 +282,27 @@ pub struct SchemeRun {
     pub name: String,
     /// The filter's outcome (in the scheme's frame).
     pub ekf: EkfRun,
-    /// The true initial state in the scheme's frame.
-    pub truth_initial: [f64; N_STATES],
-    /// The true final state in the scheme's frame.
-    pub truth_final: [f64; N_STATES],
+    /// The true initial state in the scheme's frame (model order).
+    pub truth_initial: Vec<f64>,
+    /// The true final state in the scheme's frame (model order).
+    pub truth_final: Vec<f64>,
     /// The frame transformation used.
     pub frame: VirtualFrame,
 }
 
 impl SchemeRun {
-    /// Final estimation error (estimate − truth) of every state (0 for held ones).
+    /// Final estimation error (estimate − truth) of every state (0 for held ones; model order).
     #[must_use]
-    pub fn final_error(&self) -> [f64; N_STATES] {
-        std::array::from_fn(|i| {
-            if State::from_index(i).is_some_and(|s| self.ekf.estimated.contains(s)) {
-                self.ekf.estimate[i] - self.truth_final[i]
-            } else {
-                0.0
-            }
-        })
+    pub fn final_error(&self) -> Vec<f64> {
+        (0..self.ekf.estimate.len())
+            .map(|i| {
+                if self.ekf.estimated.contains_position(i) {
+                    self.ekf.estimate[i] - self.truth_final[i]
+                } else {
+                    0.0
+                }
+            })
+            .collect()
     }
 }
 
@@ -284,29 +311,52 @@ impl SchemeRun {
 /// `prior_offset`, when given, is added (per state, times the prior σ) to the true initial
 /// state in each scheme's frame to form the prior mean: a prior drawn from its own
 /// distribution, for consistency (NEES) checks. Without it the scenario's prior mean is used.
-/// `truth_initial` and `truth_final` are the physical true states at t = 0 and t_N.
+/// `truth_initial` and `truth_final` are the physical true states at t = 0 and t_N. Every
+/// per-state list holds one value per state of the scenario's model, in its order.
 ///
 /// # Errors
-/// Scheme validation errors and EKF errors.
+/// [`FilterError::WrongLength`] for a list that does not fit the model;
+/// [`FilterError::MissingState`] for a gyro-axes scheme on a model without the frame's
+/// states; scheme validation errors and EKF errors.
 pub fn run_schemes(
     scenario: &FilterScenario,
     schemes: &[Scheme],
     measurements: &Measurements,
-    truth_initial: &[f64; N_STATES],
-    truth_final: &[f64; N_STATES],
-    prior_offset: Option<&[f64; N_STATES]>,
+    truth_initial: &[f64],
+    truth_final: &[f64],
+    prior_offset: Option<&[f64]>,
     record: bool,
 ) -> Result<Vec<SchemeRun>, FilterError> {
-    validate_schemes(schemes)?;
+    let states = scenario.model.states();
+    scenario.check_sizes()?;
+    crate::scenario::check_length("truth_initial", truth_initial, states)?;
+    crate::scenario::check_length("truth_final", truth_final, states)?;
+    if let Some(w) = prior_offset {
+        crate::scenario::check_length("prior_offset", w, states)?;
+    }
+    validate_schemes(states, schemes)?;
+    let at = FrameStates::of(states);
     let mut runs: Vec<SchemeRun> = Vec::with_capacity(schemes.len());
     for s in schemes {
-        let set = s.state_set()?;
-        let frame = s.frame_of(truth_initial);
-        let t0 = frame.to_virtual(truth_initial);
-        let t1 = frame.to_virtual(truth_final);
-        let mut initial = [0.0; N_STATES];
-        for st in ALL_STATES {
-            let i = st.index();
+        let set = s.state_set(states)?;
+        let (frame, t0, t1) = match (s.frame, &at) {
+            (SchemeFrame::Platform, Err(_)) => (
+                VirtualFrame::identity(),
+                truth_initial.to_vec(),
+                truth_final.to_vec(),
+            ),
+            (_, Err(e)) => return Err(e.clone()),
+            (_, Ok(at)) => {
+                let frame = s.frame_of(at, truth_initial);
+                (
+                    frame,
+                    frame.to_virtual(at, truth_initial),
+                    frame.to_virtual(at, truth_final),
+                )
+            }
+        };
+        let mut initial = vec![0.0; states.len()];
+        for (i, &st) in states.iter().enumerate() {
             initial[i] = if set.contains(st) {
                 match prior_offset {
                     Some(w) => t0[i] + w[i] * scenario.prior_sigma[i],
@@ -333,8 +383,8 @@ pub fn run_schemes(
             model: &scenario.model,
             estimated: set,
             initial,
-            prior_sigma: scenario.prior_sigma,
-            process_noise_psd: scenario.process_noise_psd,
+            prior_sigma: scenario.prior_sigma.clone(),
+            process_noise_psd: scenario.process_noise_psd.clone(),
             noise_sigma: scenario.noise_sigma,
             substeps: scenario.filter_substeps,
         };

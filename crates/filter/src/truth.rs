@@ -1,76 +1,105 @@
-//! Truth simulation: the nonlinear model (Eqs. 9-16) with the true coefficients, and noisy
-//! gyro outputs.
+//! Truth simulation: the model's nonlinear equations (for the printed model Eqs. 9-16) with
+//! the true values, and noisy gyro outputs.
 //!
-//! The misalignments are integrated with the shared RK4 step
-//! ([`alignlab_sensitivity::rk4_step`] on f64) with [`FilterScenario::truth_substeps`] steps per
-//! sample interval. The outputs are $y_k = h(X(t_k), t_k) + v_k$, $v_k \sim N(0, \sigma^2 I_2)$,
-//! with σ = [`FilterScenario::noise_sigma`].
+//! The dynamic states are integrated with the model crate's RK4 step
+//! ([`alignlab_model::rk4_step`] on f64) with [`FilterScenario::truth_substeps`] steps per
+//! sample interval. The outputs are $y_k = h(X(t_k), t_k) + v_k$, $v_k \sim N(0, \sigma^2 I)$
+//! (one entry per output of the model), with σ = [`FilterScenario::noise_sigma`].
 //!
 //! Random numbers: every run `r` of a Monte Carlo with seed `s` draws from its own ChaCha8
 //! stream, `ChaCha8Rng::seed_from_u64(s)` with `set_stream(r)`, in the fixed order
-//! (k = 1..N, ΔIx then ΔIz). A run's numbers therefore depend on (s, r) only, never on the
-//! thread that computes it or on the machine.
+//! (k = 1..N, then the outputs in the model's order: ΔIx then ΔIz). A run's numbers therefore
+//! depend on (s, r) only, never on the thread that computes it or on the machine.
 
 use crate::error::FilterError;
-use crate::frame::VirtualFrame;
+use crate::fixed;
+use crate::frame::{FrameStates, VirtualFrame};
 use crate::scenario::{FilterScenario, TransportFrame};
-use alignlab_model::{N_OUTPUTS, N_STATES};
-use alignlab_sensitivity::rk4_step;
+use alignlab_model::{AlignmentModel, rk4_step, with_model};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
+use serde::ser::{SerializeStruct, Serializer};
 
 /// The true state and the noise-free outputs of one run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct TruthTrajectory {
     /// Times $t_0 = 0, t_1, \dots, t_N$, s.
     pub times: Vec<f64>,
-    /// The physical state X(t) (frame p) at each of [`Self::times`].
-    pub states: Vec<[f64; N_STATES]>,
-    /// Noise-free outputs $h(X(t_k), t_k)$ at $t_1 \dots t_N$ (rad/s).
-    pub outputs: Vec<[f64; N_OUTPUTS]>,
+    /// The physical state X(t) (frame p, model order) at each of [`Self::times`].
+    pub states: Vec<Vec<f64>>,
+    /// Noise-free outputs $h(X(t_k), t_k)$ at $t_1 \dots t_N$ (model order, rad/s).
+    pub outputs: Vec<Vec<f64>>,
 }
 
 impl TruthTrajectory {
     /// The true state at the last sample.
     #[must_use]
-    pub fn final_state(&self) -> [f64; N_STATES] {
-        *self.states.last().expect("a trajectory has at least t0")
+    pub fn final_state(&self) -> &[f64] {
+        self.states.last().expect("a trajectory has at least t0")
     }
 }
 
 /// Simulate the truth of `scenario` (validated first).
 ///
 /// # Errors
-/// Any [`FilterScenario::validate`] error; [`FilterError::NonFinite`] if the integration
-/// produces a NaN (it cannot for finite inputs of moderate size, but it is checked).
+/// Any [`FilterScenario::validate`] error; [`FilterError::MissingState`] for the gyro-axes
+/// transport frame on a model without the frame's states; [`FilterError::NonFinite`] if the
+/// integration produces a NaN (it cannot for finite inputs of moderate size, but it is
+/// checked).
 pub fn simulate_truth(scenario: &FilterScenario) -> Result<TruthTrajectory, FilterError> {
     scenario.validate()?;
-    let model = &scenario.model;
     let frame = match scenario.transport_frame {
-        TransportFrame::Platform => VirtualFrame::identity(),
-        TransportFrame::GyroAxes => VirtualFrame::gyro_axes(&scenario.truth),
+        TransportFrame::Platform => None,
+        TransportFrame::GyroAxes => {
+            let at = FrameStates::of(scenario.model.states())?;
+            Some((at, VirtualFrame::gyro_axes(&at, &scenario.truth)))
+        }
     };
+    with_model!(&scenario.model, |m| simulate(&m, scenario, frame.as_ref()))
+}
+
+fn simulate<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    scenario: &FilterScenario,
+    frame: Option<&(FrameStates, VirtualFrame)>,
+) -> Result<TruthTrajectory, FilterError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    // The platform frame is the identity frame: turning by θ = 0 (kept as arithmetic so
+    // the numbers are those of the identity transformation).
+    let identity = FrameStates::of(scenario.model.states())
+        .ok()
+        .map(|at| (at, VirtualFrame::identity()));
+    let frame = frame.or(identity.as_ref());
     let n = scenario.sample_count();
     let dt = scenario.sample_interval;
     let m = scenario.truth_substeps;
     let h = dt / m as f64;
-    // Integrate in the frame in which Eqs. 9-12 hold; report the physical (p) state.
-    let mut x = frame.to_virtual(&scenario.truth);
+    // Integrate in the frame in which the model's equations hold; report the physical (p)
+    // state.
+    let mut x: [f64; NX] = fixed("truth", &scenario.truth)?;
+    if let Some((at, f)) = frame {
+        f.to_virtual_in_place(at, &mut x);
+    }
     let mut times = Vec::with_capacity(n + 1);
     let mut states = Vec::with_capacity(n + 1);
     let mut outputs = Vec::with_capacity(n);
     times.push(0.0);
-    states.push(scenario.truth);
+    states.push(scenario.truth.clone());
     for k in 1..=n {
         let t0 = (k - 1) as f64 * dt;
         for j in 0..m {
             rk4_step(model, &mut x, t0 + j as f64 * h, h);
         }
         let t = k as f64 * dt;
-        let xp = frame.to_platform(&x);
-        let y = model.current_error(&xp, t);
+        let mut xp = x;
+        if let Some((at, f)) = frame {
+            f.to_platform_in_place(at, &mut xp);
+        }
+        let y = model.outputs(&xp, &model.kinematics(t));
         if !(xp.iter().all(|v| v.is_finite()) && y.iter().all(|v| v.is_finite())) {
             return Err(FilterError::NonFinite {
                 what: "truth state",
@@ -78,8 +107,8 @@ pub fn simulate_truth(scenario: &FilterScenario) -> Result<TruthTrajectory, Filt
             });
         }
         times.push(t);
-        states.push(xp);
-        outputs.push(y);
+        states.push(xp.to_vec());
+        outputs.push(y.to_vec());
     }
     Ok(TruthTrajectory {
         times,
@@ -88,13 +117,90 @@ pub fn simulate_truth(scenario: &FilterScenario) -> Result<TruthTrajectory, Filt
     })
 }
 
-/// Sampled gyro outputs $y_k$ at $t_1 \dots t_N$.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+/// Sampled gyro outputs $y_k$ at $t_1 \dots t_N$: one row of the model's outputs per sample
+/// (stored flat; serialised as `{"times": [...], "values": [[ΔIx, ΔIz], ...]}`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Measurements {
     /// Sample times, s.
     pub times: Vec<f64>,
-    /// [ΔIx, ΔIz] at each time, rad/s.
-    pub values: Vec<[f64; N_OUTPUTS]>,
+    /// Outputs per sample.
+    outputs: usize,
+    /// The rows, flat, rad/s.
+    values: Vec<f64>,
+}
+
+impl Measurements {
+    /// Measurements at `times` with one row of `outputs` values per sample in `rows`.
+    ///
+    /// # Errors
+    /// [`FilterError::MeasurementCount`] when there is not one row per time;
+    /// [`FilterError::WrongLength`] for a row that does not have `outputs` (≥ 1) values.
+    pub fn new(times: Vec<f64>, outputs: usize, rows: &[Vec<f64>]) -> Result<Self, FilterError> {
+        if rows.len() != times.len() {
+            return Err(FilterError::MeasurementCount {
+                expected: times.len(),
+                found: rows.len(),
+            });
+        }
+        let mut values = Vec::with_capacity(rows.len() * outputs);
+        for r in rows {
+            if outputs == 0 || r.len() != outputs {
+                return Err(FilterError::WrongLength {
+                    key: "measurement value".into(),
+                    expected: outputs.max(1),
+                    found: r.len(),
+                });
+            }
+            values.extend_from_slice(r);
+        }
+        Ok(Self {
+            times,
+            outputs,
+            values,
+        })
+    }
+
+    /// Number of outputs per sample.
+    #[must_use]
+    pub fn output_count(&self) -> usize {
+        self.outputs
+    }
+
+    /// Number of samples.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Whether there are no samples.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// The outputs of sample `k` (model order), rad/s.
+    ///
+    /// # Panics
+    /// If `k` is not below [`Self::len`].
+    #[must_use]
+    pub fn value(&self, k: usize) -> &[f64] {
+        &self.values[k * self.outputs..(k + 1) * self.outputs]
+    }
+
+    /// The samples' outputs in time order.
+    pub fn values(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        self.values.chunks_exact(self.outputs.max(1))
+    }
+}
+
+impl Serialize for Measurements {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let rows: Vec<&[f64]> = self.values().collect();
+        let mut st = s.serialize_struct("Measurements", 2)?;
+        st.serialize_field("times", &self.times)?;
+        st.serialize_field("values", &rows)?;
+        st.end()
+    }
 }
 
 /// The random stream of run `run` of a Monte Carlo seeded with `seed`.
@@ -105,20 +211,26 @@ pub fn run_rng(seed: u64, run: u64) -> ChaCha8Rng {
     rng
 }
 
-/// The truth's outputs plus white noise of 1σ `noise_sigma` drawn from `rng`.
+/// The number of outputs of a truth (that of its model; 0 for a truth without samples).
+fn output_count(truth: &TruthTrajectory) -> usize {
+    truth.outputs.first().map_or(0, Vec::len)
+}
+
+/// The truth's outputs plus white noise of 1σ `noise_sigma` drawn from `rng` (per sample,
+/// the outputs in order).
 #[must_use]
 pub fn measure(truth: &TruthTrajectory, noise_sigma: f64, rng: &mut ChaCha8Rng) -> Measurements {
-    let values = truth
-        .outputs
-        .iter()
-        .map(|y| {
+    let outputs = output_count(truth);
+    let mut values = Vec::with_capacity(truth.outputs.len() * outputs);
+    for y in &truth.outputs {
+        for v in y {
             let a: f64 = StandardNormal.sample(rng);
-            let b: f64 = StandardNormal.sample(rng);
-            [y[0] + noise_sigma * a, y[1] + noise_sigma * b]
-        })
-        .collect();
+            values.push(v + noise_sigma * a);
+        }
+    }
     Measurements {
         times: truth.times[1..].to_vec(),
+        outputs,
         values,
     }
 }
@@ -128,6 +240,7 @@ pub fn measure(truth: &TruthTrajectory, noise_sigma: f64, rng: &mut ChaCha8Rng) 
 pub fn noise_free(truth: &TruthTrajectory) -> Measurements {
     Measurements {
         times: truth.times[1..].to_vec(),
-        values: truth.outputs.clone(),
+        outputs: output_count(truth),
+        values: truth.outputs.concat(),
     }
 }

@@ -5,13 +5,23 @@
 use alignlab_filter::analysis::monte_carlo;
 use alignlab_filter::frame::{dynamics_mismatch, output_mismatch};
 use alignlab_filter::{
-    EkfConfig, FilterError, FilterScenario, HeldState, HeldValue, MonteCarloConfig, Scheme,
-    SchemeFrame, TransportFrame, VirtualFrame, analyze, chi_square_quantile, exact_virtual_state,
-    information_analysis, nees_interval, noise_free, run_ekf, simulate_truth,
+    EkfConfig, FilterError, FilterScenario, FrameStates, HeldState, HeldValue, MonteCarloConfig,
+    Scheme, SchemeFrame, TransportFrame, VirtualFrame, analyze, chi_square_quantile,
+    exact_virtual_state, information_analysis, nees_interval, noise_free, run_ekf, simulate_truth,
 };
+use alignlab_model::printed::{N_STATES, STATES};
 use alignlab_model::units::{ARCMIN, ARCSEC};
-use alignlab_model::{ALL_STATES, N_STATES, State, StateSet};
+use alignlab_model::{State, StateSet};
 use proptest::prelude::*;
+
+/// The position of `s` in the printed model's state vector (Eq. 18).
+fn idx(s: State) -> usize {
+    alignlab_model::state::position(&STATES, s).unwrap()
+}
+
+fn frame_states() -> FrameStates {
+    FrameStates::of(&STATES).unwrap()
+}
 
 /// The NEES of the matched schemes lies in its 95 % interval: II when the truth obeys
 /// Eqs. 9-12 in the platform frame, III when it obeys them in the gyro-axes frame. The prior
@@ -26,8 +36,8 @@ fn matched_schemes_are_consistent() {
         randomize_prior: true,
     };
     for (transport, scheme) in [
-        (TransportFrame::Platform, Scheme::ii()),
-        (TransportFrame::GyroAxes, Scheme::iii()),
+        (TransportFrame::Platform, Scheme::ii(&STATES)),
+        (TransportFrame::GyroAxes, Scheme::iii(&STATES)),
     ] {
         let scenario = FilterScenario {
             transport_frame: transport,
@@ -35,7 +45,7 @@ fn matched_schemes_are_consistent() {
         };
         let truth = simulate_truth(&scenario).unwrap();
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc).unwrap();
-        let n = scheme.state_set().unwrap().len();
+        let n = scheme.state_set(&STATES).unwrap().len();
         let mean = out.iter().map(|o| o[0].nees).sum::<f64>() / out.len() as f64;
         let (lo, hi) = nees_interval(out.len(), n);
         assert!(
@@ -57,7 +67,7 @@ fn mismatched_frame_is_detected_by_nees() {
         seed: 1,
         randomize_prior: true,
     };
-    let out = monte_carlo(&scenario, &[Scheme::iii()], &truth, &mc).unwrap();
+    let out = monte_carlo(&scenario, &[Scheme::iii(&STATES)], &truth, &mc).unwrap();
     let mean = out.iter().map(|o| o[0].nees).sum::<f64>() / 4.0;
     assert!(mean > 100.0 * nees_interval(4, 12).1, "NEES {mean}");
 }
@@ -108,19 +118,19 @@ proptest! {
         for (t, p) in sc.truth.iter_mut().zip(phi) { *t = p * ARCMIN; }
         for s in sc.prior_sigma.iter_mut() { *s *= scale; }
         let set = if drop_oy {
-            StateSet::all().without(&[State::DOy]).unwrap()
+            StateSet::all(&STATES).without(&[State::DOy]).unwrap()
         } else {
-            StateSet::all()
+            StateSet::all(&STATES)
         };
         let truth = simulate_truth(&sc).unwrap();
-        let mut initial = sc.truth;
-        if drop_oy { initial[State::DOy.index()] = sc.truth[State::DOy.index()]; }
+        let mut initial = sc.truth.clone();
+        if drop_oy { initial[idx(State::DOy)] = sc.truth[idx(State::DOy)]; }
         let cfg = EkfConfig {
             model: &sc.model,
             estimated: set,
             initial,
-            prior_sigma: sc.prior_sigma,
-            process_noise_psd: [0.0; N_STATES],
+            prior_sigma: sc.prior_sigma.clone(),
+            process_noise_psd: vec![0.0; N_STATES],
             noise_sigma: sc.noise_sigma,
             substeps: 1,
         };
@@ -147,15 +157,15 @@ fn consider_bias_matches_actual_bias() {
         ..FilterScenario::default()
     };
     let truth = simulate_truth(&sc).unwrap();
-    let set = StateSet::all().without(&[State::DOx]).unwrap();
-    let mut initial = sc.truth;
-    initial[State::DOx.index()] = 0.0;
+    let set = StateSet::all(&STATES).without(&[State::DOx]).unwrap();
+    let mut initial = sc.truth.clone();
+    initial[idx(State::DOx)] = 0.0;
     let cfg = EkfConfig {
         model: &sc.model,
         estimated: set,
         initial,
-        prior_sigma: sc.prior_sigma,
-        process_noise_psd: [0.0; N_STATES],
+        prior_sigma: sc.prior_sigma.clone(),
+        process_noise_psd: vec![0.0; N_STATES],
         noise_sigma: sc.noise_sigma,
         substeps: 1,
     };
@@ -164,7 +174,9 @@ fn consider_bias_matches_actual_bias() {
     let info =
         information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma, 1).unwrap();
     let bound = info.bound(set, &sc.prior_sigma).unwrap();
-    let predicted = info.consider_bias(&bound, State::DOx, sc.truth[State::DOx.index()]);
+    let predicted = info
+        .consider_bias(&bound, State::DOx, sc.truth[idx(State::DOx)])
+        .unwrap();
     let scale = predicted[..3].iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(scale > 1.0 * ARCSEC, "the omitted Δox must matter: {scale}");
     for i in 0..3 {
@@ -191,7 +203,7 @@ fn monte_carlo_is_deterministic_across_thread_counts() {
         seed: 42,
         randomize_prior: true,
     };
-    let schemes = [Scheme::ii(), Scheme::iv()];
+    let schemes = [Scheme::ii(&STATES), Scheme::iv(&STATES)];
     let with = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -222,17 +234,18 @@ proptest! {
         let mut x = [0.0; N_STATES];
         for i in 0..3 { x[i] = ang[i] * eps; }
         for i in 9..15 { x[i] = ang[i - 6] * eps; }
-        x[State::KX.index()] = 5e-5;
-        let frame = VirtualFrame::gyro_axes(&x);
-        let v = frame.to_virtual(&x);
+        x[idx(State::KX)] = 5e-5;
+        let at = frame_states();
+        let frame = VirtualFrame::gyro_axes(&at, &x);
+        let v = frame.to_virtual(&at, &x);
         for s in [State::DSx, State::DOx, State::DOz] {
-            prop_assert_eq!(v[s.index()], 0.0);
+            prop_assert_eq!(v[idx(s)], 0.0);
         }
-        let back = frame.to_platform(&v);
+        let back = frame.to_platform(&at, &v);
         for i in 0..N_STATES { prop_assert!((back[i] - x[i]).abs() <= 1e-18); }
         let zeroed = |x: &[f64; N_STATES]| {
-            let e = exact_virtual_state(x, &VirtualFrame::gyro_axes(x));
-            [e[State::DSx.index()], e[State::DOx.index()], e[State::DOz.index()]]
+            let e = exact_virtual_state(&at, x, &VirtualFrame::gyro_axes(&at, x));
+            [e[idx(State::DSx)], e[idx(State::DOx)], e[idx(State::DOz)]]
                 .iter().fold(0.0f64, |m, v| m.max(v.abs()))
         };
         let r = zeroed(&x);
@@ -254,17 +267,19 @@ proptest! {
     ) {
         let sc = FilterScenario::default();
         let eps = 2.0 * ARCMIN;
-        let mut x = sc.truth;
+        let mut x = sc.truth.clone();
         for i in 0..3 { x[i] = ang[i] * eps; }
         for i in 9..15 { x[i] = ang[i - 6] * eps; }
-        let frame = VirtualFrame::gyro_axes(&x);
+        let frame = VirtualFrame::gyro_axes(&frame_states(), &x);
         let k = sc.model.kinematics(t);
         let (sw, cw, v) = (k.sin_azimuth * k.horizontal_earth_rate, k.cos_azimuth * k.horizontal_earth_rate, k.vertical_rate);
         let tol = 10.0 * eps * eps * (v + k.horizontal_earth_rate);
-        let o = output_mismatch(&sc.model, &x, &frame, t);
+        let o = output_mismatch(&sc.model, &x, &frame, t).unwrap();
+        prop_assert_eq!(o.len(), 2);
         prop_assert!(o[0].abs() < tol && o[1].abs() < tol, "{o:?} vs {tol}");
-        let d = dynamics_mismatch(&sc.model, &x, &frame, t);
-        let g = |s: State| x[s.index()];
+        let d = dynamics_mismatch(&sc.model, &x, &frame, t).unwrap();
+        prop_assert_eq!(d.len(), 3);
+        let g = |s: State| x[idx(s)];
         let expect = [
             g(State::DSx) * v + g(State::DOx) * sw,
             2.0 * g(State::DSx) * cw,
@@ -278,7 +293,7 @@ proptest! {
 fn invalid_inputs_are_errors_not_panics() {
     let ok = FilterScenario::default();
     let mut s = ok.clone();
-    s.prior_sigma[State::PhiY.index()] = 0.0;
+    s.prior_sigma[idx(State::PhiY)] = 0.0;
     assert!(
         matches!(s.validate(), Err(FilterError::InvalidValue { ref key, .. }) if key == "prior_sigma.phi_y")
     );
@@ -291,7 +306,7 @@ fn invalid_inputs_are_errors_not_panics() {
     s.sample_interval = 0.0;
     assert!(s.validate().is_err());
     let mut s = ok.clone();
-    s.truth[State::KX.index()] = f64::NAN;
+    s.truth[idx(State::KX)] = f64::NAN;
     assert!(
         matches!(s.validate(), Err(FilterError::InvalidValue { ref key, .. }) if key == "truth.k_x")
     );
@@ -310,15 +325,15 @@ fn invalid_inputs_are_errors_not_panics() {
     };
     // IV needs II's estimates: alone, or before II, it is an error.
     assert!(matches!(
-        analyze(&ok, &[Scheme::iv()], &mc),
+        analyze(&ok, &[Scheme::iv(&STATES)], &mc),
         Err(FilterError::MissingEarlierRun { ref needs, .. }) if needs == "II"
     ));
     assert!(matches!(
-        analyze(&ok, &[Scheme::iv(), Scheme::ii()], &mc),
+        analyze(&ok, &[Scheme::iv(&STATES), Scheme::ii(&STATES)], &mc),
         Err(FilterError::MissingEarlierRun { .. })
     ));
     // A held value for an estimated state.
-    let mut bad = Scheme::ii();
+    let mut bad = Scheme::ii(&STATES);
     bad.held.push(HeldState {
         state: State::PhiX,
         value: HeldValue::Zero,
@@ -328,15 +343,15 @@ fn invalid_inputs_are_errors_not_panics() {
         Err(FilterError::InvalidScheme { .. })
     ));
     // Compensation across frames is refused.
-    let mut iv = Scheme::iv();
+    let mut iv = Scheme::iv(&STATES);
     iv.frame = SchemeFrame::GyroAxes;
     assert!(matches!(
-        analyze(&ok, &[Scheme::ii(), iv], &mc),
+        analyze(&ok, &[Scheme::ii(&STATES), iv], &mc),
         Err(FilterError::InvalidScheme { .. })
     ));
     let zero = MonteCarloConfig { runs: 0, ..mc };
     assert!(matches!(
-        analyze(&ok, &[Scheme::ii()], &zero),
+        analyze(&ok, &[Scheme::ii(&STATES)], &zero),
         Err(FilterError::InvalidCount { .. })
     ));
 }
@@ -353,13 +368,13 @@ fn report_shape_and_history() {
         runs: 2,
         ..MonteCarloConfig::default()
     };
-    let a = analyze(&sc, &Scheme::paper(), &mc).unwrap();
+    let a = analyze(&sc, &Scheme::paper(&STATES), &mc).unwrap();
     let names: Vec<&str> = a.report.schemes.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["II", "III", "IV", "V"]);
     let v = &a.report.schemes[3];
     assert_eq!(v.states.len(), 13);
     let keys: Vec<&str> = v.mc_rms.0.iter().map(|(k, _)| *k).collect();
-    let expected: Vec<&str> = ALL_STATES
+    let expected: Vec<&str> = STATES
         .iter()
         .filter(|s| !matches!(s, State::DSy | State::DOy))
         .map(|s| s.name())
@@ -377,4 +392,32 @@ fn report_shape_and_history() {
         a.report.schemes[0].single_run_error.get("phi_y").unwrap()
     );
     assert!(h.sigma_of(State::PhiY).unwrap()[30] < h.sigma_of(State::PhiY).unwrap()[0]);
+}
+
+/// Measurements are stored flat but serialise as before: one array of the outputs per sample.
+#[test]
+fn measurements_serialise_one_row_per_sample() {
+    let sc = FilterScenario {
+        duration: 2.0,
+        ..FilterScenario::default()
+    };
+    let truth = simulate_truth(&sc).unwrap();
+    let m = noise_free(&truth);
+    assert_eq!((m.len(), m.output_count()), (2, 2));
+    assert_eq!(m.value(1), truth.outputs[1].as_slice());
+    let json = serde_json::to_value(&m).unwrap();
+    let expected = serde_json::json!({
+        "times": [1.0, 2.0],
+        "values": [truth.outputs[0], truth.outputs[1]],
+    });
+    assert_eq!(json, expected);
+    // A row of the wrong size is refused.
+    assert!(matches!(
+        alignlab_filter::Measurements::new(vec![1.0], 2, &[vec![0.0; 3]]),
+        Err(FilterError::WrongLength {
+            expected: 2,
+            found: 3,
+            ..
+        })
+    ));
 }

@@ -161,6 +161,26 @@ impl std::fmt::Display for Output {
     }
 }
 
+/// The default a-priori 1σ of a state (SI), for every analysis that needs a prior and is not
+/// given one: φx, φz 10′ (after coarse levelling), φy 1° (coarse azimuth), scale factors
+/// 200 ppm, biases 0.1 °/h, installation angles 5′, bias instability 0.01 °/h — a
+/// navigation-grade platform before calibration. The paper states no prior; the analysis
+/// files state theirs.
+#[must_use]
+pub fn default_prior_sigma(s: State) -> f64 {
+    use crate::units::{ARCMIN, DEG, DEG_PER_H};
+    match s {
+        State::PhiX | State::PhiZ => 10.0 * ARCMIN,
+        State::PhiY => DEG,
+        State::KX | State::KY | State::KZ => 2e-4,
+        State::Kg0X | State::Kg0Y | State::Kg0Z => 0.1 * DEG_PER_H,
+        State::DSx | State::DSy | State::DSz | State::DOx | State::DOy | State::DOz => {
+            5.0 * ARCMIN
+        }
+        State::BX | State::BY | State::BZ => 0.01 * DEG_PER_H,
+    }
+}
+
 /// The position of `state` in a model's state list `states`, if the model carries it.
 #[must_use]
 pub fn position(states: &[State], state: State) -> Option<usize> {

@@ -29,8 +29,7 @@
 //! $C_j^{\text{scaled}} = \sigma_j C_j$: the output change, in rad/s, that a 1σ error of that
 //! parameter causes, which makes biases, scale factors and angles comparable.
 
-use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H, PPM};
-use alignlab_model::{State, StateKind};
+use alignlab_model::State;
 use nalgebra::DMatrixView;
 use serde::{Deserialize, Serialize};
 
@@ -129,20 +128,13 @@ pub fn scaled_characteristic(raw: &[f64], prior_sigma: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The default a-priori 1σ of each of `states` (SI), for the scaled characteristic. The
-/// paper states none; these are typical of a navigation-grade platform after coarse
-/// levelling: φx, φz 1′, φy 1°, scale factors 100 ppm, biases 0.1 °/h, installation angles
-/// 1′ (the size of the true installation angles in the paper's schemes IV and V).
+/// The default a-priori 1σ of each of `states` (SI), for the scaled characteristic: the
+/// model crate's one default ([`alignlab_model::state::default_prior_sigma`]).
 #[must_use]
 pub fn default_prior_sigma(states: &[State]) -> Vec<f64> {
     states
         .iter()
-        .map(|&s| match (s, s.kind()) {
-            (State::PhiY, _) => DEG,
-            (_, StateKind::Misalignment | StateKind::InstallationAngle) => ARCMIN,
-            (_, StateKind::ScaleFactor) => 100.0 * PPM,
-            (_, StateKind::Bias) => 0.1 * DEG_PER_H,
-        })
+        .map(|&s| alignlab_model::state::default_prior_sigma(s))
         .collect()
 }
 

@@ -251,6 +251,24 @@ impl SensitivityResult {
         })
     }
 
+    /// The raw characteristic of `state`, if the model has it.
+    #[must_use]
+    pub fn raw_of(&self, state: State) -> Option<f64> {
+        position(self.states(), state).map(|j| self.raw[j])
+    }
+
+    /// The scaled characteristic of `state`, if the model has it.
+    #[must_use]
+    pub fn scaled_of(&self, state: State) -> Option<f64> {
+        position(self.states(), state).map(|j| self.scaled[j])
+    }
+
+    /// The a-priori 1σ of `state` used for scaling, if the model has it.
+    #[must_use]
+    pub fn prior_sigma_of(&self, state: State) -> Option<f64> {
+        position(self.states(), state).map(|j| self.prior_sigma[j])
+    }
+
     /// The coefficients (every state but the misalignments) by raw characteristic, largest
     /// first.
     #[must_use]
