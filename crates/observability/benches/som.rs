@@ -14,7 +14,7 @@ use std::hint::black_box;
 
 fn scheme_ii(c: &mut Criterion) {
     let model = PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii());
-    let problem = ObservabilityProblem::new(segment_starts(2.0, 2.0, 360.0).unwrap());
+    let problem = ObservabilityProblem::new(&model, segment_starts(2.0, 2.0, 360.0).unwrap());
     let mut ws = SomWorkspace::new(15);
     c.bench_function("observability/scheme_ii_som_svd_workspace", |b| {
         b.iter(|| {

@@ -11,6 +11,16 @@ pub enum ObservabilityError {
         /// The value given.
         found: f64,
     },
+    /// An input built for a different model than the one analysed.
+    #[error("{key} is for another model: expected the states [{expected}], found [{found}]")]
+    WrongModel {
+        /// Which input.
+        key: &'static str,
+        /// The analysed model's states.
+        expected: String,
+        /// The states the input was built for.
+        found: String,
+    },
     /// No segment starts inside the profile.
     #[error(
         "no segment fits: first segment at {first_s} s, length {segment_s} s, profile ends at {end_s} s"

@@ -1,7 +1,8 @@
 //! # alignlab-observability
 //!
 //! Piece-wise constant system (PWCS) observability of the alignment model, after
-//! Goshen-Meskin and Bar-Itzhack (the paper's Section 3.1, Eqs. 20-21).
+//! Goshen-Meskin and Bar-Itzhack (the paper's Section 3.1, Eqs. 20-21), for any
+//! [`AlignmentModel`](alignlab_model::AlignmentModel).
 //!
 //! On each segment $i$ the system is frozen at the segment's start $t_i$: $F_i = F(X^*, t_i)$,
 //! $H_i = H(X^*, t_i)$ at a linearisation point $X^*$ (default 0, which is what the paper's
@@ -10,8 +11,8 @@
 //! $$ Q_i = \begin{bmatrix} H_i \\ H_i F_i \\ \vdots \\ H_i F_i^{\,n-1} \end{bmatrix}
 //!    \quad (21) $$
 //!
-//! with $n$ the number of states (2n × n), and the stripped observability matrix (SOM) stacks
-//! the segments,
+//! with $n$ the number of states ($N_Y n \times n$ for $N_Y$ outputs), and the stripped
+//! observability matrix (SOM) stacks the segments,
 //!
 //! $$ Q_s(r) = \begin{bmatrix} Q_1^T & Q_2^T & \cdots & Q_r^T \end{bmatrix}^T \quad (20) $$
 //!
@@ -20,11 +21,18 @@
 //! unobservable directions.
 //!
 //! ## Structure that makes it cheap
-//! Only the three misalignments have dynamics, so F has three non-zero rows. A row
-//! $r_{k+1} = r_k F$ therefore needs only the three misalignment entries of $r_k$:
-//! $r_{k+1} = r_{k,\varphi} F_{\varphi,\cdot}$, 3·n multiplications instead of n². The SOM is
-//! written into one preallocated matrix, and the SVD (faer: Householder QR of the tall matrix,
-//! then the SVD of the n × n triangle) reuses a scratch buffer: see [`SomWorkspace`].
+//! Only the model's dynamic states ([`AlignmentModel::DYNAMIC`](alignlab_model::AlignmentModel::DYNAMIC):
+//! the three misalignments of the printed model) have non-zero rows in F. A row
+//! $r_{k+1} = r_k F$ therefore needs only the $N_D$ dynamic entries of $r_k$:
+//! $r_{k+1} = r_{k,D} F_{D,\cdot}$, $N_D n$ multiplications instead of n². The SVD does not
+//! need the SOM itself: its triangular factor R is folded segment by segment (faer then takes
+//! the SVD of the n × n triangle), in fixed-size arrays sized by the model, reusing a scratch
+//! buffer: see [`SomWorkspace`].
+//!
+//! The entry points take a [`PlatformModel`](alignlab_model::PlatformModel) and dispatch to
+//! its concrete model; the `*_model` variants ([`analyze_model`],
+//! [`stripped_observability_model`], [`SomWorkspace::decompose_model`]) take the concrete
+//! model, for code that is itself generic over the model.
 
 mod error;
 mod segments;
@@ -34,5 +42,5 @@ pub use error::ObservabilityError;
 pub use segments::segment_starts;
 pub use som::{
     Component, Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, SomWorkspace,
-    TolerancePolicy, analyze, stripped_observability,
+    TolerancePolicy, analyze, analyze_model, stripped_observability, stripped_observability_model,
 };

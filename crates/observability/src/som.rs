@@ -1,6 +1,6 @@
 use crate::ObservabilityError;
-use alignlab_model::tangent::{dynamics_jacobian, output_jacobian};
-use alignlab_model::{N_DYNAMIC, N_OUTPUTS, N_STATES, PlatformModel, State, StateSet};
+use alignlab_model::state::name_list;
+use alignlab_model::{AlignmentModel, PlatformModel, State, StateSet, StateValues, with_model};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{self, ComputeSvdVectors};
@@ -66,31 +66,74 @@ impl TolerancePolicy {
 }
 
 /// One PWCS observability question: which states, which segments, where to linearise.
+///
+/// The state subset and the linearisation point belong to one model's state list (built from
+/// [`PlatformModel::states`] or the model's [`AlignmentModel::STATES`]); the analyses check
+/// that it is the list of the model they are given.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObservabilityProblem {
     /// The states kept (the others are removed with their rows and columns).
     pub states: StateSet,
     /// Segment start times, s; F and H are frozen at each.
     pub segment_starts: Vec<f64>,
-    /// The linearisation point X* (SI), default 0.
-    pub linearization_point: [f64; N_STATES],
+    /// The linearisation point X* (SI, one value per state of the model), default 0.
+    pub linearization_point: StateValues,
     /// The rank decision.
     pub tolerance: TolerancePolicy,
 }
 
 impl ObservabilityProblem {
-    /// All 15 states, linearised at 0, default tolerance.
+    /// Every state of `model`'s model, linearised at 0, default tolerance.
     #[must_use]
-    pub fn new(segment_starts: Vec<f64>) -> Self {
+    pub fn new(model: &PlatformModel, segment_starts: Vec<f64>) -> Self {
+        Self::for_states(model.states(), segment_starts)
+    }
+
+    /// Every state of a model whose state list is `states`, linearised at 0, default
+    /// tolerance.
+    #[must_use]
+    pub fn for_states(states: &'static [State], segment_starts: Vec<f64>) -> Self {
         Self {
-            states: StateSet::all(),
+            states: StateSet::all(states),
             segment_starts,
-            linearization_point: [0.0; N_STATES],
+            linearization_point: StateValues::zeros(states),
             tolerance: TolerancePolicy::Default,
         }
     }
 
-    fn validate(&self) -> Result<(), ObservabilityError> {
+    /// Every state of `model`, linearised at 0, default tolerance (for code generic over the
+    /// model).
+    #[must_use]
+    pub fn for_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        _model: &M,
+        segment_starts: Vec<f64>,
+    ) -> Self
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        Self::for_states(const { &M::STATES }, segment_starts)
+    }
+
+    /// Check the inputs against the model with states `states`; the linearisation point as
+    /// an array.
+    fn validate<const NX: usize>(
+        &self,
+        states: &[State; NX],
+    ) -> Result<[f64; NX], ObservabilityError> {
+        let wrong_model = |key, found: &[State]| ObservabilityError::WrongModel {
+            key,
+            expected: name_list(states),
+            found: name_list(found),
+        };
+        if self.states.model_states() != states.as_slice() {
+            return Err(wrong_model("states", self.states.model_states()));
+        }
+        if self.linearization_point.states() != states.as_slice() {
+            return Err(wrong_model(
+                "linearization_point",
+                self.linearization_point.states(),
+            ));
+        }
         if self.segment_starts.is_empty() {
             return Err(ObservabilityError::InvalidInput {
                 key: "segment_starts_s",
@@ -107,17 +150,19 @@ impl ObservabilityProblem {
                 });
             }
         }
-        for &x in &self.linearization_point {
-            if !x.is_finite() {
+        let mut x = [0.0; NX];
+        for (xi, &v) in x.iter_mut().zip(self.linearization_point.as_slice()) {
+            if !v.is_finite() {
                 return Err(ObservabilityError::InvalidInput {
                     key: "linearization_point",
                     expected: "finite values",
-                    found: x,
+                    found: v,
                 });
             }
+            *xi = v;
         }
         self.tolerance.validate()?;
-        Ok(())
+        Ok(x)
     }
 }
 
@@ -191,54 +236,83 @@ pub fn stripped_observability(
     model: &PlatformModel,
     problem: &ObservabilityProblem,
 ) -> Result<Mat<f64>, ObservabilityError> {
-    problem.validate()?;
+    with_model!(model, |m| stripped_observability_model(&m, problem))
+}
+
+/// [`stripped_observability`] for a concrete model (for code generic over the model): F and
+/// H by the model's automatic linearisation.
+///
+/// # Errors
+/// Invalid inputs (including a problem built for another model) or a non-finite entry.
+pub fn stripped_observability_model<
+    M,
+    const NX: usize,
+    const NY: usize,
+    const ND: usize,
+    const NA: usize,
+>(
+    model: &M,
+    problem: &ObservabilityProblem,
+) -> Result<Mat<f64>, ObservabilityError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let x = problem.validate(&M::STATES)?;
     let n = problem.states.len();
-    let mut q = Mat::<f64>::zeros(problem.segment_starts.len() * 2 * n, n);
-    fill_som(model, problem, q.as_mut())?;
+    let mut q = Mat::<f64>::zeros(problem.segment_starts.len() * NY * n, n);
+    fill_som(model, problem, &x, q.as_mut())?;
     Ok(q)
 }
 
-/// Write the SOM into `q` (rows = 2·n·segments, cols = n).
-fn fill_som(
-    model: &PlatformModel,
+/// Write the SOM into `q` (rows = N_Y·n·segments, cols = n), linearised at `x`.
+fn fill_som<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
     problem: &ObservabilityProblem,
+    x: &[f64; NX],
     mut q: MatMut<'_, f64>,
-) -> Result<(), ObservabilityError> {
+) -> Result<(), ObservabilityError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
     let cols: Vec<usize> = problem.states.indices();
     let n = cols.len();
-    // Positions (within the subset) of the kept misalignments, and their full indices.
+    // The row of F (index in M::DYNAMIC) of every model position that has dynamics.
+    let mut f_row = [None; NX];
+    for (row, &p) in M::DYNAMIC.iter().enumerate() {
+        f_row[p] = Some(row);
+    }
+    // Positions (within the subset) of the kept dynamic states, and their rows of F.
     let dynamic: Vec<(usize, usize)> = cols
         .iter()
         .enumerate()
-        .filter(|(_, full)| **full < N_DYNAMIC)
-        .map(|(pos, full)| (pos, *full))
+        .filter_map(|(pos, &full)| f_row[full].map(|row| (pos, row)))
         .collect();
-    let rows_per_segment = N_OUTPUTS * n;
+    let rows_per_segment = NY * n;
     for (seg, &t) in problem.segment_starts.iter().enumerate() {
-        let lin = model.linearize(&problem.linearization_point, t);
+        let lin = model.linearize(x, &model.kinematics(t));
         let base = seg * rows_per_segment;
-        for out in 0..N_OUTPUTS {
-            // r_0 = H restricted to the subset (only its misalignment part propagates).
-            let mut r_dyn = [0.0f64; N_DYNAMIC];
+        for out in 0..NY {
+            // r_0 = H restricted to the subset (only its dynamic part propagates).
+            let mut r_dyn = [0.0f64; ND];
             for (j, &full) in cols.iter().enumerate() {
                 let v = lin.dh[(out, full)];
                 q[(base + out, j)] = v;
             }
-            for &(pos, full) in &dynamic {
-                r_dyn[full] = q[(base + out, pos)];
+            for &(pos, row) in &dynamic {
+                r_dyn[row] = q[(base + out, pos)];
             }
             for k in 1..n {
-                // r_k = r_{k-1} F_S: only F's misalignment rows are non-zero.
-                let row = base + k * N_OUTPUTS + out;
-                let mut next_dyn = [0.0f64; N_DYNAMIC];
+                // r_k = r_{k-1} F_S: only the dynamic states' rows of F are non-zero.
+                let row = base + k * NY + out;
+                let mut next_dyn = [0.0f64; ND];
                 for (j, &full) in cols.iter().enumerate() {
                     let mut acc = 0.0;
                     for &(_, d) in &dynamic {
                         acc += r_dyn[d] * lin.df[(d, full)];
                     }
                     q[(row, j)] = acc;
-                    if full < N_DYNAMIC {
-                        next_dyn[full] = acc;
+                    if let Some(d) = f_row[full] {
+                        next_dyn[d] = acc;
                     }
                 }
                 r_dyn = next_dyn;
@@ -260,70 +334,82 @@ fn fill_som(
 /// vectors ($Q_s = U R$ with U orthonormal, so $Q_s^TQ_s = R^TR$ without squaring anything).
 ///
 /// Two exact reductions, both orthogonal row transformations:
-/// 1. For k ≥ 1 every row of $Q_i$ is $r_k = c_k^T G_i$, with $G_i$ the d kept misalignment
-///    rows of $F_i$ (only they are non-zero) and $c_k$ the misalignment part of $r_{k-1}$. So
-///    $Q_i = [H_i;\ C_i G_i]$, and with $C_i = U_i T_i$ (Householder QR, $T_i$ d × d) the
-///    2(n−1) rows $C_i G_i$ are replaced by the d rows $T_i G_i$: 2 + d rows per segment.
+/// 1. For k ≥ 1 every row of $Q_i$ is $r_k = c_k^T G_i$, with $G_i$ the d kept dynamic
+///    states' rows of $F_i$ (only they are non-zero) and $c_k$ the dynamic part of $r_{k-1}$.
+///    So $Q_i = [H_i;\ C_i G_i]$, and with $C_i = U_i T_i$ (Householder QR, $T_i$ d × d) the
+///    $N_Y(n−1)$ rows $C_i G_i$ are replaced by the d rows $T_i G_i$: $N_Y + d$ rows per
+///    segment.
 /// 2. Those rows are folded into the running R by Householder reflections that touch only
-///    R's diagonal entry and the new rows (QR updating), 12·n²/2 flops per segment.
+///    R's diagonal entry and the new rows (QR updating), $2(N_Y + d)\,n^2$ flops per segment.
 ///
 /// Householder QR is backward stable, so R is the exact factor of the SOM plus a perturbation
 /// of order ε‖Q_s‖: the same class of error as an SVD of the full matrix (the test
 /// `compressed_svd_matches_full` checks the agreement to 1e-13·σ₁).
-fn fold_som_into_r(
-    model: &PlatformModel,
+///
+/// F and H are the model's closed forms ([`AlignmentModel::dynamics_jacobian`],
+/// [`AlignmentModel::output_jacobian`]); the full SOM of [`stripped_observability`] uses the
+/// automatic ones, and `compressed_svd_matches_full` compares the two paths.
+fn fold_som_into_r<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
     problem: &ObservabilityProblem,
-    r: &mut [[f64; N_STATES]; N_STATES],
-) -> Result<(), ObservabilityError> {
-    let mut cols = [0usize; N_STATES];
+    x: &[f64; NX],
+    r: &mut [[f64; NX]; NX],
+) -> Result<(), ObservabilityError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let mut cols = [0usize; NX];
     let mut n = 0;
-    for s in problem.states.iter() {
-        cols[n] = s.index();
-        n += 1;
+    for p in 0..NX {
+        if problem.states.contains_position(p) {
+            cols[n] = p;
+            n += 1;
+        }
     }
     let cols = &cols[..n];
-    let mut dynamic = [0usize; N_DYNAMIC];
+    // The kept dynamic states: their rows of F and their model positions (increasing).
+    let mut f_rows = [0usize; ND];
+    let mut dynamic = [0usize; ND];
     let mut d = 0;
-    for &c in cols {
-        if c < N_DYNAMIC {
-            dynamic[d] = c;
+    for (row, &p) in M::DYNAMIC.iter().enumerate() {
+        if problem.states.contains_position(p) {
+            f_rows[d] = row;
+            dynamic[d] = p;
             d += 1;
         }
     }
-    let dynamic = &dynamic[..d];
-    let m_c = N_OUTPUTS * (n - 1);
-    *r = [[0.0; N_STATES]; N_STATES];
-    // C_i, column-major, at most 28 × 3.
-    let mut c_mat = [[0.0f64; 2 * (N_STATES - 1)]; N_DYNAMIC];
-    // The 2 + d new rows of one segment.
-    let mut w = [[0.0f64; N_STATES]; N_OUTPUTS + N_DYNAMIC];
+    let (f_rows, dynamic) = (&f_rows[..d], &dynamic[..d]);
+    let m_c = NY * (n - 1);
+    *r = [[0.0; NX]; NX];
+    // C_i, column-major: d columns of N_Y·(n − 1) ≤ N_Y·N_X entries.
+    let mut c_mat = [[[0.0f64; NY]; NX]; ND];
+    // The N_Y + d new rows of one segment: H, then T_i G_i. Columns ≥ n hold zeros.
+    let mut h_rows = [[0.0f64; NX]; NY];
+    let mut g_rows = [[0.0f64; NX]; ND];
     for &t in &problem.segment_starts {
-        // Closed-form F and H (pinned to the automatic Jacobians by the model crate's tests;
-        // the full SOM of `stripped_observability` uses the automatic ones, and the test
-        // `compressed_svd_matches_full` compares the two paths).
         let kin = model.kinematics(t);
-        let df = dynamics_jacobian(&problem.linearization_point, &kin);
-        let dh = output_jacobian(&problem.linearization_point, &kin);
-        for (o, row) in w.iter_mut().enumerate().take(N_OUTPUTS) {
+        let df = model.dynamics_jacobian(x, &kin);
+        let dh = model.output_jacobian(x, &kin);
+        for (o, row) in h_rows.iter_mut().enumerate() {
             for (j, &full) in cols.iter().enumerate() {
                 row[j] = dh[(o, full)];
             }
         }
         if d > 0 {
-            for o in 0..N_OUTPUTS {
-                let mut c = [0.0f64; N_DYNAMIC];
+            for o in 0..NY {
+                let mut c = [0.0f64; ND];
                 for (e, &full) in dynamic.iter().enumerate() {
                     c[e] = dh[(o, full)];
                 }
                 for k in 1..n {
-                    let row = (k - 1) * N_OUTPUTS + o;
+                    let row = (k - 1) * NY + o;
                     for e in 0..d {
-                        c_mat[e][row] = c[e];
+                        c_mat[e].as_flattened_mut()[row] = c[e];
                     }
-                    // c_{k+1} = c_kᵀ A_DD
-                    let mut next = [0.0f64; N_DYNAMIC];
+                    // c_{k+1} = c_kᵀ F_DD
+                    let mut next = [0.0f64; ND];
                     for (e, &fe) in dynamic.iter().enumerate() {
-                        next[e] = (0..d).map(|l| c[l] * df[(dynamic[l], fe)]).sum();
+                        next[e] = (0..d).map(|l| c[l] * df[(f_rows[l], fe)]).sum();
                     }
                     c = next;
                 }
@@ -334,37 +420,37 @@ fn fold_som_into_r(
                 for (j, &full) in cols.iter().enumerate() {
                     let mut acc = 0.0;
                     for b in a..d {
-                        acc += t_mat[a][b] * df[(dynamic[b], full)];
+                        acc += t_mat[a][b] * df[(f_rows[b], full)];
                     }
-                    w[N_OUTPUTS + a][j] = acc;
+                    g_rows[a][j] = acc;
                 }
             }
         }
-        let p = N_OUTPUTS + d;
-        if w[..p]
+        let tg_rows = &mut g_rows[..d];
+        if h_rows
             .iter()
+            .chain(tg_rows.iter())
             .any(|row| row[..n].iter().any(|v| !v.is_finite()))
         {
             return Err(ObservabilityError::NotFinite { t_s: t });
         }
-        fold_rows(r, &mut w, p, n);
+        fold_rows(r, [&mut h_rows[..], tg_rows], n);
     }
     Ok(())
 }
 
-/// Fold `p` new rows `w` into the upper-triangular `r` (n × n): [r; w] = Q [r'; 0].
+/// Fold the new rows `w` (two blocks, in order) into the upper-triangular `r` (n × n):
+/// [r; w] = Q [r'; 0].
 ///
 /// The loops run over the full row width (columns ≥ n hold zeros and stay zero) with the
 /// column index innermost, so they are contiguous and vectorise.
-fn fold_rows(
-    r: &mut [[f64; N_STATES]; N_STATES],
-    w: &mut [[f64; N_STATES]; N_OUTPUTS + N_DYNAMIC],
-    p: usize,
-    n: usize,
-) {
-    let w = &mut w[..p];
+fn fold_rows<const NX: usize>(r: &mut [[f64; NX]; NX], w: [&mut [[f64; NX]]; 2], n: usize) {
+    let [w0, w1] = w;
     for k in 0..n {
-        let sig: f64 = w.iter().map(|row| row[k] * row[k]).sum();
+        let mut sig = 0.0f64;
+        for row in w0.iter().chain(w1.iter()) {
+            sig += row[k] * row[k];
+        }
         if sig == 0.0 {
             continue;
         }
@@ -376,15 +462,17 @@ fn fold_rows(
         let scale = 2.0 / (v0 * v0 + sig);
         // Columns j > k only (columns < k are already zero in r[k] and in w); the slices run
         // to the full width, where the padding columns hold zeros and stay zero.
-        let mut f = [0.0f64; N_STATES];
+        let mut f = [0.0f64; NX];
         let f = &mut f[k + 1..];
         for (fj, rj) in f.iter_mut().zip(&r[k][k + 1..]) {
             *fj = v0 * rj;
         }
-        for row in w.iter() {
-            let wik = row[k];
-            for (fj, wj) in f.iter_mut().zip(&row[k + 1..]) {
-                *fj += wik * wj;
+        for block in [&*w0, &*w1] {
+            for row in block {
+                let wik = row[k];
+                for (fj, wj) in f.iter_mut().zip(&row[k + 1..]) {
+                    *fj += wik * wj;
+                }
             }
         }
         for fj in f.iter_mut() {
@@ -393,44 +481,48 @@ fn fold_rows(
         for (rj, fj) in r[k][k + 1..].iter_mut().zip(f.iter()) {
             *rj -= fj * v0;
         }
-        for row in w.iter_mut() {
-            let wik = row[k];
-            for (wj, fj) in row[k + 1..].iter_mut().zip(f.iter()) {
-                *wj -= fj * wik;
+        for block in [&mut *w0, &mut *w1] {
+            for row in block.iter_mut() {
+                let wik = row[k];
+                for (wj, fj) in row[k + 1..].iter_mut().zip(f.iter()) {
+                    *wj -= fj * wik;
+                }
+                row[k] = 0.0;
             }
         }
         r[k][k] = alpha;
-        for row in w.iter_mut() {
-            row[k] = 0.0;
-        }
     }
 }
 
 /// The d × d triangular factor R of the Householder QR of the m × d column-major matrix `a`
-/// (d ≤ 3), as rows `r[i][j]`, j ≥ i. `a` is overwritten.
-fn householder_r(
-    a: &mut [[f64; 2 * (N_STATES - 1)]; N_DYNAMIC],
+/// (column e is `a[e]` flattened, m ≤ N_Y·N_X, d ≤ N_D), as rows `r[i][j]`, j ≥ i. `a` is
+/// overwritten.
+fn householder_r<const NX: usize, const NY: usize, const ND: usize>(
+    a: &mut [[[f64; NY]; NX]; ND],
     m: usize,
     d: usize,
-) -> [[f64; N_DYNAMIC]; N_DYNAMIC] {
-    let mut r = [[0.0f64; N_DYNAMIC]; N_DYNAMIC];
+) -> [[f64; ND]; ND] {
+    let mut r = [[0.0f64; ND]; ND];
     for k in 0..d.min(m) {
-        let norm = a[k][k..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let ak = a[k].as_flattened_mut();
+        let norm = ak[k..m].iter().map(|v| v * v).sum::<f64>().sqrt();
         if norm == 0.0 {
             continue;
         }
         // Reflector v = x + sign(x₀)‖x‖e₀ maps x to −sign(x₀)‖x‖e₀ without cancellation.
-        let alpha = if a[k][k] >= 0.0 { -norm } else { norm };
-        let mut v = [0.0f64; 2 * (N_STATES - 1)];
-        v[k..m].copy_from_slice(&a[k][k..m]);
+        let alpha = if ak[k] >= 0.0 { -norm } else { norm };
+        let mut v_store = [[0.0f64; NY]; NX];
+        let v = v_store.as_flattened_mut();
+        v[k..m].copy_from_slice(&ak[k..m]);
         v[k] -= alpha;
         let vnorm2: f64 = v[k..m].iter().map(|x| x * x).sum();
-        a[k][k] = alpha;
-        for x in &mut a[k][k + 1..m] {
+        ak[k] = alpha;
+        for x in &mut ak[k + 1..m] {
             *x = 0.0;
         }
         if vnorm2 > 0.0 {
             for col in a.iter_mut().take(d).skip(k + 1) {
+                let col = col.as_flattened_mut();
                 let dot: f64 = v[k..m].iter().zip(&col[k..m]).map(|(p, q)| p * q).sum();
                 let f = 2.0 * dot / vnorm2;
                 for (x, p) in col[k..m].iter_mut().zip(&v[k..m]) {
@@ -441,7 +533,7 @@ fn householder_r(
     }
     for (i, row) in r.iter_mut().enumerate().take(d) {
         for (j, v) in row.iter_mut().enumerate().take(d).skip(i) {
-            *v = a[j][i];
+            *v = a[j].as_flattened()[i];
         }
     }
     r
@@ -449,9 +541,9 @@ fn householder_r(
 
 /// Preallocated storage for repeated SOM + SVD evaluations (the scratch-space API for sweeps
 /// and benchmarks): no allocation per segment or per call. [`analyze`] is the easy API on
-/// top of it.
+/// top of it. One workspace serves every model; it resizes itself when the number of states
+/// changes.
 pub struct SomWorkspace {
-    r: [[f64; N_STATES]; N_STATES],
     r_mat: Mat<f64>,
     s: Diag<f64>,
     v: Mat<f64>,
@@ -468,8 +560,9 @@ impl std::fmt::Debug for SomWorkspace {
 }
 
 impl Default for SomWorkspace {
+    /// An empty workspace, sized by its first problem.
     fn default() -> Self {
-        Self::new(N_STATES)
+        Self::new(0)
     }
 }
 
@@ -486,7 +579,6 @@ impl SomWorkspace {
             Default::default(),
         );
         Self {
-            r: [[0.0; N_STATES]; N_STATES],
             r_mat: Mat::zeros(n, n),
             s: Diag::zeros(n),
             v: Mat::zeros(n, n),
@@ -506,15 +598,32 @@ impl SomWorkspace {
         model: &PlatformModel,
         problem: &ObservabilityProblem,
     ) -> Result<(&[f64], faer::MatRef<'_, f64>), ObservabilityError> {
-        problem.validate()?;
+        with_model!(model, |m| self.decompose_model(&m, problem))
+    }
+
+    /// [`SomWorkspace::decompose`] for a concrete model (for code generic over the model).
+    ///
+    /// # Errors
+    /// Invalid inputs (including a problem built for another model), a non-finite SOM, or
+    /// an SVD that does not converge.
+    pub fn decompose_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &mut self,
+        model: &M,
+        problem: &ObservabilityProblem,
+    ) -> Result<(&[f64], faer::MatRef<'_, f64>), ObservabilityError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let x = problem.validate(&M::STATES)?;
         let n = problem.states.len();
         if n != self.n {
             *self = Self::new(n);
         }
-        fold_som_into_r(model, problem, &mut self.r)?;
-        for i in 0..n {
-            for j in 0..n {
-                self.r_mat[(i, j)] = if j >= i { self.r[i][j] } else { 0.0 };
+        let mut r = [[0.0f64; NX]; NX];
+        fold_som_into_r(model, problem, &x, &mut r)?;
+        for (i, row) in r.iter().enumerate().take(n) {
+            for (j, &v) in row.iter().enumerate().take(n) {
+                self.r_mat[(i, j)] = if j >= i { v } else { 0.0 };
             }
         }
         svd::svd(
@@ -544,9 +653,23 @@ pub fn analyze(
     model: &PlatformModel,
     problem: &ObservabilityProblem,
 ) -> Result<ObservabilityAnalysis, ObservabilityError> {
+    with_model!(model, |m| analyze_model(&m, problem))
+}
+
+/// [`analyze`] for a concrete model (for code generic over the model).
+///
+/// # Errors
+/// As [`SomWorkspace::decompose_model`].
+pub fn analyze_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    problem: &ObservabilityProblem,
+) -> Result<ObservabilityAnalysis, ObservabilityError>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
     let mut ws = SomWorkspace::new(problem.states.len());
     let cols = problem.states.len();
-    let rows = problem.segment_starts.len() * N_OUTPUTS * cols;
+    let rows = problem.segment_starts.len() * NY * cols;
     let names: Vec<String> = problem
         .states
         .names()
@@ -554,7 +677,7 @@ pub fn analyze(
         .map(String::from)
         .collect();
     let states: Vec<State> = problem.states.iter().collect();
-    let (s, v) = ws.decompose(model, problem)?;
+    let (s, v) = ws.decompose_model(model, problem)?;
     let singular_values = s.to_vec();
     let sigma_max = singular_values.first().copied().unwrap_or(0.0);
     let tolerance = problem.tolerance.threshold(sigma_max, rows, cols);

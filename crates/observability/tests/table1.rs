@@ -1,7 +1,7 @@
 //! Regression against the paper's Table 1, and numerical identities of the SOM and its SVD.
 
 use alignlab_model::units::{ARCMIN, DEG};
-use alignlab_model::{N_STATES, PlatformModel, RotationProfile, Site, State, StateSet};
+use alignlab_model::{PlatformModel, RotationProfile, Site, State, StateSet, StateValues};
 use alignlab_observability::{
     ObservabilityProblem, TolerancePolicy, analyze, segment_starts, stripped_observability,
 };
@@ -18,8 +18,9 @@ const TABLE1_SCHEME_II: [f64; 15] = [
     8.35e-6, 3.03e-6, 1.70e-8, 1.32e-8,
 ];
 
-fn paper_problem() -> ObservabilityProblem {
-    ObservabilityProblem::new(segment_starts(2.0, 2.0, 360.0).unwrap())
+/// The paper's 179 segments of 2 s from t = 2 s, every state of `m`.
+fn paper_problem(m: &PlatformModel) -> ObservabilityProblem {
+    ObservabilityProblem::new(m, segment_starts(2.0, 2.0, 360.0).unwrap())
 }
 
 fn model(profile: RotationProfile) -> PlatformModel {
@@ -49,7 +50,8 @@ fn check_against_paper(ours: &[f64], paper: &[f64], rank: usize, outlier: usize)
 
 #[test]
 fn scheme_i_has_rank_12_and_table1_values() {
-    let a = analyze(&model(RotationProfile::scheme_i()), &paper_problem()).unwrap();
+    let m = model(RotationProfile::scheme_i());
+    let a = analyze(&m, &paper_problem(&m)).unwrap();
     assert_eq!((a.rows, a.cols), (179 * 30, 15));
     assert_eq!(a.rank, 12);
     check_against_paper(&a.singular_values, &TABLE1_SCHEME_I, 12, 9);
@@ -72,7 +74,8 @@ fn scheme_i_has_rank_12_and_table1_values() {
 
 #[test]
 fn scheme_ii_has_full_rank_and_table1_values() {
-    let a = analyze(&model(RotationProfile::scheme_ii()), &paper_problem()).unwrap();
+    let m = model(RotationProfile::scheme_ii());
+    let a = analyze(&m, &paper_problem(&m)).unwrap();
     assert_eq!(a.rank, 15);
     assert!(a.unobservable_directions.is_empty());
     check_against_paper(&a.singular_values, &TABLE1_SCHEME_II, 15, 11);
@@ -87,7 +90,7 @@ fn scheme_ii_has_full_rank_and_table1_values() {
 #[test]
 fn svd_identities_on_the_paper_som() {
     let m = model(RotationProfile::scheme_ii());
-    let q = stripped_observability(&m, &paper_problem()).unwrap();
+    let q = stripped_observability(&m, &paper_problem(&m)).unwrap();
     let svd = q.thin_svd().unwrap();
     let (u, s, v) = (svd.U(), svd.S(), svd.V());
     let recon = u * s * v.transpose();
@@ -103,7 +106,7 @@ fn svd_identities_on_the_paper_som() {
     let dm = nalgebra::DMatrix::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)]);
     let mut ns: Vec<f64> = dm.singular_values().iter().copied().collect();
     ns.sort_by(|a, b| b.total_cmp(a));
-    let ours = analyze(&m, &paper_problem()).unwrap().singular_values;
+    let ours = analyze(&m, &paper_problem(&m)).unwrap().singular_values;
     for (a, b) in ours.iter().zip(&ns) {
         // Both backward stable: agreement to ε·σ₁ in absolute terms.
         assert!((a - b).abs() <= 1e-13 * ns[0], "faer {a:e} nalgebra {b:e}");
@@ -116,16 +119,16 @@ fn svd_identities_on_the_paper_som() {
 fn compressed_svd_matches_full() {
     for profile in [RotationProfile::scheme_i(), RotationProfile::scheme_ii()] {
         let m = model(profile);
+        let all = StateSet::all(m.states());
         for states in [
-            StateSet::all(),
-            StateSet::all().without(&[State::PhiZ, State::DSy]).unwrap(),
-            StateSet::all()
-                .without(&[State::PhiX, State::PhiY, State::PhiZ])
+            all,
+            all.without(&[State::PhiZ, State::DSy]).unwrap(),
+            all.without(&[State::PhiX, State::PhiY, State::PhiZ])
                 .unwrap(),
         ] {
             let p = ObservabilityProblem {
                 states,
-                ..paper_problem()
+                ..paper_problem(&m)
             };
             let full = stripped_observability(&m, &p)
                 .unwrap()
@@ -147,11 +150,13 @@ fn compressed_svd_matches_full() {
 #[test]
 fn subset_removes_columns() {
     let m = model(RotationProfile::scheme_ii());
-    let full = stripped_observability(&m, &paper_problem()).unwrap();
-    let states = StateSet::all().without(&[State::DSx, State::DOx]).unwrap();
+    let full = stripped_observability(&m, &paper_problem(&m)).unwrap();
+    let states = StateSet::all(m.states())
+        .without(&[State::DSx, State::DOx])
+        .unwrap();
     let problem = ObservabilityProblem {
         states,
-        ..paper_problem()
+        ..paper_problem(&m)
     };
     let sub = stripped_observability(&m, &problem).unwrap();
     assert_eq!((sub.nrows(), sub.ncols()), (179 * 26, 13));
@@ -170,22 +175,22 @@ fn tolerance_policies() {
     let m = model(RotationProfile::scheme_ii());
     let strict = ObservabilityProblem {
         tolerance: TolerancePolicy::Relative { ratio: 1e-6 },
-        ..paper_problem()
+        ..paper_problem(&m)
     };
     // τ = 1.34e-5 sits between σ11 = 3.1e-4 and σ12 = 7.0e-6: rank 11.
     assert_eq!(analyze(&m, &strict).unwrap().rank, 11);
     let abs = ObservabilityProblem {
         tolerance: TolerancePolicy::Absolute { value: 1e-7 },
-        ..paper_problem()
+        ..paper_problem(&m)
     };
     assert_eq!(analyze(&m, &abs).unwrap().rank, 13);
     let bad = ObservabilityProblem {
         tolerance: TolerancePolicy::Relative { ratio: -1.0 },
-        ..paper_problem()
+        ..paper_problem(&m)
     };
     assert!(analyze(&m, &bad).is_err());
-    let mut nan = paper_problem();
-    nan.linearization_point[3] = f64::NAN;
+    let mut nan = paper_problem(&m);
+    nan.linearization_point.set(State::KX, f64::NAN).unwrap();
     assert!(analyze(&m, &nan).is_err());
 }
 
@@ -199,10 +204,10 @@ proptest! {
     fn invariants(lat in -80.0f64..80.0, w0 in 0.2f64..2.0, alpha in 0.0f64..0.01,
                   x in proptest::array::uniform15(-1.0f64..1.0)) {
         let m = PlatformModel::new(Site::new(lat * DEG).unwrap(), RotationProfile::ramp(w0 * DEG, alpha * DEG).unwrap());
-        let mut p = ObservabilityProblem::new(segment_starts(2.0, 4.0, 200.0).unwrap());
-        p.linearization_point = std::array::from_fn(|i| x[i] * ARCMIN);
+        let mut p = ObservabilityProblem::new(&m, segment_starts(2.0, 4.0, 200.0).unwrap());
+        p.linearization_point = StateValues::new(m.states(), x.iter().map(|v| v * ARCMIN).collect()).unwrap();
         let a = analyze(&m, &p).unwrap();
-        prop_assert!(a.rank <= N_STATES);
+        prop_assert!(a.rank <= m.states().len());
         prop_assert!(a.singular_values.windows(2).all(|w| w[0] >= w[1] && w[1] >= 0.0));
         let norm: f64 = a.weakest_direction.components.iter().map(|c| c.coefficient.powi(2)).sum();
         prop_assert!((norm - 1.0).abs() < 1e-6);
