@@ -50,11 +50,22 @@ pub enum Command {
         after_help = "Examples:\n  alignlab report\n  alignlab report --out /tmp/r --analyses my-analyses/\n  alignlab report --check"
     )]
     Report(ReportArgs),
+    /// List the error models an analysis file can name with `model = "NAME"`.
+    #[command(after_help = "Example:\n  alignlab models --json")]
+    Models(ModelsArgs),
     /// Write the embedded analysis files (the paper's) into DIR for editing.
     #[command(
         after_help = "Example:\n  alignlab init my-analyses && alignlab report --analyses my-analyses --out my-report"
     )]
     Init(InitArgs),
+}
+
+/// `alignlab models`.
+#[derive(Debug, Args)]
+pub struct ModelsArgs {
+    /// Print one JSON document instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// An analysis command that can also write figures.

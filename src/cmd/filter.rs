@@ -6,7 +6,7 @@ use alignlab_filter::{
     FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
     StateMap, TransportFrame, analyze,
 };
-use alignlab_model::{N_STATES, State};
+use alignlab_model::State;
 use alignlab_report::{
     Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig, render,
 };
@@ -89,6 +89,9 @@ fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
         | FilterError::InvalidScheme { .. }
         | FilterError::MissingEarlierRun { .. }
         | FilterError::MeasurementCount { .. }
+        | FilterError::WrongLength { .. }
+        | FilterError::WrongModel { .. }
+        | FilterError::MissingState { .. }
         | FilterError::Model(_) => BadInput(msg).into(),
         _ => anyhow::anyhow!(msg),
     }
@@ -179,14 +182,15 @@ pub fn num(x: f64) -> String {
 }
 
 /// What the scheme holds its left-out states at, in words.
-pub fn held_text(s: &alignlab_scenario::filter::FilterScheme) -> String {
+pub fn held_text(s: &alignlab_scenario::filter::FilterScheme, states: &[State]) -> String {
     let set: Vec<State> = s.scheme.estimated.clone();
-    let left_out: Vec<State> = alignlab_model::ALL_STATES
-        .into_iter()
+    let left_out: Vec<State> = states
+        .iter()
+        .copied()
         .filter(|st| !set.contains(st))
         .collect();
     if left_out.is_empty() {
-        return "all 15 states estimated".into();
+        return format!("all {} states estimated", states.len());
     }
     left_out
         .iter()
@@ -239,7 +243,7 @@ pub fn text(r: &FilterOutput) -> String {
             frame_name(rep.frame),
             premise_name(res.transport_frame)
         );
-        let _ = writeln!(out, "  left out: {}", held_text(spec));
+        let _ = writeln!(out, "  left out: {}", held_text(spec, s.model.states()));
         let _ = writeln!(
             out,
             "  {:<4} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
@@ -388,7 +392,7 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
     let specs = &out.scenario.schemes;
     let pick = |f: &dyn Fn(usize) -> bool| (0..specs.len()).find(|&i| f(i));
     let full = pick(&|i| {
-        specs[i].scheme.estimated.len() == N_STATES
+        specs[i].scheme.estimated.len() == out.scenario.model.states().len()
             && specs[i].scheme.frame == SchemeFrame::Platform
             && specs[i].transport_frame == out.scenario.transport_frame
     });

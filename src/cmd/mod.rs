@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod filter;
+pub mod models;
 pub mod observability;
 pub mod sensitivity;
 pub mod subsets;
@@ -23,6 +24,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 crate::report::write_report(&args.out, &sources, args.quiet)
             }
         }
+        Command::Models(args) => models::main(&args),
         Command::Init(args) => {
             for p in crate::report::init(&args.dir, args.force)? {
                 println!("{}", p.display());

@@ -2,7 +2,7 @@
 
 use crate::cli::AnalysisArgs;
 use crate::fmt::{rel_diff, sci};
-use alignlab_model::{PlatformModel, StateSet};
+use alignlab_model::StateSet;
 use alignlab_observability::{
     Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
 };
@@ -58,11 +58,11 @@ pub fn main(args: &AnalysisArgs) -> anyhow::Result<()> {
 pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityReport> {
     let mut cases = Vec::new();
     for case in &scenario.cases {
-        let model = PlatformModel::new(scenario.site, case.profile.profile.clone());
+        let model = scenario.platform(case);
         let problem = ObservabilityProblem {
             states: case.state_set,
             segment_starts: case.segment_starts_s.clone(),
-            linearization_point: scenario.linearization_point.0,
+            linearization_point: scenario.linearization_point.clone(),
             tolerance: scenario.tolerance,
         };
         let analysis =
@@ -95,7 +95,7 @@ pub fn gap_text(g: &Gap) -> String {
 
 /// The states a subset leaves out, comma-separated, or None for the full set.
 pub fn dropped_states(set: StateSet) -> Option<String> {
-    (set != StateSet::all()).then(|| {
+    (set != StateSet::all(set.model_states())).then(|| {
         let names: Vec<&str> = set.complement().iter().map(|s| s.name()).collect();
         names.join(", ")
     })
@@ -141,7 +141,7 @@ pub fn text(r: &ObservabilityReport) -> String {
         out,
         "latitude {}°, linearised at {}, rank tolerance {}",
         s.latitude_deg,
-        if s.linearization_point.0.iter().all(|v| *v == 0.0) {
+        if s.linearization_point.as_slice().iter().all(|v| *v == 0.0) {
             "X = 0".to_owned()
         } else {
             "the given point".to_owned()

@@ -3,8 +3,8 @@
 use crate::cli::FigureArgs;
 use crate::fmt::sci;
 use crate::load::BadInput;
+use alignlab_model::State;
 use alignlab_model::units::DEG_PER_H;
-use alignlab_model::{ALL_STATES, N_OUTPUTS, State};
 use alignlab_report::{BarChart, Figure, LineChart, Panel, Series};
 use alignlab_scenario::{Analysis, SensitivityScenario};
 use alignlab_sensitivity::{SensitivityProblem, SensitivityResult};
@@ -109,7 +109,7 @@ pub fn text(r: &SensitivityReport) -> String {
         i.sampling_interval_s,
         i.window_start_s,
         i.window_end_s,
-        if s.nominal.0.iter().all(|v| *v == 0.0) {
+        if s.nominal.as_slice().iter().all(|v| *v == 0.0) {
             "X₀ = 0"
         } else {
             "as in the file"
@@ -124,7 +124,7 @@ pub fn text(r: &SensitivityReport) -> String {
         i.substeps,
         sci(i.convergence.max_relative_change),
         i.convergence.worst_state,
-        alignlab_model::OUTPUT_NAMES[i.convergence.worst_output.min(N_OUTPUTS - 1)],
+        i.convergence.worst_output,
     );
     let _ = writeln!(out);
     let _ = writeln!(
@@ -138,7 +138,9 @@ pub fn text(r: &SensitivityReport) -> String {
             .map_or(0, |p| p + 1)
     };
     for (k, st) in res.ranking_raw.iter().enumerate() {
-        let c = res.characteristic(*st);
+        let Some(c) = res.characteristic(*st) else {
+            continue;
+        };
         let unit = st.kind().display_unit();
         let _ = writeln!(
             out,
@@ -151,7 +153,10 @@ pub fn text(r: &SensitivityReport) -> String {
             field_unit(*st),
             sci(c.scaled / DEG_PER_H),
             scaled_rank(*st),
-            alignlab_report::format_compact(unit.from_si(res.prior_sigma[st.index()]), 4),
+            alignlab_report::format_compact(
+                unit.from_si(res.prior_sigma_of(*st).unwrap_or(f64::NAN)),
+                4
+            ),
             unit.symbol()
         );
     }
@@ -219,7 +224,8 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
     let times = r.result.series.times_s();
     let unit = field_unit(states[0]);
     let mut panels = Vec::new();
-    for (o, out_name) in ["ΔIx", "ΔIz"].iter().enumerate() {
+    for &o in r.result.series.output_names() {
+        let out_name = o.symbol();
         let curves: Vec<(State, Vec<f64>)> = states
             .iter()
             .map(|s| {
@@ -244,7 +250,7 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
         let log = peaks.len() > 1 && hi / lo > LOG_AXIS_SPAN;
         // The renderer writes |…| into the label itself when a log axis shows magnitudes.
         let mut panel =
-            Panel::new("t (s)", format!("∂{out_name}/∂a ({unit})")).with_title(*out_name);
+            Panel::new("t (s)", format!("∂{out_name}/∂a ({unit})")).with_title(out_name);
         if log {
             panel = panel.log_y();
         }
@@ -273,12 +279,15 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
 
 /// The ranking figure: raw and scaled characteristic of all 15 states, by raw rank.
 pub fn ranking_figure(r: &SensitivityReport) -> Figure {
-    let order = r.result.ranking_raw;
+    let order = &r.result.ranking_raw;
     let cats = order.iter().map(|s| s.symbol().to_owned()).collect();
-    let raw = order.iter().map(|s| r.result.raw[s.index()]).collect();
+    let raw = order
+        .iter()
+        .map(|s| r.result.raw_of(*s).unwrap_or(f64::NAN))
+        .collect();
     let scaled = order
         .iter()
-        .map(|s| r.result.scaled[s.index()] / DEG_PER_H)
+        .map(|s| r.result.scaled_of(*s).unwrap_or(f64::NAN) / DEG_PER_H)
         .collect();
     Figure::bar(
         "Output-sensitivity characteristic, by raw rank",
@@ -313,7 +322,6 @@ pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
         "Characteristic of each state: raw (SI, mixed units) and scaled by the a-priori 1σ (°/h), log axis."
             .into(),
     ));
-    debug_assert_eq!(ALL_STATES.len(), r.result.raw.len());
     out
 }
 

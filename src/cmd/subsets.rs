@@ -51,7 +51,7 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         .map(|s| s.scheme.clone())
         .collect();
     let named: Vec<String> = candidates.iter().map(|s| s.name.clone()).collect();
-    let generated = drop_up_to(scenario.drop_up_to)
+    let generated = drop_up_to(scenario.filter.model.states(), scenario.drop_up_to)
         .map_err(|e| BadInput(format!("subsets.drop_up_to: {e}")))?;
     if let Some(g) = generated.iter().find(|g| named.contains(&g.name)) {
         return Err(BadInput(format!(

@@ -7,7 +7,7 @@ use crate::cmd::filter::{
 };
 use alignlab_filter::{SchemeFrame, TransportFrame};
 use alignlab_model::units::{ARCSEC, DEG_PER_H};
-use alignlab_model::{ALL_STATES, State};
+use alignlab_model::{State, StateKind};
 use alignlab_report::{Align, Table, format_compact, format_pretty, format_rel_diff};
 use alignlab_scenario::FilterScenario;
 use alignlab_scenario::filter::FilterScheme;
@@ -211,7 +211,7 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
             r.report.states.len(),
             frame_name(spec.scheme.frame),
             premise_name(spec.transport_frame),
-            held_text(spec)
+            held_text(spec, sc.model.states())
         );
     }
     md.push('\n');
@@ -311,7 +311,7 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     ]);
     for r in &out.schemes {
         for (source, map) in &r.report.consider.0 {
-            let label = match State::from_name(source) {
+            let label = match State::from_name_in(source, sc.model.states()) {
                 Ok(st) => format!("{} left out", st.symbol()),
                 Err(_) => source.replace('_', " "),
             };
@@ -368,7 +368,7 @@ fn find(run: &FilterRun, f: impl Fn(&FilterScheme, &SchemeResult) -> bool) -> Ve
 fn full_scheme(run: &FilterRun) -> Option<&SchemeResult> {
     let premise = run.output.scenario.transport_frame;
     find(run, |s, r| {
-        s.scheme.estimated.len() == ALL_STATES.len()
+        s.scheme.estimated.len() == run.output.scenario.model.states().len()
             && s.scheme.frame == SchemeFrame::Platform
             && r.transport_frame == premise
     })
@@ -762,7 +762,7 @@ fn state_list(v: &alignlab_model::StateValues, states: &[State]) -> String {
             format!(
                 "{} {}{gap}{}",
                 st.symbol(),
-                format_compact(v.get(st) / u.to_si(), 6),
+                format_compact(v.get(st).unwrap_or(f64::NAN) / u.to_si(), 6),
                 u.symbol()
             )
         })
@@ -780,22 +780,25 @@ fn assumptions(sc: &FilterScenario, stem: &str) -> Vec<Assumption> {
         value,
         source: source.clone(),
     };
-    let mis = &ALL_STATES[0..3];
-    let ks = &ALL_STATES[3..6];
-    let bs = &ALL_STATES[6..9];
-    let angles = &ALL_STATES[9..15];
-    let q = if sc.process_noise_psd.0.iter().all(|v| *v == 0.0) {
+    let states = sc.model.states();
+    let of_kind =
+        |k: StateKind| -> Vec<State> { states.iter().copied().filter(|s| s.kind() == k).collect() };
+    let mis = &of_kind(StateKind::Misalignment);
+    let ks = &of_kind(StateKind::ScaleFactor);
+    let bs = &of_kind(StateKind::Bias);
+    let angles = &of_kind(StateKind::InstallationAngle);
+    let q = if sc.process_noise_psd.as_slice().iter().all(|v| *v == 0.0) {
         "none (Eq. 17: constant coefficients; Eqs. 9-12 carry no noise)".to_owned()
     } else {
-        ALL_STATES
+        sc.process_noise_psd
             .iter()
-            .filter(|st| sc.process_noise_psd.get(**st) > 0.0)
-            .map(|&st| {
+            .filter(|(_, q)| *q > 0.0)
+            .map(|(st, q)| {
                 let u = st.kind().display_unit();
                 format!(
                     "{} {} {}/√s",
                     st.symbol(),
-                    format_compact(sc.process_noise_psd.get(st).sqrt() / u.to_si(), 4),
+                    format_compact(q.sqrt() / u.to_si(), 4),
                     u.symbol()
                 )
             })
@@ -822,10 +825,10 @@ fn assumptions(sc: &FilterScenario, stem: &str) -> Vec<Assumption> {
             "filter prior",
             format!(
                 "mean {}; 1σ {}; {}; {}; {}",
-                if sc.prior_mean.0.iter().all(|v| *v == 0.0) {
+                if sc.prior_mean.as_slice().iter().all(|v| *v == 0.0) {
                     "0".to_owned()
                 } else {
-                    state_list(&sc.prior_mean, &ALL_STATES)
+                    state_list(&sc.prior_mean, states)
                 },
                 state_list(&sc.prior_sigma, mis),
                 state_list(&sc.prior_sigma, ks),

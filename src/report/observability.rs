@@ -5,7 +5,7 @@ use crate::cmd::observability::{
     CaseResult, direction_text, dropped_states, gap_text, run, shown_directions, tolerance_text,
 };
 use crate::fmt::sci;
-use alignlab_model::{PlatformModel, RotationProfile, StateSet};
+use alignlab_model::{RotationProfile, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze};
 use alignlab_report::{Align, Table, format_rel_diff, format_sig};
 use alignlab_scenario::ObservabilityScenario;
@@ -42,7 +42,12 @@ pub fn write(
             .map_or("varying".into(), |v| v.to_string()),
         starts[0],
         starts[starts.len() - 1],
-        if scenario.linearization_point.0.iter().all(|v| *v == 0.0) {
+        if scenario
+            .linearization_point
+            .as_slice()
+            .iter()
+            .all(|v| *v == 0.0)
+        {
             "X = 0"
         } else {
             "the linearisation point in the JSON"
@@ -255,7 +260,7 @@ fn table2_note(
     let Some(paper) = &res.paper_singular_values else {
         return Ok(None);
     };
-    if case.state_set == StateSet::all() {
+    if case.state_set == StateSet::all(case.state_set.model_states()) {
         return Ok(None);
     }
     let ours = &res.analysis.singular_values;
@@ -266,13 +271,13 @@ fn table2_note(
         return Ok(None);
     }
     // Our full-state SOM for the same profile and segments.
-    let model = PlatformModel::new(scenario.site, case.profile.profile.clone());
+    let model = scenario.platform(case);
     let full = analyze(
         &model,
         &ObservabilityProblem {
-            states: StateSet::all(),
+            states: StateSet::all(model.states()),
             segment_starts: case.segment_starts_s.clone(),
-            linearization_point: scenario.linearization_point.0,
+            linearization_point: scenario.linearization_point.clone(),
             tolerance: scenario.tolerance,
         },
     )?

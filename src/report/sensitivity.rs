@@ -5,7 +5,7 @@ use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::sensitivity::{SensitivityReport, field_factor, field_unit, figures, run, si_unit};
 use crate::fmt::sci;
 use alignlab_model::units::DEG_PER_H;
-use alignlab_model::{ALL_STATES, State, StateKind};
+use alignlab_model::{Output, State, StateKind};
 use alignlab_report::{Align, Table, format_compact, format_sig};
 use alignlab_scenario::SensitivityScenario;
 use std::fmt::Write as _;
@@ -46,7 +46,7 @@ pub fn write(
         i.sampling_interval_s,
         i.window_start_s,
         i.window_end_s,
-        if scenario.nominal.0.iter().all(|v| *v == 0.0) {
+        if scenario.nominal.as_slice().iter().all(|v| *v == 0.0) {
             "X₀ = 0"
         } else {
             "X₀ as in the JSON"
@@ -55,7 +55,7 @@ pub fn write(
         i.substeps,
         sci(i.convergence.max_relative_change),
         i.convergence.worst_state,
-        alignlab_model::OUTPUT_NAMES[i.convergence.worst_output.min(1)],
+        i.convergence.worst_output,
         res.norm.formula(),
     );
     let _ = writeln!(md, "{settings}\n");
@@ -85,7 +85,10 @@ pub fn write(
     // column (V, 0); they differ only by what leaks into φy through the W terms of Eq. 12.
     // Say so only when the numbers show it.
     let rel = |a: State, b: State| {
-        let (x, y) = (res.raw[a.index()], res.raw[b.index()]);
+        let (x, y) = (
+            res.raw_of(a).unwrap_or(f64::NAN),
+            res.raw_of(b).unwrap_or(f64::NAN),
+        );
         if y > 0.0 {
             ((x - y) / y).abs()
         } else {
@@ -182,7 +185,9 @@ fn ranking_table(r: &SensitivityReport) -> anyhow::Result<Table> {
         Align::Right,
     ]);
     for (k, s) in res.ranking_raw.iter().enumerate() {
-        let ch = res.characteristic(*s);
+        let Some(ch) = res.characteristic(*s) else {
+            continue;
+        };
         let unit = s.kind().display_unit();
         let scaled_rank = res
             .ranking_scaled
@@ -200,7 +205,7 @@ fn ranking_table(r: &SensitivityReport) -> anyhow::Result<Table> {
             scaled_rank.to_string(),
             format!(
                 "{} {}",
-                format_compact(unit.from_si(res.prior_sigma[s.index()]), 4),
+                format_compact(unit.from_si(res.prior_sigma_of(*s).unwrap_or(f64::NAN)), 4),
                 unit.symbol()
             ),
         ])?;
@@ -216,16 +221,16 @@ fn peak_table(r: &SensitivityReport) -> anyhow::Result<Table> {
         Align::Right,
         Align::Left,
     ]);
-    for s in ALL_STATES.iter().filter(|s| !s.is_dynamic()) {
-        let peak = |o: usize| {
+    for s in r.result.states().iter().filter(|s| !s.is_misalignment()) {
+        let peak = |o: Output| {
             r.result.series.curve(*s, o).map_or(0.0, |c| {
                 c.fold(0.0_f64, |m, x| m.max(x.abs())) * field_factor(*s)
             })
         };
         t.push_row([
             s.symbol().to_owned(),
-            format_sig(peak(0), 3),
-            format_sig(peak(1), 3),
+            format_sig(peak(Output::DIx), 3),
+            format_sig(peak(Output::DIz), 3),
             field_unit(*s),
         ])?;
     }
@@ -234,10 +239,11 @@ fn peak_table(r: &SensitivityReport) -> anyhow::Result<Table> {
 
 /// The largest raw characteristic of `kind` and the state that has it.
 fn kind_max(r: &SensitivityReport, kind: StateKind) -> (State, f64) {
-    ALL_STATES
+    r.result
+        .states()
         .iter()
         .filter(|s| s.kind() == kind)
-        .map(|s| (*s, r.result.raw[s.index()]))
+        .map(|s| (*s, r.result.raw_of(*s).unwrap_or(f64::NAN)))
         .fold(
             (State::PhiX, 0.0),
             |best, x| if x.1 > best.1 { x } else { best },
@@ -247,7 +253,7 @@ fn kind_max(r: &SensitivityReport, kind: StateKind) -> (State, f64) {
 /// How many times below the largest of its kind the state's raw characteristic is.
 fn below_kind_max(r: &SensitivityReport, s: State) -> f64 {
     let (_, max) = kind_max(r, s.kind());
-    let v = r.result.raw[s.index()];
+    let v = r.result.raw_of(s).unwrap_or(f64::NAN);
     if v > 0.0 { max / v } else { f64::INFINITY }
 }
 
@@ -278,7 +284,7 @@ fn kind_name(k: StateKind) -> &'static str {
 
 fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> Vec<Claim> {
     let res = &r.result;
-    let raw = |s: State| format_sig(res.raw[s.index()], 3);
+    let raw = |s: State| format_sig(res.raw_of(s).unwrap_or(f64::NAN), 3);
     let coeff_rank = |s: State| {
         res.coefficient_ranking_raw()
             .iter()
@@ -319,11 +325,16 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
                     )
                 })
                 .collect();
-            let next = ALL_STATES
+            let next = res
+                .states()
                 .iter()
                 .copied()
                 .filter(|s| s.kind() == kind && !listed.contains(s))
-                .max_by(|a, b| res.raw[a.index()].total_cmp(&res.raw[b.index()]));
+                .max_by(|a, b| {
+                    res.raw_of(*a)
+                        .unwrap_or(f64::NAN)
+                        .total_cmp(&res.raw_of(*b).unwrap_or(f64::NAN))
+                });
             let next_text = next.map_or(String::new(), |n| {
                 format!(
                     "; next {} {}, {} below the largest",
@@ -361,16 +372,21 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
         let low_strongest = low
             .iter()
             .copied()
-            .max_by(|a, b| res.raw[a.index()].total_cmp(&res.raw[b.index()]))
+            .max_by(|a, b| {
+                res.raw_of(*a)
+                    .unwrap_or(f64::NAN)
+                    .total_cmp(&res.raw_of(*b).unwrap_or(f64::NAN))
+            })
             .unwrap_or(low[0]);
-        let low_max = res.raw[low_strongest.index()];
+        let low_max = res.raw_of(low_strongest).unwrap_or(f64::NAN);
         // States of the same kinds, not in the list, that are weaker still.
-        let weaker: Vec<State> = ALL_STATES
+        let weaker: Vec<State> = res
+            .states()
             .iter()
             .copied()
-            .filter(|s| !s.is_dynamic() && !low.contains(s) && !high.contains(s))
+            .filter(|s| !s.is_misalignment() && !low.contains(s) && !high.contains(s))
             .filter(|s| low.iter().any(|l| l.kind() == s.kind()))
-            .filter(|s| res.raw[s.index()] < low_max)
+            .filter(|s| res.raw_of(*s).unwrap_or(f64::NAN) < low_max)
             .collect();
         let parts: Vec<String> = low
             .iter()
@@ -395,7 +411,9 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
                         "{} C = {} ({} below {})",
                         s.symbol(),
                         raw(*s),
-                        factor_text(low_max / res.raw[s.index()].max(f64::MIN_POSITIVE)),
+                        factor_text(
+                            low_max / res.raw_of(*s).unwrap_or(f64::NAN).max(f64::MIN_POSITIVE)
+                        ),
                         low_strongest.symbol()
                     )
                 })
@@ -442,7 +460,7 @@ fn claims(scenario: &SensitivityScenario, r: &SensitivityReport, page: &str) -> 
                  scale factors, so the list reads correctly with k_y, not with k_x.",
                 raw(State::KY),
                 raw(State::KX),
-                factor_text(res.raw[State::KY.index()] / res.raw[State::KX.index()].max(f64::MIN_POSITIVE)),
+                factor_text(res.raw_of(State::KY).unwrap_or(f64::NAN) / res.raw_of(State::KX).unwrap_or(f64::NAN).max(f64::MIN_POSITIVE)),
                 raw(State::KZ)
             ),
             decided_by: page.to_owned(),
@@ -469,30 +487,32 @@ fn assumptions(
     let res = &r.result;
     let source = format!("analyses/{stem}.toml");
     let i = &res.integration;
-    let priors: Vec<String> = ALL_STATES
+    let priors: Vec<String> = res
+        .states()
         .iter()
         .map(|s| {
             let u = s.kind().display_unit();
             format!(
                 "{} {} {}",
                 s.symbol(),
-                format_compact(u.from_si(res.prior_sigma[s.index()]), 4),
+                format_compact(u.from_si(res.prior_sigma_of(*s).unwrap_or(f64::NAN)), 4),
                 u.symbol()
             )
         })
         .collect();
-    let nominal = if scenario.nominal.0.iter().all(|v| *v == 0.0) {
+    let nominal = if scenario.nominal.as_slice().iter().all(|v| *v == 0.0) {
         "X₀ = 0 (no initial misalignment, all coefficients zero)".to_owned()
     } else {
-        ALL_STATES
+        scenario
+            .nominal
             .iter()
-            .filter(|s| scenario.nominal.get(**s) != 0.0)
-            .map(|s| {
+            .filter(|(_, v)| *v != 0.0)
+            .map(|(s, v)| {
                 let u = s.kind().display_unit();
                 format!(
                     "{} = {} {}",
                     s.symbol(),
-                    format_compact(u.from_si(scenario.nominal.get(*s)), 4),
+                    format_compact(u.from_si(v), 4),
                     u.symbol()
                 )
             })

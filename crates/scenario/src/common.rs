@@ -7,7 +7,7 @@
 
 use crate::ScenarioError;
 use alignlab_model::units::{DEG, DEG_PER_S, DEG_PER_S2};
-use alignlab_model::{RateSegment, RotationProfile, Site, State, StateSet, StateValues};
+use alignlab_model::{ModelKind, RateSegment, RotationProfile, Site, State, StateSet, StateValues};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -336,7 +336,7 @@ pub fn resolve_state_values(
     let mut out = defaults;
     if let Some(map) = map {
         for (name, v) in map {
-            let s = State::from_name(name).map_err(|e| ScenarioError::Schema {
+            let s = State::from_name_in(name, out.states()).map_err(|e| ScenarioError::Schema {
                 key: format!("{key}.{name}"),
                 message: e.to_string(),
             })?;
@@ -347,18 +347,24 @@ pub fn resolve_state_values(
                     v,
                 ));
             }
-            out.set(s, v * s.kind().display_unit().to_si());
+            out.set(s, v * s.kind().display_unit().to_si())
+                .map_err(|e| ScenarioError::Schema {
+                    key: format!("{key}.{name}"),
+                    message: e.to_string(),
+                })?;
         }
     }
     Ok(out)
 }
 
-/// A state subset from an explicit list or from the states to drop.
+/// A subset of the model's states `model_states` from an explicit list or from the states
+/// to drop.
 ///
 /// # Errors
 /// Both given, an unknown name, an empty result.
 pub fn resolve_states(
     key: &str,
+    model_states: &'static [State],
     states: Option<&Vec<String>>,
     drop: Option<&Vec<String>>,
 ) -> Result<StateSet, ScenarioError> {
@@ -372,18 +378,54 @@ pub fn resolve_states(
             key: format!("{key}.drop"),
             message: "give either `states` or `drop`, not both".into(),
         }),
-        (Some(list), None) => StateSet::from_names(list).map_err(|e| err("states", e)),
+        (Some(list), None) => {
+            StateSet::from_names(model_states, list).map_err(|e| err("states", e))
+        }
         (None, Some(list)) => {
             let dropped = list
                 .iter()
-                .map(|n| State::from_name(n))
+                .map(|n| State::from_name_in(n, model_states))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| err("drop", e))?;
-            StateSet::all()
+            StateSet::all(model_states)
                 .without(&dropped)
                 .map_err(|e| err("drop", e))
         }
-        (None, None) => Ok(StateSet::all()),
+        (None, None) => Ok(StateSet::all(model_states)),
+    }
+}
+
+/// The model an analysis file names (`model`, default `printed`) with its parameters.
+///
+/// # Errors
+/// An unknown model name; `bias_correlation_time_s` not finite and positive, or given for a
+/// model that has no bias states.
+pub fn resolve_model(
+    model: Option<&str>,
+    bias_correlation_time_s: Option<f64>,
+) -> Result<ModelKind, ScenarioError> {
+    let kind =
+        ModelKind::from_name(model.unwrap_or("printed")).map_err(|e| ScenarioError::Schema {
+            key: "model".into(),
+            message: e.to_string(),
+        })?;
+    match (kind, bias_correlation_time_s) {
+        (_, None) => Ok(kind),
+        (ModelKind::PrintedGaussMarkov { .. }, Some(tau)) => ModelKind::printed_gauss_markov(tau)
+            .map_err(|_| {
+                ScenarioError::invalid(
+                    "bias_correlation_time_s",
+                    "a finite correlation time > 0 s",
+                    tau,
+                )
+            }),
+        (ModelKind::Printed, Some(_)) => Err(ScenarioError::Schema {
+            key: "bias_correlation_time_s".into(),
+            message: format!(
+                "not used by model = {:?} (it has no bias-instability states)",
+                kind.name()
+            ),
+        }),
     }
 }
 

@@ -38,7 +38,7 @@ use alignlab_filter::{
     HeldState, HeldValue, MonteCarloConfig, Scheme, SchemeFrame, StateMap, TransportFrame,
 };
 use alignlab_model::units::DEG_PER_H;
-use alignlab_model::{PlatformModel, STATE_NAMES, Site, State, StateValues};
+use alignlab_model::{ModelKind, PlatformModel, Site, State, StateValues};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -129,6 +129,9 @@ pub struct FilterScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
+    /// The error model (omitted from JSON when it is the default, `printed`).
+    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    pub model: ModelKind,
     /// The rotation profile and its end.
     pub profile: ResolvedProfile,
     /// Length of the run, s.
@@ -162,16 +165,17 @@ impl FilterScenario {
     #[must_use]
     pub fn simulation(&self, frame: TransportFrame) -> alignlab_filter::FilterScenario {
         alignlab_filter::FilterScenario {
-            model: PlatformModel::new(self.site, self.profile.profile.clone()),
+            model: PlatformModel::new(self.site, self.profile.profile.clone())
+                .with_kind(self.model),
             duration: self.duration_s,
             sample_interval: self.sample_interval_s,
             noise_sigma: self.noise_sigma,
-            truth: self.truth.0,
+            truth: self.truth.as_slice().to_vec(),
             transport_frame: frame,
             truth_substeps: self.truth_substeps,
-            prior_mean: self.prior_mean.0,
-            prior_sigma: self.prior_sigma.0,
-            process_noise_psd: self.process_noise_psd.0,
+            prior_mean: self.prior_mean.as_slice().to_vec(),
+            prior_sigma: self.prior_sigma.as_slice().to_vec(),
+            process_noise_psd: self.process_noise_psd.as_slice().to_vec(),
             filter_substeps: self.filter_substeps,
         }
     }
@@ -220,29 +224,29 @@ fn count(key: &str, v: Option<i64>, default: usize, max: i64) -> Result<usize, S
     }
 }
 
-fn state(key: &str, name: &str) -> Result<State, ScenarioError> {
-    State::from_name(name).map_err(|e| ScenarioError::Schema {
+fn state(key: &str, states: &[State], name: &str) -> Result<State, ScenarioError> {
+    State::from_name_in(name, states).map_err(|e| ScenarioError::Schema {
         key: format!("{key}.{name}"),
         message: e.to_string(),
     })
 }
 
-fn paper_scheme(name: &str) -> Scheme {
+fn paper_scheme(name: &str, states: &[State]) -> Scheme {
     match name {
-        "III" => Scheme::iii(),
-        "IV" => Scheme::iv(),
-        "V" => Scheme::v(),
-        _ => Scheme::ii(),
+        "III" => Scheme::iii(states),
+        "IV" => Scheme::iv(states),
+        "V" => Scheme::v(states),
+        _ => Scheme::ii(states),
     }
 }
 
 fn paper_map(values: &[f64; 3]) -> StateMap {
     let unit = alignlab_model::units::ARCSEC;
     StateMap(
-        STATE_NAMES[..3]
+        [State::PhiX, State::PhiY, State::PhiZ]
             .iter()
             .zip(values)
-            .map(|(n, v)| (*n, v * unit))
+            .map(|(s, v)| (s.name(), v * unit))
             .collect(),
     )
 }
@@ -250,10 +254,20 @@ fn paper_map(values: &[f64; 3]) -> StateMap {
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<FilterScenario, ScenarioError> {
     let section = raw.filter.clone().unwrap_or_default();
-    let defaults = alignlab_filter::FilterScenario::default();
+    let states = model.states();
+    let defaults = alignlab_filter::FilterScenario::for_model(
+        PlatformModel::new(site, alignlab_model::RotationProfile::scheme_ii()).with_kind(model),
+    );
+    let values = |key: &str, v: &[f64]| {
+        StateValues::new(states, v.to_vec()).map_err(|e| ScenarioError::Schema {
+            key: key.into(),
+            message: e.to_string(),
+        })
+    };
     let profile_raw: &RawProfile = raw.profile.as_ref().ok_or_else(|| ScenarioError::Schema {
         key: "profile".into(),
         message: "missing: a filter analysis needs a [profile] (the paper's is kind = \"ramp\", 0.5 °/s + t/360 °/s²)".into(),
@@ -309,26 +323,27 @@ pub(crate) fn resolve(
     let truth = resolve_state_values(
         "filter.truth",
         section.truth.as_ref(),
-        StateValues(defaults.truth),
+        values("filter.truth", &defaults.truth)?,
     )?;
     let prior_mean = resolve_state_values(
         "filter.prior_mean",
         section.prior_mean.as_ref(),
-        StateValues(defaults.prior_mean),
+        values("filter.prior_mean", &defaults.prior_mean)?,
     )?;
     let prior_sigma = resolve_state_values(
         "filter.prior_sigma",
         section.prior_sigma.as_ref(),
-        StateValues(defaults.prior_sigma),
+        values("filter.prior_sigma", &defaults.prior_sigma)?,
     )?;
-    for (name, v) in STATE_NAMES.iter().zip(&prior_sigma.0) {
-        if v.is_nan() || *v <= 0.0 {
+    for (st, v) in prior_sigma.iter() {
+        let name = st.name();
+        if v.is_nan() || v <= 0.0 {
             let given = section
                 .prior_sigma
                 .as_ref()
-                .and_then(|m| m.get(*name))
+                .and_then(|m| m.get(name))
                 .copied()
-                .unwrap_or(*v);
+                .unwrap_or(v);
             return Err(ScenarioError::invalid(
                 format!("filter.prior_sigma.{name}"),
                 "a 1σ > 0 (the prior covariance must be positive definite)",
@@ -339,24 +354,25 @@ pub(crate) fn resolve(
     let process_sqrt = resolve_state_values(
         "filter.process_noise",
         section.process_noise.as_ref(),
-        StateValues::zeros(),
+        StateValues::zeros(states),
     )?;
-    let mut process_noise_psd = StateValues::zeros();
-    for (i, (name, v)) in STATE_NAMES.iter().zip(&process_sqrt.0).enumerate() {
-        if *v < 0.0 {
+    let mut process_noise_psd = StateValues::zeros(states);
+    for (i, (st, v)) in process_sqrt.iter().enumerate() {
+        let name = st.name();
+        if v < 0.0 {
             let given = section
                 .process_noise
                 .as_ref()
-                .and_then(|m| m.get(*name))
+                .and_then(|m| m.get(name))
                 .copied()
-                .unwrap_or(*v);
+                .unwrap_or(v);
             return Err(ScenarioError::invalid(
                 format!("filter.process_noise.{name}"),
                 "a √PSD ≥ 0",
                 given,
             ));
         }
-        process_noise_psd.0[i] = v * v;
+        process_noise_psd.as_mut_slice()[i] = v * v;
     }
 
     let mc_raw = section.monte_carlo.clone().unwrap_or_default();
@@ -383,12 +399,12 @@ pub(crate) fn resolve(
         None => PAPER_TABLE3
             .iter()
             .map(|(name, values)| FilterScheme {
-                scheme: paper_scheme(name),
+                scheme: paper_scheme(name, states),
                 transport_frame: section_frame,
                 paper_error: paper_map(values),
             })
             .collect(),
-        Some(list) => resolve_schemes(list, section_frame)?,
+        Some(list) => resolve_schemes(list, states, section_frame)?,
     };
 
     let scenario = FilterScenario {
@@ -399,6 +415,7 @@ pub(crate) fn resolve(
         description: raw.description.clone(),
         latitude_deg: raw.latitude_deg,
         site,
+        model,
         profile,
         duration_s,
         sample_interval_s,
@@ -423,7 +440,7 @@ pub(crate) fn resolve(
             .iter()
             .map(|&i| scenario.schemes[i].scheme.clone())
             .collect();
-        alignlab_filter::scheme::validate_schemes(&group)
+        alignlab_filter::scheme::validate_schemes(states, &group)
             .map_err(|e| ScenarioError::invalid("filter.scheme", "valid schemes", e))?;
     }
     Ok(scenario)
@@ -431,6 +448,7 @@ pub(crate) fn resolve(
 
 fn resolve_schemes(
     list: &[RawScheme],
+    states: &'static [State],
     section_frame: TransportFrame,
 ) -> Result<Vec<FilterScheme>, ScenarioError> {
     if list.is_empty() {
@@ -456,7 +474,7 @@ fn resolve_schemes(
                 format!("{:?}", s.name),
             ));
         }
-        let set = resolve_states(&key, s.states.as_ref(), s.drop.as_ref())?;
+        let set = resolve_states(&key, states, s.states.as_ref(), s.drop.as_ref())?;
         let frame = s.frame.unwrap_or_default();
         let transport_frame = s.transport_frame.unwrap_or(section_frame);
         let mut held: Vec<HeldState> = Vec::new();
@@ -479,7 +497,7 @@ fn resolve_schemes(
             Ok(())
         };
         for (name, from) in s.compensate.iter().flatten() {
-            let st = state(&format!("{key}.compensate"), name)?;
+            let st = state(&format!("{key}.compensate"), states, name)?;
             let k = format!("{key}.compensate.{name}");
             let Some(earlier) = out.iter().find(|e| e.scheme.name == *from) else {
                 return Err(ScenarioError::invalid(
@@ -503,7 +521,7 @@ fn resolve_schemes(
             mark(st, "compensate", HeldValue::FromScheme(from.clone()))?;
         }
         for (name, v) in s.held.iter().flatten() {
-            let st = state(&format!("{key}.held"), name)?;
+            let st = state(&format!("{key}.held"), states, name)?;
             if !v.is_finite() {
                 return Err(ScenarioError::invalid(
                     format!("{key}.held.{name}"),
@@ -519,20 +537,20 @@ fn resolve_schemes(
             };
             mark(st, "held", value)?;
         }
-        held.sort_by_key(|h| h.state.index());
+        held.sort_by_key(|h| alignlab_model::state::position(states, h.state));
         let paper = resolve_state_values(
             &format!("{key}.paper_error"),
             s.paper_error.as_ref(),
-            StateValues::zeros(),
+            StateValues::zeros(states),
         )?;
         let paper_error = StateMap(
             s.paper_error
                 .iter()
                 .flatten()
-                .filter_map(|(n, _)| State::from_name(n).ok())
+                .filter_map(|(n, _)| State::from_name_in(n, states).ok())
                 .collect::<std::collections::BTreeSet<State>>()
                 .into_iter()
-                .map(|st| (st.name(), paper.get(st)))
+                .filter_map(|st| Some((st.name(), paper.get(st)?)))
                 .collect(),
         );
         out.push(FilterScheme {

@@ -14,6 +14,7 @@
 //! title = "Table 1"
 //! latitude_deg = 45.0             # required: the paper does not state it
 //! # earth_rate_rad_s = 7.292115e-5
+//! # model = "printed"             # the error model (`alignlab models` lists them)
 //!
 //! [profile]                       # the default profile of every case
 //! kind = "ramp"                   # constant | ramp | piecewise | indexing | sinusoidal | tabulated
@@ -43,8 +44,8 @@ pub mod subsets;
 pub mod sweep;
 
 pub use common::{
-    FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_site,
-    resolve_state_values, resolve_states,
+    FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_model,
+    resolve_site, resolve_state_values, resolve_states,
 };
 pub use error::ScenarioError;
 pub use filter::FilterScenario;
@@ -73,6 +74,10 @@ pub struct RawFile {
     pub latitude_deg: f64,
     /// Earth rate, rad/s (default 7.292115e-5).
     pub earth_rate_rad_s: Option<f64>,
+    /// The error model (default `printed`).
+    pub model: Option<String>,
+    /// Correlation time of the bias-instability states, s (models that have them).
+    pub bias_correlation_time_s: Option<f64>,
     /// The default rotation profile.
     pub profile: Option<RawProfile>,
     /// Observability settings.
@@ -156,6 +161,7 @@ pub fn load(
     let raw: RawFile =
         serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(common::schema_error)?;
     let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
+    let model = resolve_model(raw.model.as_deref(), raw.bias_correlation_time_s)?;
     let sections = [
         (
             "observability",
@@ -181,19 +187,19 @@ pub fn load(
     }
     match raw.analysis.as_str() {
         "observability" => Ok(Analysis::Observability(Box::new(observability::resolve(
-            &raw, site, files,
+            &raw, site, model, files,
         )?))),
         "sensitivity" => Ok(Analysis::Sensitivity(Box::new(sensitivity::resolve(
-            &raw, site, files,
+            &raw, site, model, files,
         )?))),
         "filter" => Ok(Analysis::Filter(Box::new(filter::resolve(
-            &raw, site, files,
+            &raw, site, model, files,
         )?))),
         "sweep" => Ok(Analysis::Sweep(Box::new(sweep::resolve(
-            &raw, site, files,
+            &raw, site, model, files,
         )?))),
         "subsets" => Ok(Analysis::Subsets(Box::new(subsets::resolve(
-            &raw, site, files,
+            &raw, site, model, files,
         )?))),
         other => Err(ScenarioError::invalid(
             "analysis",

@@ -3,7 +3,7 @@
 
 use crate::common::{RawProfile, ResolvedProfile, resolve_state_values, resolve_states};
 use crate::{FileSource, RawFile, ScenarioError};
-use alignlab_model::{Site, StateSet, StateValues};
+use alignlab_model::{ModelKind, PlatformModel, Site, StateSet, StateValues};
 use alignlab_observability::{TolerancePolicy, segment_starts};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -54,6 +54,9 @@ pub struct ObservabilityScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
+    /// The error model (omitted from JSON when it is the default, `printed`).
+    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    pub model: ModelKind,
     /// Segment length, s (None when explicit starts were given).
     pub segment_s: Option<f64>,
     /// The rank tolerance policy.
@@ -64,6 +67,14 @@ pub struct ObservabilityScenario {
     pub cases: Vec<ObservabilityCase>,
 }
 
+impl ObservabilityScenario {
+    /// The platform model of case `case`.
+    #[must_use]
+    pub fn platform(&self, case: &ObservabilityCase) -> PlatformModel {
+        PlatformModel::new(self.site, case.profile.profile.clone()).with_kind(self.model)
+    }
+}
+
 /// One resolved case.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ObservabilityCase {
@@ -71,7 +82,7 @@ pub struct ObservabilityCase {
     pub name: String,
     /// The profile and its duration.
     pub profile: ResolvedProfile,
-    /// The states kept, in Eq. 18 order.
+    /// The states kept, in the model's order.
     pub states: Vec<&'static str>,
     /// The subset itself.
     #[serde(skip)]
@@ -87,6 +98,7 @@ pub struct ObservabilityCase {
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<ObservabilityScenario, ScenarioError> {
     let section = raw.observability.clone().unwrap_or_default();
@@ -135,7 +147,7 @@ pub(crate) fn resolve(
     let linearization_point = resolve_state_values(
         "observability.linearization_point",
         section.linearization_point.as_ref(),
-        StateValues::zeros(),
+        StateValues::zeros(model.states()),
     )?;
     if raw.case.is_empty() {
         return Err(ScenarioError::Schema {
@@ -157,7 +169,7 @@ pub(crate) fn resolve(
             }
         };
         let profile = profile_raw.resolve(&profile_key, files)?;
-        let state_set = resolve_states(&key, c.states.as_ref(), c.drop.as_ref())?;
+        let state_set = resolve_states(&key, model.states(), c.states.as_ref(), c.drop.as_ref())?;
         let starts = match &section.segment_starts_s {
             Some(list) => {
                 if list.is_empty() {
@@ -203,6 +215,7 @@ pub(crate) fn resolve(
         title: raw.title.clone().unwrap_or_else(|| "Observability".into()),
         latitude_deg: raw.latitude_deg,
         site,
+        model,
         segment_s: section.segment_starts_s.is_none().then_some(segment_s),
         tolerance,
         linearization_point,

@@ -17,7 +17,7 @@
 
 use crate::common::{RawProfile, ResolvedProfile, resolve_state_values};
 use crate::{FileSource, RawFile, ScenarioError};
-use alignlab_model::{PlatformModel, Site, State, StateValues};
+use alignlab_model::{ModelKind, PlatformModel, Site, State, StateValues};
 use alignlab_sensitivity::{
     CharacteristicNorm, DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputWindow,
     SensitivityConfig, SensitivityError, WindowEnd, default_prior_sigma,
@@ -65,6 +65,9 @@ pub struct SensitivityScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
+    /// The error model (omitted from JSON when it is the default, `printed`).
+    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    pub model: ModelKind,
     /// The rotation profile and its duration.
     pub profile: ResolvedProfile,
     /// Output sampling interval, s.
@@ -93,21 +96,21 @@ impl SensitivityScenario {
     /// The platform model of this analysis.
     #[must_use]
     pub fn model(&self) -> PlatformModel {
-        PlatformModel::new(self.site, self.profile.profile.clone())
+        PlatformModel::new(self.site, self.profile.profile.clone()).with_kind(self.model)
     }
 
     /// The library configuration of this analysis.
     #[must_use]
     pub fn config(&self) -> SensitivityConfig {
         SensitivityConfig {
-            nominal: self.nominal.0,
+            nominal: self.nominal.as_slice().to_vec(),
             sampling_interval_s: self.sampling_interval_s,
             window: OutputWindow {
                 start_s: self.window_start_s,
                 end: WindowEnd::AtTime(self.window_end_s),
             },
             substeps: self.substeps,
-            prior_sigma: self.prior_sigma.0,
+            prior_sigma: self.prior_sigma.as_slice().to_vec(),
             norm: self.norm,
         }
     }
@@ -115,21 +118,21 @@ impl SensitivityScenario {
     /// The states the paper calls highly sensitive.
     #[must_use]
     pub fn paper_high_states(&self) -> Vec<State> {
-        names_to_states(&self.paper_high)
+        names_to_states(&self.paper_high, self.model.states())
     }
 
     /// The states the paper calls very weakly sensitive.
     #[must_use]
     pub fn paper_low_states(&self) -> Vec<State> {
-        names_to_states(&self.paper_low)
+        names_to_states(&self.paper_low, self.model.states())
     }
 }
 
 /// The names were checked at resolution, so every one parses.
-fn names_to_states(names: &[&'static str]) -> Vec<State> {
+fn names_to_states(names: &[&'static str], states: &[State]) -> Vec<State> {
     names
         .iter()
-        .filter_map(|n| State::from_name(n).ok())
+        .filter_map(|n| State::from_name_in(n, states).ok())
         .collect()
 }
 
@@ -138,8 +141,10 @@ const KEY: &str = "sensitivity";
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<SensitivityScenario, ScenarioError> {
+    let states = model.states();
     let section = raw.sensitivity.clone().unwrap_or_default();
     let profile_raw: &RawProfile = raw.profile.as_ref().ok_or_else(|| ScenarioError::Schema {
         key: "profile".into(),
@@ -236,12 +241,17 @@ pub(crate) fn resolve(
     let nominal = resolve_state_values(
         &format!("{KEY}.nominal"),
         section.nominal.as_ref(),
-        StateValues::zeros(),
+        StateValues::zeros(states),
     )?;
     let prior_sigma = resolve_state_values(
         &format!("{KEY}.prior_sigma"),
         section.prior_sigma.as_ref(),
-        StateValues(default_prior_sigma()),
+        StateValues::new(states, default_prior_sigma(states)).map_err(|e| {
+            ScenarioError::Schema {
+                key: format!("{KEY}.prior_sigma"),
+                message: e.to_string(),
+            }
+        })?,
     )?;
     if let Some(map) = &section.prior_sigma {
         // A 1σ is a spread: a negative one is a typo, not something to take the size of.
@@ -253,8 +263,16 @@ pub(crate) fn resolve(
             ));
         }
     }
-    let paper_high = state_list(&format!("{KEY}.paper_high"), section.paper_high.as_ref())?;
-    let paper_low = state_list(&format!("{KEY}.paper_low"), section.paper_low.as_ref())?;
+    let paper_high = state_list(
+        &format!("{KEY}.paper_high"),
+        states,
+        section.paper_high.as_ref(),
+    )?;
+    let paper_low = state_list(
+        &format!("{KEY}.paper_low"),
+        states,
+        section.paper_low.as_ref(),
+    )?;
 
     let scenario = SensitivityScenario {
         title: raw
@@ -264,6 +282,7 @@ pub(crate) fn resolve(
         description: raw.description.clone(),
         latitude_deg: raw.latitude_deg,
         site,
+        model,
         profile,
         sampling_interval_s: interval,
         window_start_s: start,
@@ -307,10 +326,14 @@ pub(crate) fn resolve(
 }
 
 /// A list of distinct state names.
-fn state_list(key: &str, list: Option<&Vec<String>>) -> Result<Vec<&'static str>, ScenarioError> {
+fn state_list(
+    key: &str,
+    states: &[State],
+    list: Option<&Vec<String>>,
+) -> Result<Vec<&'static str>, ScenarioError> {
     let mut out: Vec<&'static str> = Vec::new();
     for (i, name) in list.into_iter().flatten().enumerate() {
-        let s = State::from_name(name).map_err(|e| ScenarioError::Schema {
+        let s = State::from_name_in(name, states).map_err(|e| ScenarioError::Schema {
             key: format!("{key}.{i}"),
             message: e.to_string(),
         })?;

@@ -25,7 +25,7 @@
 use crate::common::RawProfile;
 use crate::sweep::embedded_filter;
 use crate::{FileSource, FilterScenario, RawFile, ScenarioError};
-use alignlab_model::Site;
+use alignlab_model::{ModelKind, Site};
 use serde::{Deserialize, Serialize};
 
 /// `[subsets]` as written.
@@ -78,6 +78,7 @@ impl SubsetsScenario {
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<SubsetsScenario, ScenarioError> {
     let section = raw.subsets.clone().unwrap_or_default();
@@ -105,7 +106,7 @@ pub(crate) fn resolve(
             message: "missing: a subsets analysis needs a [profile] (the paper's is kind = \"ramp\", 0.5 °/s + t/360 °/s²)".into(),
         });
     }
-    let filter = embedded_filter(raw, &filter_raw, profile, site, files, "subsets")?;
+    let filter = embedded_filter(raw, &filter_raw, profile, site, model, files, "subsets")?;
     if let Some(i) = filter
         .schemes
         .iter()

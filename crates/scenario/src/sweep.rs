@@ -51,7 +51,7 @@
 use crate::common::{RawProfile, resolve_states};
 use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_model::units::{DEG, DEG_PER_S, DEG_PER_S2, EARTH_RATE};
-use alignlab_model::{N_STATES, Site};
+use alignlab_model::{ModelKind, Site};
 use alignlab_sweep::{
     Constraints, Domain, EvalSettings, Family, LensConfig, ObjectiveKind, ParamRange, ParamSpec,
     RefineConfig, Search, SweepDefinition,
@@ -313,6 +313,7 @@ pub(crate) fn embedded_filter(
     section: &crate::filter::RawFilter,
     profile: Option<RawProfile>,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
     prefix: &str,
 ) -> Result<crate::FilterScenario, ScenarioError> {
@@ -326,7 +327,7 @@ pub(crate) fn embedded_filter(
         filter: Some(section.clone()),
         ..RawFile::default()
     };
-    crate::filter::resolve(&as_filter, site, files).map_err(|e| prefix_key(e, prefix))
+    crate::filter::resolve(&as_filter, site, model, files).map_err(|e| prefix_key(e, prefix))
 }
 
 fn family(raw: &RawFamily, key: &str) -> Result<(Family, String), ScenarioError> {
@@ -430,7 +431,7 @@ fn family(raw: &RawFamily, key: &str) -> Result<(Family, String), ScenarioError>
                 ScenarioError::invalid(format!("{key}.positions"), "2 to 64", n)
             })?;
             (
-                Family::Indexing {
+                Family::StopAndGo {
                     positions,
                     transition_s,
                 },
@@ -617,6 +618,7 @@ fn search(raw: &RawFamily, key: &str, family: &Family) -> Result<Search, Scenari
 pub(crate) fn resolve(
     raw: &RawFile,
     site: Site,
+    model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<SweepScenario, ScenarioError> {
     let section = raw.sweep.clone().unwrap_or_default();
@@ -654,9 +656,14 @@ pub(crate) fn resolve(
     not_here("process_noise", filter_raw.process_noise.is_some())?;
     not_here("monte_carlo", filter_raw.monte_carlo.is_some())?;
     not_here("scheme", filter_raw.scheme.is_some())?;
-    let fs = embedded_filter(raw, &filter_raw, None, site, files, "sweep")?;
+    let fs = embedded_filter(raw, &filter_raw, None, site, model, files, "sweep")?;
 
-    let estimated = resolve_states("sweep", section.states.as_ref(), section.drop.as_ref())?;
+    let estimated = resolve_states(
+        "sweep",
+        model.states(),
+        section.states.as_ref(),
+        section.drop.as_ref(),
+    )?;
     if !estimated.contains(alignlab_model::State::PhiY) {
         return Err(ScenarioError::invalid(
             "sweep.states",
@@ -688,10 +695,11 @@ pub(crate) fn resolve(
     compute.sort();
     compute.dedup();
     let settings = EvalSettings {
+        model,
         latitude: site.latitude(),
         estimated: estimated.iter().collect(),
-        nominal: fs.truth.0,
-        prior_sigma: fs.prior_sigma.0,
+        nominal: fs.truth.as_slice().to_vec(),
+        prior_sigma: fs.prior_sigma.as_slice().to_vec(),
         noise_sigma: fs.noise_sigma,
         sample_interval_s: fs.sample_interval_s,
         substeps: fs.filter_substeps,
@@ -699,7 +707,6 @@ pub(crate) fn resolve(
         som_segment_s,
         compute,
     };
-    debug_assert_eq!(settings.nominal.len(), N_STATES);
 
     let c = section.constraints.clone().unwrap_or_default();
     let d = Constraints::default();

@@ -59,20 +59,20 @@ fn display_units_become_si() {
     )
     .unwrap();
     assert!(rel(s.noise_sigma, 0.02 * DEG_PER_H) < 1e-12);
-    assert!(rel(s.truth.get(State::PhiY), 600.0 * ARCSEC) < 1e-12);
-    assert!(rel(s.truth.get(State::KY), 100.0 * PPM) < 1e-12);
-    assert!(rel(s.truth.get(State::Kg0Z), 0.5 * DEG_PER_H) < 1e-12);
-    assert!(rel(s.truth.get(State::DOx), 30.0 * ARCSEC) < 1e-12);
-    assert!(rel(s.prior_sigma.get(State::PhiY), 2.0 * DEG) < 1e-12);
+    assert!(rel(s.truth.get(State::PhiY).unwrap(), 600.0 * ARCSEC) < 1e-12);
+    assert!(rel(s.truth.get(State::KY).unwrap(), 100.0 * PPM) < 1e-12);
+    assert!(rel(s.truth.get(State::Kg0Z).unwrap(), 0.5 * DEG_PER_H) < 1e-12);
+    assert!(rel(s.truth.get(State::DOx).unwrap(), 30.0 * ARCSEC) < 1e-12);
+    assert!(rel(s.prior_sigma.get(State::PhiY).unwrap(), 2.0 * DEG) < 1e-12);
     // √PSD in °/h/√s → PSD in (rad/s)²/s.
-    let q = s.process_noise_psd.get(State::Kg0X);
+    let q = s.process_noise_psd.get(State::Kg0X).unwrap();
     assert!(rel(q, (0.001 * DEG_PER_H).powi(2)) < 1e-12);
     // Unlisted states keep the filter crate's defaults.
     let d = alignlab_filter::FilterScenario::default();
-    assert_eq!(s.truth.get(State::PhiX), d.truth[0]);
+    assert_eq!(s.truth.get(State::PhiX).unwrap(), d.truth[0]);
     let sim = s.simulation(TransportFrame::GyroAxes);
     assert_eq!(sim.transport_frame, TransportFrame::GyroAxes);
-    assert_eq!(sim.truth, s.truth.0);
+    assert_eq!(sim.truth, s.truth.as_slice());
     sim.validate().unwrap();
 }
 

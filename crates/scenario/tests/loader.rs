@@ -53,6 +53,52 @@ fn overrides_change_values() {
 }
 
 #[test]
+fn the_model_is_chosen_by_name() {
+    use alignlab_model::{ModelKind, State};
+    let s = observability(load_with(TABLE1, &[]).unwrap());
+    assert_eq!(s.model, ModelKind::Printed);
+    assert_eq!(s.cases[0].states.len(), 15);
+    let s = observability(load_with(TABLE1, &["model=\"printed_gauss_markov\""]).unwrap());
+    assert_eq!(s.cases[0].states.len(), 18);
+    assert!(s.cases[0].state_set.contains(State::BY));
+    assert_eq!(s.linearization_point.as_slice().len(), 18);
+    let s = observability(
+        load_with(
+            TABLE1,
+            &[
+                "model=\"printed_gauss_markov\"",
+                "bias_correlation_time_s=600",
+            ],
+        )
+        .unwrap(),
+    );
+    assert_eq!(
+        s.model,
+        ModelKind::PrintedGaussMarkov {
+            bias_correlation_time_s: 600.0
+        }
+    );
+    // A state the model does not carry is unknown to it, with the model's names listed.
+    let m = err(TABLE2, &["case.0.drop=[\"b_x\"]"]);
+    assert!(m.contains("case.0.drop") && m.contains("b_x"), "{m}");
+    let m = err(TABLE1, &["model=\"exact\""]);
+    assert!(
+        m.starts_with("model") && m.contains("printed_gauss_markov"),
+        "{m}"
+    );
+    let m = err(TABLE1, &["bias_correlation_time_s=600"]);
+    assert!(m.starts_with("bias_correlation_time_s"), "{m}");
+    let m = err(
+        TABLE1,
+        &[
+            "model=\"printed_gauss_markov\"",
+            "bias_correlation_time_s=-1",
+        ],
+    );
+    assert!(m.starts_with("bias_correlation_time_s"), "{m}");
+}
+
+#[test]
 fn unknown_key() {
     let m = err(TABLE1, &["observability.segment_length=3"]);
     assert!(m.contains("observability.segment_length"), "{m}");

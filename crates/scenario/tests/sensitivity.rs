@@ -1,5 +1,6 @@
 //! The `[sensitivity]` section: defaults, field units → SI, and keyed one-line errors.
 
+use alignlab_model::printed::STATES;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H, PPM};
 use alignlab_model::{State, StateValues};
 use alignlab_scenario::{Analysis, NoFiles, Override, ScenarioError, SensitivityScenario, load};
@@ -50,8 +51,11 @@ fn defaults_are_the_libraries() {
     assert_eq!(s.window_revolutions, Some(1.0));
     assert_eq!(s.substeps, DEFAULT_SUBSTEPS);
     assert_eq!(s.norm, CharacteristicNorm::SampleSum);
-    assert_eq!(s.nominal, StateValues::zeros());
-    assert_eq!(s.prior_sigma, StateValues(default_prior_sigma()));
+    assert_eq!(s.nominal, StateValues::zeros(&STATES));
+    assert_eq!(
+        s.prior_sigma,
+        StateValues::new(&STATES, default_prior_sigma(&STATES)).unwrap()
+    );
     assert!(s.paper_high.is_empty() && s.paper_low.is_empty());
     let c = s.config();
     assert_eq!(c.window.end, WindowEnd::AtTime(s.window_end_s));
@@ -65,9 +69,18 @@ fn the_paper_file_loads_with_its_statements() {
         [State::Kg0X, State::DSx, State::KY, State::Kg0Z, State::DOz]
     );
     assert_eq!(s.paper_low_states(), [State::DOx, State::DSz]);
-    // The file writes the library's default priors out in display units.
-    for (ours, lib) in s.prior_sigma.0.iter().zip(default_prior_sigma()) {
-        assert!((ours / lib - 1.0).abs() < 1e-12, "{ours} vs {lib}");
+    // The file states every prior in display units: φy 1°, the other angles 1′, scale
+    // factors 100 ppm, biases 0.1 °/h (a coarse-levelled navigation-grade platform).
+    for (st, ours) in s.prior_sigma.iter() {
+        let stated = match st {
+            State::PhiY => DEG,
+            _ => match st.kind() {
+                alignlab_model::StateKind::ScaleFactor => 100.0 * PPM,
+                alignlab_model::StateKind::Bias => 0.1 * DEG_PER_H,
+                _ => 60.0 * ARCSEC,
+            },
+        };
+        assert!((ours / stated - 1.0).abs() < 1e-12, "{}: {ours} vs {stated}", st.name());
     }
 }
 
@@ -82,12 +95,12 @@ fn display_units_become_si() {
             "sensitivity.prior_sigma.d_ox=10",
         ],
     );
-    assert_eq!(s.nominal.get(State::PhiY), 36.0 * ARCSEC);
-    assert_eq!(s.nominal.get(State::KY), 50.0 * PPM);
-    assert_eq!(s.nominal.get(State::Kg0X), 0.01 * DEG_PER_H);
-    assert_eq!(s.prior_sigma.get(State::DOx), 10.0 * ARCSEC);
+    assert_eq!(s.nominal.get(State::PhiY).unwrap(), 36.0 * ARCSEC);
+    assert_eq!(s.nominal.get(State::KY).unwrap(), 50.0 * PPM);
+    assert_eq!(s.nominal.get(State::Kg0X).unwrap(), 0.01 * DEG_PER_H);
+    assert_eq!(s.prior_sigma.get(State::DOx).unwrap(), 10.0 * ARCSEC);
     // Unnamed priors keep their defaults.
-    assert_eq!(s.prior_sigma.get(State::PhiY), DEG);
+    assert_eq!(s.prior_sigma.get(State::PhiY).unwrap(), DEG);
 }
 
 #[test]

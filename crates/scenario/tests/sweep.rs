@@ -78,7 +78,8 @@ fn filter_pieces_constraints_and_lens_convert_to_si() {
     assert_eq!(d.constraints.max_time_s, 360.0);
     assert_eq!(d.settings.sample_interval_s, 2.0);
     assert!((d.settings.noise_sigma - 0.02 * DEG_PER_H).abs() < 1e-20);
-    let oy = alignlab_model::State::DOy.index();
+    let oy = alignlab_model::state::position(d.settings.model.states(), alignlab_model::State::DOy)
+        .unwrap();
     assert!((d.settings.nominal[oy] - 30.0 * ARCSEC).abs() < 1e-18);
     assert!((d.settings.prior_sigma[1] - 1800.0 * ARCSEC).abs() < 1e-15);
     let lens = s.lens.unwrap();

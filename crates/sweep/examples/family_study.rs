@@ -56,7 +56,7 @@ fn families() -> Vec<(Family, Search)> {
             ),
         ),
         (
-            Family::Indexing {
+            Family::StopAndGo {
                 positions: 2,
                 transition_s: 2.0,
             },
@@ -68,7 +68,7 @@ fn families() -> Vec<(Family, Search)> {
             },
         ),
         (
-            Family::Indexing {
+            Family::StopAndGo {
                 positions: 4,
                 transition_s: 2.0,
             },
@@ -121,9 +121,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("|---|---|---|---|---|---|");
         let mut refs = None;
         for (family, search) in families() {
-            let name = match &family {
-                Family::Indexing { positions, .. } => format!("indexing {positions}-pos"),
-                f => f.name().to_string(),
+            let name = if let Family::StopAndGo { positions, .. } = &family {
+                format!("indexing {positions}-pos")
+            } else {
+                family.name().to_string()
             };
             let mut def = SweepDefinition::new(family, search);
             def.constraints = constraints;

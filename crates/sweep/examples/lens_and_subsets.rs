@@ -66,8 +66,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     let sc = FilterScenario::default();
-    let mut cands = Scheme::paper();
-    cands.extend(drop_up_to(2)?);
+    let mut cands = Scheme::paper(sc.model.states());
+    cands.extend(drop_up_to(sc.model.states(), 2)?);
     let t0 = std::time::Instant::now();
     let table = subset_table(&sc, &cands, 2.0, 2.0)?;
     println!(

@@ -322,7 +322,7 @@ mod tests {
         assert!(a.alignment_time_s.is_none());
         // Fast transitions break the acceleration limit: 1.5 °/s in 1 s > 1 °/s².
         let a = assess(
-            &Family::Indexing {
+            &Family::StopAndGo {
                 positions: 2,
                 transition_s: 1.0,
             },

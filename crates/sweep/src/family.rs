@@ -8,7 +8,7 @@
 //! | `ramp` | ω₀, α | $\omega_0 + \alpha t$ | after `revolutions` turns |
 //! | `sinusoidal` | ω₀, a, T, φ | $\omega_0 + a\sin(2\pi t/T + \varphi)$ | after `revolutions` turns |
 //! | `piecewise` | ω₁ … ω_K (and the level length d if the durations are equal) | ω_k held d_k, linear transitions of τ | after `revolutions` turns |
-//! | `indexing` | dwell d, slew rate ω_s | rest d, slew 2π/n, …, rest d | fixed: $(n+1)d + n(2\pi/n/\omega_s + \tau)$ |
+//! | `indexing` ([`Family::StopAndGo`]) | dwell d, slew rate ω_s | rest d, slew 2π/n, …, rest d | fixed: $(n+1)d + n(2\pi/n/\omega_s + \tau)$ |
 //! | `reversing` | ω, swing Θ | +ω for Θ, −ω for Θ, … (`cycles` times) | fixed: $2c\,\Theta/\omega + (2c-1)\tau$ |
 //! | `revolutions` | ω, N | ω constant | after N turns: $2\pi N/\omega$ |
 //!
@@ -21,6 +21,15 @@
 //! starts at 0.5 °/s): the spin-up before the alignment is not part of it.
 //!
 //! The 2- and 4-position gyrocompass are `indexing` with n = 2 and n = 4.
+//!
+//! # Stop-and-go versus the `indexing` rotation profile
+//! The stop-and-go family ([`Family::StopAndGo`]) is not the rotation profile of the same
+//! file name ([`RotationProfile::indexing`], the `[profile]` kind `indexing`): that profile
+//! slews instantly (a piecewise-constant rate, an infinite angular acceleration at every
+//! start and stop), this family slews with linear transitions of `transition_s`, so its
+//! acceleration is finite and checked against the limits. In Rust the family is called
+//! `StopAndGo`; analysis files and JSON still name it `indexing` (so existing files and
+//! results keep their meaning) and also accept `stop_and_go`.
 
 use crate::error::{SweepError, check_positive};
 use alignlab_model::RotationProfile;
@@ -179,8 +188,11 @@ pub enum Family {
         /// Turns that end the alignment (the last level is held until then).
         revolutions: f64,
     },
-    /// Stop-and-go: rest `dwell_s`, slew 2π/n at `slew_rate` (rad/s), n times, final rest.
-    Indexing {
+    /// Stop-and-go: rest `dwell_s`, slew 2π/n at `slew_rate` (rad/s), n times, final rest,
+    /// each slew entered and left by linear transitions (module docs: not the instant slews
+    /// of [`RotationProfile::indexing`]). Named `indexing` in files and JSON.
+    #[serde(rename = "indexing", alias = "stop_and_go")]
+    StopAndGo {
         /// n (2 to 64): 2 and 4 are the classic gyrocompass sequences.
         positions: u32,
         /// Linear transition time into and out of each slew, s (> 0).
@@ -199,14 +211,14 @@ pub enum Family {
 }
 
 impl Family {
-    /// The family's short name.
+    /// The family's short name, as files and JSON spell it.
     #[must_use]
     pub fn name(&self) -> &'static str {
         match self {
             Self::Ramp { .. } => "ramp",
             Self::Sinusoidal { .. } => "sinusoidal",
             Self::Piecewise { .. } => "piecewise",
-            Self::Indexing { .. } => "indexing",
+            Self::StopAndGo { .. } => "indexing",
             Self::Reversing { .. } => "reversing",
             Self::Revolutions => "revolutions",
         }
@@ -287,7 +299,7 @@ impl Family {
                 }
                 Ok(())
             }
-            Self::Indexing {
+            Self::StopAndGo {
                 positions,
                 transition_s,
             } => {
@@ -339,7 +351,7 @@ impl Family {
                 }
                 v
             }
-            Self::Indexing { .. } => vec![
+            Self::StopAndGo { .. } => vec![
                 spec("dwell_s", "s", Domain::closed(0.0, TIME_DOMAIN)),
                 spec("slew_rate", "rad/s", pos_rate),
             ],
@@ -423,10 +435,10 @@ impl Family {
                     },
                 }
             }
-            Self::Indexing {
+            Self::StopAndGo {
                 positions,
                 transition_s,
-            } => indexing(*positions, p[0], p[1], *transition_s)?,
+            } => stop_and_go(*positions, p[0], p[1], *transition_s)?,
             Self::Reversing {
                 cycles,
                 transition_s,
@@ -480,8 +492,8 @@ fn levels_profile(
     Ok((RotationProfile::tabulated(times, rates)?, t))
 }
 
-/// The `positions`-position indexing sequence (module docs).
-fn indexing(
+/// The `positions`-position stop-and-go sequence (module docs).
+fn stop_and_go(
     positions: u32,
     dwell_s: f64,
     slew_rate: f64,
@@ -527,8 +539,9 @@ fn indexing(
     })
 }
 
-/// The classic n-position gyrocompass as a reference: n slews at `slew_rate` with dwells
-/// chosen so the sequence lasts `total_s`, or `None` if the slews alone take longer.
+/// The classic n-position gyrocompass as a reference: the stop-and-go sequence of n slews
+/// at `slew_rate` with dwells chosen so it lasts `total_s`, or `None` if the slews alone
+/// take longer.
 ///
 /// # Errors
 /// Invalid settings (as [`Family::build`]).
@@ -538,7 +551,7 @@ pub fn reference_indexing(
     slew_rate: f64,
     transition_s: f64,
 ) -> Result<Option<(Vec<f64>, Built)>, SweepError> {
-    let fam = Family::Indexing {
+    let fam = Family::StopAndGo {
         positions,
         transition_s,
     };
@@ -649,8 +662,8 @@ mod tests {
     use proptest::prelude::*;
 
     #[test]
-    fn indexing_turns_once_and_ends_at_rest() {
-        let fam = Family::Indexing {
+    fn stop_and_go_turns_once_and_ends_at_rest() {
+        let fam = Family::StopAndGo {
             positions: 4,
             transition_s: 2.0,
         };
@@ -692,7 +705,7 @@ mod tests {
 
     #[test]
     fn short_slews_are_unrealisable_with_a_reason() {
-        let fam = Family::Indexing {
+        let fam = Family::StopAndGo {
             positions: 4,
             transition_s: 10.0,
         };
@@ -710,7 +723,7 @@ mod tests {
         );
         assert!(fam.build(&[0.01, 0.001, 5.0]).is_err());
         assert!(Family::ramp().build(&[f64::NAN, 0.0]).is_err());
-        let bad = Family::Indexing {
+        let bad = Family::StopAndGo {
             positions: 1,
             transition_s: 1.0,
         };
@@ -718,6 +731,25 @@ mod tests {
             bad.build(&[1.0, 0.01]),
             Err(SweepError::InvalidCount { key, .. }) if key == "family.positions"
         ));
+    }
+
+    /// The stop-and-go family keeps its file name `indexing` in JSON and also reads
+    /// `stop_and_go`.
+    #[test]
+    fn stop_and_go_is_named_indexing_in_files() {
+        let fam = Family::StopAndGo {
+            positions: 4,
+            transition_s: 2.0,
+        };
+        let json = serde_json::to_string(&fam).unwrap();
+        assert_eq!(
+            json,
+            r#"{"kind":"indexing","positions":4,"transition_s":2.0}"#
+        );
+        assert_eq!(serde_json::from_str::<Family>(&json).unwrap(), fam);
+        let alias = r#"{"kind":"stop_and_go","positions":4,"transition_s":2.0}"#;
+        assert_eq!(serde_json::from_str::<Family>(alias).unwrap(), fam);
+        assert_eq!(fam.name(), "indexing");
     }
 
     proptest! {

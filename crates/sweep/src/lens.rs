@@ -3,8 +3,8 @@
 //!
 //! On a deterministic subsample of the feasible profiles of a sweep (M profiles evenly
 //! spaced through them in order of the sweep's objective, so the subsample spans its range),
-//! each profile runs the filter crate's seeded Monte Carlo (EKF on the sweep's state set,
-//! truth = the sweep's nominal point, prior mean 0) and gives the RMS of the final φy error
+//! each profile runs the filter crate's seeded Monte Carlo (EKF of the sweep's model on its
+//! state set, truth = the sweep's nominal point, prior mean 0) and gives the RMS of the final φy error
 //! over the runs. For each objective, Spearman's rank correlation
 //!
 //! $$ \rho = \frac{\sum_i (r_i - \bar r)(s_i - \bar s)}
@@ -21,7 +21,7 @@ use crate::search::SweepResult;
 use alignlab_filter::{
     FilterScenario, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
 };
-use alignlab_model::{PlatformModel, Site};
+use alignlab_model::{PlatformModel, Site, State, state};
 use serde::{Deserialize, Serialize};
 
 /// Average ranks (1-based) of `v`; ties share the mean of their positions.
@@ -184,6 +184,14 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
         seed: config.seed,
         randomize_prior: false,
     };
+    let site = Site::new(s.latitude)?;
+    let phi_y = state::position(s.model.states(), State::PhiY).ok_or_else(|| {
+        SweepError::InvalidStateSet {
+            key: "settings.model".into(),
+            expected: "a model with the azimuth misalignment phi_y".into(),
+            found: state::name_list(s.model.states()),
+        }
+    })?;
     let mut profiles = Vec::with_capacity(m);
     for e in picks {
         let p: Vec<f64> = e.parameters.iter().map(|v| v.value).collect();
@@ -192,18 +200,17 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
         };
         let t = e.alignment_time_s.unwrap_or(0.0);
         let scenario = FilterScenario {
-            model: PlatformModel::new(Site::new(s.latitude)?, profile),
             duration: t,
             sample_interval: s.sample_interval_s,
             noise_sigma: s.noise_sigma,
-            truth: s.nominal,
-            prior_sigma: s.prior_sigma,
+            truth: s.nominal.clone(),
+            prior_sigma: s.prior_sigma.clone(),
             filter_substeps: s.substeps,
-            ..FilterScenario::default()
+            ..FilterScenario::for_model(PlatformModel::new(site, profile).with_kind(s.model))
         };
         let truth = simulate_truth(&scenario)?;
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc)?;
-        let ms = out.iter().map(|r| r[0].error[1].powi(2)).sum::<f64>() / out.len() as f64;
+        let ms = out.iter().map(|r| r[0].error[phi_y].powi(2)).sum::<f64>() / out.len() as f64;
         profiles.push(LensProfile {
             index: e.index.unwrap_or(0),
             rms_phi_y: ms.sqrt(),

@@ -1,13 +1,15 @@
 //! # alignlab-sweep
 //!
 //! Rotation-profile sweeps for the azimuth-rotation self-alignment of a platform INS, and
-//! the comparison of estimated state subsets (issue 5).
+//! the comparison of estimated state subsets, for any of the model crate's error models (the
+//! paper's printed model by default).
 //!
-//! - [`family`]: parameterised profile families (ramp, sinusoidal, piecewise, indexing,
-//!   reversing, N revolutions) with named SI parameters and domains.
+//! - [`family`]: parameterised profile families (ramp, sinusoidal, piecewise, stop-and-go
+//!   indexing, reversing, N revolutions) with named SI parameters and domains.
 //! - [`constraints`]: rate, acceleration and time limits; infeasibility with the reason.
 //! - [`objective`]: the objectives (φy Cramér-Rao bound at the end of the alignment by
-//!   default) and the allocation-free Fisher fast path.
+//!   default), their one table (names, signs, units, CSV columns) and the allocation-free
+//!   Fisher fast path, generic over the model.
 //! - [`search`]: grid and Latin-hypercube sweeps, shards and their merge, Nelder-Mead
 //!   refinement ([`neldermead`]), heat map, Pareto front and reference profiles.
 //!
@@ -54,7 +56,10 @@ pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile
 pub use error::SweepError;
 pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
 pub use lens::{LensConfig, LensCorrelation, LensProfile, LensReport, lens_study, ranks, spearman};
-pub use objective::{CurvePoint, EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
+pub use objective::{
+    CurvePoint, EvalSettings, Evaluator, MAX_STATES, ObjectiveKind, ObjectiveSpec, Objectives,
+    Quantity, Workspace,
+};
 pub use search::{
     Evaluation, HeatMap, NamedValue, ObjectiveInfo, ParamRange, ProfileRecord, Progress,
     RefineConfig, Refinement, Search, ShardResult, ShardSpec, SweepDefinition, SweepResult,

@@ -4,18 +4,23 @@
 //! Measurements are taken at $t_k = k\,\Delta t$, $k = 1 \dots N$, $N = \lfloor T/\Delta t\rfloor$
 //! (as in the filter crate). Linearised about the nominal trajectory from $X^\circ(0)$ (default:
 //! the filter scenario's true state), the output sensitivity $\Sigma_k = \partial
-//! y(t_k)/\partial X(0)$ (2 × 15, the sensitivity crate's Eq. 25 with the initial misalignments
-//! included) gives the information of all 15 states
+//! y(t_k)/\partial X(0)$ ($N_Y \times N_X$ for a model of $N_X$ states and $N_Y$ outputs, the
+//! model crate's Eq. 25 with the initial dynamic states included) gives the information of
+//! all the model's states
 //!
 //! $$ G = \frac{1}{\sigma^2}\sum_{k=1}^{N}\Sigma_k^T\Sigma_k
-//!      = \frac{1}{\sigma^2}\sum_k \big(\sigma_{k,1}\sigma_{k,1}^T + \sigma_{k,2}\sigma_{k,2}^T\big), $$
+//!      = \frac{1}{\sigma^2}\sum_k \sum_{i=1}^{N_Y}\sigma_{k,i}\sigma_{k,i}^T, $$
 //!
-//! accumulated with one symmetric rank-2 update per sample (the two rows $\sigma_{k,i}$ of
-//! $\Sigma_k$; upper triangle only) in a reusable [`Workspace`], no allocation per sample or
-//! per profile. $\Sigma_k$ and the state sensitivity $S(t) = \partial x(t)/\partial X(0)$
-//! (3 × 15, seven non-zero columns) come from one RK4 integration of the augmented system
-//! (the sensitivity crate's closed-form tangents), which also yields the final transition rows
-//! $\Psi_N$ needed for the bound at the end of the alignment.
+//! accumulated with one symmetric rank-$N_Y$ update per sample (the rows $\sigma_{k,i}$ of
+//! $\Sigma_k$; upper triangle only, rows padded to whole SIMD lanes) in a reusable
+//! [`Workspace`], no allocation per sample or per profile. $\Sigma_k$ and the state sensitivity
+//! $S(t) = \partial X_D(t)/\partial X(0)$ of the dynamic states come from one RK4 integration
+//! of the augmented system (the model crate's [`Propagator`], with the midpoint kinematics by
+//! angle addition), which also yields the final transition rows $\Psi_N$ needed for the bound
+//! at the end of the alignment. The evaluator is written once for any
+//! [`AlignmentModel`] and runs the model its settings name ([`EvalSettings::model`]; the
+//! printed one by default); models of up to [`MAX_STATES`] states fit the fixed-size
+//! information storage.
 //!
 //! For the estimated subset e with prior $P_0 = D^2$, $D = \mathrm{diag}(\sigma_{0,e})$, the
 //! prior-scaled (dimensionless) information is
@@ -37,7 +42,7 @@
 //!
 //! The displayed value is sign × internal (so the characteristic, σ_min, the degree of
 //! observability, log det and λ_min are shown positive, larger being better). D-, A- and
-//! E-optimality use the prior-scaled $\tilde J$ because the 15 states carry different units:
+//! E-optimality use the prior-scaled $\tilde J$ because the states carry different units:
 //! $\log\det\tilde J = \log\det J + \sum\log\sigma_{0,i}^2$ ranks profiles exactly as $\log\det J$
 //! does, while the trace and the smallest eigenvalue of the unscaled J would be dominated by
 //! whichever unit happens to be smallest. The characteristic here sums over the measurement
@@ -47,31 +52,107 @@
 //! (segments of `som_segment_s` from `som_first_s` to T, linearised at X = 0 as in Table 1),
 //! decomposed in its reusable [`SomWorkspace`]; its rank uses the default tolerance
 //! $\sigma_{\max}\max(m, n)\,\varepsilon$.
+//!
+//! # The objective table
+//! Each objective's name (in files, JSON and CSV), display sign, SI unit, field unit and the
+//! [`Objectives`] entry it reads are one row of [`ObjectiveKind::spec`]; the serialised names,
+//! [`ObjectiveKind::NAMES`] and the CSV columns [`Objectives::COLUMNS`] are derived from it
+//! (the columns are checked, when the crate compiles, to hold every objective once).
 
-use crate::error::{SweepError, check_positive};
+use crate::error::{SweepError, check_finite, check_positive};
 use alignlab_filter::FilterScenario;
+use alignlab_model::state::name_list;
+use alignlab_model::units::DisplayUnit;
 use alignlab_model::{
-    ALL_STATES, Kinematics, N_DYNAMIC, N_OUTPUTS, N_STATES, PlatformModel, RotationProfile, Site,
-    State, StateSet, misalignment_rate,
+    AlignmentModel, Augmented, Midpoint, ModelKind, PlatformModel, Propagator, RotationProfile,
+    Site, State, StateSet, with_model,
 };
 use alignlab_observability::{ObservabilityProblem, SomWorkspace, TolerancePolicy, segment_starts};
-use alignlab_sensitivity::tangent::{ACTIVE_COLUMNS, N_ACTIVE, dynamics_tangent, output_jacobian};
-use nalgebra::{SMatrix, SVector};
-use serde::{Deserialize, Serialize};
+use nalgebra::allocator::Allocator;
+use nalgebra::{Cholesky, Const, DefaultAllocator, DimDiff, DimSub, SMatrix, SVector, U1};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-type M15 = SMatrix<f64, N_STATES, N_STATES>;
-/// Row length of the accumulated information: 15 padded to 16 so rows split into whole
-/// 4-wide SIMD lanes.
-const PAD: usize = 16;
-/// $\sum_k \Sigma_k^T\Sigma_k$, upper triangle valid (rows padded to [`PAD`]).
-type Gram = [[f64; PAD]; N_STATES];
-type V15 = SVector<f64, N_STATES>;
-/// x (column 0) and the seven active columns of S (module docs of the sensitivity crate).
-type Augmented = SMatrix<f64, N_DYNAMIC, { 1 + N_ACTIVE }>;
+/// The largest number of states a model may have for the Fisher fast path: the information
+/// $\sum_k\Sigma_k^T\Sigma_k$ is accumulated in a fixed `MAX_STATES` × `MAX_STATES` array of
+/// the [`Workspace`] (8 KiB, no allocation per profile). [`Evaluator::new`] rejects a bigger
+/// model with [`SweepError::InvalidCount`] on `settings.model`.
+pub const MAX_STATES: usize = 32;
 
-/// One objective (module docs).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// Width of the SIMD lanes the rows of the information are padded to: each row of the
+/// rank-$N_Y$ update runs from a lane-aligned column to the padded end, in whole lanes.
+const LANES: usize = 4;
+
+const _: () = assert!(MAX_STATES.is_multiple_of(LANES));
+
+/// $\sum_k \Sigma_k^T\Sigma_k$: rows and columns in the model's state order, upper triangle
+/// valid, each row used up to the state count rounded up to whole [`LANES`].
+type Gram = [[f64; MAX_STATES]; MAX_STATES];
+
+/// The row length of the information of a model of `n` states: `n` rounded up to whole lanes.
+const fn padded(n: usize) -> usize {
+    n.div_ceil(LANES) * LANES
+}
+
+/// The three platform misalignments, in the order of [`Objectives::phi_x_bound`],
+/// [`Objectives::phi_y_bound`] and [`Objectives::phi_z_bound`].
+const MISALIGNMENTS: [State; 3] = [State::PhiX, State::PhiY, State::PhiZ];
+/// Position of φy in [`MISALIGNMENTS`].
+const PHI_Y: usize = 1;
+
+/// How an [`Objectives`] entry is read as a number (SI).
+pub type Reader = fn(&Objectives) -> Option<f64>;
+
+/// One reported quantity of [`Objectives`]: its name (the JSON field; the CSV column with
+/// the field unit appended), its SI unit, the unit tables and CSV files show it in, and how
+/// to read it.
+#[derive(Clone, Copy, Debug)]
+pub struct Quantity {
+    /// The name (`phi_y_bound`, ...), as the [`Objectives`] field.
+    pub name: &'static str,
+    /// The SI unit of the value.
+    pub si_unit: &'static str,
+    /// The unit of tables and CSV files ([`DisplayUnit::One`]: as is, SI).
+    pub field_unit: DisplayUnit,
+    /// Reads the value (SI) from [`Objectives`].
+    pub value: Reader,
+}
+
+impl Quantity {
+    /// The CSV column: the name, with the field unit appended unless it is
+    /// [`DisplayUnit::One`] (`phi_y_bound_arcsec`, `d_optimality`).
+    #[must_use]
+    pub fn column(&self) -> String {
+        match self.field_unit {
+            DisplayUnit::One => self.name.to_owned(),
+            DisplayUnit::Arcsec
+            | DisplayUnit::Arcmin
+            | DisplayUnit::Deg
+            | DisplayUnit::DegPerHour
+            | DisplayUnit::DegPerSecond
+            | DisplayUnit::Ppm => format!("{}_{}", self.name, self.field_unit.ascii()),
+        }
+    }
+
+    /// The value in the field unit, if computed.
+    #[must_use]
+    pub fn field_value(&self, o: &Objectives) -> Option<f64> {
+        (self.value)(o).map(|v| self.field_unit.from_si(v))
+    }
+}
+
+/// One objective: the quantity it optimises and the sign that makes smaller better.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjectiveSpec {
+    /// The objective.
+    pub kind: ObjectiveKind,
+    /// Display value = sign × internal value (internal: smaller is better).
+    pub sign: f64,
+    /// The quantity (name, units, where it is in [`Objectives`]).
+    pub quantity: Quantity,
+}
+
+/// One objective (module docs). Serialised by its name ([`ObjectiveKind::name`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum ObjectiveKind {
     /// Cramér-Rao bound (1σ) of φy at the end of the alignment, rad. The default.
     PhiYBound,
@@ -92,7 +173,44 @@ pub enum ObjectiveKind {
 }
 
 impl ObjectiveKind {
-    /// Every objective, in a fixed order.
+    /// The objective table: name, display sign, SI unit, field unit and the [`Objectives`]
+    /// entry of every objective (every other property is derived from it).
+    #[must_use]
+    pub const fn spec(self) -> ObjectiveSpec {
+        use DisplayUnit::{Arcsec, One};
+        let (sign, name, si_unit, field_unit, value): (f64, _, _, _, Reader) = match self {
+            Self::PhiYBound => (1.0, "phi_y_bound", "rad", Arcsec, |o| o.phi_y_bound),
+            Self::PhiYCharacteristic => (-1.0, "phi_y_characteristic", "(rad/s)/rad", One, |o| {
+                o.phi_y_characteristic
+            }),
+            Self::SomMinSingularValue => (-1.0, "som_min_singular_value", "1", One, |o| {
+                o.som_min_singular_value
+            }),
+            Self::SomConditionNumber => (1.0, "som_condition_number", "1", One, |o| {
+                o.som_condition_number
+            }),
+            Self::PhiYDegreeOfObservability => {
+                (-1.0, "phi_y_degree_of_observability", "1", One, |o| {
+                    o.phi_y_degree_of_observability
+                })
+            }
+            Self::DOptimality => (-1.0, "d_optimality", "1", One, |o| o.d_optimality),
+            Self::AOptimality => (1.0, "a_optimality", "1", One, |o| o.a_optimality),
+            Self::EOptimality => (-1.0, "e_optimality", "1", One, |o| o.e_optimality),
+        };
+        ObjectiveSpec {
+            kind: self,
+            sign,
+            quantity: Quantity {
+                name,
+                si_unit,
+                field_unit,
+                value,
+            },
+        }
+    }
+
+    /// Every objective, in declaration order (checked when the crate compiles).
     pub const ALL: [Self; 8] = [
         Self::PhiYBound,
         Self::PhiYCharacteristic,
@@ -104,60 +222,127 @@ impl ObjectiveKind {
         Self::EOptimality,
     ];
 
+    /// Number of objectives.
+    pub const COUNT: usize = Self::ALL.len();
+
+    /// The names of [`ObjectiveKind::ALL`], in order.
+    pub const NAMES: [&'static str; Self::COUNT] = {
+        let mut names = [""; Self::COUNT];
+        let mut i = 0;
+        while i < Self::COUNT {
+            names[i] = Self::ALL[i].spec().quantity.name;
+            i += 1;
+        }
+        names
+    };
+
+    /// Position in [`ObjectiveKind::ALL`].
+    #[must_use]
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
     /// The name used in files (`phi_y_bound`, ...).
     #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::PhiYBound => "phi_y_bound",
-            Self::PhiYCharacteristic => "phi_y_characteristic",
-            Self::SomMinSingularValue => "som_min_singular_value",
-            Self::SomConditionNumber => "som_condition_number",
-            Self::PhiYDegreeOfObservability => "phi_y_degree_of_observability",
-            Self::DOptimality => "d_optimality",
-            Self::AOptimality => "a_optimality",
-            Self::EOptimality => "e_optimality",
-        }
+    pub const fn name(self) -> &'static str {
+        self.spec().quantity.name
+    }
+
+    /// The objective called `name`.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
     /// Display value = sign × internal value (internal: smaller is better).
     #[must_use]
-    pub fn display_sign(self) -> f64 {
-        match self {
-            Self::PhiYBound | Self::SomConditionNumber | Self::AOptimality => 1.0,
-            _ => -1.0,
-        }
+    pub const fn display_sign(self) -> f64 {
+        self.spec().sign
     }
 
     /// The SI unit of the displayed value.
     #[must_use]
-    pub fn unit(self) -> &'static str {
-        match self {
-            Self::PhiYBound => "rad",
-            Self::PhiYCharacteristic => "(rad/s)/rad",
-            _ => "1",
-        }
+    pub const fn unit(self) -> &'static str {
+        self.spec().quantity.si_unit
     }
 
     /// The internal (smaller is better) value in `o`, if computed.
     #[must_use]
     pub fn internal(self, o: &Objectives) -> Option<f64> {
-        let v = match self {
-            Self::PhiYBound => o.phi_y_bound,
-            Self::PhiYCharacteristic => o.phi_y_characteristic,
-            Self::SomMinSingularValue => o.som_min_singular_value,
-            Self::SomConditionNumber => o.som_condition_number,
-            Self::PhiYDegreeOfObservability => o.phi_y_degree_of_observability,
-            Self::DOptimality => o.d_optimality,
-            Self::AOptimality => o.a_optimality,
-            Self::EOptimality => o.e_optimality,
-        }?;
-        Some(self.display_sign() * v)
+        let spec = self.spec();
+        (spec.quantity.value)(o).map(|v| spec.sign * v)
     }
 
     /// The displayed value in `o`, if computed.
     #[must_use]
     pub fn display(self, o: &Objectives) -> Option<f64> {
         self.internal(o).map(|v| v * self.display_sign())
+    }
+}
+
+const fn same_name(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+// The table is complete and consistent: `ALL` is in declaration order (so `index` is the
+// position in it), names are distinct, and every objective is a CSV column exactly once.
+const _: () = {
+    let mut i = 0;
+    while i < ObjectiveKind::COUNT {
+        let k = ObjectiveKind::ALL[i];
+        assert!(k.index() == i, "ObjectiveKind::ALL is in declaration order");
+        let mut columns = 0;
+        let mut c = 0;
+        while c < Objectives::COLUMNS.len() {
+            if same_name(Objectives::COLUMNS[c].name, k.name()) {
+                columns += 1;
+            }
+            c += 1;
+        }
+        assert!(columns == 1, "every objective is one CSV column");
+        let mut j = 0;
+        while j < i {
+            assert!(
+                !same_name(ObjectiveKind::ALL[j].name(), k.name()),
+                "objective names are distinct"
+            );
+            j += 1;
+        }
+        i += 1;
+    }
+};
+
+impl Serialize for ObjectiveKind {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ObjectiveKind {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Name;
+        impl serde::de::Visitor<'_> for Name {
+            type Value = ObjectiveKind;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("the name of an objective")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ObjectiveKind, E> {
+                ObjectiveKind::from_name(v)
+                    .ok_or_else(|| E::unknown_variant(v, &ObjectiveKind::NAMES))
+            }
+        }
+        deserializer.deserialize_str(Name)
     }
 }
 
@@ -195,6 +380,45 @@ pub struct Objectives {
 }
 
 impl Objectives {
+    /// The reported quantities as CSV columns, in column order: the final-time bounds of
+    /// the three misalignments, φy(0)'s bound, then every objective (from its row of
+    /// [`ObjectiveKind::spec`]) and the SOM rank.
+    pub const COLUMNS: [Quantity; 12] = [
+        Quantity {
+            name: "phi_x_bound",
+            si_unit: "rad",
+            field_unit: DisplayUnit::Arcsec,
+            value: |o| o.phi_x_bound,
+        },
+        ObjectiveKind::PhiYBound.spec().quantity,
+        Quantity {
+            name: "phi_z_bound",
+            si_unit: "rad",
+            field_unit: DisplayUnit::Arcsec,
+            value: |o| o.phi_z_bound,
+        },
+        Quantity {
+            name: "phi_y_initial_bound",
+            si_unit: "rad",
+            field_unit: DisplayUnit::Arcsec,
+            value: |o| o.phi_y_initial_bound,
+        },
+        ObjectiveKind::PhiYCharacteristic.spec().quantity,
+        ObjectiveKind::PhiYDegreeOfObservability.spec().quantity,
+        Quantity {
+            name: "som_rank",
+            si_unit: "1",
+            field_unit: DisplayUnit::One,
+            #[allow(clippy::cast_precision_loss)]
+            value: |o| o.som_rank.map(|r| r as f64),
+        },
+        ObjectiveKind::SomMinSingularValue.spec().quantity,
+        ObjectiveKind::SomConditionNumber.spec().quantity,
+        ObjectiveKind::DOptimality.spec().quantity,
+        ObjectiveKind::AOptimality.spec().quantity,
+        ObjectiveKind::EOptimality.spec().quantity,
+    ];
+
     /// The display value of `kind`.
     #[must_use]
     pub fn get(&self, kind: ObjectiveKind) -> Option<f64> {
@@ -202,18 +426,24 @@ impl Objectives {
     }
 }
 
-/// How profiles are evaluated: site, estimated states, linearisation point, priors, noise,
-/// sampling and which objectives to compute. SI.
+/// How profiles are evaluated: model, site, estimated states, linearisation point, priors,
+/// noise, sampling and which objectives to compute. SI; per-state lists in the model's state
+/// order ([`ModelKind::states`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EvalSettings {
+    /// The error model (the printed one unless stated; not written out when printed).
+    #[serde(default, skip_serializing_if = "ModelKind::is_printed")]
+    pub model: ModelKind,
     /// Latitude, rad.
     pub latitude: f64,
     /// The estimated states (must include φy).
     pub estimated: Vec<State>,
-    /// The nominal X(0) the information is linearised about (Eq. 18 order).
-    pub nominal: [f64; N_STATES],
-    /// Prior 1σ of X(0) (only the estimated entries are used; those must be > 0).
-    pub prior_sigma: [f64; N_STATES],
+    /// The nominal X(0) the information is linearised about (one value per state of the
+    /// model).
+    pub nominal: Vec<f64>,
+    /// Prior 1σ of X(0) (one per state of the model; only the estimated entries are used,
+    /// and those must be > 0).
+    pub prior_sigma: Vec<f64>,
     /// Measurement noise 1σ per output, rad/s.
     pub noise_sigma: f64,
     /// Sampling interval Δt, s.
@@ -229,14 +459,23 @@ pub struct EvalSettings {
 }
 
 impl Default for EvalSettings {
-    /// The filter crate's [`FilterScenario::default`] (45°, truth as nominal, its priors,
-    /// 0.01 °/h, 1 Hz, 1 RK4 step per interval), all 15 states, the paper's 2 s segments
-    /// from 2 s, and every objective.
+    /// [`EvalSettings::for_model`] of the printed model.
     fn default() -> Self {
-        let sc = FilterScenario::default();
+        Self::for_model(ModelKind::Printed)
+    }
+}
+
+impl EvalSettings {
+    /// The filter crate's defaults for `model` ([`FilterScenario::for_model`]: 45°, truth as
+    /// nominal, its priors, 0.01 °/h, 1 Hz, 1 RK4 step per interval), every state of the
+    /// model, the paper's 2 s segments from 2 s, and every objective.
+    #[must_use]
+    pub fn for_model(model: ModelKind) -> Self {
+        let sc = FilterScenario::for_model(FilterScenario::default().model.with_kind(model));
         Self {
+            model,
             latitude: sc.model.site.latitude(),
-            estimated: ALL_STATES.to_vec(),
+            estimated: model.states().to_vec(),
             nominal: sc.truth,
             prior_sigma: sc.prior_sigma,
             noise_sigma: sc.noise_sigma,
@@ -247,9 +486,7 @@ impl Default for EvalSettings {
             compute: ObjectiveKind::ALL.to_vec(),
         }
     }
-}
 
-impl EvalSettings {
     /// The defaults computing only the φy bound (the benchmark's fast path).
     #[must_use]
     pub fn bound_only() -> Self {
@@ -264,19 +501,25 @@ impl EvalSettings {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluator {
     site: Site,
+    model: ModelKind,
     set: StateSet,
-    idx: [usize; N_STATES],
-    n: usize,
-    /// Position of φx, φy, φz in the subset.
-    phi_pos: [Option<usize>; N_DYNAMIC],
-    nominal: [f64; N_STATES],
-    sd: [f64; N_STATES],
+    /// Model positions of the estimated states, in order.
+    idx: Vec<usize>,
+    /// Prior σ of the estimated states, in the order of `idx`.
+    sd: Vec<f64>,
+    /// Position of φx, φy, φz in the estimated subset.
+    phi_pos: [Option<usize>; 3],
+    /// Row of φx, φy, φz among the model's dynamic states (`None`: a constant state).
+    phi_row: [Option<usize>; 3],
+    /// Model position of φy.
+    phi_y: usize,
+    nominal: Vec<f64>,
     weight: f64,
     interval_s: f64,
     substeps: usize,
     som_first_s: f64,
     som_segment_s: f64,
-    want: [bool; 8],
+    want: [bool; ObjectiveKind::COUNT],
 }
 
 /// Reusable storage for evaluations (one per thread).
@@ -294,9 +537,26 @@ impl std::fmt::Debug for Workspace {
 impl Default for Workspace {
     fn default() -> Self {
         Self {
-            g: [[0.0; PAD]; N_STATES],
+            g: [[0.0; MAX_STATES]; MAX_STATES],
             som: SomWorkspace::default(),
         }
+    }
+}
+
+/// The smallest eigenvalue of a symmetric matrix (nalgebra's symmetric eigenvalues, which
+/// need the dimension arithmetic of a fixed size that generic code cannot name).
+trait SmallestEigenvalue {
+    /// λ_min of the symmetric matrix (its lower triangle is read).
+    fn smallest_eigenvalue(&self) -> f64;
+}
+
+impl<const N: usize> SmallestEigenvalue for SMatrix<f64, N, N>
+where
+    Const<N>: DimSub<U1>,
+    DefaultAllocator: Allocator<DimDiff<Const<N>, U1>>,
+{
+    fn smallest_eigenvalue(&self) -> f64 {
+        self.symmetric_eigenvalues().min()
     }
 }
 
@@ -311,122 +571,70 @@ pub struct CurvePoint {
     pub phi_y_bound: f64,
 }
 
-struct Integrator<'a> {
-    profile: &'a RotationProfile,
-    w: f64,
-    vz: f64,
-    nominal: [f64; N_STATES],
-}
-
-impl Integrator<'_> {
-    #[inline]
-    fn kinematics(&self, t: f64) -> Kinematics {
-        let (s, c) = self.profile.azimuth(t).sin_cos();
-        Kinematics {
-            sin_azimuth: s,
-            cos_azimuth: c,
-            horizontal_earth_rate: self.w,
-            vertical_rate: self.profile.rate(t) + self.vz,
-        }
+/// The per-state list `values` (key `key`) checked to hold one value per state of `states`.
+fn check_length(key: &str, values: &[f64], states: &[State]) -> Result<(), SweepError> {
+    if values.len() == states.len() {
+        Ok(())
+    } else {
+        Err(SweepError::InvalidCount {
+            key: key.to_owned(),
+            expected: format!(
+                "one value per state of the model ({}: {})",
+                states.len(),
+                name_list(states)
+            ),
+            found: values.len(),
+        })
     }
-
-    #[inline]
-    fn full(&self, z: &Augmented) -> [f64; N_STATES] {
-        let mut full = self.nominal;
-        full[..N_DYNAMIC].copy_from_slice(&[z[(0, 0)], z[(1, 0)], z[(2, 0)]]);
-        full
-    }
-
-    /// The augmented derivative (Eqs. 23, 26), as the sensitivity crate's integrator.
-    #[inline]
-    fn derivative(&self, z: &Augmented, k: &Kinematics) -> Augmented {
-        let full = self.full(z);
-        let f = misalignment_rate(&full, k);
-        let (fx, fa) = dynamics_tangent(&full, k);
-        let mut d = Augmented::zeros();
-        d.set_column(0, &nalgebra::Vector3::from(f));
-        d.fixed_columns_mut::<N_ACTIVE>(1)
-            .copy_from(&(fx * z.fixed_columns::<N_ACTIVE>(1)));
-        d.fixed_columns_mut::<4>(1 + N_DYNAMIC)
-            .zip_apply(&fa, |d, a| *d += a);
-        d
-    }
-
-    /// The kinematics at `t`, near a time whose kinematics `k0` and azimuth `a0` are known:
-    /// sin and cos of A(t) by the angle-addition formulas with a Taylor series of the small
-    /// increment δ = A(t) − a0, saving one `sin_cos` per RK4 step (14 % of the profile
-    /// evaluation). Through δ⁸ the series' first omitted term is δ⁹/9! < 1e-20 for
-    /// |δ| ≤ 0.05 rad, below round-off; larger increments fall back to `sin_cos`.
-    #[inline]
-    fn kinematics_near(&self, k0: &Kinematics, a0: f64, t: f64) -> Kinematics {
-        let d = self.profile.azimuth(t) - a0;
-        if d.abs() > 0.05 {
-            return self.kinematics(t);
-        }
-        let d2 = d * d;
-        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
-        Kinematics {
-            sin_azimuth: k0.sin_azimuth * cd + k0.cos_azimuth * sd,
-            cos_azimuth: k0.cos_azimuth * cd - k0.sin_azimuth * sd,
-            horizontal_earth_rate: self.w,
-            vertical_rate: self.profile.rate(t) + self.vz,
-        }
-    }
-
-    #[inline]
-    fn step(&self, z: &mut Augmented, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
-        let h = t1 - t0;
-        // The midpoint from the start (no drift: the end point is computed exactly).
-        let km = self.kinematics_near(k0, self.profile.azimuth(t0), t0 + 0.5 * h);
-        let k1 = self.kinematics(t1);
-        let d1 = self.derivative(z, k0);
-        let d2 = self.derivative(&(*z + d1 * (0.5 * h)), &km);
-        let d3 = self.derivative(&(*z + d2 * (0.5 * h)), &km);
-        let d4 = self.derivative(&(*z + d3 * h), &k1);
-        *z += (d1 + (d2 + d3) * 2.0 + d4) * (h / 6.0);
-        k1
-    }
-
-    /// Σ (2 × 15) at z as two rows.
-    #[inline]
-    fn output_rows(&self, z: &Augmented, k: &Kinematics) -> [[f64; N_STATES]; N_OUTPUTS] {
-        let full = self.full(z);
-        let jac = output_jacobian(&full, k);
-        let hx = jac.fixed_columns::<N_DYNAMIC>(0).into_owned();
-        let through = hx * z.fixed_columns::<N_ACTIVE>(1);
-        let mut rows = [[0.0; N_STATES]; N_OUTPUTS];
-        for (i, row) in rows.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate().skip(N_DYNAMIC) {
-                *v = jac[(i, j)];
-            }
-            for (c, s) in ACTIVE_COLUMNS.iter().enumerate() {
-                row[s.index()] += through[(i, c)];
-            }
-        }
-        rows
-    }
-}
-
-/// S (3 × 15) from the augmented state.
-fn state_sensitivity(z: &Augmented) -> SMatrix<f64, N_DYNAMIC, N_STATES> {
-    let mut s = SMatrix::<f64, N_DYNAMIC, N_STATES>::zeros();
-    for (c, state) in ACTIVE_COLUMNS.iter().enumerate() {
-        s.set_column(state.index(), &z.column(1 + c));
-    }
-    s
 }
 
 impl Evaluator {
     /// Validate `settings`.
     ///
     /// # Errors
-    /// A bad latitude, an empty or repeated state list, a list without φy, non-finite
-    /// nominal values, a non-positive prior σ of an estimated state, noise or interval, zero
-    /// or more than 1000 substeps, bad segment settings.
+    /// A bad model parameter or a model of more than [`MAX_STATES`] states, a bad latitude,
+    /// an empty or repeated state list or one naming a state the model does not carry, a
+    /// list without φy, per-state lists that do not fit the model, non-finite nominal
+    /// values, a non-positive prior σ of an estimated state, noise or interval, zero or more
+    /// than 1000 substeps, bad segment settings.
     pub fn new(settings: &EvalSettings) -> Result<Self, SweepError> {
+        match settings.model {
+            ModelKind::Printed => {}
+            ModelKind::PrintedGaussMarkov {
+                bias_correlation_time_s,
+            } => {
+                ModelKind::printed_gauss_markov(bias_correlation_time_s).map_err(|_| {
+                    SweepError::InvalidValue {
+                        key: "settings.model.bias_correlation_time_s".into(),
+                        expected: "a finite correlation time > 0 s".into(),
+                        found: bias_correlation_time_s,
+                    }
+                })?;
+            }
+        }
+        let states = settings.model.states();
+        if states.len() > MAX_STATES {
+            return Err(SweepError::InvalidCount {
+                key: "settings.model".into(),
+                expected: format!(
+                    "a model of at most {MAX_STATES} states (the capacity of the Fisher \
+                     information storage)"
+                ),
+                found: states.len(),
+            });
+        }
         let site = Site::new(settings.latitude)?;
-        let set = StateSet::from_states(&settings.estimated)?;
+        let set = StateSet::from_states(states, &settings.estimated).map_err(|e| {
+            SweepError::InvalidStateSet {
+                key: "settings.estimated".into(),
+                expected: format!(
+                    "distinct states of the model `{}` ({})",
+                    settings.model.name(),
+                    name_list(states)
+                ),
+                found: e.to_string(),
+            }
+        })?;
         if !set.contains(State::PhiY) {
             return Err(SweepError::InvalidStateSet {
                 key: "settings.estimated".into(),
@@ -434,24 +642,28 @@ impl Evaluator {
                 found: set.names().join(" "),
             });
         }
-        for (i, v) in settings.nominal.iter().enumerate() {
-            crate::error::check_finite(&format!("settings.nominal.{}", ALL_STATES[i].name()), *v)?;
+        check_length("settings.nominal", &settings.nominal, states)?;
+        check_length("settings.prior_sigma", &settings.prior_sigma, states)?;
+        for (s, v) in states.iter().zip(&settings.nominal) {
+            check_finite(&format!("settings.nominal.{}", s.name()), *v)?;
         }
-        let mut idx = [0usize; N_STATES];
-        let mut sd = [1.0f64; N_STATES];
-        let mut phi_pos = [None; N_DYNAMIC];
-        let mut n = 0;
-        for s in set.iter() {
-            idx[n] = s.index();
-            sd[n] = check_positive(
-                &format!("settings.prior_sigma.{}", s.name()),
-                settings.prior_sigma[s.index()],
-            )?;
-            if s.index() < N_DYNAMIC {
-                phi_pos[s.index()] = Some(n);
-            }
-            n += 1;
-        }
+        let idx = set.indices();
+        let sd = idx
+            .iter()
+            .map(|&i| {
+                check_positive(
+                    &format!("settings.prior_sigma.{}", states[i].name()),
+                    settings.prior_sigma[i],
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let phi_pos = MISALIGNMENTS.map(|s| set.iter().position(|e| e == s));
+        let dynamic = settings.model.dynamic_positions();
+        let phi_row = MISALIGNMENTS.map(|s| {
+            alignlab_model::state::position(states, s)
+                .and_then(|p| dynamic.iter().position(|&d| d == p))
+        });
+        let phi_y = alignlab_model::state::position(states, State::PhiY).unwrap_or(0);
         let noise = check_positive("settings.noise_sigma", settings.noise_sigma)?;
         let interval = check_positive("settings.sample_interval_s", settings.sample_interval_s)?;
         if settings.substeps == 0 || settings.substeps > 1000 {
@@ -469,19 +681,21 @@ impl Evaluator {
                 found: settings.som_first_s,
             });
         }
-        let mut want = [false; 8];
-        want[0] = true;
+        let mut want = [false; ObjectiveKind::COUNT];
+        want[ObjectiveKind::PhiYBound.index()] = true;
         for k in &settings.compute {
-            want[ObjectiveKind::ALL.iter().position(|a| a == k).unwrap_or(0)] = true;
+            want[k.index()] = true;
         }
         Ok(Self {
             site,
+            model: settings.model,
             set,
             idx,
-            n,
-            phi_pos,
-            nominal: settings.nominal,
             sd,
+            phi_pos,
+            phi_row,
+            phi_y,
+            nominal: settings.nominal.clone(),
             weight: 1.0 / (noise * noise),
             interval_s: interval,
             substeps: settings.substeps,
@@ -492,7 +706,7 @@ impl Evaluator {
     }
 
     fn wants(&self, k: ObjectiveKind) -> bool {
-        self.want[ObjectiveKind::ALL.iter().position(|a| *a == k).unwrap_or(0)]
+        self.want[k.index()]
     }
 
     /// The estimated states.
@@ -505,6 +719,18 @@ impl Evaluator {
     #[must_use]
     pub fn site(&self) -> Site {
         self.site
+    }
+
+    /// The error model.
+    #[must_use]
+    pub fn model(&self) -> ModelKind {
+        self.model
+    }
+
+    /// The platform `profile` turns, described by the evaluator's model.
+    #[must_use]
+    pub fn platform(&self, profile: &RotationProfile) -> PlatformModel {
+        PlatformModel::new(self.site, profile.clone()).with_kind(self.model)
     }
 
     /// Number of samples $N = \lfloor T/\Delta t\rfloor$ of an alignment lasting `end_s`.
@@ -526,31 +752,48 @@ impl Evaluator {
             .collect()
     }
 
-    /// Integrate over the samples, accumulating $\sum\Sigma^T\Sigma$
-    /// into `g` and calling `visit(t_k, g, z)` after each sample; returns the final z.
-    fn integrate<V>(
+    /// Number of estimated states.
+    fn n(&self) -> usize {
+        self.idx.len()
+    }
+
+    /// Integrate `model` over the samples, accumulating $\sum\Sigma^T\Sigma$ into `g` and
+    /// calling `visit(t_k, g, z)` after each sample; returns the final z.
+    fn integrate<M, V, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
         &self,
+        model: &M,
         g: &mut Gram,
-        profile: &RotationProfile,
         samples: usize,
         mut visit: V,
-    ) -> Result<Augmented, SweepError>
+    ) -> Result<Augmented<ND, NA>, SweepError>
     where
-        V: FnMut(f64, &Gram, &Augmented) -> Result<(), SweepError>,
+        M: AlignmentModel<NX, NY, ND, NA>,
+        V: FnMut(f64, &Gram, &Augmented<ND, NA>) -> Result<(), SweepError>,
     {
-        *g = [[0.0; PAD]; N_STATES];
-        let integ = Integrator {
-            profile,
-            w: self.site.horizontal_earth_rate(),
-            vz: self.site.vertical_earth_rate(),
-            nominal: self.nominal,
-        };
-        let mut z = Augmented::zeros();
-        for i in 0..N_DYNAMIC {
-            z[(i, 0)] = self.nominal[i];
-            z[(i, 1 + i)] = 1.0;
+        let pad = padded(NX);
+        if pad > MAX_STATES || NY == 0 {
+            return Err(SweepError::InvalidCount {
+                key: "settings.model".into(),
+                expected: format!("a model of 1 to {MAX_STATES} states and at least one output"),
+                found: NX,
+            });
         }
-        let mut kin = integ.kinematics(0.0);
+        let nominal = <[f64; NX]>::try_from(self.nominal.as_slice()).map_err(|_| {
+            SweepError::InvalidCount {
+                key: "settings.nominal".into(),
+                expected: format!("one value per state of the model ({NX})"),
+                found: self.nominal.len(),
+            }
+        })?;
+        for row in &mut g[..NX] {
+            row[..pad].fill(0.0);
+        }
+        let p = Propagator::new(model, &nominal, Midpoint::AngleAddition);
+        let mut z = p.initial();
+        let mut kin = model.turntable().at(0.0);
+        // The rows of Σ_k, zero beyond the last state so every row of the update runs in
+        // whole lanes.
+        let mut rows = [[0.0f64; MAX_STATES]; NY];
         let m = self.substeps;
         let dt = self.interval_s;
         let h = dt / m as f64;
@@ -564,26 +807,36 @@ impl Evaluator {
                 } else {
                     t_prev + (j + 1) as f64 * h
                 };
-                kin = integ.step(&mut z, &kin, t0, t1);
+                kin = p.step(&mut z, &kin, t0, t1);
             }
-            let [r0, r1] = integ.output_rows(&z, &kin);
-            // Symmetric rank-2 update of the upper triangle, each row from the 4-aligned
-            // column at or below the diagonal (entries left of the diagonal are never read).
-            let mut p0 = [0.0; PAD];
-            let mut p1 = [0.0; PAD];
-            p0[..N_STATES].copy_from_slice(&r0);
-            p1[..N_STATES].copy_from_slice(&r1);
-            for i in 0..N_STATES {
-                let (a, b) = (p0[i], p1[i]);
-                let from = i & !3;
-                let row = &mut g[i][from..];
-                for ((gj, x), y) in row.iter_mut().zip(&p0[from..]).zip(&p1[from..]) {
-                    *gj += a * x + b * y;
+            let jac = model.output_jacobian(&p.full(&z), &kin);
+            let sigma = p.output_sensitivity(&jac, &z);
+            for (r, row) in rows.iter_mut().enumerate() {
+                for (c, v) in row[..NX].iter_mut().enumerate() {
+                    *v = sigma[(r, c)];
+                }
+            }
+            // Symmetric rank-NY update of the upper triangle, each row from the lane-aligned
+            // column at or below the diagonal (entries left of the diagonal are never read):
+            // G_ij += Σ_r σ_ri σ_rj, the sum over the outputs formed first.
+            for i in 0..NX {
+                let a: [f64; NY] = std::array::from_fn(|r| rows[r][i]);
+                let gi = &mut g[i];
+                for j in (i & !(LANES - 1))..pad {
+                    let mut acc = a[0] * rows[0][j];
+                    for r in 1..NY {
+                        acc += a[r] * rows[r][j];
+                    }
+                    gi[j] += acc;
                 }
             }
             visit(t_next, g, &z)?;
         }
-        if !z.iter().all(|v| v.is_finite()) || !g.iter().flatten().all(|v| v.is_finite()) {
+        if !z.is_finite()
+            || !g[..NX]
+                .iter()
+                .all(|r| r[..pad].iter().all(|v| v.is_finite()))
+        {
             return Err(SweepError::NonFinite {
                 what: "output sensitivity",
             });
@@ -592,13 +845,14 @@ impl Evaluator {
     }
 
     /// $\tilde J$ (subset first, identity padding) and its Cholesky factor.
-    fn scaled_information(
+    #[allow(clippy::type_complexity)]
+    fn scaled_information<const NX: usize>(
         &self,
         g: &Gram,
-    ) -> Result<(M15, nalgebra::Cholesky<f64, nalgebra::Const<N_STATES>>), SweepError> {
-        let mut jt = M15::identity();
-        for a in 0..self.n {
-            for b in a..self.n {
+    ) -> Result<(SMatrix<f64, NX, NX>, Cholesky<f64, Const<NX>>), SweepError> {
+        let mut jt = SMatrix::<f64, NX, NX>::identity();
+        for a in 0..self.n() {
+            for b in a..self.n() {
                 let (i, j) = (self.idx[a], self.idx[b]);
                 let gij = if i <= j { g[i][j] } else { g[j][i] };
                 let v = self.weight * gij * self.sd[a] * self.sd[b];
@@ -614,15 +868,26 @@ impl Evaluator {
         Ok((jt, chol))
     }
 
-    /// The final-time bound of misalignment `i` from the factor and the final z.
-    fn final_bound(&self, l: &M15, z: &Augmented, i: usize) -> Result<Option<f64>, SweepError> {
-        if self.phi_pos[i].is_none() {
+    /// The final-time bound of misalignment `i` (of [`MISALIGNMENTS`]) from the factor and
+    /// the final state sensitivity `s` of the dynamic states.
+    fn final_bound<const NX: usize, const ND: usize>(
+        &self,
+        l: &SMatrix<f64, NX, NX>,
+        s: &SMatrix<f64, ND, NX>,
+        i: usize,
+    ) -> Result<Option<f64>, SweepError> {
+        let Some(pos) = self.phi_pos[i] else {
             return Ok(None);
-        }
-        let s = state_sensitivity(z);
-        let mut psi = V15::zeros();
-        for a in 0..self.n {
-            psi[a] = s[(i, self.idx[a])] * self.sd[a];
+        };
+        let mut psi = SVector::<f64, NX>::zeros();
+        match self.phi_row[i] {
+            Some(row) => {
+                for a in 0..self.n() {
+                    psi[a] = s[(row, self.idx[a])] * self.sd[a];
+                }
+            }
+            // A misalignment without dynamics keeps its initial value.
+            None => psi[pos] = self.sd[pos],
         }
         let w = l
             .solve_lower_triangular(&psi)
@@ -654,19 +919,36 @@ impl Evaluator {
                 found: 0,
             });
         }
-        let z = self.integrate(&mut ws.g, profile, samples, |_, _, _| Ok(()))?;
-        let (jt, chol) = self.scaled_information(&ws.g)?;
+        let platform = self.platform(profile);
+        with_model!(&platform, |m| self.evaluate_model(&m, ws, samples, end_s))
+    }
+
+    /// [`Evaluator::evaluate`] for the concrete model.
+    fn evaluate_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &self,
+        model: &M,
+        ws: &mut Workspace,
+        samples: usize,
+        end_s: f64,
+    ) -> Result<Objectives, SweepError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+        SMatrix<f64, NX, NX>: SmallestEigenvalue,
+    {
+        let z = self.integrate(model, &mut ws.g, samples, |_, _, _| Ok(()))?;
+        let s = Propagator::<M, NX, NY, ND, NA>::state_sensitivity(&z);
+        let (jt, chol) = self.scaled_information::<NX>(&ws.g)?;
         let l = chol.l();
         let mut o = Objectives {
             final_time_s: samples as f64 * self.interval_s,
             samples,
-            phi_x_bound: self.final_bound(&l, &z, 0)?,
-            phi_y_bound: self.final_bound(&l, &z, 1)?,
-            phi_z_bound: self.final_bound(&l, &z, 2)?,
+            phi_x_bound: self.final_bound(&l, &s, 0)?,
+            phi_y_bound: self.final_bound(&l, &s, PHI_Y)?,
+            phi_z_bound: self.final_bound(&l, &s, 2)?,
             ..Objectives::default()
         };
-        let py = self.phi_pos[1].unwrap_or(0);
-        let mut e = V15::zeros();
+        let py = self.phi_pos[PHI_Y].unwrap_or(0);
+        let mut e = SVector::<f64, NX>::zeros();
         e[py] = 1.0;
         let w = l.solve_lower_triangular(&e).ok_or(SweepError::NonFinite {
             what: "triangular solve",
@@ -674,37 +956,35 @@ impl Evaluator {
         let rel = w.norm();
         o.phi_y_initial_bound = Some(rel * self.sd[py]);
         o.phi_y_degree_of_observability = Some(1.0 - rel);
-        o.phi_y_characteristic = Some(ws.g[1][1].sqrt());
-        o.d_optimality = Some(2.0 * (0..self.n).map(|a| l[(a, a)].ln()).sum::<f64>());
+        o.phi_y_characteristic = Some(ws.g[self.phi_y][self.phi_y].sqrt());
+        o.d_optimality = Some(2.0 * (0..self.n()).map(|a| l[(a, a)].ln()).sum::<f64>());
         if self.wants(ObjectiveKind::AOptimality) {
             let inv = chol.inverse();
-            o.a_optimality = Some((0..self.n).map(|a| inv[(a, a)]).sum());
+            o.a_optimality = Some((0..self.n()).map(|a| inv[(a, a)]).sum());
         }
         if self.wants(ObjectiveKind::EOptimality) {
             // Pad the unused block above every eigenvalue of the subset block (its trace
             // bounds them), so the smallest eigenvalue is the subset's.
             let mut padded = jt;
-            let pad = (0..self.n).map(|a| jt[(a, a)]).sum::<f64>() + 1.0;
-            for a in self.n..N_STATES {
+            let pad = (0..self.n()).map(|a| jt[(a, a)]).sum::<f64>() + 1.0;
+            for a in self.n()..NX {
                 padded[(a, a)] = pad;
             }
-            o.e_optimality = Some(padded.symmetric_eigenvalues().min());
+            o.e_optimality = Some(padded.smallest_eigenvalue());
         }
         if self.wants(ObjectiveKind::SomMinSingularValue)
             || self.wants(ObjectiveKind::SomConditionNumber)
         {
-            let model = PlatformModel::new(self.site, profile.clone());
-            let mut problem = ObservabilityProblem::new(segment_starts(
-                self.som_first_s,
-                self.som_segment_s,
-                end_s,
-            )?);
+            let mut problem = ObservabilityProblem::for_model(
+                model,
+                segment_starts(self.som_first_s, self.som_segment_s, end_s)?,
+            );
             problem.states = self.set;
-            let rows = problem.segment_starts.len() * N_OUTPUTS * self.n;
-            let (s, _) = ws.som.decompose(&model, &problem)?;
+            let rows = problem.segment_starts.len() * NY * self.n();
+            let (s, _) = ws.som.decompose_model(model, &problem)?;
             let smax = s.first().copied().unwrap_or(0.0);
             let smin = s.last().copied().unwrap_or(0.0);
-            let tol = TolerancePolicy::Default.threshold(smax, rows, self.n);
+            let tol = TolerancePolicy::Default.threshold(smax, rows, self.n());
             o.som_rank = Some(s.iter().filter(|v| **v > tol).count());
             o.som_min_singular_value = Some(smin);
             // A singular SOM has no finite condition number: `None`, with the rank telling.
@@ -733,19 +1013,36 @@ impl Evaluator {
             });
         }
         let samples = self.sample_count(end_s);
+        let platform = self.platform(profile);
+        with_model!(&platform, |m| self
+            .bound_curve_model(&m, &mut ws.g, samples, stride))
+    }
+
+    /// [`Evaluator::bound_curve`] for the concrete model.
+    fn bound_curve_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &self,
+        model: &M,
+        g: &mut Gram,
+        samples: usize,
+        stride: usize,
+    ) -> Result<Vec<CurvePoint>, SweepError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let profile = model.turntable().profile();
         let mut out = Vec::with_capacity(samples / stride + 2);
         out.push(CurvePoint {
             t_s: 0.0,
             rate: profile.rate(0.0),
-            phi_y_bound: self.sd[self.phi_pos[1].unwrap_or(0)],
+            phi_y_bound: self.sd[self.phi_pos[PHI_Y].unwrap_or(0)],
         });
         let mut k = 0usize;
-        let mut g = ws.g;
-        self.integrate(&mut g, profile, samples, |t, g, z| {
+        self.integrate(model, g, samples, |t, g, z| {
             k += 1;
             if k.is_multiple_of(stride) || k == samples {
-                let (_, chol) = self.scaled_information(g)?;
-                let b = self.final_bound(&chol.l(), z, 1)?.unwrap_or(f64::NAN);
+                let (_, chol) = self.scaled_information::<NX>(g)?;
+                let s = Propagator::<M, NX, NY, ND, NA>::state_sensitivity(z);
+                let b = self.final_bound(&chol.l(), &s, PHI_Y)?.unwrap_or(f64::NAN);
                 out.push(CurvePoint {
                     t_s: t,
                     rate: profile.rate(t),
@@ -754,7 +1051,6 @@ impl Evaluator {
             }
             Ok(())
         })?;
-        ws.g = g;
         Ok(out)
     }
 }
@@ -763,7 +1059,10 @@ impl Evaluator {
 mod tests {
     use super::*;
     use alignlab_filter::information_analysis;
+    use alignlab_model::Turntable;
+    use alignlab_model::units::{DEG_PER_H, DEG_PER_S, DEG_PER_S2};
     use alignlab_observability::analyze;
+    use proptest::prelude::*;
 
     /// The fast path equals the filter crate's Fisher analysis: the same RK4 arithmetic in
     /// a different order (one continuous integration against per-interval step Jacobians
@@ -777,6 +1076,7 @@ mod tests {
         for profile in [RotationProfile::scheme_ii(), RotationProfile::scheme_i()] {
             let o = ev.evaluate(&mut ws, &profile, 360.0).unwrap();
             let model = PlatformModel::new(ev.site(), profile.clone());
+            let states = model.states();
             let info = information_analysis(
                 &model,
                 &settings.nominal,
@@ -785,7 +1085,9 @@ mod tests {
                 settings.substeps,
             )
             .unwrap();
-            let b = info.bound(StateSet::all(), &settings.prior_sigma).unwrap();
+            let b = info
+                .bound(StateSet::all(states), &settings.prior_sigma)
+                .unwrap();
             let fs = b.final_sigma();
             for (i, ours) in [o.phi_x_bound, o.phi_y_bound, o.phi_z_bound]
                 .iter()
@@ -803,8 +1105,9 @@ mod tests {
             assert!((ours - dof).abs() <= 1e-9, "{ours} vs {dof}");
             // log det J̃ from the filter's J^{-1}: J̃^{-1} = D^{-1} J^{-1} D^{-1} (scaled first:
             // J^{-1} itself spans 20 orders of magnitude).
-            let sd = settings.prior_sigma;
-            let jt_inv = nalgebra::DMatrix::from_fn(15, 15, |i, j| {
+            let sd = &settings.prior_sigma;
+            let n = states.len();
+            let jt_inv = nalgebra::DMatrix::from_fn(n, n, |i, j| {
                 b.initial_covariance[(i, j)] / (sd[i] * sd[j])
             });
             let d: f64 = -jt_inv
@@ -820,8 +1123,8 @@ mod tests {
                 "{} vs {d}",
                 o.d_optimality.unwrap()
             );
-            let a: f64 = (0..15)
-                .map(|i| b.initial_covariance[(i, i)] / settings.prior_sigma[i].powi(2))
+            let a: f64 = (0..n)
+                .map(|i| b.initial_covariance[(i, i)] / sd[i].powi(2))
                 .sum();
             assert!((o.a_optimality.unwrap() - a).abs() <= 1e-7 * a);
             // λ_min(J̃) ≥ 1 because J̃ = I + DGD.
@@ -842,7 +1145,7 @@ mod tests {
             let model = PlatformModel::new(ev.site(), profile);
             let a = analyze(
                 &model,
-                &ObservabilityProblem::new(segment_starts(2.0, 2.0, 360.0).unwrap()),
+                &ObservabilityProblem::new(&model, segment_starts(2.0, 2.0, 360.0).unwrap()),
             )
             .unwrap();
             assert_eq!(o.som_rank, Some(a.rank));
@@ -868,7 +1171,8 @@ mod tests {
         let mut acc = ColumnSquares::default();
         for_each_output_sensitivity(&model, &settings.nominal, &grid, |_, _, s| acc.add(s))
             .unwrap();
-        let c = acc.sums()[1].sqrt();
+        let phi_y = alignlab_model::state::position(model.states(), State::PhiY).unwrap();
+        let c = acc.sums()[phi_y].sqrt();
         let ours = o.phi_y_characteristic.unwrap();
         assert!((ours - c).abs() <= 1e-10 * c, "{ours} vs {c}");
     }
@@ -889,23 +1193,20 @@ mod tests {
         assert!(ev.bound_curve(&mut ws, &p, 360.0, 0).is_err());
     }
 
-    /// The Taylor/angle-addition kinematics equal `sin_cos` to round-off over the whole range
-    /// where they are used (|δ| ≤ 0.05 rad), for a fast ramp that crosses every quadrant.
+    /// The angle-addition midpoint kinematics the evaluator integrates with equal `sin_cos`
+    /// to round-off over the whole range where they are used (|δ| ≤ 0.05 rad), for a fast
+    /// ramp that crosses every quadrant.
     #[test]
     fn kinematics_near_equals_sin_cos() {
         let profile = RotationProfile::ramp(1.0_f64.to_radians(), 0.05_f64.to_radians()).unwrap();
-        let integ = Integrator {
-            profile: &profile,
-            w: 5e-5,
-            vz: 5e-5,
-            nominal: [0.0; N_STATES],
-        };
+        let site = Site::new(0.7).unwrap();
+        let tt = Turntable::new(&site, &profile);
         for i in 0..2000 {
             let t0 = f64::from(i) * 0.37;
-            let k0 = integ.kinematics(t0);
+            let k0 = tt.at(t0);
             for dt in [0.01, 0.25, 0.5, 1.0] {
-                let exact = integ.kinematics(t0 + dt);
-                let near = integ.kinematics_near(&k0, profile.azimuth(t0), t0 + dt);
+                let exact = tt.at(t0 + dt);
+                let near = tt.near(&k0, profile.azimuth(t0), t0 + dt);
                 assert!(
                     (exact.sin_azimuth - near.sin_azimuth).abs() < 4e-16,
                     "t0 {t0} dt {dt}"
@@ -930,7 +1231,8 @@ mod tests {
             Err(SweepError::InvalidStateSet { .. })
         ));
         let mut s = EvalSettings::default();
-        s.prior_sigma[4] = 0.0;
+        let k_y = alignlab_model::state::position(s.model.states(), State::KY).unwrap();
+        s.prior_sigma[k_y] = 0.0;
         assert!(
             matches!(Evaluator::new(&s), Err(SweepError::InvalidValue { key, .. }) if key == "settings.prior_sigma.k_y")
         );
@@ -948,5 +1250,230 @@ mod tests {
             ),
             Err(SweepError::NotEnoughData { .. })
         ));
+    }
+
+    fn gauss_markov(tau_s: f64) -> ModelKind {
+        ModelKind::printed_gauss_markov(tau_s).unwrap()
+    }
+
+    /// Per-state lists and state sets are checked against the model they are for, naming
+    /// the key; a bias state is not a state of the printed model.
+    #[test]
+    fn settings_are_checked_against_the_model() {
+        let printed = EvalSettings::default();
+        let gm = EvalSettings {
+            model: gauss_markov(600.0),
+            ..printed.clone()
+        };
+        assert!(
+            matches!(Evaluator::new(&gm), Err(SweepError::InvalidCount { key, expected, found: 15 })
+                if key == "settings.nominal" && expected.contains("18"))
+        );
+        let mut gm = EvalSettings::for_model(gauss_markov(600.0));
+        gm.prior_sigma.pop();
+        assert!(
+            matches!(Evaluator::new(&gm), Err(SweepError::InvalidCount { key, .. }) if key == "settings.prior_sigma")
+        );
+        let with_bias = EvalSettings {
+            estimated: vec![State::PhiY, State::BY],
+            ..printed
+        };
+        assert!(
+            matches!(Evaluator::new(&with_bias), Err(SweepError::InvalidStateSet { key, .. }) if key == "settings.estimated")
+        );
+        let bad_tau = EvalSettings {
+            model: ModelKind::PrintedGaussMarkov {
+                bias_correlation_time_s: -1.0,
+            },
+            ..EvalSettings::for_model(gauss_markov(600.0))
+        };
+        assert!(
+            matches!(Evaluator::new(&bad_tau), Err(SweepError::InvalidValue { key, .. }) if key == "settings.model.bias_correlation_time_s")
+        );
+    }
+
+    /// The Gauss-Markov model's defaults carry its 18 states; it runs every objective, and
+    /// its SOM has one column per estimated state.
+    #[test]
+    fn gauss_markov_settings_run_every_objective() {
+        let s = EvalSettings::for_model(gauss_markov(600.0));
+        assert_eq!(s.estimated.len(), 18);
+        assert_eq!(s.nominal.len(), 18);
+        assert_eq!(s.estimated[15..], [State::BX, State::BY, State::BZ]);
+        let ev = Evaluator::new(&s).unwrap();
+        assert_eq!(ev.state_set().len(), 18);
+        let o = ev
+            .evaluate(
+                &mut Workspace::default(),
+                &RotationProfile::scheme_ii(),
+                360.0,
+            )
+            .unwrap();
+        for k in ObjectiveKind::ALL {
+            let v = o.get(k);
+            assert!(v.is_some_and(f64::is_finite), "{}: {v:?}", k.name());
+        }
+        assert!(o.som_rank.is_some_and(|r| (1..=18).contains(&r)));
+        assert!(o.e_optimality.unwrap() >= 1.0 - 1e-9);
+    }
+
+    /// Estimating only the printed states, the Gauss-Markov model at zero nominal bias is
+    /// the printed model: the bias columns of every sensitivity are exactly zero, so the
+    /// information of the printed states, the transition rows and every objective equal the
+    /// printed model's to round-off (1e-12 relative), whatever τ. λ_min(J̃) is the exception:
+    /// the eigen-solver is backward stable, so λ_min ≈ 1 carries an absolute error of
+    /// ε‖J̃‖ (‖J̃‖ ~ 1e9 here), and padding J̃ to 18 rather than 15 rows changes its
+    /// round-off: 1e-6 absolute.
+    #[test]
+    fn gauss_markov_without_bias_states_reproduces_the_printed_model() {
+        let printed = EvalSettings::default();
+        let p_ev = Evaluator::new(&printed).unwrap();
+        for tau in [60.0, 3600.0, 1e12] {
+            let mut gm = EvalSettings::for_model(gauss_markov(tau));
+            gm.estimated.clone_from(&printed.estimated);
+            let g_ev = Evaluator::new(&gm).unwrap();
+            let mut ws = Workspace::default();
+            for profile in [RotationProfile::scheme_ii(), RotationProfile::scheme_i()] {
+                let a = p_ev.evaluate(&mut ws, &profile, 360.0).unwrap();
+                let b = g_ev.evaluate(&mut ws, &profile, 360.0).unwrap();
+                assert_eq!(a.som_rank, b.som_rank);
+                for q in Objectives::COLUMNS {
+                    let (x, y) = ((q.value)(&a).unwrap(), (q.value)(&b).unwrap());
+                    let tol = if q.name == "e_optimality" {
+                        1e-6
+                    } else {
+                        1e-12 * x.abs()
+                    };
+                    assert!((x - y).abs() <= tol, "τ {tau}, {}: {x} vs {y}", q.name);
+                }
+                let ca = p_ev.bound_curve(&mut ws, &profile, 360.0, 60).unwrap();
+                let cb = g_ev.bound_curve(&mut ws, &profile, 360.0, 60).unwrap();
+                assert_eq!(ca.len(), cb.len());
+                for (u, v) in ca.iter().zip(&cb) {
+                    assert!((u.phi_y_bound - v.phi_y_bound).abs() <= 1e-12 * u.phi_y_bound);
+                }
+            }
+        }
+    }
+
+    /// With the bias states estimated under a vanishing prior (τ huge, 1σ a millionth of the
+    /// default), the Gauss-Markov φy bound tends to the printed one (relative 1e-6).
+    #[test]
+    fn gauss_markov_with_tight_bias_priors_tends_to_the_printed_bound() {
+        let printed = Evaluator::new(&EvalSettings::bound_only()).unwrap();
+        let mut gm = EvalSettings::for_model(gauss_markov(1e12));
+        gm.compute = vec![ObjectiveKind::PhiYBound];
+        for s in [State::BX, State::BY, State::BZ] {
+            let i = alignlab_model::state::position(gm.model.states(), s).unwrap();
+            gm.prior_sigma[i] = 1e-8 * DEG_PER_H;
+        }
+        let gm = Evaluator::new(&gm).unwrap();
+        let mut ws = Workspace::default();
+        let p = RotationProfile::scheme_ii();
+        let a = printed
+            .evaluate(&mut ws, &p, 360.0)
+            .unwrap()
+            .phi_y_bound
+            .unwrap();
+        let b = gm
+            .evaluate(&mut ws, &p, 360.0)
+            .unwrap()
+            .phi_y_bound
+            .unwrap();
+        assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+
+        /// Extra nuisance parameters cannot add information: with the bias states of the
+        /// Gauss-Markov model estimated beside the printed ones (same nominal, same priors
+        /// of the printed states), the φy bound is never below the printed model's. With
+        /// J the information of (printed, bias) states, J⁻¹ − diag(J_pp⁻¹, 0) is positive
+        /// semi-definite (its Schur-complement form), and the printed rows of the φy
+        /// sensitivity are the printed model's. Round-off: 1e-9 relative.
+        #[test]
+        fn estimating_bias_states_never_tightens_the_phi_y_bound(
+            w0 in 0.2..1.5f64,
+            alpha in 0.0..0.01f64,
+            tau in 30.0..1e5f64,
+            bias_sigma in 1e-4..1.0f64,
+            end in 60.0..400.0f64,
+        ) {
+            let profile = RotationProfile::ramp(w0 * DEG_PER_S, alpha * DEG_PER_S2).unwrap();
+            let printed = Evaluator::new(&EvalSettings::bound_only()).unwrap();
+            let mut gm = EvalSettings::for_model(gauss_markov(tau));
+            gm.compute = vec![ObjectiveKind::PhiYBound];
+            for s in [State::BX, State::BY, State::BZ] {
+                let i = alignlab_model::state::position(gm.model.states(), s).unwrap();
+                gm.prior_sigma[i] = bias_sigma * DEG_PER_H;
+            }
+            let gm = Evaluator::new(&gm).unwrap();
+            let mut ws = Workspace::default();
+            let a = printed.evaluate(&mut ws, &profile, end).unwrap().phi_y_bound.unwrap();
+            let b = gm.evaluate(&mut ws, &profile, end).unwrap().phi_y_bound.unwrap();
+            prop_assert!(b >= a * (1.0 - 1e-9), "GM {b} below printed {a}");
+        }
+    }
+
+    /// The objective table: names round-trip through serde and `from_name`, unknown names
+    /// are refused listing the known ones, and the CSV columns are the ones files have.
+    #[test]
+    fn objective_table_drives_names_units_and_columns() {
+        for k in ObjectiveKind::ALL {
+            let json = serde_json::to_string(&k).unwrap();
+            assert_eq!(json, format!("\"{}\"", k.name()));
+            assert_eq!(serde_json::from_str::<ObjectiveKind>(&json).unwrap(), k);
+            assert_eq!(ObjectiveKind::from_name(k.name()), Some(k));
+            assert_eq!(k.spec().kind, k);
+        }
+        let err = serde_json::from_str::<ObjectiveKind>("\"phi_w_bound\"")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown variant `phi_w_bound`") && err.contains("`e_optimality`"));
+        assert_eq!(ObjectiveKind::PhiYBound.unit(), "rad");
+        assert_eq!(ObjectiveKind::PhiYCharacteristic.unit(), "(rad/s)/rad");
+        let signs: Vec<f64> = ObjectiveKind::ALL.map(ObjectiveKind::display_sign).to_vec();
+        assert_eq!(signs, [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0]);
+        let columns: Vec<String> = Objectives::COLUMNS.iter().map(Quantity::column).collect();
+        assert_eq!(
+            columns,
+            [
+                "phi_x_bound_arcsec",
+                "phi_y_bound_arcsec",
+                "phi_z_bound_arcsec",
+                "phi_y_initial_bound_arcsec",
+                "phi_y_characteristic",
+                "phi_y_degree_of_observability",
+                "som_rank",
+                "som_min_singular_value",
+                "som_condition_number",
+                "d_optimality",
+                "a_optimality",
+                "e_optimality",
+            ]
+        );
+        let o = Objectives {
+            phi_y_bound: Some(2.0 * alignlab_model::units::ARCSEC),
+            som_rank: Some(12),
+            ..Objectives::default()
+        };
+        assert_eq!(Objectives::COLUMNS[1].field_value(&o), Some(2.0));
+        assert_eq!(Objectives::COLUMNS[6].field_value(&o), Some(12.0));
+        assert_eq!(ObjectiveKind::PhiYBound.internal(&o), o.phi_y_bound);
+    }
+
+    /// The printed settings serialise as before: no `model` key for the printed model.
+    #[test]
+    fn printed_settings_do_not_name_the_model() {
+        let json = serde_json::to_value(EvalSettings::default()).unwrap();
+        assert!(json.get("model").is_none());
+        assert_eq!(json["nominal"].as_array().unwrap().len(), 15);
+        let gm = EvalSettings::for_model(gauss_markov(600.0));
+        let back: EvalSettings =
+            serde_json::from_str(&serde_json::to_string(&gm).unwrap()).unwrap();
+        assert_eq!(back, gm);
+        let printed: EvalSettings = serde_json::from_value(json).unwrap();
+        assert_eq!(printed, EvalSettings::default());
     }
 }

@@ -15,17 +15,21 @@
 //!
 //! sorted by the total of φy (smallest first). The paper's schemes II-V are four rows of this
 //! table ([`Scheme::paper`]); [`drop_up_to`] generates all subsets that drop up to k of the
-//! 12 coefficients. The model-mismatch term of the filter crate's study (truth dynamics in
-//! another frame) is not part of the table.
+//! model's coefficients (every state but the misalignments: the printed model's 12). The
+//! model-mismatch term of the filter crate's study (truth dynamics in another frame) is not
+//! part of the table. The table is computed for the scenario's model, whichever it is.
+//!
+//! A scheme in the gyro-axes frame is analysed about the truth expressed in that frame; a
+//! scheme in the platform frame about the truth itself.
 //!
 //! [`InformationAnalysis::bound`]: alignlab_filter::InformationAnalysis::bound
 
 use crate::error::SweepError;
 use alignlab_filter::{
-    Bound, FilterScenario, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
-    information_analysis,
+    Bound, FilterScenario, FrameStates, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
+    VirtualFrame, information_analysis,
 };
-use alignlab_model::{ALL_STATES, N_DYNAMIC, N_STATES, State, StateSet};
+use alignlab_model::{State, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze, segment_starts};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -38,7 +42,7 @@ pub struct ConsiderTerm {
     /// δc = true − assumed (SI).
     pub delta: f64,
     /// Final-time error of φx, φy, φz it causes (`None` for a misalignment not estimated).
-    pub bias: [Option<f64>; N_DYNAMIC],
+    pub bias: [Option<f64>; 3],
 }
 
 /// One row of the subset table.
@@ -48,9 +52,9 @@ pub struct SubsetRow {
     pub name: String,
     /// Its frame.
     pub frame: SchemeFrame,
-    /// Estimated states, Eq. 18 order.
+    /// Estimated states, in the model's order.
     pub estimated: Vec<State>,
-    /// Omitted states, Eq. 18 order.
+    /// Omitted states, in the model's order.
     pub omitted: Vec<State>,
     /// SOM rank (default tolerance).
     pub som_rank: usize,
@@ -59,11 +63,11 @@ pub struct SubsetRow {
     /// The rank tolerance used.
     pub som_tolerance: f64,
     /// Final-time 1σ bound of φx, φy, φz, rad.
-    pub bound: [Option<f64>; N_DYNAMIC],
+    pub bound: [Option<f64>; 3],
     /// The consider terms of the omitted states.
     pub consider: Vec<ConsiderTerm>,
     /// √(bound² + Σ bias²) of φx, φy, φz, rad.
-    pub total_rss: [Option<f64>; N_DYNAMIC],
+    pub total_rss: [Option<f64>; 3],
 }
 
 /// The subset table, sorted by the total of φy.
@@ -75,20 +79,30 @@ pub struct SubsetTable {
     pub rows: Vec<SubsetRow>,
 }
 
-/// Every subset of all 15 states that drops between 0 and `k` of the 12 coefficients (held
-/// at zero), named `all` or `drop d_sx d_ox`, in order of k then lexicographic.
+/// The three platform misalignments, in the order of the bound and bias arrays.
+const MISALIGNMENTS: [State; 3] = [State::PhiX, State::PhiY, State::PhiZ];
+
+/// Every subset of the model's `states` that drops between 0 and `k` of its coefficients
+/// (the states other than the misalignments; held at zero), named `all` or
+/// `drop d_sx d_ox`, in order of k then lexicographic (in the model's order).
 ///
 /// # Errors
-/// [`SweepError::InvalidCount`] for k > 12.
-pub fn drop_up_to(k: usize) -> Result<Vec<Scheme>, SweepError> {
-    if k > 12 {
+/// [`SweepError::InvalidCount`] for k above the number of coefficients (12 for the printed
+/// model).
+pub fn drop_up_to(states: &[State], k: usize) -> Result<Vec<Scheme>, SweepError> {
+    let coeffs: Vec<State> = states
+        .iter()
+        .copied()
+        .filter(|s| !s.is_misalignment())
+        .collect();
+    let n = coeffs.len();
+    if k > n {
         return Err(SweepError::InvalidCount {
             key: "subsets.drop_up_to".into(),
-            expected: "0 to 12 coefficients".into(),
+            expected: format!("0 to {n} coefficients"),
             found: k,
         });
     }
-    let coeffs: Vec<State> = ALL_STATES[N_DYNAMIC..].to_vec();
     let mut out = Vec::new();
     for size in 0..=k {
         let mut comb: Vec<usize> = (0..size).collect();
@@ -103,7 +117,7 @@ pub fn drop_up_to(k: usize) -> Result<Vec<Scheme>, SweepError> {
                         drop.iter().map(|s| s.name()).collect::<Vec<_>>().join(" ")
                     )
                 },
-                estimated: ALL_STATES
+                estimated: states
                     .iter()
                     .copied()
                     .filter(|s| !drop.contains(s))
@@ -111,14 +125,14 @@ pub fn drop_up_to(k: usize) -> Result<Vec<Scheme>, SweepError> {
                 frame: SchemeFrame::Platform,
                 held: Vec::new(),
             });
-            // Next combination of `size` out of 12.
+            // Next combination of `size` out of n.
             let mut i = size;
             loop {
                 if i == 0 {
                     break;
                 }
                 i -= 1;
-                if comb[i] < 12 - size + i {
+                if comb[i] < n - size + i {
                     comb[i] += 1;
                     for j in i + 1..size {
                         comb[j] = comb[j - 1] + 1;
@@ -155,31 +169,31 @@ pub fn subset_table(
             found: 0,
         });
     }
-    alignlab_filter::scheme::validate_schemes(candidates)?;
+    let states = scenario.model.states();
+    alignlab_filter::scheme::validate_schemes(states, candidates)?;
     let times = scenario.sample_times();
     let end = times.last().copied().unwrap_or(0.0);
     let starts = segment_starts(som_first_s, som_segment_s, end)?;
     // One information analysis per frame (the virtual frame depends only on the truth).
-    let info_of =
-        |frame: SchemeFrame| -> Result<(InformationAnalysis, [f64; N_STATES]), SweepError> {
-            let s = Scheme {
-                name: String::new(),
-                estimated: ALL_STATES.to_vec(),
-                frame,
-                held: Vec::new(),
-            };
-            let x0 = s.frame_of(&scenario.truth).to_virtual(&scenario.truth);
-            Ok((
-                information_analysis(
-                    &scenario.model,
-                    &x0,
-                    &times,
-                    scenario.noise_sigma,
-                    scenario.filter_substeps,
-                )?,
-                x0,
-            ))
+    let info_of = |frame: SchemeFrame| -> Result<(InformationAnalysis, Vec<f64>), SweepError> {
+        let x0 = match frame {
+            SchemeFrame::Platform => scenario.truth.clone(),
+            SchemeFrame::GyroAxes => {
+                let at = FrameStates::of(states)?;
+                VirtualFrame::gyro_axes(&at, &scenario.truth).to_virtual(&at, &scenario.truth)
+            }
         };
+        Ok((
+            information_analysis(
+                &scenario.model,
+                &x0,
+                &times,
+                scenario.noise_sigma,
+                scenario.filter_substeps,
+            )?,
+            x0,
+        ))
+    };
     let platform = info_of(SchemeFrame::Platform)?;
     let gyro = if candidates.iter().any(|c| c.frame == SchemeFrame::GyroAxes) {
         Some(info_of(SchemeFrame::GyroAxes)?)
@@ -194,10 +208,10 @@ pub fn subset_table(
     let computed: Vec<(StateSet, Bound, usize, f64, f64)> = candidates
         .par_iter()
         .map(|c| -> Result<_, SweepError> {
-            let set = c.state_set()?;
+            let set = c.state_set(states)?;
             let (info, _) = pick(c.frame);
             let bound = info.bound(set, &scenario.prior_sigma)?;
-            let mut problem = ObservabilityProblem::new(starts.clone());
+            let mut problem = ObservabilityProblem::new(&scenario.model, starts.clone());
             problem.states = set;
             let a = analyze(&scenario.model, &problem)?;
             Ok((
@@ -215,11 +229,13 @@ pub fn subset_table(
         let (info, x0) = pick(c.frame);
         let pos = |s: State| set.iter().position(|e| e == s);
         let sigma = bound.final_sigma();
-        let b: [Option<f64>; N_DYNAMIC] =
-            std::array::from_fn(|i| pos(ALL_STATES[i]).map(|p| sigma[p]));
+        let b: [Option<f64>; 3] = MISALIGNMENTS.map(|m| pos(m).map(|p| sigma[p]));
         let mut consider = Vec::new();
-        for s in ALL_STATES.into_iter().filter(|s| !set.contains(*s)) {
-            let i = s.index();
+        for (i, &s) in states
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !set.contains(**s))
+        {
             let delta = match c.held_value(s) {
                 HeldValue::Zero => x0[i],
                 HeldValue::PriorMean => x0[i] - scenario.prior_mean[i],
@@ -237,11 +253,11 @@ pub fn subset_table(
                     eb.final_covariance[(p, p)].sqrt()
                 }
             };
-            let bias = info.consider_bias(bound, s, delta);
+            let bias = info.consider_bias(bound, s, delta)?;
             consider.push(ConsiderTerm {
                 state: s,
                 delta,
-                bias: std::array::from_fn(|m| pos(ALL_STATES[m]).map(|p| bias[p])),
+                bias: MISALIGNMENTS.map(|m| pos(m).map(|p| bias[p])),
             });
         }
         let total_rss = std::array::from_fn(|m| {
@@ -282,15 +298,21 @@ pub fn subset_table(
 mod tests {
     use super::*;
     use alignlab_filter::{MonteCarloConfig, analyze as filter_analyze};
+    use alignlab_model::ModelKind;
 
     #[test]
     fn drop_up_to_counts_combinations() {
-        assert_eq!(drop_up_to(0).unwrap().len(), 1);
-        assert_eq!(drop_up_to(2).unwrap().len(), 1 + 12 + 66);
-        let all = drop_up_to(12).unwrap();
+        let states = &alignlab_model::printed::STATES;
+        assert_eq!(drop_up_to(states, 0).unwrap().len(), 1);
+        assert_eq!(drop_up_to(states, 2).unwrap().len(), 1 + 12 + 66);
+        let all = drop_up_to(states, 12).unwrap();
         assert_eq!(all.len(), 4096);
         assert_eq!(all.last().unwrap().estimated.len(), 3);
-        assert!(drop_up_to(13).is_err());
+        assert!(drop_up_to(states, 13).is_err());
+        // The Gauss-Markov model's bias states are coefficients too.
+        let gm = ModelKind::printed_gauss_markov(600.0).unwrap().states();
+        assert_eq!(drop_up_to(gm, 1).unwrap().len(), 1 + 15);
+        assert!(drop_up_to(gm, 15).is_ok() && drop_up_to(gm, 16).is_err());
     }
 
     /// Schemes II-V as rows agree with the filter crate's covariance analysis of the same
@@ -299,12 +321,13 @@ mod tests {
     #[test]
     fn paper_schemes_match_the_filter_crates_consider_analysis() {
         let sc = FilterScenario::default();
-        let table = subset_table(&sc, &Scheme::paper(), 2.0, 2.0).unwrap();
+        let schemes = Scheme::paper(sc.model.states());
+        let table = subset_table(&sc, &schemes, 2.0, 2.0).unwrap();
         let mc = MonteCarloConfig {
             runs: 1,
             ..MonteCarloConfig::default()
         };
-        let report = filter_analyze(&sc, &Scheme::paper(), &mc).unwrap().report;
+        let report = filter_analyze(&sc, &schemes, &mc).unwrap().report;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-300);
         for s in &report.schemes {
             let row = table.rows.iter().find(|r| r.name == s.name).unwrap();
@@ -338,5 +361,38 @@ mod tests {
         assert_eq!(ii.som_rank, 15);
         assert!(ii.consider.is_empty());
         assert_eq!(ii.total_rss[1], ii.bound[1]);
+    }
+
+    /// The table runs for the Gauss-Markov model: its rows carry the model's states, the
+    /// bias states are estimated or considered like any coefficient, and estimating fewer
+    /// states never raises the SOM rank above the number estimated.
+    #[test]
+    fn subset_table_runs_for_the_gauss_markov_model() {
+        let model = FilterScenario::default()
+            .model
+            .with_kind(ModelKind::printed_gauss_markov(600.0).unwrap());
+        let sc = FilterScenario::for_model(model);
+        let states = sc.model.states();
+        let mut candidates = Scheme::paper(states);
+        candidates.extend(drop_up_to(states, 1).unwrap());
+        let table = subset_table(&sc, &candidates, 2.0, 2.0).unwrap();
+        assert_eq!(table.rows.len(), candidates.len());
+        let ii = table.rows.iter().find(|r| r.name == "II").unwrap();
+        assert_eq!(ii.estimated.len(), 18);
+        assert!(ii.consider.is_empty());
+        let drop_by = table.rows.iter().find(|r| r.name == "drop b_y").unwrap();
+        assert_eq!(drop_by.omitted, vec![State::BY]);
+        // b_y is zero in the truth: holding it at zero costs nothing.
+        assert_eq!(drop_by.consider[0].delta, 0.0);
+        assert!(
+            drop_by.consider[0]
+                .bias
+                .iter()
+                .all(|b| b.is_some_and(|v| v == 0.0))
+        );
+        for r in &table.rows {
+            assert!(r.som_rank <= r.estimated.len());
+            assert!(r.total_rss[1].is_some_and(|v| v.is_finite() && v > 0.0));
+        }
     }
 }

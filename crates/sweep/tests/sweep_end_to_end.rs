@@ -121,3 +121,51 @@ fn lens_study_ranks_objectives_against_monte_carlo() {
     assert!(som.spearman.is_none());
     assert_eq!(lens, lens_study(&r, &cfg).unwrap());
 }
+
+/// The whole sweep, its shards and the lens study run for the Gauss-Markov model: the
+/// definition names the model (so its shards do not merge with the printed model's), every
+/// feasible profile has a finite φy bound, and the lens simulates the same model.
+#[test]
+fn gauss_markov_model_runs_through_sweep_shards_and_lens() {
+    use alignlab_model::ModelKind;
+    use alignlab_sweep::EvalSettings;
+    let printed = revolutions_sweep();
+    let mut def = printed.clone();
+    def.settings = EvalSettings {
+        compute: printed.settings.compute.clone(),
+        ..EvalSettings::for_model(ModelKind::printed_gauss_markov(600.0).unwrap())
+    };
+    let json = serde_json::to_value(&def).unwrap();
+    assert_eq!(
+        json["settings"]["model"]["name"],
+        serde_json::json!("printed_gauss_markov")
+    );
+    assert_eq!(json["settings"]["nominal"].as_array().unwrap().len(), 18);
+    assert_ne!(def.fingerprint(), printed.fingerprint());
+    let whole = run_sweep(&def, None).unwrap();
+    assert!(whole.feasible > 0);
+    for e in whole.evaluations.iter().filter(|e| e.feasible) {
+        let b = e.internal(ObjectiveKind::PhiYBound);
+        assert!(b.is_finite() && b > 0.0, "{e:?}");
+    }
+    let shards: Vec<ShardResult> = (1..=2)
+        .map(|i| evaluate_shard(&def, ShardSpec::new(i, 2).unwrap(), None).unwrap())
+        .collect();
+    assert_eq!(merge_shards(&def, shards.clone()).unwrap(), whole);
+    assert!(merge_shards(&printed, shards).is_err());
+    let lens = lens_study(
+        &whole,
+        &LensConfig {
+            profiles: 3,
+            runs: 2,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    assert_eq!(lens.profiles.len(), 3);
+    assert!(
+        lens.profiles
+            .iter()
+            .all(|p| p.rms_phi_y.is_finite() && p.rms_phi_y > 0.0)
+    );
+}
