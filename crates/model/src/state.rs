@@ -174,9 +174,7 @@ pub fn default_prior_sigma(s: State) -> f64 {
         State::PhiY => DEG,
         State::KX | State::KY | State::KZ => 2e-4,
         State::Kg0X | State::Kg0Y | State::Kg0Z => 0.1 * DEG_PER_H,
-        State::DSx | State::DSy | State::DSz | State::DOx | State::DOy | State::DOz => {
-            5.0 * ARCMIN
-        }
+        State::DSx | State::DSy | State::DSz | State::DOx | State::DOy | State::DOz => 5.0 * ARCMIN,
         State::BX | State::BY | State::BZ => 0.01 * DEG_PER_H,
     }
 }
