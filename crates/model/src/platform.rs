@@ -69,7 +69,8 @@ impl Site {
     /// A site with a stated earth rate (rad/s), for studies of the rate's effect.
     ///
     /// # Errors
-    /// A latitude outside [-π/2, π/2], or a non-finite or negative earth rate.
+    /// A latitude outside [-π/2, π/2], or an earth rate that is not finite, negative or
+    /// above 1 rad/s (10⁴ times the Earth's: squares and products of it stay finite).
     pub fn with_earth_rate(latitude: f64, earth_rate: f64) -> Result<Self, ModelError> {
         if !(latitude.is_finite() && latitude.abs() <= std::f64::consts::FRAC_PI_2) {
             return Err(ModelError::InvalidParameter {
@@ -78,11 +79,11 @@ impl Site {
                 expected: "a latitude within ±90°",
             });
         }
-        if !(earth_rate.is_finite() && earth_rate >= 0.0) {
+        if !(earth_rate.is_finite() && (0.0..=1.0).contains(&earth_rate)) {
             return Err(ModelError::InvalidParameter {
                 name: "earth_rate",
                 value: earth_rate,
-                expected: "a finite rate ≥ 0",
+                expected: "a rate in [0, 1] rad/s",
             });
         }
         Ok(Self {

@@ -27,12 +27,21 @@ pub struct RateSegment {
     pub rate: f64,
 }
 
+/// The most segments a piecewise profile may have (an indexing profile has 2·positions + 1).
+pub const MAX_SEGMENTS: usize = 1_000_000;
+
+/// The most grid steps the revolution-time search of a sinusoidal profile takes (each one
+/// evaluation of A(t)); a profile that would need more is rejected, naming `period_s`.
+pub const MAX_SEARCH_STEPS: f64 = 1e7;
+
 /// A commanded azimuth-rate profile. All fields SI (rad/s, rad/s², s, rad).
 ///
 /// Construct through the validating constructors ([`RotationProfile::constant`],
 /// [`RotationProfile::ramp`], ...); the variants are public for matching and serialisation.
+/// Deserialisation goes through the same constructors (an invalid profile cannot be built
+/// from JSON either, and the derived fields are rebuilt).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", try_from = "ProfileData")]
 pub enum RotationProfile {
     /// ω(t) = ω0 (scheme I).
     Constant {
@@ -80,6 +89,54 @@ pub enum RotationProfile {
     },
 }
 
+/// A profile as serialised, before validation.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum ProfileData {
+    Constant {
+        rate: f64,
+    },
+    Ramp {
+        initial_rate: f64,
+        acceleration: f64,
+    },
+    Piecewise {
+        segments: Vec<RateSegment>,
+    },
+    Sinusoidal {
+        mean_rate: f64,
+        amplitude: f64,
+        period_s: f64,
+        phase: f64,
+    },
+    Tabulated {
+        times_s: Vec<f64>,
+        rates: Vec<f64>,
+    },
+}
+
+impl TryFrom<ProfileData> for RotationProfile {
+    type Error = ModelError;
+
+    fn try_from(d: ProfileData) -> Result<Self, ModelError> {
+        match d {
+            ProfileData::Constant { rate } => Self::constant(rate),
+            ProfileData::Ramp {
+                initial_rate,
+                acceleration,
+            } => Self::ramp(initial_rate, acceleration),
+            ProfileData::Piecewise { segments } => Self::piecewise(segments),
+            ProfileData::Sinusoidal {
+                mean_rate,
+                amplitude,
+                period_s,
+                phase,
+            } => Self::sinusoidal(mean_rate, amplitude, period_s, phase),
+            ProfileData::Tabulated { times_s, rates } => Self::tabulated(times_s, rates),
+        }
+    }
+}
+
 impl RotationProfile {
     /// Constant rate ω0 (rad/s).
     ///
@@ -105,12 +162,22 @@ impl RotationProfile {
     /// Piecewise-constant rates.
     ///
     /// # Errors
-    /// An empty list, a non-positive or non-finite duration, a non-finite rate.
+    /// An empty list or one of more than [`MAX_SEGMENTS`], a non-positive or non-finite
+    /// duration, a non-finite rate.
     pub fn piecewise(segments: Vec<RateSegment>) -> Result<Self, ModelError> {
         if segments.is_empty() {
             return Err(ModelError::InvalidTable {
                 name: "segments",
                 reason: "needs at least one segment".into(),
+            });
+        }
+        if segments.len() > MAX_SEGMENTS {
+            return Err(ModelError::InvalidTable {
+                name: "segments",
+                reason: format!(
+                    "{} segments, more than the {MAX_SEGMENTS} a profile may have",
+                    segments.len()
+                ),
             });
         }
         let mut starts = Vec::with_capacity(segments.len());
@@ -142,13 +209,20 @@ impl RotationProfile {
     /// final dwell (so an n-position sequence ends back at the start).
     ///
     /// # Errors
-    /// `positions` < 2, non-positive dwell or slew rate.
+    /// `positions` < 2 or more than [`MAX_SEGMENTS`]/2, non-positive dwell or slew rate.
     pub fn indexing(positions: u32, dwell_s: f64, slew_rate: f64) -> Result<Self, ModelError> {
-        if positions < 2 {
+        if positions < 2 || positions as usize > MAX_SEGMENTS / 2 - 1 {
             return Err(ModelError::InvalidParameter {
                 name: "positions",
                 value: f64::from(positions),
-                expected: "at least 2 positions",
+                expected: "2 to 499999 positions",
+            });
+        }
+        if !(dwell_s.is_finite() && dwell_s > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "dwell_s",
+                value: dwell_s,
+                expected: "a finite dwell > 0 s",
             });
         }
         if !(slew_rate.is_finite() && slew_rate > 0.0) {
@@ -463,21 +537,60 @@ impl RotationProfile {
                 }
                 found
             }
-            Self::Sinusoidal { period_s, .. } => {
+            Self::Sinusoidal {
+                mean_rate,
+                amplitude,
+                period_s,
+                ..
+            } => {
                 // A(t) may go back and forth: scan on a grid fine against the period, then
-                // bisect the first bracket.
+                // bisect the first bracket. Only where a crossing is possible: A(t) stays
+                // within ω0·t ± B, B = |a|·T/π.
                 let step = (period_s / 64.0).min(limit_s / 64.0);
-                let mut t0 = 0.0;
-                let mut found = None;
-                while t0 < limit_s {
-                    let t1 = (t0 + step).min(limit_s);
-                    if self.azimuth(t1) >= target {
-                        found = Some(bisect(|t| self.azimuth(t) - target, t0, t1));
-                        break;
+                let b = amplitude.abs() * period_s / std::f64::consts::PI;
+                let (lo, hi) = if *mean_rate > 0.0 {
+                    (
+                        ((target - b) / mean_rate).max(0.0),
+                        ((target + b) / mean_rate).min(limit_s),
+                    )
+                } else if target <= b {
+                    // ω0 ≤ 0: A(t + T) ≤ A(t), so the first period decides.
+                    (0.0, period_s.min(limit_s))
+                } else {
+                    (0.0, 0.0)
+                };
+                if hi / step <= MAX_SEARCH_STEPS {
+                    // From 0 (the same grid as always, so the same bits).
+                    let mut t0 = 0.0;
+                    let mut found = None;
+                    while t0 < hi {
+                        let t1 = (t0 + step).min(limit_s);
+                        if self.azimuth(t1) >= target {
+                            found = Some(bisect(|t| self.azimuth(t) - target, t0, t1));
+                            break;
+                        }
+                        t0 = t1;
                     }
-                    t0 = t1;
+                    found
+                } else if (hi - lo) / step <= MAX_SEARCH_STEPS {
+                    let mut k = (lo / step).floor();
+                    let mut found = None;
+                    while k * step < hi {
+                        let (t0, t1) = (k * step, ((k + 1.0) * step).min(limit_s));
+                        if self.azimuth(t1) >= target {
+                            found = Some(bisect(|t| self.azimuth(t) - target, t0, t1));
+                            break;
+                        }
+                        k += 1.0;
+                    }
+                    found
+                } else {
+                    return Err(ModelError::InvalidParameter {
+                        name: "period_s",
+                        value: *period_s,
+                        expected: "a period long enough against the amplitude and the time limit for the revolution-time search (at most 1e7 steps of period/64)",
+                    });
                 }
-                found
             }
         };
         match found {
@@ -637,6 +750,89 @@ mod tests {
         assert!(RotationProfile::tabulated(vec![1.0, 2.0], vec![1.0, 1.0]).is_err());
         assert!(RotationProfile::tabulated(vec![0.0, 0.0], vec![1.0, 1.0]).is_err());
         assert!(RotationProfile::tabulated(vec![0.0, f64::NAN], vec![1.0, 1.0]).is_err());
+    }
+
+    #[test]
+    fn deserialising_goes_through_the_constructors() {
+        let de = |s: &str| serde_json::from_str::<RotationProfile>(s);
+        // The derived fields are rebuilt: a deserialised piecewise profile works.
+        let p = de(r#"{"kind":"piecewise","segments":[{"duration_s":10,"rate":0.1},{"duration_s":5,"rate":0.2}]}"#)
+            .unwrap();
+        assert_relative_eq!(p.azimuth(12.0), 1.0 + 0.4, max_relative = 1e-12);
+        assert_eq!(p.rate(100.0), 0.2);
+        let t = de(r#"{"kind":"tabulated","times_s":[0,10],"rates":[0.1,0.3]}"#).unwrap();
+        assert_relative_eq!(t.azimuth(10.0), 2.0, max_relative = 1e-12);
+        // Invalid profiles cannot be built from JSON either.
+        for bad in [
+            r#"{"kind":"piecewise","segments":[]}"#,
+            r#"{"kind":"piecewise","segments":[{"duration_s":0,"rate":0.1}]}"#,
+            r#"{"kind":"sinusoidal","mean_rate":1,"amplitude":0,"period_s":0,"phase":0}"#,
+            r#"{"kind":"tabulated","times_s":[0],"rates":[0.1]}"#,
+            r#"{"kind":"constant","rate":1,"extra":2}"#,
+        ] {
+            assert!(de(bad).is_err(), "{bad}");
+        }
+        // Serialisation round-trips.
+        let s = serde_json::to_string(&p).unwrap();
+        assert_eq!(de(&s).unwrap(), p);
+    }
+
+    #[test]
+    fn the_sinusoidal_search_is_bounded() {
+        // A period of 1e-9 s used to scan 3600 s in steps of period/64 (2e14 steps).
+        let start = std::time::Instant::now();
+        let p = RotationProfile::sinusoidal(DEG_PER_S, 0.5 * DEG_PER_S, 1e-9, 0.0).unwrap();
+        let t = p.time_to_revolutions(1.0, 3600.0).unwrap();
+        assert!((p.azimuth(t) - TAU).abs() < 1e-6, "{t}");
+        let p = RotationProfile::sinusoidal(DEG_PER_S, 0.5 * DEG_PER_S, 1e-5, 0.3).unwrap();
+        let t = p.time_to_revolutions(1.0, 3600.0).unwrap();
+        assert!((p.azimuth(t) - TAU).abs() < 1e-6, "{t}");
+        // Where even the bracket would need too many steps: refused, naming the period.
+        let p = RotationProfile::sinusoidal(1e-9, 0.5 * DEG_PER_S, 1e-6, 0.0).unwrap();
+        let e = p.time_to_revolutions(1.0, 1e12).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ModelError::InvalidParameter {
+                    name: "period_s",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        // A mean rate ≤ 0 decides within one period.
+        let p = RotationProfile::sinusoidal(-DEG_PER_S, 0.1 * DEG_PER_S, 1e-6, 0.0).unwrap();
+        assert!(matches!(
+            p.time_to_revolutions(1.0, 3600.0),
+            Err(ModelError::NeverCompletes { .. })
+        ));
+        assert!(start.elapsed() < std::time::Duration::from_secs(5));
+    }
+
+    #[test]
+    fn indexing_names_its_own_parameters() {
+        let e = RotationProfile::indexing(4, 0.0, DEG_PER_S).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ModelError::InvalidParameter {
+                    name: "dwell_s",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = RotationProfile::indexing(100_000_000, 1.0, DEG_PER_S).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ModelError::InvalidParameter {
+                    name: "positions",
+                    ..
+                }
+            ),
+            "{e}"
+        );
     }
 
     proptest! {
