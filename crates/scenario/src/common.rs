@@ -133,20 +133,33 @@ impl RawProfile {
                 message: format!("missing; kind = {:?} needs {}", self.kind, used.join(", ")),
             })
         };
-        let model_err = |e: alignlab_model::ModelError| {
-            let field = match &e {
-                alignlab_model::ModelError::InvalidParameter { name, .. } => (*name).to_owned(),
-                _ => String::new(),
-            };
-            ScenarioError::Invalid {
-                key: if field.is_empty() {
-                    key.to_owned()
-                } else {
-                    format!("{key}.{field}")
-                },
+        // The model names its parameters in SI; name them as the file does, with the value
+        // as written.
+        let model_err = |e: alignlab_model::ModelError| match &e {
+            alignlab_model::ModelError::InvalidParameter {
+                name,
+                value,
+                expected,
+            } => {
+                let (field, written) = self.file_field(name, *value);
+                ScenarioError::Invalid {
+                    key: format!("{key}.{field}"),
+                    expected: (*expected).to_owned(),
+                    found: written,
+                }
+            }
+            alignlab_model::ModelError::InvalidTable { name, reason } if *name == "segments" => {
+                ScenarioError::invalid(
+                    format!("{key}.segments"),
+                    "a valid list of segments",
+                    reason,
+                )
+            }
+            _ => ScenarioError::Invalid {
+                key: key.to_owned(),
                 expected: "a valid profile".into(),
                 found: e.to_string(),
-            }
+            },
         };
         let profile = match self.kind.as_str() {
             "constant" => RotationProfile::constant(need("rate_deg_s", self.rate_deg_s)? * DEG_PER_S),
@@ -209,10 +222,13 @@ impl RawProfile {
         }
         let end_s = profile
             .time_to_revolutions(revolutions, time_limit_s)
-            .map_err(|e| ScenarioError::Invalid {
-                key: key.to_owned(),
-                expected: format!("a profile that completes {revolutions} revolution(s) within time_limit_s = {time_limit_s}"),
-                found: e.to_string(),
+            .map_err(|e| match e {
+                alignlab_model::ModelError::InvalidParameter { .. } => model_err(e),
+                e => ScenarioError::Invalid {
+                    key: key.to_owned(),
+                    expected: format!("a profile that completes {revolutions} revolution(s) within time_limit_s = {time_limit_s}"),
+                    found: e.to_string(),
+                },
             })?;
         if end_s.is_nan() || end_s <= 0.0 {
             return Err(ScenarioError::invalid(
@@ -227,6 +243,27 @@ impl RawProfile {
             time_limit_s,
             end_s,
         })
+    }
+
+    /// The file's key and value for the model's parameter `name` (SI `value`).
+    fn file_field(&self, name: &str, value: f64) -> (&'static str, String) {
+        let or = |v: Option<f64>| v.map_or_else(|| value.to_string(), |v| v.to_string());
+        match name {
+            "rate" => ("rate_deg_s", or(self.rate_deg_s)),
+            "initial_rate" => ("initial_rate_deg_s", or(self.initial_rate_deg_s)),
+            "acceleration" => ("acceleration_deg_s2", or(self.acceleration_deg_s2)),
+            "positions" => ("positions", or(self.positions.map(|p| p as f64))),
+            "dwell_s" => ("dwell_s", or(self.dwell_s)),
+            "slew_rate" => ("slew_rate_deg_s", or(self.slew_rate_deg_s)),
+            "mean_rate" => ("mean_rate_deg_s", or(self.mean_rate_deg_s)),
+            "amplitude" => ("amplitude_deg_s", or(self.amplitude_deg_s)),
+            "period_s" => ("period_s", or(self.period_s)),
+            "phase" => ("phase_deg", or(self.phase_deg)),
+            "duration_s" => ("segments", format!("a segment with duration_s = {value}")),
+            "revolutions" => ("revolutions", or(self.revolutions)),
+            "time_limit_s" => ("time_limit_s", or(self.time_limit_s)),
+            _ => ("kind", value.to_string()),
+        }
     }
 
     fn present(&self) -> [(&'static str, bool); 14] {
@@ -307,6 +344,48 @@ pub fn parse_rate_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
     Ok((times, rates))
 }
 
+/// The PWCS segment starts of a window ending at `end_s`, by the observability crate's one
+/// rule (finite length > 0, start ≥ 0, at least one and at most 10⁷ segments), with errors
+/// naming the file's keys.
+///
+/// # Errors
+/// The rule does not hold.
+pub fn resolve_segments(
+    first_key: &str,
+    segment_key: &str,
+    first_s: f64,
+    segment_s: f64,
+    end_s: f64,
+) -> Result<Vec<f64>, ScenarioError> {
+    use alignlab_observability::ObservabilityError as E;
+    // Counted before any is generated: the rule's 10⁷ limit, without building 10⁷ starts.
+    let count = (end_s - first_s) / segment_s;
+    if segment_s.is_finite() && segment_s > 0.0 && count > 1e7 {
+        return Err(ScenarioError::invalid(
+            segment_key,
+            format!("a segment length giving at most 1e7 segments before {end_s} s"),
+            segment_s,
+        ));
+    }
+    alignlab_observability::segment_starts(first_s, segment_s, end_s).map_err(|e| match e {
+        E::InvalidInput {
+            key: "segment_s",
+            expected,
+            found,
+        } => ScenarioError::invalid(segment_key, expected, found),
+        E::InvalidInput {
+            key: "first_s",
+            expected,
+            found,
+        } => ScenarioError::invalid(first_key, expected, found),
+        other => ScenarioError::Invalid {
+            key: first_key.to_owned(),
+            expected: format!("at least one segment inside the window (it ends at {end_s:.6} s)"),
+            found: other.to_string(),
+        },
+    })
+}
+
 /// A latitude in degrees, checked, as a site.
 ///
 /// # Errors
@@ -320,9 +399,17 @@ pub fn resolve_site(latitude_deg: f64, earth_rate: Option<f64>) -> Result<Site, 
         ));
     }
     let rate = earth_rate.unwrap_or(alignlab_model::units::EARTH_RATE);
-    Site::with_earth_rate(latitude_deg * DEG, rate)
-        .map_err(|e| ScenarioError::invalid("earth_rate_rad_s", "a finite rate ≥ 0", e))
+    Site::with_earth_rate(latitude_deg * DEG, rate).map_err(|e| match e {
+        alignlab_model::ModelError::InvalidParameter { expected, .. } => {
+            ScenarioError::invalid("earth_rate_rad_s", expected, rate)
+        }
+        e => ScenarioError::invalid("earth_rate_rad_s", "a rate in [0, 1] rad/s", e),
+    })
 }
+
+/// The largest magnitude of a state value in a file, in its display unit (″, ppm, °/h):
+/// beyond any physical meaning, and small enough that squares stay finite.
+pub const MAX_STATE_VALUE: f64 = 1e12;
 
 /// A map from state name to a value in the state's display unit (″, ppm, °/h), as SI.
 ///
@@ -340,10 +427,13 @@ pub fn resolve_state_values(
                 key: format!("{key}.{name}"),
                 message: e.to_string(),
             })?;
-            if !v.is_finite() {
+            if !(v.is_finite() && v.abs() <= MAX_STATE_VALUE) {
                 return Err(ScenarioError::invalid(
                     format!("{key}.{name}"),
-                    "a finite number",
+                    format!(
+                        "a finite value within ±1e12 {}",
+                        s.kind().display_unit().symbol()
+                    ),
                     v,
                 ));
             }

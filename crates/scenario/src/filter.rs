@@ -286,13 +286,17 @@ pub(crate) fn resolve(
             sample_interval_s,
         ));
     }
-    let noise_sigma = positive(
-        "filter.noise_sigma_deg_h",
-        section
-            .noise_sigma_deg_h
-            .unwrap_or(defaults.noise_sigma / DEG_PER_H),
-        "a finite noise 1σ > 0 °/h (the measurement covariance must be positive definite)",
-    )? * DEG_PER_H;
+    let noise_deg_h = section
+        .noise_sigma_deg_h
+        .unwrap_or(defaults.noise_sigma / DEG_PER_H);
+    if !(1e-12..=1e12).contains(&noise_deg_h) {
+        return Err(ScenarioError::invalid(
+            "filter.noise_sigma_deg_h",
+            "a noise 1σ within [1e-12, 1e12] °/h (its square weighs every measurement)",
+            noise_deg_h,
+        ));
+    }
+    let noise_sigma = noise_deg_h * DEG_PER_H;
     let truth_substeps = count(
         "filter.truth_substeps",
         section.truth_substeps,

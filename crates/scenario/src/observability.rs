@@ -1,10 +1,12 @@
 //! The `[observability]` section and `[[case]]` list of an observability analysis
 //! (Tables 1 and 2).
 
-use crate::common::{RawProfile, ResolvedProfile, resolve_state_values, resolve_states};
+use crate::common::{
+    RawProfile, ResolvedProfile, resolve_segments, resolve_state_values, resolve_states,
+};
 use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_model::{Site, StateSet, StateValues};
-use alignlab_observability::{TolerancePolicy, segment_starts};
+use alignlab_observability::TolerancePolicy;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -19,9 +21,67 @@ pub struct RawObservability {
     /// Explicit segment starts, s (instead of `first_s`/`segment_s`).
     pub segment_starts_s: Option<Vec<f64>>,
     /// Rank tolerance policy (default: σ₁·max(m,n)·ε).
-    pub tolerance: Option<TolerancePolicy>,
+    pub tolerance: Option<RawTolerance>,
     /// Linearisation point, state name → value in display units (default all 0).
     pub linearization_point: Option<BTreeMap<String, f64>>,
+}
+
+/// `tolerance = { kind = …, … }` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTolerance {
+    /// `default`, `relative` or `absolute`.
+    pub kind: String,
+    /// The ratio to σ₁ (`relative`).
+    pub ratio: Option<f64>,
+    /// The tolerance itself (`absolute`).
+    pub value: Option<f64>,
+}
+
+impl RawTolerance {
+    fn resolve(&self, key: &str) -> Result<TolerancePolicy, ScenarioError> {
+        let (policy, used): (_, &[&str]) = match self.kind.as_str() {
+            "default" => (TolerancePolicy::Default, &[]),
+            "relative" => (
+                TolerancePolicy::Relative {
+                    ratio: self.need(key, "ratio", self.ratio)?,
+                },
+                &["ratio"],
+            ),
+            "absolute" => (
+                TolerancePolicy::Absolute {
+                    value: self.need(key, "value", self.value)?,
+                },
+                &["value"],
+            ),
+            other => {
+                return Err(ScenarioError::invalid(
+                    format!("{key}.kind"),
+                    "one of default, relative, absolute",
+                    format!("{other:?}"),
+                ));
+            }
+        };
+        for (name, present) in [
+            ("ratio", self.ratio.is_some()),
+            ("value", self.value.is_some()),
+        ] {
+            if present && !used.contains(&name) {
+                return Err(ScenarioError::Schema {
+                    key: format!("{key}.{name}"),
+                    message: format!("not a parameter of kind = {:?}", self.kind),
+                });
+            }
+        }
+        Ok(policy)
+    }
+
+    fn need(&self, key: &str, name: &str, v: Option<f64>) -> Result<f64, ScenarioError> {
+        v.ok_or_else(|| ScenarioError::Schema {
+            key: format!("{key}.{name}"),
+            message: format!("missing; kind = {:?} needs {name}", self.kind),
+        })
+    }
 }
 
 /// One `[[case]]` of an observability analysis as written.
@@ -91,21 +151,7 @@ pub(crate) fn resolve(
 ) -> Result<ObservabilityScenario, ScenarioError> {
     let section = raw.observability.clone().unwrap_or_default();
     let segment_s = section.segment_s.unwrap_or(DEFAULT_SEGMENT_S);
-    if !(segment_s.is_finite() && segment_s > 0.0) {
-        return Err(ScenarioError::invalid(
-            "observability.segment_s",
-            "a finite segment length > 0 s",
-            segment_s,
-        ));
-    }
     let first_s = section.first_s.unwrap_or(segment_s);
-    if !(first_s.is_finite() && first_s >= 0.0) {
-        return Err(ScenarioError::invalid(
-            "observability.first_s",
-            "a finite start time ≥ 0 s",
-            first_s,
-        ));
-    }
     if section.segment_starts_s.is_some()
         && (section.first_s.is_some() || section.segment_s.is_some())
     {
@@ -114,7 +160,12 @@ pub(crate) fn resolve(
             message: "give either segment_starts_s or first_s/segment_s, not both".into(),
         });
     }
-    let tolerance = section.tolerance.unwrap_or_default();
+    let tolerance = section
+        .tolerance
+        .as_ref()
+        .map(|t| t.resolve("observability.tolerance"))
+        .transpose()?
+        .unwrap_or_default();
     match tolerance {
         TolerancePolicy::Relative { ratio } if !(ratio.is_finite() && ratio > 0.0) => {
             return Err(ScenarioError::invalid(
@@ -141,6 +192,12 @@ pub(crate) fn resolve(
         return Err(ScenarioError::Schema {
             key: "case".into(),
             message: "an observability analysis needs at least one [[case]]".into(),
+        });
+    }
+    if raw.profile.is_some() && raw.case.iter().all(|c| c.profile.is_some()) {
+        return Err(ScenarioError::Schema {
+            key: "profile".into(),
+            message: "not used: every [[case]] has its own profile".into(),
         });
     }
     let mut cases = Vec::with_capacity(raw.case.len());
@@ -178,17 +235,34 @@ pub(crate) fn resolve(
                 }
                 list.clone()
             }
-            None => segment_starts(first_s, segment_s, profile.end_s).map_err(|e| {
-                ScenarioError::Invalid {
-                    key: "observability.first_s".into(),
-                    expected: format!(
-                        "at least one segment inside the profile (it ends at {:.6} s)",
-                        profile.end_s
-                    ),
-                    found: e.to_string(),
-                }
-            })?,
+            None => resolve_segments(
+                "observability.first_s",
+                "observability.segment_s",
+                first_s,
+                segment_s,
+                profile.end_s,
+            )?,
         };
+        if let Some(values) = &c.paper_singular_values {
+            for (j, v) in values.iter().enumerate() {
+                if !(v.is_finite() && *v >= 0.0) {
+                    return Err(ScenarioError::invalid(
+                        format!("{key}.paper_singular_values.{j}"),
+                        "a finite singular value ≥ 0",
+                        v,
+                    ));
+                }
+            }
+        }
+        if let Some(r) = c.paper_rank
+            && r > alignlab_model::N_STATES
+        {
+            return Err(ScenarioError::invalid(
+                format!("{key}.paper_rank"),
+                format!("a rank of at most {}", alignlab_model::N_STATES),
+                r,
+            ));
+        }
         cases.push(ObservabilityCase {
             name: c.name.clone(),
             profile,

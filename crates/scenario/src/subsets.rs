@@ -141,6 +141,14 @@ pub(crate) fn resolve(
             som_first_s,
         ));
     }
+    // The same segment rule as every other PWCS analysis.
+    crate::common::resolve_segments(
+        "subsets.som_first_s",
+        "subsets.som_segment_s",
+        som_first_s,
+        som_segment_s,
+        filter.duration_s,
+    )?;
     let t = section.top.unwrap_or(20);
     let top = usize::try_from(t)
         .ok()

@@ -738,6 +738,14 @@ pub(crate) fn resolve(
             fs.sample_interval_s,
         ));
     }
+    // The same segment rule as every other PWCS analysis, over the longest allowed alignment.
+    crate::common::resolve_segments(
+        "sweep.som_first_s",
+        "sweep.som_segment_s",
+        som_first_s,
+        som_segment_s,
+        constraints.max_time_s,
+    )?;
     let refine_on = section.refine.unwrap_or(true);
     let rd = RefineConfig::default();
     if !refine_on && (section.refine_starts.is_some() || section.refine_iterations.is_some()) {
