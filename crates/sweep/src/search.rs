@@ -732,17 +732,80 @@ pub fn run_sweep(def: &SweepDefinition, progress: Progress<'_>) -> Result<SweepR
     finalize(def, shard.evaluations)
 }
 
+/// Why a shard's evaluation of `candidate` cannot be what [`evaluate_shard`] wrote, if it
+/// cannot: other parameters than the candidate's, non-finite or negative numbers where only
+/// finite non-negative ones come out, objectives on an infeasible profile.
+fn implausible(
+    e: &Evaluation,
+    names: &[String],
+    candidate: &[f64],
+    max_rank: usize,
+) -> Option<String> {
+    let given: Vec<&str> = e.parameters.iter().map(|p| p.name.as_str()).collect();
+    if given != names.iter().map(String::as_str).collect::<Vec<_>>() {
+        return Some(format!("parameters {given:?}, expected {names:?}"));
+    }
+    if e.parameters
+        .iter()
+        .zip(candidate)
+        .any(|(p, c)| p.value.to_bits() != c.to_bits())
+    {
+        return Some("parameter values that are not the candidate's".into());
+    }
+    let non_negative = |v: Option<f64>| v.is_none_or(|v| v.is_finite() && v >= 0.0);
+    if !(non_negative(e.alignment_time_s)
+        && non_negative(e.max_rate)
+        && non_negative(e.max_acceleration))
+    {
+        return Some("a negative or non-finite time, rate or acceleration".into());
+    }
+    if e.feasible && !e.violations.is_empty() {
+        return Some("a feasibility flag that contradicts its violations".into());
+    }
+    if let Some(o) = &e.objectives {
+        if !e.feasible {
+            return Some("objectives for an infeasible profile".into());
+        }
+        let finite = |v: Option<f64>| v.is_none_or(f64::is_finite);
+        let ok = o.final_time_s.is_finite()
+            && o.final_time_s > 0.0
+            && [
+                o.phi_x_bound,
+                o.phi_y_bound,
+                o.phi_z_bound,
+                o.phi_y_initial_bound,
+                o.phi_y_characteristic,
+                o.a_optimality,
+                o.e_optimality,
+                o.som_min_singular_value,
+                o.som_condition_number,
+            ]
+            .into_iter()
+            .all(non_negative)
+            && finite(o.d_optimality)
+            && finite(o.phi_y_degree_of_observability)
+            && o.som_rank.is_none_or(|r| r <= max_rank);
+        if !ok {
+            return Some("objectives that are negative or not finite".into());
+        }
+    }
+    None
+}
+
 /// Merge shard results of `def` into the result [`run_sweep`] gives.
 ///
 /// # Errors
 /// [`SweepError::ShardMismatch`] for a shard of another sweep (fingerprint), a different
-/// candidate count, overlapping, missing or misnumbered candidates, or no shards.
+/// candidate count, overlapping, missing or misnumbered candidates, evaluations that cannot
+/// be the candidates' (other parameters, negative or non-finite objectives), or no shards.
 pub fn merge_shards(
     def: &SweepDefinition,
     shards: Vec<ShardResult>,
 ) -> Result<SweepResult, SweepError> {
     let fp = def.fingerprint();
-    let total = def.candidates()?.len();
+    let candidates = def.candidates()?;
+    let total = candidates.len();
+    let names = names(&def.family.parameters());
     if shards.is_empty() {
         return Err(SweepError::ShardMismatch {
             reason: "no shards given",
@@ -771,6 +834,21 @@ pub fn merge_shards(
                     reason: "a shard's evaluations are not numbered consecutively",
                     expected: format!("index {}", s.start + k),
                     found: format!("{:?} (shard {})", e.index, s.shard),
+                });
+            }
+            let Some(candidate) = candidates.get(s.start + k) else {
+                return Err(SweepError::ShardMismatch {
+                    reason: "a shard has more evaluations than the sweep has candidates",
+                    expected: format!("at most {total} candidates"),
+                    found: format!("candidate {} (shard {})", s.start + k, s.shard),
+                });
+            };
+            if let Some(why) = implausible(e, &names, candidate, def.settings.estimated.len()) {
+                return Err(SweepError::ShardMismatch {
+                    reason: "a shard's evaluation is not one this sweep can produce",
+                    expected: "the candidate's parameters and finite, non-negative objectives"
+                        .into(),
+                    found: format!("candidate {}: {why} (shard {})", s.start + k, s.shard),
                 });
             }
         }
