@@ -15,6 +15,31 @@ use std::path::PathBuf;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The work and memory limits (see the README, "Work limits").
+#[derive(Clone, Copy, Debug, Args)]
+pub struct LimitArgs {
+    /// Refuse analyses estimated to need more memory than this, MB.
+    #[arg(long, value_name = "MB", default_value_t = crate::work::DEFAULT_MAX_MEMORY_MB, global = true)]
+    pub max_memory_mb: f64,
+    /// Refuse analyses estimated to need more work than this, in work units (10⁹ ≈ 1 s of
+    /// one core).
+    #[arg(long, value_name = "UNITS", default_value_t = crate::work::DEFAULT_MAX_WORK, global = true)]
+    pub max_work: f64,
+}
+
+impl LimitArgs {
+    /// The limits.
+    #[must_use]
+    pub fn limits(&self) -> crate::work::Limits {
+        crate::work::Limits {
+            max_memory_mb: self.max_memory_mb,
+            max_work: self.max_work,
+        }
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -65,6 +90,10 @@ pub struct FigureArgs {
     /// Write figures (PNG and SVG) and tables into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write into a non-empty folder that is not alignlab output (files of the same name are
+    /// replaced, others kept), or over a file alignlab did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -77,6 +106,10 @@ pub struct FilterArgs {
     /// Write figures (PNG and SVG) and tables into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write into a non-empty folder that is not alignlab output (files of the same name are
+    /// replaced, others kept), or over a file alignlab did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -94,6 +127,10 @@ pub struct SweepArgs {
     /// Write figures (PNG and SVG) into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write into a non-empty folder that is not alignlab output (files of the same name are
+    /// replaced, others kept), or over a file alignlab did not write.
+    #[arg(long)]
+    pub force: bool,
     /// Evaluate only shard I of N (1-based), for array jobs; merge with `alignlab sweep merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
@@ -118,6 +155,9 @@ pub enum SweepCommand {
         /// Write every evaluated profile to this CSV file.
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
+        /// Overwrite a CSV file alignlab did not write.
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -135,13 +175,17 @@ pub struct ReportArgs {
     /// No progress lines on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Write into a non-empty folder that is not an alignlab report (files of the same name
+    /// are replaced, others kept).
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Debug, Args)]
 pub struct InitArgs {
     /// Folder to write the analysis files into.
     pub dir: PathBuf,
-    /// Overwrite existing files.
+    /// Overwrite existing files (without it, nothing is written if any of the files exists).
     #[arg(long)]
     pub force: bool,
 }

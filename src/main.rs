@@ -2,22 +2,31 @@
 //! self-alignment by rotation about the azimuth axis.
 //!
 //! The binary parses the command line, loads analysis files, calls the library crates and
-//! writes what they return; all numerics live in `crates/*`.
+//! writes what they return; all numerics live in `crates/*`. Everything it writes goes
+//! through [`output`] (standard output, standard error, files and folders), so that a closed
+//! pipe, a full disk or Ctrl-C can never panic or leave half-written output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod cli;
 mod cmd;
 mod fmt;
 mod load;
+mod output;
 mod report;
+mod work;
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    output::install_interrupt_handler();
     match try_main() {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of our output has gone (`alignlab … | head`): stop quietly.
+        Err(err) if err.chain().any(|e| e.is::<output::ClosedPipe>()) => ExitCode::SUCCESS,
         Err(err) => {
-            // One line: the error and its causes, joined by ": ".
-            eprintln!("alignlab: {err:#}");
+            // One line: the error and its causes, joined by ": ", control characters
+            // escaped.
+            output::note(&format!("alignlab: {err:#}"));
             ExitCode::from(load::exit_status(&err))
         }
     }
@@ -25,6 +34,31 @@ fn main() -> ExitCode {
 
 fn try_main() -> anyhow::Result<()> {
     use clap::Parser;
-    let args = cli::Cli::parse();
+    let args = match cli::Cli::try_parse() {
+        Ok(args) => args,
+        Err(e) => return clap_error(&e),
+    };
     cmd::run(args)
+}
+
+/// Help and version go to standard output; a usage error becomes one line, status 2.
+fn clap_error(e: &clap::Error) -> anyhow::Result<()> {
+    use clap::error::ErrorKind;
+    let text = e.render().to_string();
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => output::stdout(&text),
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => Err(load::BadInput(
+            "a command or argument is missing (see `alignlab --help`)".into(),
+        )
+        .into()),
+        _ => {
+            let first = text
+                .lines()
+                .map(str::trim)
+                .find(|l| !l.is_empty())
+                .unwrap_or("invalid arguments");
+            let first = first.strip_prefix("error: ").unwrap_or(first);
+            Err(load::BadInput(format!("{first} (see `alignlab --help`)")).into())
+        }
+    }
 }

@@ -8,9 +8,10 @@ use alignlab_filter::{
 };
 use alignlab_model::{N_STATES, State};
 use alignlab_report::{
-    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig, render,
+    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig,
 };
 use alignlab_scenario::{Analysis, FilterScenario};
+use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -61,24 +62,64 @@ pub struct FilterRun {
 }
 
 /// `alignlab filter FILE [--json] [--runs N] [--out DIR] [--set K=V]…`
-pub fn main(args: &FilterArgs) -> anyhow::Result<()> {
+pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
     let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let estimate = crate::work::estimate(&analysis, args.runs);
+    estimate
+        .check(limits)
+        .with_context(|| file.display().to_string())?;
     let Analysis::Filter(scenario) = analysis else {
         return Err(super::wrong_kind(file, "filter", analysis.kind()));
     };
-    let result = run(&scenario, args.runs)?;
-    if let Some(dir) = &args.out {
-        for f in write_figures(&result, dir)? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
-        }
+    let staged = super::staged_out(args.out.as_deref(), args.force)?;
+    let spinner = Spinner::start(estimate.work(), scenario.monte_carlo.runs, args.runs);
+    let result = run(&scenario, args.runs);
+    spinner.finish();
+    let result = result?;
+    if let (Some(dir), Some(staged)) = (&args.out, staged) {
+        let written = write_figures(&result, staged.path())?;
+        staged.commit()?;
+        super::wrote(dir, written.into_iter().map(|f| f.stem));
     }
     if args.analysis.json {
-        println!("{}", serde_json::to_string_pretty(&result.output)?);
+        crate::output::stdout_line(&serde_json::to_string_pretty(&result.output)?)
     } else {
-        print!("{}", text(&result.output));
+        crate::output::stdout(&text(&result.output))
     }
-    Ok(())
+}
+
+/// Long Monte Carlo work (estimated over ten seconds) shows a spinner with the elapsed time
+/// on stderr, if it is a terminal. The filter crate reports no progress, so it counts time,
+/// not runs; Ctrl-C stops the run (and leaves no output).
+struct Spinner(Option<indicatif::ProgressBar>);
+
+impl Spinner {
+    fn start(work: f64, file_runs: usize, runs: Option<usize>) -> Self {
+        use std::io::IsTerminal as _;
+        if work < 1e10 || !std::io::stderr().is_terminal() {
+            return Self(None);
+        }
+        let bar = indicatif::ProgressBar::new_spinner();
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{spinner} {msg} ({elapsed} elapsed; Ctrl-C stops, writing nothing)",
+        ) {
+            bar.set_style(style);
+        }
+        bar.set_message(format!(
+            "Monte Carlo: {} runs, about {:.1e} work units",
+            runs.unwrap_or(file_runs),
+            work
+        ));
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        Self(Some(bar))
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
+    }
 }
 
 fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
@@ -284,14 +325,7 @@ pub fn text(r: &FilterOutput) -> String {
     out
 }
 
-/// A figure written by [`write_figures`].
-#[derive(Debug)]
-pub struct WrittenFigure {
-    /// File stem (`fig7`, …) of the PNG and SVG.
-    pub stem: String,
-    /// Caption.
-    pub caption: String,
-}
+pub use super::WrittenFigure;
 
 fn series(h: &History, state: State, f: impl Fn(f64, f64, f64, f64) -> f64) -> Vec<(f64, f64)> {
     let unit = state.kind().display_unit().to_si();
@@ -524,12 +558,5 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
             .with_size(1200, 500),
         ));
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| BadInput(format!("cannot create {}: {e}", dir.display())))?;
-    let mut written = Vec::new();
-    for (stem, caption, fig) in figs {
-        render(&fig, dir, &stem)?;
-        written.push(WrittenFigure { stem, caption });
-    }
-    Ok(written)
+    super::render_figures(figs, dir)
 }

@@ -7,6 +7,7 @@ use alignlab_observability::{
     Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
 };
 use alignlab_scenario::{Analysis, ObservabilityScenario};
+use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -36,8 +37,9 @@ pub struct CaseResult {
 }
 
 /// `alignlab observability FILE [--json] [--set K=V]…`
-pub fn main(args: &AnalysisArgs) -> anyhow::Result<()> {
+pub fn main(args: &AnalysisArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let analysis = crate::load::analysis(&args.file, &args.set)?;
+    crate::work::check(&analysis, None, limits).with_context(|| args.file.display().to_string())?;
     let Analysis::Observability(scenario) = analysis else {
         return Err(super::wrong_kind(
             &args.file,
@@ -47,11 +49,10 @@ pub fn main(args: &AnalysisArgs) -> anyhow::Result<()> {
     };
     let result = run(&scenario)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        crate::output::stdout_line(&serde_json::to_string_pretty(&result)?)
     } else {
-        print!("{}", text(&result));
+        crate::output::stdout(&text(&result))
     }
-    Ok(())
 }
 
 /// Run every case of a resolved observability analysis.

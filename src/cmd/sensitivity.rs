@@ -27,27 +27,30 @@ pub struct SensitivityReport {
 }
 
 /// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
-pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
+pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let a = &args.analysis;
     let analysis = crate::load::analysis(&a.file, &a.set)?;
+    crate::work::check(&analysis, None, limits).with_context(|| a.file.display().to_string())?;
     let Analysis::Sensitivity(scenario) = analysis else {
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
     };
+    let staged = super::staged_out(args.out.as_deref(), args.force)?;
     let report = run(&scenario)?;
-    if let Some(dir) = &args.out {
-        let written = write_figures(&report, dir)?;
+    if let (Some(dir), Some(staged)) = (&args.out, staged) {
+        let written = write_figures(&report, staged.path())?;
+        staged.commit()?;
         if !a.json {
             for p in written {
-                eprintln!("wrote {}", p.display());
+                let name = p.file_name().map(PathBuf::from).unwrap_or_default();
+                crate::output::note(&format!("wrote {}", dir.join(name).display()));
             }
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::output::stdout_line(&serde_json::to_string_pretty(&report)?)
     } else {
-        print!("{}", text(&report));
+        crate::output::stdout(&text(&report))
     }
-    Ok(())
 }
 
 /// Run a resolved sensitivity analysis.

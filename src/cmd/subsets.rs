@@ -4,9 +4,10 @@
 use crate::cli::FigureArgs;
 use crate::load::BadInput;
 use alignlab_model::units::ARCSEC;
-use alignlab_report::{BarChart, Figure, format_sig, render};
+use alignlab_report::{BarChart, Figure, format_sig};
 use alignlab_scenario::{Analysis, SubsetsScenario};
 use alignlab_sweep::{SubsetRow, SubsetTable, drop_up_to, subset_table};
+use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -79,24 +80,25 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
 }
 
 /// `alignlab subsets FILE [--json] [--out DIR] [--set K=V]…`
-pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
+pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
     let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
     let Analysis::Subsets(scenario) = analysis else {
         return Err(super::wrong_kind(file, "subsets", analysis.kind()));
     };
+    let staged = super::staged_out(args.out.as_deref(), args.force)?;
     let out = run(&scenario)?;
-    if let Some(dir) = &args.out {
-        for f in write_figures(&out, dir, "subsets")? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
-        }
+    if let (Some(dir), Some(staged)) = (&args.out, staged) {
+        let written = write_figures(&out, staged.path(), "subsets")?;
+        staged.commit()?;
+        super::wrote(dir, written.into_iter().map(|f| f.stem));
     }
     if args.analysis.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
     } else {
-        print!("{}", text(&out));
+        crate::output::stdout(&text(&out))
     }
-    Ok(())
 }
 
 /// `x` (rad) in ″ to four significant digits, "—" when absent.
@@ -194,14 +196,7 @@ pub fn text(out: &SubsetsOutput) -> String {
     s
 }
 
-/// A figure written by [`write_figures`].
-#[derive(Debug)]
-pub struct WrittenFigure {
-    /// File stem of the PNG and SVG.
-    pub stem: String,
-    /// Caption.
-    pub caption: String,
-}
+pub use super::WrittenFigure;
 
 /// The bar chart of the φy bound and total per subset (top rows and the named schemes) as
 /// `<prefix>-phi-y`.
@@ -232,9 +227,5 @@ pub fn write_figures(
     );
     let fig =
         Figure::bar("φy per state subset: bound, consider bias, total", chart).with_size(1400, 720);
-    std::fs::create_dir_all(dir)
-        .map_err(|e| BadInput(format!("cannot create {}: {e}", dir.display())))?;
-    let stem = format!("{prefix}-phi-y");
-    render(&fig, dir, &stem)?;
-    Ok(vec![WrittenFigure { stem, caption }])
+    super::render_figures(vec![(format!("{prefix}-phi-y"), caption, fig)], dir)
 }

@@ -5,7 +5,7 @@ use crate::load::BadInput;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{
     BestCell, Figure, HeatMap, HeatMark, LineChart, LineStyle, Panel, Scale, ScatterPlot, Series,
-    format_sig, render,
+    format_sig,
 };
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
 use alignlab_scenario::{Analysis, SweepScenario};
@@ -13,6 +13,7 @@ use alignlab_sweep::{
     Evaluation, LensReport, ObjectiveKind, ProfileRecord, ShardResult, ShardSpec, SweepError,
     SweepResult, evaluate_shard, lens_study, merge_shards, run_sweep,
 };
+use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -230,18 +231,24 @@ fn assemble(
 }
 
 /// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
-pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
-    if let Some(SweepCommand::Merge { shards, json, csv }) = &args.merge {
+pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
+    if let Some(SweepCommand::Merge {
+        shards,
+        json,
+        csv,
+        force,
+    }) = &args.merge
+    {
+        let csv = csv_target(csv.as_deref(), *force)?;
         let out = merge(shards)?;
-        if let Some(path) = csv {
-            write_csv(&out, path)?;
+        if let Some(target) = csv {
+            target.write(&csv_text(&out))?;
         }
-        if *json {
-            println!("{}", serde_json::to_string_pretty(&out)?);
+        return if *json {
+            crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
         } else {
-            print!("{}", text(&out));
-        }
-        return Ok(());
+            crate::output::stdout(&text(&out))
+        };
     }
     let Some(file) = &args.file else {
         return Err(BadInput(
@@ -251,6 +258,7 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
         .into());
     };
     let analysis = crate::load::analysis(file, &args.set)?;
+    crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
     let Analysis::Sweep(scenario) = analysis else {
         return Err(super::wrong_kind(file, "sweep", analysis.kind()));
     };
@@ -262,6 +270,7 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
             )
             .into());
         }
+        let csv = csv_target(args.csv.as_deref(), args.force)?;
         let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
         let mut families = Vec::with_capacity(scenario.families.len());
         for f in &scenario.families {
@@ -283,7 +292,7 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
             lens: scenario.lens.clone(),
             families,
         };
-        if let Some(path) = &args.csv {
+        if let Some(target) = csv {
             let rows: Vec<(&str, &Evaluation, &str)> = file
                 .families
                 .iter()
@@ -294,29 +303,29 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
                         .map(move |e| (f.name.as_str(), e, "candidate"))
                 })
                 .collect();
-            write_text(path, &csv_of(&rows))?;
+            target.write(&csv_of(&rows))?;
         }
-        println!("{}", serde_json::to_string_pretty(&file)?);
-        return Ok(());
+        return crate::output::stdout_line(&serde_json::to_string_pretty(&file)?);
     }
+    let csv = csv_target(args.csv.as_deref(), args.force)?;
+    let staged = super::staged_out(args.out.as_deref(), args.force)?;
     let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
     let out = run_with(&scenario, Some(&bar));
     bar.finish();
     let out = out?;
-    if let Some(path) = &args.csv {
-        write_csv(&out, path)?;
+    if let Some(target) = csv {
+        target.write(&csv_text(&out))?;
     }
-    if let Some(dir) = &args.out {
-        for f in write_figures(&out, dir, "sweep")? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
-        }
+    if let (Some(dir), Some(staged)) = (&args.out, staged) {
+        let written = write_figures(&out, staged.path(), "sweep")?;
+        staged.commit()?;
+        super::wrote(dir, written.into_iter().map(|f| f.stem));
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
     } else {
-        print!("{}", text(&out));
+        crate::output::stdout(&text(&out))
     }
-    Ok(())
 }
 
 /// Read shard files and merge them into the unsharded result.
@@ -336,6 +345,13 @@ pub fn merge(paths: &[std::path::PathBuf]) -> anyhow::Result<SweepOutput> {
                 "{}: analysis = {:?}, expected \"sweep_shard\"",
                 p.display(),
                 f.analysis
+            ))
+            .into());
+        }
+        if f.families.is_empty() {
+            return Err(BadInput(format!(
+                "{}: families = []: a shard holds at least one family",
+                p.display()
             ))
             .into());
         }
@@ -600,13 +616,20 @@ pub fn reasons(e: &Evaluation) -> String {
     v.join("; ")
 }
 
-fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text)
-        .map_err(|e| BadInput(format!("cannot write {}: {e}", path.display())).into())
+/// The first line of every CSV the sweep writes (how an earlier one is recognised).
+pub const CSV_HEADER_START: &str = "family,source,index,";
+
+/// The `--csv` target, checked before the sweep runs.
+fn csv_target(
+    path: Option<&Path>,
+    force: bool,
+) -> anyhow::Result<Option<crate::output::FileTarget>> {
+    path.map(|p| crate::output::FileTarget::new(p, CSV_HEADER_START, force))
+        .transpose()
 }
 
 /// Every evaluated profile (candidates, then refinement results) of every family as CSV.
-pub fn write_csv(out: &SweepOutput, path: &Path) -> anyhow::Result<()> {
+pub fn csv_text(out: &SweepOutput) -> String {
     let mut rows: Vec<(&str, &Evaluation, &str)> = Vec::new();
     for f in &out.families {
         rows.extend(
@@ -622,7 +645,7 @@ pub fn write_csv(out: &SweepOutput, path: &Path) -> anyhow::Result<()> {
                 .map(|r| (f.name.as_str(), &r.result.evaluation, "refined")),
         );
     }
-    write_text(path, &csv_of(&rows))
+    csv_of(&rows)
 }
 
 fn csv_field(s: &str) -> String {
@@ -707,14 +730,7 @@ fn csv_of(rows: &[(&str, &Evaluation, &str)]) -> String {
     s
 }
 
-/// A figure written by [`write_figures`].
-#[derive(Debug)]
-pub struct WrittenFigure {
-    /// File stem of the PNG and SVG.
-    pub stem: String,
-    /// Caption.
-    pub caption: String,
-}
+pub use super::WrittenFigure;
 
 /// Field-unit axis label of a family parameter.
 fn axis_label(name: &str) -> String {
@@ -939,14 +955,7 @@ pub fn write_figures(
         .with_size(1400, 600),
     ));
 
-    std::fs::create_dir_all(dir)
-        .map_err(|e| BadInput(format!("cannot create {}: {e}", dir.display())))?;
-    let mut written = Vec::new();
-    for (stem, caption, fig) in figs {
-        render(&fig, dir, &stem)?;
-        written.push(WrittenFigure { stem, caption });
-    }
-    Ok(written)
+    super::render_figures(figs, dir)
 }
 
 /// The grid cell (x, y in SI) nearest to (x, y), if inside the grid's extent.

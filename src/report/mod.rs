@@ -12,6 +12,8 @@ mod subsets;
 mod sweep;
 
 use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
+use crate::output::{Kind, ScratchDir, Staged, list_files};
+use crate::work::Limits;
 use alignlab_report::{HtmlPage, Section as HtmlSection, Table};
 use alignlab_scenario::{Analysis, FileSource};
 use anyhow::Context;
@@ -246,37 +248,57 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
     Ok(out)
 }
 
-/// Write `alignlab init DIR`: the embedded analysis files, for editing.
+/// Write `alignlab init DIR`: the embedded analysis files, for editing. Every target is
+/// checked before any is written: without `force`, nothing is written if one exists.
 pub fn init(dir: &Path, force: bool) -> anyhow::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let staged = Staged::new(dir, Kind::Files, force)?;
     let mut written = Vec::new();
     for (name, text) in EMBEDDED_ANALYSES {
-        let path = dir.join(name);
-        if path.exists() && !force {
-            return Err(BadInput(format!(
-                "{} exists; use --force to overwrite",
-                path.display()
-            ))
-            .into());
-        }
+        let path = staged.path().join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        written.push(path);
+        written.push(dir.join(name));
     }
+    staged.commit()?;
     Ok(written)
 }
 
-/// Run every analysis and write the report into `out`.
-pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Result<()> {
+/// Run every analysis and write the report into `out`: built in a staging folder next to
+/// it and renamed into place only once every analysis has succeeded.
+pub fn write_report(
+    out: &Path,
+    sources: &[Source],
+    quiet: bool,
+    force: bool,
+    limits: Limits,
+) -> anyhow::Result<()> {
+    let staged = Staged::new(out, Kind::Report, force)?;
+    build_report(staged.path(), sources, quiet, limits)?;
+    staged.commit()?;
+    if !quiet {
+        crate::output::note(&format!("report written to {}", out.display()));
+    }
+    Ok(())
+}
+
+/// Run every analysis and write the report's files into the folder `out`.
+fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> anyhow::Result<()> {
+    // Load and estimate everything before running anything.
+    let mut analyses = Vec::with_capacity(sources.len());
+    for src in sources {
+        let analysis =
+            crate::load::analysis_from_text(&src.text, &src.origin, &[], src.files.as_ref())?;
+        crate::work::check(&analysis, None, limits)
+            .with_context(|| src.origin.display().to_string())?;
+        analyses.push(analysis);
+    }
     let paper = out.join("paper");
     std::fs::create_dir_all(&paper)
         .with_context(|| format!("cannot create {}", paper.display()))?;
     let mut contributions = Vec::new();
     let total = Instant::now();
-    for (i, src) in sources.iter().enumerate() {
+    for (i, (src, analysis)) in sources.iter().zip(&analyses).enumerate() {
         let start = Instant::now();
-        let analysis =
-            crate::load::analysis_from_text(&src.text, &src.origin, &[], src.files.as_ref())?;
-        let contribution = match &analysis {
+        let contribution = match analysis {
             Analysis::Observability(s) => observability::write(&src.stem, s, &paper),
             Analysis::Sensitivity(s) => sensitivity::write(&src.stem, s, &paper),
             Analysis::Filter(s) => filter::write(&src.stem, s, &paper),
@@ -285,24 +307,23 @@ pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Resu
         }
         .with_context(|| src.origin.display().to_string())?;
         if !quiet {
-            eprintln!(
+            crate::output::note(&format!(
                 "[{}/{}] {} ({}) … {:.2} s",
                 i + 1,
                 sources.len(),
                 src.name,
                 analysis.kind(),
                 start.elapsed().as_secs_f64()
-            );
+            ));
         }
         contributions.push(contribution);
     }
     write_index(out, sources, &contributions)?;
     if !quiet {
-        eprintln!(
-            "report written to {} in {:.2} s",
-            out.display(),
+        crate::output::note(&format!(
+            "report built in {:.2} s",
             total.elapsed().as_secs_f64()
-        );
+        ));
     }
     Ok(())
 }
@@ -411,15 +432,14 @@ fn strip_markdown(s: &str) -> String {
     s.replace("**", "").replace('`', "")
 }
 
-/// `--check`: regenerate into a temporary folder and compare with `out`.
-pub fn check(out: &Path, sources: &[Source]) -> anyhow::Result<()> {
-    let tmp = std::env::temp_dir().join(format!("alignlab-check-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    write_report(&tmp, sources, true)?;
-    let mut fresh = list_files(&tmp)?;
-    let mut committed = list_files(out)?;
-    fresh.sort();
-    committed.sort();
+/// `--check`: regenerate into a temporary folder and compare with `out`. The temporary
+/// folder is removed on every path (error, success, Ctrl-C).
+pub fn check(out: &Path, sources: &[Source], limits: Limits) -> anyhow::Result<()> {
+    let scratch = ScratchDir::new("check")?;
+    let tmp = scratch.path();
+    build_report(tmp, sources, true, limits)?;
+    let fresh = list_files(tmp)?;
+    let committed = list_files(out)?;
     let mut differ = Vec::new();
     for f in &fresh {
         let a = std::fs::read(tmp.join(f))?;
@@ -434,7 +454,7 @@ pub fn check(out: &Path, sources: &[Source]) -> anyhow::Result<()> {
             differ.push(format!("{} (not produced any more)", f.display()));
         }
     }
-    let _ = std::fs::remove_dir_all(&tmp);
+    drop(scratch);
     if differ.is_empty() {
         Ok(())
     } else {
@@ -444,29 +464,4 @@ pub fn check(out: &Path, sources: &[Source]) -> anyhow::Result<()> {
             differ.join(", ")
         )
     }
-}
-
-fn list_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    let mut stack = vec![PathBuf::new()];
-    while let Some(rel) = stack.pop() {
-        let dir = root.join(&rel);
-        let rd = match std::fs::read_dir(&dir) {
-            Ok(rd) => rd,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound && rel.as_os_str().is_empty() => {
-                return Ok(out);
-            }
-            Err(e) => return Err(e).with_context(|| format!("cannot read {}", dir.display())),
-        };
-        for e in rd {
-            let e = e?;
-            let p = rel.join(e.file_name());
-            if e.file_type()?.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p);
-            }
-        }
-    }
-    Ok(out)
 }

@@ -233,6 +233,12 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     // Against scheme II.
     let _ = writeln!(md, "## Against scheme II\n");
     let mut verdict_lines = Vec::new();
+    if out.best.is_none() {
+        verdict_lines.push(
+            "No feasible profile: every candidate of every family violates a limit (see the tables), so there is no best profile to compare."
+                .to_owned(),
+        );
+    }
     if let Some(b) = &out.best {
         let e = &b.record.evaluation;
         verdict_lines.push(format!(

@@ -1,0 +1,450 @@
+//! Work and memory estimates, made from the resolved scenario before anything runs.
+//!
+//! Every command estimates what it is about to do — samples × states², Monte Carlo runs,
+//! grid sizes, segments — and refuses, with one line naming the key that drives the estimate,
+//! anything beyond the limits:
+//!
+//! | limit | default | flag |
+//! |---|---|---|
+//! | memory | [`DEFAULT_MAX_MEMORY_MB`] MB | `--max-memory-mb` |
+//! | work | [`DEFAULT_MAX_WORK`] units | `--max-work` |
+//!
+//! A work unit is one multiply-add of the 15-state model: one sample of one run costs about
+//! states² × (sub-steps + states) units. The estimates err high: on one core, 10⁹ units take
+//! 0.05 to 0.5 s (measured: the paper's Table 3, 5e9 units, in 2.3 s; the ramp sweep, 1.7e10
+//! units, in 0.5 s on two cores); the default limit is a few minutes of work.
+//!
+//! The estimates are upper bounds of the order of magnitude, not exact counts: they catch a
+//! sampling interval of 1e-4 s or a grid of 10⁹ points, not a run 20 % longer than usual.
+
+use crate::load::BadInput;
+use alignlab_model::{N_OUTPUTS, N_STATES};
+use alignlab_scenario::sweep::SweepFamily;
+use alignlab_scenario::{
+    Analysis, FilterScenario, ObservabilityScenario, SensitivityScenario, SubsetsScenario,
+    SweepScenario,
+};
+use alignlab_sweep::Search;
+
+/// Default memory limit, MB.
+pub const DEFAULT_MAX_MEMORY_MB: f64 = 4096.0;
+/// Default work limit, work units (a few minutes).
+pub const DEFAULT_MAX_WORK: f64 = 6e11;
+
+const N: f64 = N_STATES as f64;
+const M: f64 = N_OUTPUTS as f64;
+const F64: f64 = 8.0;
+
+/// The limits a command runs under.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Largest estimated memory, MB.
+    pub max_memory_mb: f64,
+    /// Largest estimated work, work units.
+    pub max_work: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_memory_mb: DEFAULT_MAX_MEMORY_MB,
+            max_work: DEFAULT_MAX_WORK,
+        }
+    }
+}
+
+/// One part of an analysis's cost, attributed to the key that drives it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// The key as the user wrote it, with its value (`filter.sample_interval_s = 0.0001`).
+    pub key: String,
+    /// What is counted (`3.6e6 samples × 4 schemes`).
+    pub what: String,
+    /// Bytes.
+    pub memory: f64,
+    /// Work units.
+    pub work: f64,
+}
+
+/// The estimate of a whole analysis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Estimate {
+    /// Its parts.
+    pub parts: Vec<Part>,
+}
+
+impl Estimate {
+    /// Total bytes.
+    #[must_use]
+    pub fn memory(&self) -> f64 {
+        self.parts.iter().map(|p| p.memory).sum()
+    }
+
+    /// Total work units.
+    #[must_use]
+    pub fn work(&self) -> f64 {
+        self.parts.iter().map(|p| p.work).sum()
+    }
+
+    fn push(&mut self, key: String, what: String, memory: f64, work: f64) {
+        self.parts.push(Part {
+            key,
+            what,
+            memory,
+            work,
+        });
+    }
+
+    /// Refuse the analysis if it exceeds `limits`, naming the largest part's key.
+    ///
+    /// # Errors
+    /// A one-line [`BadInput`] with the key, the estimate and the flag that raises the limit.
+    pub fn check(&self, limits: Limits) -> anyhow::Result<()> {
+        let largest = |f: fn(&Part) -> f64| {
+            self.parts
+                .iter()
+                .max_by(|a, b| f(a).total_cmp(&f(b)))
+                .cloned()
+        };
+        let mem = self.memory();
+        if mem.is_nan() || mem > limits.max_memory_mb * 1e6 {
+            let p = largest(|p| p.memory).unwrap_or_default();
+            return Err(BadInput(format!(
+                "{}: {} need about {} MB of memory, more than the limit of {} MB (raise it with --max-memory-mb)",
+                p.key,
+                p.what,
+                short(mem / 1e6),
+                short(limits.max_memory_mb)
+            ))
+            .into());
+        }
+        let work = self.work();
+        if work.is_nan() || work > limits.max_work {
+            let p = largest(|p| p.work).unwrap_or_default();
+            return Err(BadInput(format!(
+                "{}: {} are about {} work units, more than the limit of {} (raise it with --max-work)",
+                p.key,
+                p.what,
+                short(work),
+                short(limits.max_work)
+            ))
+            .into());
+        }
+        Ok(())
+    }
+}
+
+impl Default for Part {
+    fn default() -> Self {
+        Self {
+            key: "the analysis".into(),
+            what: "its parts".into(),
+            memory: 0.0,
+            work: 0.0,
+        }
+    }
+}
+
+/// A count or size with three significant digits (`3.6e6`, `420`).
+fn short(x: f64) -> String {
+    if x.is_finite() && x.abs() < 1e5 {
+        format!("{}", (x * 10.0).round() / 10.0)
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
+/// The estimate of `analysis` (with `runs` overriding a filter's Monte Carlo runs).
+#[must_use]
+pub fn estimate(analysis: &Analysis, runs: Option<usize>) -> Estimate {
+    match analysis {
+        Analysis::Observability(s) => observability(s),
+        Analysis::Sensitivity(s) => sensitivity(s),
+        Analysis::Filter(s) => filter(s, runs),
+        Analysis::Sweep(s) => sweep(s),
+        Analysis::Subsets(s) => subsets(s),
+    }
+}
+
+/// Estimate `analysis` and check it against `limits`.
+///
+/// # Errors
+/// As [`Estimate::check`].
+pub fn check(analysis: &Analysis, runs: Option<usize>, limits: Limits) -> anyhow::Result<()> {
+    estimate(analysis, runs).check(limits)
+}
+
+/// The stripped observability matrix of `segments` PWCS segments: 2·15 rows of 15 per
+/// segment, and its SVD.
+fn som(segments: f64) -> (f64, f64) {
+    let rows = segments * M * N;
+    (3.0 * rows * N * F64, rows * N * N + segments * N * N * N)
+}
+
+fn observability(s: &ObservabilityScenario) -> Estimate {
+    let mut e = Estimate::default();
+    let key = match s.segment_s {
+        Some(v) => format!("observability.segment_s = {v}"),
+        None => "observability.segment_starts_s".to_owned(),
+    };
+    for c in &s.cases {
+        let segments = c.segment_starts_s.len() as f64;
+        let (memory, work) = som(segments);
+        e.push(
+            key.clone(),
+            format!("{} segments of case {:?}", short(segments), c.name),
+            memory,
+            work,
+        );
+    }
+    e
+}
+
+fn sensitivity(s: &SensitivityScenario) -> Estimate {
+    let mut e = Estimate::default();
+    let samples = ((s.window_end_s - s.window_start_s) / s.sampling_interval_s).max(0.0) + 1.0;
+    let substeps = s.substeps as f64;
+    // State and trajectory sensitivities (15 + 15² values) for every RK4 stage, run twice
+    // (the step and the halved-step check); the output sensitivity series is stored.
+    let work = 3.0 * samples * substeps * 4.0 * N * N * N;
+    let memory = 3.0 * samples * (M * N + N * N + N) * F64;
+    e.push(
+        format!(
+            "sensitivity.sampling_interval_s = {}",
+            s.sampling_interval_s
+        ),
+        format!("{} samples × {} sub-steps", short(samples), s.substeps),
+        memory,
+        work,
+    );
+    e
+}
+
+/// A filter run: truth and filter propagation, updates, the information (Fisher) and
+/// consider recursions, per sample.
+fn filter_parts(
+    s: &FilterScenario,
+    runs: usize,
+    prefix: &str,
+    schemes: usize,
+    premises: usize,
+) -> Estimate {
+    let mut e = Estimate::default();
+    let samples = (s.duration_s / s.sample_interval_s).floor() + 1.0;
+    let per_sample_filter = (s.filter_substeps as f64 + 2.0) * N * N * N;
+    let per_sample_truth = s.truth_substeps as f64 * 4.0 * N * N;
+    let schemes_f = schemes as f64;
+    // Histories of run 0 (estimate, σ and truth per state and sample) and the per-sample
+    // information and consider matrices of each scheme.
+    let memory = schemes_f * samples * (3.0 * N + 2.0 * N * N) * F64;
+    let once = schemes_f * samples * 3.0 * N * N * N;
+    e.push(
+        format!("{prefix}.sample_interval_s = {}", s.sample_interval_s),
+        format!(
+            "{} samples × {} scheme(s)",
+            short(samples),
+            short(schemes_f)
+        ),
+        memory,
+        once,
+    );
+    let runs_f = runs as f64;
+    let mc =
+        runs_f * samples * (schemes_f * per_sample_filter + premises as f64 * per_sample_truth);
+    e.push(
+        format!("{prefix}.monte_carlo.runs = {runs}"),
+        format!(
+            "{} runs × {} scheme(s) × {} samples",
+            short(runs_f),
+            short(schemes_f),
+            short(samples)
+        ),
+        runs_f * schemes_f * 4.0 * N * F64,
+        mc,
+    );
+    e
+}
+
+fn filter(s: &FilterScenario, runs: Option<usize>) -> Estimate {
+    let runs = runs.unwrap_or(s.monte_carlo.runs);
+    let mut e = filter_parts(s, runs, "filter", s.schemes.len(), s.groups().len());
+    if let Some(p) = e.parts.get_mut(1)
+        && runs != s.monte_carlo.runs
+    {
+        p.key = format!("--runs {runs}");
+    }
+    e
+}
+
+/// The number of candidates of a family's search, without generating them.
+fn candidates(f: &SweepFamily) -> f64 {
+    match &f.definition.search {
+        Search::Grid { ranges } => ranges.iter().map(|r| r.steps as f64).product(),
+        Search::LatinHypercube { samples, .. } => *samples as f64,
+    }
+}
+
+fn sweep(s: &SweepScenario) -> Estimate {
+    let mut e = Estimate::default();
+    for (i, f) in s.families.iter().enumerate() {
+        let d = &f.definition;
+        let set = &d.settings;
+        let max_t = d.constraints.max_time_s;
+        let samples = (max_t / set.sample_interval_s).floor() + 1.0;
+        let segments = ((max_t - set.som_first_s) / set.som_segment_s).max(0.0) + 1.0;
+        let (som_memory, som_work) = som(segments);
+        let per_candidate = samples * (set.substeps as f64 + 2.0) * N * N * N + som_work;
+        let n = candidates(f);
+        // Each candidate's record (objectives, violations) and the curves of the best and
+        // the refined profiles.
+        let record = 2048.0 + d.search.ranges().len() as f64 * 64.0;
+        let curves = (d.refine.starts as f64 + 6.0) * samples / d.curve_stride as f64 * 4.0 * F64;
+        let key = match &d.search {
+            Search::Grid { .. } => format!("sweep.family.{i}.points"),
+            Search::LatinHypercube { samples, .. } => {
+                format!("sweep.family.{i}.samples = {samples}")
+            }
+        };
+        e.push(
+            key,
+            format!("{} candidate profiles of family {:?}", short(n), f.name),
+            n * record + curves,
+            n * per_candidate,
+        );
+        let refine = (d.refine.starts * d.refine.max_iterations) as f64
+            * (d.search.ranges().len() as f64 + 1.0);
+        e.push(
+            format!("sweep.filter.sample_interval_s = {}", set.sample_interval_s),
+            format!(
+                "{} samples and {} segments per profile",
+                short(samples),
+                short(segments)
+            ),
+            samples * 4.0 * N * N * F64 + som_memory,
+            refine * per_candidate,
+        );
+    }
+    if let Some(l) = &s.lens
+        && let Some(f) = s.families.get(l.family)
+    {
+        let set = &f.definition.settings;
+        let samples = (f.definition.constraints.max_time_s / set.sample_interval_s).floor() + 1.0;
+        let runs = (l.config.profiles * l.config.runs) as f64;
+        e.push(
+            format!("sweep.lens.runs = {}", l.config.runs),
+            format!(
+                "{} profiles × {} Monte Carlo runs",
+                l.config.profiles, l.config.runs
+            ),
+            runs * 4.0 * N * F64,
+            runs * samples * (set.substeps as f64 + 2.0 + 40.0) * N * N * N,
+        );
+    }
+    e
+}
+
+fn subsets(s: &SubsetsScenario) -> Estimate {
+    let mut e = filter_parts(&s.filter, 0, "subsets.filter", 1, 1);
+    // The named candidates plus every subset dropping up to k of the 12 coefficients.
+    let coefficients = (N_STATES - 3) as u64;
+    let mut generated = 0.0;
+    let mut c = 1.0;
+    for k in 1..=s.drop_up_to.min(N_STATES) as u64 {
+        c = c * (coefficients + 1 - k.min(coefficients + 1)) as f64 / k as f64;
+        generated += c;
+    }
+    let n = generated + s.filter.schemes.len() as f64;
+    let f = &s.filter;
+    let samples = (f.duration_s / f.sample_interval_s).floor() + 1.0;
+    let segments = ((f.duration_s - s.som_first_s) / s.som_segment_s).max(0.0) + 1.0;
+    let (som_memory, som_work) = som(segments);
+    e.push(
+        format!("subsets.drop_up_to = {}", s.drop_up_to),
+        format!("{} candidate subsets", short(n)),
+        n * 4096.0 + som_memory,
+        n * (samples * 4.0 * N * N * N + som_work),
+    );
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str, set: &[&str]) -> Analysis {
+        let set: Vec<String> = set.iter().map(|s| (*s).to_owned()).collect();
+        crate::load::analysis_from_text(
+            text,
+            std::path::Path::new("t.toml"),
+            &set,
+            &crate::load::EmbeddedFiles,
+        )
+        .expect("loads")
+    }
+
+    fn embedded(name: &str) -> &'static str {
+        crate::report::embedded(name).expect("embedded")
+    }
+
+    #[test]
+    fn the_papers_analyses_are_within_the_default_limits() {
+        for name in [
+            "table1.toml",
+            "table2.toml",
+            "figs2-6.toml",
+            "table3.toml",
+            "subsets.toml",
+            "sweep-ramp.toml",
+            "sweep-families.toml",
+        ] {
+            let a = load(embedded(name), &[]);
+            let e = estimate(&a, None);
+            assert!(e.check(Limits::default()).is_ok(), "{name}: {e:?}");
+            assert!(e.work() > 0.0 && e.memory() > 0.0, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_fine_sampling_interval_is_refused_with_its_key() {
+        let a = load(embedded("table3.toml"), &["filter.sample_interval_s=1e-4"]);
+        let err = check(&a, None, Limits::default()).unwrap_err().to_string();
+        assert!(err.contains("filter.sample_interval_s = 0.0001"), "{err}");
+        assert!(err.contains("--max-"), "{err}");
+        // The limit can be raised.
+        let big = Limits {
+            max_memory_mb: 1e9,
+            max_work: 1e30,
+        };
+        assert!(check(&a, None, big).is_ok());
+    }
+
+    #[test]
+    fn many_runs_name_the_runs() {
+        let a = load(embedded("table3.toml"), &[]);
+        let err = check(&a, Some(100_000_000), Limits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("--runs 100000000"), "{err}");
+        assert!(err.contains("--max-"), "{err}");
+        // A million runs is long but legitimate once the work limit is raised.
+        let raised = Limits {
+            max_work: 1e14,
+            ..Limits::default()
+        };
+        assert!(check(&a, Some(1_000_000), raised).is_ok());
+    }
+
+    #[test]
+    fn estimates_grow_with_the_work() {
+        let base = estimate(&load(embedded("figs2-6.toml"), &[]), None);
+        let fine = estimate(
+            &load(
+                embedded("figs2-6.toml"),
+                &["sensitivity.sampling_interval_s=0.1"],
+            ),
+            None,
+        );
+        assert!(fine.work() > 5.0 * base.work());
+        assert!(fine.memory() > 5.0 * base.memory());
+    }
+}
