@@ -1283,6 +1283,52 @@ mod tests {
     }
 
     #[test]
+    fn implausible_shard_evaluations_are_refused() {
+        let def = small_def();
+        let shards: Vec<ShardResult> = (1..=2)
+            .map(|i| evaluate_shard(&def, ShardSpec::new(i, 2).unwrap(), None).unwrap())
+            .collect();
+        let feasible = shards[0]
+            .evaluations
+            .iter()
+            .position(|e| e.objectives.is_some())
+            .expect("a feasible candidate");
+        let corrupt: [&dyn Fn(&mut Evaluation); 5] = [
+            &|e| {
+                e.parameters.pop();
+            },
+            &|e| e.parameters[0].value += 1e-3,
+            &|e| {
+                if let Some(o) = e.objectives.as_mut() {
+                    o.phi_y_bound = Some(-1.0);
+                }
+            },
+            &|e| {
+                if let Some(o) = e.objectives.as_mut() {
+                    o.phi_y_bound = Some(f64::NAN);
+                }
+            },
+            &|e| e.feasible = false,
+        ];
+        for (k, f) in corrupt.iter().enumerate() {
+            let mut bad = shards.clone();
+            f(&mut bad[0].evaluations[feasible]);
+            let r = merge_shards(&def, bad);
+            assert!(
+                matches!(r, Err(SweepError::ShardMismatch { reason, .. }) if reason.contains("not one this sweep")),
+                "corruption {k}"
+            );
+        }
+        // More evaluations than candidates.
+        let mut long = shards.clone();
+        let extra = long[1].evaluations.last().cloned().unwrap();
+        let mut extra = extra;
+        extra.index = extra.index.map(|i| i + 1);
+        long[1].evaluations.push(extra);
+        assert!(merge_shards(&def, long).is_err());
+    }
+
+    #[test]
     fn results_do_not_depend_on_the_thread_count() {
         let def = small_def();
         let run = |k| {
