@@ -559,3 +559,40 @@ fn refused_work_names_the_key_and_the_flag() {
         );
     }
 }
+
+#[test]
+fn a_sweep_without_feasible_profiles_is_a_result() {
+    let dir = temp_dir("no-feasible");
+    let analyses = dir.join("analyses");
+    std::fs::create_dir_all(&analyses).unwrap();
+    let text = std::fs::read_to_string(small_sweep(&dir))
+        .unwrap()
+        .replace("max_rate_deg_s = 1.5", "max_rate_deg_s = 0.01")
+        + "[sweep.lens]\nprofiles = 3\nruns = 2\n";
+    std::fs::write(analyses.join("nofeasible.toml"), &text).unwrap();
+    let file = analyses.join("nofeasible.toml");
+    let figs = dir.join("figs");
+    let o = alignlab(&[
+        "sweep",
+        &file.display().to_string(),
+        "--quiet",
+        "--out",
+        &figs.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = common::stdout(&o);
+    assert!(out.contains("no feasible profile"), "{out}");
+    assert!(out.contains("lens study was not run"), "{out}");
+    let report = dir.join("report");
+    let o = alignlab(&[
+        "report",
+        "--quiet",
+        "--analyses",
+        &analyses.display().to_string(),
+        "--out",
+        &report.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(report.join("paper/nofeasible.md")).unwrap();
+    assert!(page.contains("No feasible profile"), "{page}");
+}

@@ -59,6 +59,10 @@ pub struct SweepOutput {
     pub families: Vec<FamilyOutput>,
     /// The lens study, if the file asks for one.
     pub lens: Option<LensOutput>,
+    /// Why a lens study the file asks for was not run (too few feasible profiles): a
+    /// result, not an error.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lens_not_run: Option<String>,
 }
 
 /// The lens study of one family.
@@ -201,8 +205,21 @@ fn assemble(
         .first()
         .map(|(_, r)| r.reference_profiles.clone())
         .unwrap_or_default();
+    let mut lens_not_run = None;
     let lens = match lens {
         None => None,
+        Some(spec)
+            if results
+                .get(spec.family)
+                .is_some_and(|(_, r)| r.feasible < LENS_MIN_FEASIBLE) =>
+        {
+            let (name, r) = &results[spec.family];
+            lens_not_run = Some(format!(
+                "the lens study was not run: family {name:?} has {} feasible profile(s), it needs at least {LENS_MIN_FEASIBLE}",
+                r.feasible
+            ));
+            None
+        }
         Some(spec) => {
             let (name, r) = results.get(spec.family).ok_or_else(|| {
                 BadInput(format!(
@@ -227,8 +244,12 @@ fn assemble(
             .map(|(name, result)| FamilyOutput { name, result })
             .collect(),
         lens,
+        lens_not_run,
     })
 }
+
+/// The fewest feasible profiles a lens study ranks (Spearman's ρ needs three).
+const LENS_MIN_FEASIBLE: usize = 3;
 
 /// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
 pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
@@ -586,6 +607,9 @@ pub fn text(out: &SweepOutput) -> String {
             num(vii),
             num(vb / vii)
         );
+    }
+    if let Some(why) = &out.lens_not_run {
+        let _ = writeln!(s, "\n{why}");
     }
     if let Some(l) = &out.lens {
         let _ = writeln!(

@@ -283,6 +283,10 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     c.summary.extend(verdict_lines.iter().take(2).cloned());
 
     // Lens study.
+    if let Some(why) = &out.lens_not_run {
+        let _ = writeln!(md, "## Which observability metric to trust (lens study)\n");
+        let _ = writeln!(md, "No lens study: {why}.\n");
+    }
     if let Some(l) = &out.lens {
         let _ = writeln!(md, "## Which observability metric to trust (lens study)\n");
         let note = format!(
