@@ -7,8 +7,7 @@ use std::fmt::Write as _;
 pub fn main(args: &ModelsArgs) -> anyhow::Result<()> {
     let infos: Vec<_> = ModelKind::all().iter().map(ModelKind::info).collect();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&infos)?);
-        return Ok(());
+        return crate::output::stdout_line(&serde_json::to_string_pretty(&infos)?);
     }
     let mut out = String::new();
     for (i, m) in infos.iter().enumerate() {
@@ -27,6 +26,5 @@ pub fn main(args: &ModelsArgs) -> anyhow::Result<()> {
         let _ = writeln!(out, "  dynamic:  {}", m.dynamic_states.join(" "));
         let _ = writeln!(out, "  outputs:  {}", m.outputs.join(" "));
     }
-    print!("{out}");
-    Ok(())
+    crate::output::stdout(&out)
 }

@@ -80,7 +80,11 @@ fn the_paper_file_loads_with_its_statements() {
                 _ => 60.0 * ARCSEC,
             },
         };
-        assert!((ours / stated - 1.0).abs() < 1e-12, "{}: {ours} vs {stated}", st.name());
+        assert!(
+            (ours / stated - 1.0).abs() < 1e-12,
+            "{}: {ours} vs {stated}",
+            st.name()
+        );
     }
 }
 
