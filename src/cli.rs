@@ -55,6 +55,17 @@ pub enum Command {
         after_help = "Example:\n  alignlab init my-analyses && alignlab report --analyses my-analyses --out my-report"
     )]
     Init(InitArgs),
+    /// Print a shell completion script on stdout (bash, zsh, fish, elvish, powershell).
+    #[command(
+        after_help = "Examples:\n  alignlab completions bash > ~/.local/share/bash-completion/completions/alignlab\n  alignlab completions zsh > ~/.zfunc/_alignlab"
+    )]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff) on stdout.
+    #[command(after_help = "Example:\n  alignlab man > alignlab.1 && man ./alignlab.1")]
+    Man,
 }
 
 /// An analysis command that can also write figures.
@@ -135,6 +146,10 @@ pub struct ReportArgs {
     /// No progress lines on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Override a key in every analysis file that has it (e.g. --set latitude_deg=30 reruns
+    /// the whole report at 30°); a key no file has is an error. Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -144,6 +159,9 @@ pub struct InitArgs {
     /// Overwrite existing files.
     #[arg(long)]
     pub force: bool,
+    /// Do not list the files written.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Arguments shared by every analysis command.
@@ -159,4 +177,11 @@ pub struct AnalysisArgs {
     /// TOML is taken as a string. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Write the results as tidy CSV files (field units, one header row) into this folder;
+    /// docs/data.md lists the files and their columns.
+    #[arg(long, value_name = "DIR")]
+    pub csv: Option<PathBuf>,
+    /// Nothing on stderr but errors: no progress bar, no "wrote FILE" lines.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

@@ -6,6 +6,7 @@
 
 mod cli;
 mod cmd;
+mod csv;
 mod fmt;
 mod load;
 mod report;

@@ -1,10 +1,11 @@
 //! `alignlab filter`: Table 3 and Figs. 7-11 (the Kalman-filter simulations of Sec. 4).
 
 use crate::cli::FilterArgs;
+use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_filter::{
     FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
-    StateMap, TransportFrame, analyze,
+    StateMap, TransportFrame, analyze_with_progress,
 };
 use alignlab_model::{N_STATES, State};
 use alignlab_report::{
@@ -26,6 +27,64 @@ pub struct FilterOutput {
     pub schemes: Vec<SchemeResult>,
     /// The gyro-axes frame diagnostics, per truth premise.
     pub frames: Vec<PremiseFrame>,
+    /// Run 0 of every scheme against time (file order), SI.
+    pub histories: Vec<HistoryOutput>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
+}
+
+/// Run 0 of one scheme, step by step (SI units).
+#[derive(Debug, Serialize)]
+pub struct HistoryOutput {
+    /// The scheme's name.
+    pub scheme: String,
+    /// t₀ = 0, t₁, …, s.
+    pub times_s: Vec<f64>,
+    /// Per estimated state (Eq. 18 order): its series at `times_s`.
+    pub states: super::Ordered<StateHistory>,
+}
+
+/// One state's series of one run.
+#[derive(Debug, Serialize)]
+pub struct StateHistory {
+    /// The filter's estimate.
+    pub estimate: Vec<f64>,
+    /// The filter's 1σ.
+    pub sigma: Vec<f64>,
+    /// The true value (in the scheme's frame).
+    pub truth: Vec<f64>,
+    /// estimate − truth.
+    pub error: Vec<f64>,
+}
+
+impl HistoryOutput {
+    fn new(h: &History) -> Self {
+        let states = h
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                (
+                    (*name).to_owned(),
+                    StateHistory {
+                        estimate: h.estimate[i].clone(),
+                        sigma: h.sigma[i].clone(),
+                        truth: h.truth[i].clone(),
+                        error: h.estimate[i]
+                            .iter()
+                            .zip(&h.truth[i])
+                            .map(|(e, t)| e - t)
+                            .collect(),
+                    },
+                )
+            })
+            .collect();
+        Self {
+            scheme: h.scheme.clone(),
+            times_s: h.times.clone(),
+            states: super::Ordered(states),
+        }
+    }
 }
 
 /// One scheme's result.
@@ -67,10 +126,20 @@ pub fn main(args: &FilterArgs) -> anyhow::Result<()> {
     let Analysis::Filter(scenario) = analysis else {
         return Err(super::wrong_kind(file, "filter", analysis.kind()));
     };
-    let result = run(&scenario, args.runs)?;
+    let quiet = args.analysis.quiet;
+    let result = run_with_progress(&scenario, args.runs, quiet)?;
     if let Some(dir) = &args.out {
         for f in write_figures(&result, dir)? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            if !quiet {
+                eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            }
+        }
+    }
+    if let Some(dir) = &args.analysis.csv {
+        for p in crate::csv::write_all(dir, &csv_files(&result))? {
+            if !quiet {
+                eprintln!("wrote {}", p.display());
+            }
         }
     }
     if args.analysis.json {
@@ -97,6 +166,50 @@ fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
 /// Run every scheme of a resolved filter analysis; `runs` overrides the Monte Carlo size.
 /// Schemes with the same truth premise run together on the same data (file order kept).
 pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<FilterRun> {
+    run_with(scenario, runs, &|| {})
+}
+
+/// [`run`] with a progress bar of the Monte Carlo runs on stderr: only on a terminal, not
+/// when `quiet`, and only once the run has taken a second.
+pub fn run_with_progress(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<FilterRun> {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use std::io::IsTerminal as _;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let per_group = runs.unwrap_or(scenario.monte_carlo.runs);
+    let total = per_group.saturating_mul(scenario.groups().len());
+    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
+    if let Ok(style) =
+        ProgressStyle::with_template("Monte Carlo [{bar:40}] {pos}/{len} runs, {eta} left")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let enabled = !quiet && std::io::stderr().is_terminal();
+    let shown = AtomicBool::new(false);
+    let start = std::time::Instant::now();
+    let tick = || {
+        bar.inc(1);
+        if enabled
+            && !shown.load(Ordering::Relaxed)
+            && start.elapsed() > std::time::Duration::from_secs(1)
+            && !shown.swap(true, Ordering::Relaxed)
+        {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    };
+    let out = run_with(scenario, runs, &tick);
+    bar.finish_and_clear();
+    out
+}
+
+fn run_with(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> anyhow::Result<FilterRun> {
     let mut scenario = scenario.clone();
     if let Some(n) = runs {
         if n == 0 || n > 100_000_000 {
@@ -116,7 +229,8 @@ pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<Fil
             .iter()
             .map(|&i| scenario.schemes[i].scheme.clone())
             .collect();
-        let a = analyze(&sim, &schemes, &mc).map_err(|e| filter_error(premise, e))?;
+        let a = analyze_with_progress(&sim, &schemes, &mc, tick)
+            .map_err(|e| filter_error(premise, e))?;
         for ((&i, report), history) in idx.iter().zip(a.report.schemes).zip(a.histories) {
             results[i] = Some((
                 SchemeResult {
@@ -132,13 +246,16 @@ pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<Fil
             frame: a.report.frame,
         });
     }
-    let (schemes, histories) = results.into_iter().flatten().unzip();
+    let (schemes, histories): (Vec<SchemeResult>, Vec<History>) =
+        results.into_iter().flatten().unzip();
     Ok(FilterRun {
         output: FilterOutput {
             analysis: "filter",
             scenario,
             schemes,
             frames,
+            histories: histories.iter().map(HistoryOutput::new).collect(),
+            units: super::Units,
         },
         histories,
     })
@@ -532,4 +649,74 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
         written.push(WrittenFigure { stem, caption });
     }
     Ok(written)
+}
+
+/// The CSV files of `alignlab filter --csv DIR` (field units; see docs/data.md).
+pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
+    let mut hist = Csv::new(
+        "filter_history.csv",
+        &[
+            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error",
+        ],
+    );
+    for h in &run.histories {
+        for (i, name) in h.states.iter().enumerate() {
+            let Ok(st) = State::from_name(name) else {
+                continue;
+            };
+            let f = crate::csv::to_field(st);
+            let unit = crate::csv::unit_name(st);
+            for (k, &t) in h.times.iter().enumerate() {
+                let (e, tr, sg) = (h.estimate[i][k], h.truth[i][k], h.sigma[i][k]);
+                hist.row(&[
+                    Cell::Num(t),
+                    Cell::Text(&h.scheme),
+                    Cell::Text(name),
+                    Cell::Text(unit),
+                    Cell::Num(e * f),
+                    Cell::Num(sg * f),
+                    Cell::Num(tr * f),
+                    Cell::Num((e - tr) * f),
+                ]);
+            }
+        }
+    }
+    let mut summary = Csv::new(
+        "filter_summary.csv",
+        &[
+            "scheme",
+            "state",
+            "unit",
+            "single_run_error",
+            "mc_rms",
+            "mc_mean",
+            "mc_std",
+            "filter_sigma",
+            "bound",
+            "paper_error",
+        ],
+    );
+    for r in &run.output.schemes {
+        let rep = &r.report;
+        for st in alignlab_model::ALL_STATES {
+            if !rep.states.contains(&st.name()) {
+                continue;
+            }
+            let f = crate::csv::to_field(st);
+            let get = |m: &StateMap| Cell::opt(m.get(st.name()).map(|v| v * f));
+            summary.row(&[
+                Cell::Text(&rep.name),
+                Cell::Text(st.name()),
+                Cell::Text(crate::csv::unit_name(st)),
+                get(&rep.single_run_error),
+                get(&rep.mc_rms),
+                get(&rep.mc_mean),
+                get(&rep.mc_std),
+                get(&rep.filter_sigma),
+                get(&rep.bound),
+                get(&r.paper_error),
+            ]);
+        }
+    }
+    vec![hist, summary]
 }

@@ -19,6 +19,8 @@ pub struct ObservabilityReport {
     pub scenario: ObservabilityScenario,
     /// One result per case.
     pub cases: Vec<CaseResult>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
 }
 
 /// One case's result.
@@ -38,20 +40,59 @@ pub struct CaseResult {
 /// `alignlab observability FILE [--json] [--set K=V]…`
 pub fn main(args: &AnalysisArgs) -> anyhow::Result<()> {
     let analysis = crate::load::analysis(&args.file, &args.set)?;
-    let Analysis::Observability(scenario) = analysis else {
+    let Analysis::Observability(mut scenario) = analysis else {
         return Err(super::wrong_kind(
             &args.file,
             "observability",
             analysis.kind(),
         ));
     };
+    forget_paper_values(&mut scenario, &args.set);
     let result = run(&scenario)?;
+    if let Some(dir) = &args.csv {
+        for p in crate::csv::write_all(dir, &csv_files(&result))? {
+            if !args.quiet {
+                eprintln!("wrote {}", p.display());
+            }
+        }
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
         print!("{}", text(&result));
     }
     Ok(())
+}
+
+/// Whether the override `KEY=VALUE` changes the computation (not only a name or a title).
+fn changes_numbers(spec: &str) -> bool {
+    let key = spec.split_once('=').map_or(spec, |(k, _)| k).trim();
+    let last = key.rsplit('.').next().unwrap_or(key);
+    !matches!(last, "name" | "title" | "description")
+        && !key.ends_with("paper_rank")
+        && !key.contains("paper_singular_values")
+}
+
+/// After `--set` overrides that change a case (its profile, states, segments, or a key of
+/// every case such as the latitude), the paper's numbers no longer describe it: drop them, so
+/// that neither the table nor the JSON compares against them.
+pub fn forget_paper_values(scenario: &mut ObservabilityScenario, set: &[String]) {
+    for spec in set.iter().filter(|s| changes_numbers(s)) {
+        let key = spec
+            .split_once('=')
+            .map_or(spec.as_str(), |(k, _)| k)
+            .trim();
+        let one_case = key
+            .strip_prefix("case.")
+            .and_then(|rest| rest.split('.').next())
+            .and_then(|i| i.parse::<usize>().ok());
+        for (i, case) in scenario.cases.iter_mut().enumerate() {
+            if one_case.is_none_or(|c| c == i) {
+                case.paper_rank = None;
+                case.paper_singular_values = None;
+            }
+        }
+    }
 }
 
 /// Run every case of a resolved observability analysis.
@@ -78,6 +119,7 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
         analysis: "observability",
         scenario: scenario.clone(),
         cases,
+        units: super::Units,
     })
 }
 
@@ -176,13 +218,27 @@ pub fn text(r: &ObservabilityReport) -> String {
             a.rank,
             sci(a.tolerance)
         );
+        let _ = writeln!(
+            out,
+            "  condition number σ₁/σₙ: {}",
+            if a.rank < a.cols || !a.condition_number.is_finite() {
+                "∞ (rank-deficient)".to_owned()
+            } else {
+                sci(a.condition_number)
+            }
+        );
         if let Some(g) = &a.rank_gap {
             let _ = writeln!(out, "  gap at the rank: {}", gap_text(g));
         }
         if let Some(g) = &a.largest_gap {
             let _ = writeln!(out, "  largest gap: {}", gap_text(g));
         }
-        let _ = writeln!(out, "   #   σ (ours)     σ (paper)    difference   counted");
+        let has_paper = res.paper_singular_values.is_some();
+        if has_paper {
+            let _ = writeln!(out, "   #   σ (ours)     σ (paper)    difference   counted");
+        } else {
+            let _ = writeln!(out, "   #   σ            counted");
+        }
         for (i, sv) in a.singular_values.iter().enumerate() {
             let paper = res
                 .paper_singular_values
@@ -196,14 +252,18 @@ pub fn text(r: &ObservabilityReport) -> String {
                 None => ("—".into(), String::new()),
             };
             let counted = if *sv > a.tolerance { "yes" } else { "no" };
-            let _ = writeln!(
-                out,
-                "  {:>2}   {:<11}  {:<11}  {:<11}  {counted}",
-                i + 1,
-                sci(*sv),
-                p,
-                d
-            );
+            if has_paper {
+                let _ = writeln!(
+                    out,
+                    "  {:>2}   {:<11}  {:<11}  {:<11}  {counted}",
+                    i + 1,
+                    sci(*sv),
+                    p,
+                    d
+                );
+            } else {
+                let _ = writeln!(out, "  {:>2}   {:<11}  {counted}", i + 1, sci(*sv));
+            }
         }
         let (dirs, weakest) = shown_directions(a);
         if weakest {
@@ -224,4 +284,64 @@ pub fn text(r: &ObservabilityReport) -> String {
         }
     }
     out
+}
+
+/// The CSV files of `alignlab observability --csv DIR` (see docs/data.md).
+pub fn csv_files(r: &ObservabilityReport) -> Vec<crate::csv::Csv> {
+    use crate::csv::{Cell, Csv};
+    let mut sv = Csv::new(
+        "observability_singular_values.csv",
+        &[
+            "case",
+            "index",
+            "singular_value",
+            "above_tolerance",
+            "paper",
+        ],
+    );
+    let mut cases = Csv::new(
+        "observability_cases.csv",
+        &[
+            "case",
+            "states",
+            "rows",
+            "cols",
+            "rank",
+            "tolerance",
+            "condition_number",
+            "paper_rank",
+        ],
+    );
+    for c in &r.cases {
+        let a = &c.analysis;
+        for (i, &s) in a.singular_values.iter().enumerate() {
+            let paper = c
+                .paper_singular_values
+                .as_ref()
+                .and_then(|p| p.get(i).copied());
+            sv.row(&[
+                Cell::Text(&c.name),
+                Cell::Int(i + 1),
+                Cell::Num(s),
+                Cell::Bool(s > a.tolerance),
+                Cell::opt(paper),
+            ]);
+        }
+        let states = a.states.join(" ");
+        cases.row(&[
+            Cell::Text(&c.name),
+            Cell::Text(&states),
+            Cell::Int(a.rows),
+            Cell::Int(a.cols),
+            Cell::Int(a.rank),
+            Cell::Num(a.tolerance),
+            if a.rank < a.cols {
+                Cell::Empty
+            } else {
+                Cell::Num(a.condition_number)
+            },
+            c.paper_rank.map_or(Cell::Empty, Cell::Int),
+        ]);
+    }
+    vec![sv, cases]
 }

@@ -24,6 +24,8 @@ pub struct SensitivityReport {
     /// ranking, nominal, prior_sigma, integration (see `alignlab_sensitivity::result`).
     #[serde(flatten)]
     pub result: SensitivityResult,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
 }
 
 /// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
@@ -34,9 +36,16 @@ pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
     };
     let report = run(&scenario)?;
+    if let Some(dir) = &a.csv {
+        for p in crate::csv::write_all(dir, &csv_files(&report))? {
+            if !a.quiet {
+                eprintln!("wrote {}", p.display());
+            }
+        }
+    }
     if let Some(dir) = &args.out {
         let written = write_figures(&report, dir)?;
-        if !a.json {
+        if !a.json && !a.quiet {
             for p in written {
                 eprintln!("wrote {}", p.display());
             }
@@ -61,6 +70,7 @@ pub fn run(scenario: &SensitivityScenario) -> anyhow::Result<SensitivityReport> 
         analysis: "sensitivity",
         scenario: scenario.clone(),
         result,
+        units: super::Units,
     })
 }
 
@@ -326,4 +336,75 @@ pub fn write_figures(r: &SensitivityReport, dir: &Path) -> anyhow::Result<Vec<Pa
         written.extend(paths);
     }
     Ok(written)
+}
+
+/// The CSV files of `alignlab sensitivity --csv DIR` (field units; see docs/data.md).
+pub fn csv_files(r: &SensitivityReport) -> Vec<crate::csv::Csv> {
+    use crate::csv::{Cell, Csv};
+    let res = &r.result;
+    let times = res.series.times_s();
+    let mut series = Csv::new(
+        "sensitivity_series.csv",
+        &["t_s", "output", "state", "unit", "value"],
+    );
+    for st in ALL_STATES {
+        let f = field_factor(st);
+        let unit = field_unit(st);
+        for (o, output) in alignlab_model::OUTPUT_NAMES.iter().enumerate() {
+            let Some(curve) = res.series.curve(st, o) else {
+                continue;
+            };
+            for (&t, v) in times.iter().zip(curve) {
+                series.row(&[
+                    Cell::Num(t),
+                    Cell::Text(output),
+                    Cell::Text(st.name()),
+                    Cell::Text(&unit),
+                    Cell::Num(v * f),
+                ]);
+            }
+        }
+    }
+    let mut nominal = Csv::new(
+        "sensitivity_nominal_output.csv",
+        &["t_s", "output", "value_deg_h"],
+    );
+    for (o, output) in alignlab_model::OUTPUT_NAMES.iter().enumerate() {
+        for (&t, y) in times.iter().zip(res.series.outputs()) {
+            nominal.row(&[
+                Cell::Num(t),
+                Cell::Text(output),
+                Cell::Num(y[o] / DEG_PER_H),
+            ]);
+        }
+    }
+    let mut ch = Csv::new(
+        "sensitivity_characteristic.csv",
+        &[
+            "state",
+            "raw",
+            "raw_unit",
+            "raw_field",
+            "raw_field_unit",
+            "scaled_deg_h",
+            "rank_raw",
+            "rank_scaled",
+        ],
+    );
+    for st in ALL_STATES {
+        let c = res.characteristic(st);
+        let rank = |r: &[State]| r.iter().position(|x| *x == st).map_or(0, |i| i + 1);
+        let field = field_unit(st);
+        ch.row(&[
+            Cell::Text(st.name()),
+            Cell::Num(c.raw),
+            Cell::Text(si_unit(st)),
+            Cell::Num(c.raw * field_factor(st)),
+            Cell::Text(&field),
+            Cell::Num(c.scaled / DEG_PER_H),
+            Cell::Int(rank(&res.ranking_raw)),
+            Cell::Int(rank(&res.ranking_scaled)),
+        ]);
+    }
+    vec![series, nominal, ch]
 }

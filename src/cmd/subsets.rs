@@ -1,5 +1,5 @@
 //! `alignlab subsets`: which states should the filter carry? SOM rank and σ_min, the bound
-//! of the misalignments, the consider bias of the omitted states and their total (issue 5).
+//! of the misalignments, the consider bias of the omitted states and their total.
 
 use crate::cli::FigureArgs;
 use crate::load::BadInput;
@@ -18,15 +18,96 @@ pub struct SubsetsOutput {
     pub analysis: &'static str,
     /// The analysis title.
     pub title: String,
+    /// The resolved scenario (SI units).
+    pub scenario: SubsetsScenario,
     /// The named candidates of the file (the paper's schemes II-V by default), in file order.
     pub named: Vec<String>,
     /// k of "every subset dropping up to k coefficients".
     pub drop_up_to: usize,
     /// Rows shown in the table and the figure.
     pub top: usize,
-    /// The table, sorted by the total (RSS) of φy, smallest first.
-    #[serde(flatten)]
+    /// Alignment end, s.
+    pub duration_s: f64,
+    /// The table's rows, sorted by the total (RSS) of φy, smallest first; the misalignment
+    /// values are maps keyed by state name.
+    pub rows: Vec<SubsetRowOutput>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
+    /// The table as the sweep crate returns it (the rows above, with arrays).
+    #[serde(skip)]
     pub table: SubsetTable,
+}
+
+/// A map over the misalignments φx, φy, φz (`null` where a scheme does not estimate one).
+fn misalignment_map(v: &[Option<f64>; 3]) -> super::Ordered<Option<f64>> {
+    super::Ordered(
+        ["phi_x", "phi_y", "phi_z"]
+            .iter()
+            .zip(v)
+            .map(|(k, v)| ((*k).to_owned(), *v))
+            .collect(),
+    )
+}
+
+/// One row of the subset table in the JSON document (SI units).
+#[derive(Debug, Serialize)]
+pub struct SubsetRowOutput {
+    /// The candidate's name.
+    pub name: String,
+    /// Its frame.
+    pub frame: alignlab_filter::SchemeFrame,
+    /// Estimated states, Eq. 18 order.
+    pub estimated: Vec<alignlab_model::State>,
+    /// Omitted states, Eq. 18 order.
+    pub omitted: Vec<alignlab_model::State>,
+    /// SOM rank (default tolerance).
+    pub som_rank: usize,
+    /// SOM smallest singular value.
+    pub som_min_singular_value: f64,
+    /// The rank tolerance used.
+    pub som_tolerance: f64,
+    /// Final-time 1σ bound of φx, φy, φz, rad.
+    pub bound: super::Ordered<Option<f64>>,
+    /// The consider terms of the omitted states.
+    pub consider: Vec<ConsiderOutput>,
+    /// √(bound² + Σ bias²) of φx, φy, φz, rad.
+    pub total_rss: super::Ordered<Option<f64>>,
+}
+
+/// The error one omitted state causes.
+#[derive(Debug, Serialize)]
+pub struct ConsiderOutput {
+    /// The omitted state.
+    pub state: alignlab_model::State,
+    /// δc = true − assumed (SI).
+    pub delta: f64,
+    /// Final-time error of φx, φy, φz it causes, rad.
+    pub bias: super::Ordered<Option<f64>>,
+}
+
+impl SubsetRowOutput {
+    fn new(r: &SubsetRow) -> Self {
+        Self {
+            name: r.name.clone(),
+            frame: r.frame,
+            estimated: r.estimated.clone(),
+            omitted: r.omitted.clone(),
+            som_rank: r.som_rank,
+            som_min_singular_value: r.som_min_singular_value,
+            som_tolerance: r.som_tolerance,
+            bound: misalignment_map(&r.bound),
+            consider: r
+                .consider
+                .iter()
+                .map(|c| ConsiderOutput {
+                    state: c.state,
+                    delta: c.delta,
+                    bias: misalignment_map(&c.bias),
+                })
+                .collect(),
+            total_rss: misalignment_map(&r.total_rss),
+        }
+    }
 }
 
 impl SubsetsOutput {
@@ -74,6 +155,10 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         named,
         drop_up_to: scenario.drop_up_to,
         top: scenario.top,
+        duration_s: table.duration_s,
+        rows: table.rows.iter().map(SubsetRowOutput::new).collect(),
+        units: super::Units,
+        scenario: scenario.clone(),
         table,
     })
 }
@@ -86,9 +171,19 @@ pub fn main(args: &FigureArgs) -> anyhow::Result<()> {
         return Err(super::wrong_kind(file, "subsets", analysis.kind()));
     };
     let out = run(&scenario)?;
+    let quiet = args.analysis.quiet;
     if let Some(dir) = &args.out {
         for f in write_figures(&out, dir, "subsets")? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            if !quiet {
+                eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            }
+        }
+    }
+    if let Some(dir) = &args.analysis.csv {
+        for p in crate::csv::write_all(dir, &csv_files(&out))? {
+            if !quiet {
+                eprintln!("wrote {}", p.display());
+            }
         }
     }
     if args.analysis.json {
@@ -237,4 +332,75 @@ pub fn write_figures(
     let stem = format!("{prefix}-phi-y");
     render(&fig, dir, &stem)?;
     Ok(vec![WrittenFigure { stem, caption }])
+}
+
+/// The CSV files of `alignlab subsets --csv DIR` (″; see docs/data.md).
+pub fn csv_files(out: &SubsetsOutput) -> Vec<crate::csv::Csv> {
+    use crate::csv::{Cell, Csv};
+    let mut t = Csv::new(
+        "subsets.csv",
+        &[
+            "rank",
+            "subset",
+            "frame",
+            "n_estimated",
+            "omitted",
+            "som_rank",
+            "som_min_singular_value",
+            "phi_x_bound_arcsec",
+            "phi_y_bound_arcsec",
+            "phi_z_bound_arcsec",
+            "phi_x_total_arcsec",
+            "phi_y_total_arcsec",
+            "phi_z_total_arcsec",
+        ],
+    );
+    let mut c = Csv::new(
+        "subsets_consider.csv",
+        &[
+            "subset",
+            "omitted_state",
+            "unit",
+            "delta",
+            "phi_x_bias_arcsec",
+            "phi_y_bias_arcsec",
+            "phi_z_bias_arcsec",
+        ],
+    );
+    let arc = |v: Option<f64>| Cell::opt(v.map(|v| v / ARCSEC));
+    for (i, r) in out.table.rows.iter().enumerate() {
+        let omitted: Vec<&str> = r.omitted.iter().map(|s| s.name()).collect();
+        let omitted = omitted.join(" ");
+        let frame = match r.frame {
+            alignlab_filter::SchemeFrame::Platform => "platform",
+            alignlab_filter::SchemeFrame::GyroAxes => "gyro_axes",
+        };
+        t.row(&[
+            Cell::Int(i + 1),
+            Cell::Text(&r.name),
+            Cell::Text(frame),
+            Cell::Int(r.estimated.len()),
+            Cell::Text(&omitted),
+            Cell::Int(r.som_rank),
+            Cell::Num(r.som_min_singular_value),
+            arc(r.bound[0]),
+            arc(r.bound[1]),
+            arc(r.bound[2]),
+            arc(r.total_rss[0]),
+            arc(r.total_rss[1]),
+            arc(r.total_rss[2]),
+        ]);
+        for term in &r.consider {
+            c.row(&[
+                Cell::Text(&r.name),
+                Cell::Text(term.state.name()),
+                Cell::Text(crate::csv::unit_name(term.state)),
+                Cell::Num(term.delta * crate::csv::to_field(term.state)),
+                arc(term.bias[0]),
+                arc(term.bias[1]),
+                arc(term.bias[2]),
+            ]);
+        }
+    }
+    vec![t, c]
 }

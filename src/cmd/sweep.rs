@@ -1,4 +1,4 @@
-//! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps (issue 5).
+//! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps.
 
 use crate::cli::{SweepArgs, SweepCommand};
 use crate::load::BadInput;
@@ -49,6 +49,8 @@ pub struct SweepOutput {
     pub analysis: &'static str,
     /// The analysis title.
     pub title: String,
+    /// The resolved scenario (SI units; for a merge, as the shards echo it).
+    pub scenario: serde_json::Value,
     /// The best feasible profile over all families (smallest objective; file order on ties).
     pub best: Option<BestProfile>,
     /// Schemes I and II and the 2- and 4-position gyrocompass, evaluated with the same
@@ -58,6 +60,8 @@ pub struct SweepOutput {
     pub families: Vec<FamilyOutput>,
     /// The lens study, if the file asks for one.
     pub lens: Option<LensOutput>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
 }
 
 /// The lens study of one family.
@@ -78,6 +82,9 @@ pub struct ShardFile {
     pub analysis: String,
     /// The analysis title.
     pub title: String,
+    /// The resolved scenario (SI units), echoed by the merged result.
+    #[serde(default)]
+    pub scenario: serde_json::Value,
     /// Which shard.
     pub shard: ShardSpec,
     /// The lens study to run after the merge.
@@ -172,12 +179,18 @@ fn run_with(scenario: &SweepScenario, bar: Option<&Bar>) -> anyhow::Result<Sweep
         let r = run_sweep(&f.definition, Some(&cb)).map_err(|e| sweep_error(&f.name, e))?;
         results.push((f.name.clone(), r));
     }
-    assemble(&scenario.title, scenario.lens.as_ref(), results)
+    assemble(
+        &scenario.title,
+        serde_json::to_value(scenario)?,
+        scenario.lens.as_ref(),
+        results,
+    )
 }
 
 /// Best over the families, the references, the lens study.
 fn assemble(
     title: &str,
+    scenario: serde_json::Value,
     lens: Option<&LensSpec>,
     results: Vec<(String, SweepResult)>,
 ) -> anyhow::Result<SweepOutput> {
@@ -219,6 +232,7 @@ fn assemble(
     Ok(SweepOutput {
         analysis: "sweep",
         title: title.to_owned(),
+        scenario,
         best,
         reference_profiles,
         families: results
@@ -226,6 +240,7 @@ fn assemble(
             .map(|(name, result)| FamilyOutput { name, result })
             .collect(),
         lens,
+        units: super::Units,
     })
 }
 
@@ -279,6 +294,7 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
         let file = ShardFile {
             analysis: "sweep_shard".into(),
             title: scenario.title.clone(),
+            scenario: serde_json::to_value(&scenario)?,
             shard,
             lens: scenario.lens.clone(),
             families,
@@ -377,7 +393,12 @@ pub fn merge(paths: &[std::path::PathBuf]) -> anyhow::Result<SweepOutput> {
         let r = merge_shards(&fam.definition, shards).map_err(|e| sweep_error(&fam.name, e))?;
         results.push((fam.name.clone(), r));
     }
-    assemble(&first.title, first.lens.as_ref(), results)
+    assemble(
+        &first.title,
+        first.scenario.clone(),
+        first.lens.as_ref(),
+        results,
+    )
 }
 
 /// A parameter in field units, by its name (the families' and the references' names).

@@ -616,6 +616,27 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
             decided_by: fig("fig7"),
         });
     }
+    // Fig. 8: the installation angles Δsx and Δoz.
+    if let Some(ii) = ii {
+        let angles = [State::DSx, State::DOz];
+        let worst = angles.iter().map(|&st| rms(ii, st)).fold(0.0_f64, f64::max);
+        out.push(Claim {
+            claim: "Δsx, Δoz estimate errors within 0.5″ (Sec. 4, Fig. 8)".into(),
+            verdict: if worst <= 0.5 {
+                Verdict::Holds
+            } else {
+                Verdict::DoesNotHold
+            },
+            evidence: format!(
+                "scheme {}'s MC RMS: Δsx {}, Δoz {} over {} runs",
+                ii.report.name,
+                arcsec(rms(ii, State::DSx)),
+                arcsec(rms(ii, State::DOz)),
+                run.output.scenario.monte_carlo.runs
+            ),
+            decided_by: fig("fig8"),
+        });
+    }
     // III and IV better than II in azimuth.
     if let Some(ii) = ii {
         let base = rms(ii, State::PhiY);

@@ -12,7 +12,7 @@ mod subsets;
 mod sweep;
 
 use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
-use alignlab_report::{HtmlPage, Section as HtmlSection, Table};
+use alignlab_report::Table;
 use alignlab_scenario::{Analysis, FileSource};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -52,6 +52,47 @@ pub struct Source {
     pub origin: PathBuf,
     /// How its referenced files are read.
     pub files: Box<dyn FileSource>,
+    /// `report --set` overrides that apply to this file (it has the key).
+    pub set: Vec<String>,
+}
+
+/// Whether the TOML document `doc` has the dotted key `path` (array components by index).
+fn has_key(doc: &toml::Value, path: &[String]) -> bool {
+    let Some((first, rest)) = path.split_first() else {
+        return true;
+    };
+    let child = match doc {
+        toml::Value::Table(t) => t.get(first),
+        toml::Value::Array(a) => first.parse::<usize>().ok().and_then(|i| a.get(i)),
+        _ => None,
+    };
+    child.is_some_and(|c| has_key(c, rest))
+}
+
+/// `report --set KEY=VALUE`: give each override to every analysis file that has its key; a
+/// key that no file has is an error naming it.
+pub fn apply_overrides(sources: &mut [Source], set: &[String]) -> anyhow::Result<()> {
+    for spec in set {
+        let o = alignlab_scenario::Override::parse(spec)?;
+        let mut used = false;
+        for src in sources.iter_mut() {
+            let Ok(doc) = src.text.parse::<toml::Table>() else {
+                continue;
+            };
+            if has_key(&toml::Value::Table(doc), &o.path) {
+                src.set.push(spec.clone());
+                used = true;
+            }
+        }
+        if !used {
+            return Err(BadInput(format!(
+                "--set {spec}: no analysis file has the key {}",
+                o.path.join(".")
+            ))
+            .into());
+        }
+    }
+    Ok(())
 }
 
 /// Whether a paper's claim holds in our reproduction.
@@ -162,10 +203,10 @@ impl Contribution {
         md.push_str(&self.assumptions_markdown()?);
         md.push('\n');
         md.push_str(&format!(
-            "Source: [analyses/{stem}.toml](../../analyses/{stem}.toml). Machine-readable results: [{stem}.json]({stem}.json){detail}.\n"
+            "Source: {}. Machine-readable results: [{stem}.json]({stem}.json){detail}.\n",
+            source_link(stem)
         ));
-        alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
-        Ok(())
+        write_page(dir, stem, &md)
     }
 
     pub fn new(title: impl Into<String>, page: impl Into<String>) -> Self {
@@ -179,6 +220,28 @@ impl Contribution {
             assumptions: Vec::new(),
         }
     }
+}
+
+/// The link, from a page of `paper/`, to the copy of its analysis file in the report's
+/// `analyses/` folder (so the link works wherever the report is written).
+pub fn source_link(stem: &str) -> String {
+    format!("[analyses/{stem}.toml](../analyses/{stem}.toml)")
+}
+
+/// Write the page `md` as `dir/<stem>.md` and, rendered, as `dir/<stem>.html` (with links
+/// back to the index and to the Markdown).
+pub fn write_page(dir: &Path, stem: &str, md: &str) -> anyhow::Result<()> {
+    alignlab_report::write_text(&dir.join(format!("{stem}.md")), md)?;
+    let md_name = format!("{stem}.md");
+    let html = alignlab_report::markdown_to_html(
+        md,
+        &[
+            ("../index.html", "← Report index"),
+            (&md_name, "Markdown source of this page"),
+        ],
+    );
+    alignlab_report::write_text(&dir.join(format!("{stem}.html")), &html)?;
+    Ok(())
 }
 
 /// Write `<stem>.json` into `dir`: the analysis's result document, pretty-printed.
@@ -213,6 +276,7 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
                     files: Box::new(RelativeFiles {
                         base: dir.to_path_buf(),
                     }),
+                    set: Vec::new(),
                 });
             }
         }
@@ -227,6 +291,7 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
                     text: (*text).to_owned(),
                     origin: PathBuf::from("analyses").join(name),
                     files: Box::new(EmbeddedFiles),
+                    set: Vec::new(),
                 });
             }
         }
@@ -275,7 +340,7 @@ pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Resu
     for (i, src) in sources.iter().enumerate() {
         let start = Instant::now();
         let analysis =
-            crate::load::analysis_from_text(&src.text, &src.origin, &[], src.files.as_ref())?;
+            crate::load::analysis_from_text(&src.text, &src.origin, &src.set, src.files.as_ref())?;
         let contribution = match &analysis {
             Analysis::Observability(s) => observability::write(&src.stem, s, &paper),
             Analysis::Sensitivity(s) => sensitivity::write(&src.stem, s, &paper),
@@ -296,6 +361,14 @@ pub fn write_report(out: &Path, sources: &[Source], quiet: bool) -> anyhow::Resu
         }
         contributions.push(contribution);
     }
+    // The analysis files beside the pages, so that their links work wherever `out` is.
+    for src in sources {
+        alignlab_report::write_text(&out.join("analyses").join(&src.name), &src.text)?;
+    }
+    alignlab_report::write_text(
+        &out.join("installation-angles.svg"),
+        include_str!("../../docs/installation-angles.svg"),
+    )?;
     write_index(out, sources, &contributions)?;
     if !quiet {
         eprintln!(
@@ -320,9 +393,12 @@ fn fnv1a(text: &str) -> u64 {
 fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow::Result<()> {
     let title = "alignlab — reproduction of Cao, Tang & Wang (2018), alignment of platform INS by azimuth rotation";
     let intro = "Every number the paper states stands beside ours with its relative difference. \
-                 Each section links to its page with the full tables and the figures (PNG and SVG).";
+                 Each section links to its page with the full tables and the figures (PNG and SVG); \
+                 click a figure to see it at full size. The report is a folder of static pages: \
+                 `index.html` and `paper/*.html` open from the disk in any browser, the same pages \
+                 are in Markdown (`index.md`, `paper/*.md`), and each page links the analysis file \
+                 that produced it (copied into `analyses/`) and its JSON results.";
     let mut md = format!("# {title}\n\n{intro}\n\n");
-    let mut html = HtmlPage::new(title).paragraph(intro);
 
     // Claims.
     let mut claims = Table::new(["Claim (paper)", "Verdict", "Evidence", "Decided by"]);
@@ -338,77 +414,95 @@ fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow
             c.claim.clone(),
             c.verdict.text().to_owned(),
             c.evidence.clone(),
-            c.decided_by.clone(),
+            format!("[{}]({})", link_text(&c.decided_by), c.decided_by),
         ])?;
     }
     md.push_str("## Claims\n\n");
     md.push_str(&claims.to_markdown());
     md.push('\n');
-    html = html.section(HtmlSection::new("Claims").table(None, claims));
 
     // Sections.
     for p in parts {
         md.push_str(&format!("## {}\n\n", p.title));
-        let mut sec = HtmlSection::new(&p.title);
         for para in &p.summary {
             md.push_str(para);
             md.push_str("\n\n");
-            sec = sec.paragraph(strip_markdown(para));
         }
         for (caption, t) in &p.tables {
             md.push_str(&format!("**{caption}**\n\n{}\n", t.to_markdown()));
-            sec = sec.table(Some(caption), t.clone());
         }
         for f in &p.figures {
             md.push_str(&format!(
                 "![{}]({})\n\n*{}* ([SVG]({}))\n\n",
                 f.caption, f.png, f.caption, f.svg
             ));
-            sec = sec
-                .figure(alignlab_report::FigureRef::png(&f.png, &f.caption).with_svg_link(&f.svg));
         }
-        md.push_str(&format!("Full page: [{}]({})\n\n", p.page, p.page));
-        sec = sec.link(format!("Full page: {}", p.page), &p.page);
-        html = html.section(sec);
+        md.push_str(&format!(
+            "Full page: [{}]({})\n\n",
+            link_text(&p.page),
+            p.page
+        ));
     }
 
-    // Assumptions.
+    // Conventions.
+    md.push_str("## Conventions\n\n");
+    md.push_str(conventions_body());
+    md.push('\n');
+
+    // Assumptions: each listed once (two analyses of the same scenario share some).
     let mut assumptions = Table::new(["Not stated by the paper", "We use", "Where"]);
+    let mut seen: Vec<(&str, &str)> = Vec::new();
     for a in parts.iter().flat_map(|p| &p.assumptions) {
+        if seen.contains(&(a.what.as_str(), a.value.as_str())) {
+            continue;
+        }
+        seen.push((&a.what, &a.value));
         assumptions.push_row([a.what.clone(), a.value.clone(), a.source.clone()])?;
     }
     md.push_str("## Assumptions\n\n");
     md.push_str(&assumptions.to_markdown());
     md.push('\n');
-    html = html.section(HtmlSection::new("Assumptions").table(None, assumptions));
 
     // Provenance.
     let mut prov = Table::new(["Input", "FNV-1a 64"]);
     for s in sources {
+        let set: String = s.set.iter().map(|o| format!(" `--set {o}`")).collect();
         prov.push_row([
-            s.origin.display().to_string(),
+            format!("[{0}](analyses/{0}){set}", s.name),
             format!("{:016x}", fnv1a(&s.text)),
         ])?;
     }
     let version = format!("alignlab {}", env!("CARGO_PKG_VERSION"));
     md.push_str(&format!(
-        "## Provenance\n\nWritten by {version} from these inputs:\n\n{}\n",
+        "## Provenance\n\nWritten by {version} from these inputs (copies beside this page, in \
+         `analyses/`):\n\n{}\n",
         prov.to_markdown()
     ));
-    html = html.section(
-        HtmlSection::new("Provenance")
-            .paragraph(format!("Written by {version} from these inputs:"))
-            .table(None, prov),
-    );
 
     alignlab_report::write_text(&out.join("index.md"), &md)?;
-    alignlab_report::write_text(&out.join("index.html"), &html.to_html())?;
+    alignlab_report::write_text(
+        &out.join("index.html"),
+        &alignlab_report::markdown_to_html(&md, &[("index.md", "Markdown source of this page")]),
+    )?;
     Ok(())
 }
 
-/// Markdown emphasis and code marks removed, for the HTML page's plain paragraphs.
-fn strip_markdown(s: &str) -> String {
-    s.replace("**", "").replace('`', "")
+/// How a link to a page or figure of the report reads: `paper/table1.md` → "table1 page",
+/// `paper/fig7.png` → "figure fig7" (the same in the Markdown and the HTML index).
+fn link_text(target: &str) -> String {
+    let name = target.rsplit('/').next().unwrap_or(target);
+    match name.rsplit_once('.') {
+        Some((stem, "md")) => format!("{stem} page"),
+        Some((stem, "png" | "svg")) => format!("figure {stem}"),
+        _ => name.to_owned(),
+    }
+}
+
+/// The conventions (frames, signs, units, indices, state mappings): `docs/conventions.md`
+/// without its title, shown on the report's first page and in the README.
+pub fn conventions_body() -> &'static str {
+    let text = include_str!("../../docs/conventions.md");
+    text.split_once("\n\n").map_or(text, |(_, body)| body)
 }
 
 /// `--check`: regenerate into a temporary folder and compare with `out`.

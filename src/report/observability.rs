@@ -177,7 +177,11 @@ pub fn write(
             });
         }
     }
-    let _ = writeln!(md, "Machine-readable results: [{stem}.json]({stem}.json).");
+    let _ = writeln!(
+        md,
+        "Source: {}. Machine-readable results: [{stem}.json]({stem}.json).",
+        super::source_link(stem)
+    );
     c.tables.push((scenario.title.clone(), summary_table));
     c.assumptions.push(Assumption {
         what: format!(
@@ -196,7 +200,7 @@ pub fn write(
         ),
         source: format!("analyses/{stem}.toml"),
     });
-    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    super::write_page(dir, stem, &md)?;
     Ok(c)
 }
 

@@ -149,10 +149,11 @@ pub fn write(
     c.assumptions = assumptions;
     let _ = writeln!(
         md,
-        "Machine-readable results (Σ at every output time, characteristics, ranking, SI): \
-         [{stem}.json]({stem}.json)."
+        "Source: {}. Machine-readable results (Σ at every output time, characteristics, \
+         ranking, SI): [{stem}.json]({stem}.json).",
+        super::source_link(stem)
     );
-    alignlab_report::write_text(&dir.join(format!("{stem}.md")), &md)?;
+    super::write_page(dir, stem, &md)?;
     Ok(c)
 }
 

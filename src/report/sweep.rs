@@ -361,7 +361,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     if let Some((fam, e)) = within {
         c.claims.push(Claim {
             claim: format!(
-                "(Issue 5) A rotation profile beats scheme II's φy bound within the same time and rate limits (360 s, 1.5 °/s) — {}",
+                "Extension: a rotation profile beats scheme II's φy bound within the same time and rate limits (360 s, 1.5 °/s) — {}",
                 scenario.title
             ),
             verdict: if beats { Verdict::Holds } else { Verdict::DoesNotHold },

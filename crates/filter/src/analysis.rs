@@ -319,6 +319,21 @@ pub fn monte_carlo(
     truth: &TruthTrajectory,
     mc: &MonteCarloConfig,
 ) -> Result<Vec<Vec<RunOutcome>>, FilterError> {
+    monte_carlo_with_progress(scenario, schemes, truth, mc, &|| {})
+}
+
+/// [`monte_carlo`], calling `done` once after each finished run (from any thread), e.g. to
+/// advance a progress bar.
+///
+/// # Errors
+/// As [`monte_carlo`].
+pub fn monte_carlo_with_progress(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    truth: &TruthTrajectory,
+    mc: &MonteCarloConfig,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<RunOutcome>>, FilterError> {
     scenario.validate()?;
     validate_schemes(schemes)?;
     if mc.runs == 0 || mc.runs > 100_000_000 {
@@ -333,7 +348,9 @@ pub fn monte_carlo(
         .map(|r| {
             let (runs, _) = one_run(scenario, schemes, truth, mc, r, false)?;
             let t_end = truth.times.last().copied().unwrap_or(0.0);
-            runs.iter().map(|r| outcome(r, t_end)).collect()
+            let out = runs.iter().map(|r| outcome(r, t_end)).collect();
+            done();
+            out
         })
         .collect()
 }
@@ -455,10 +472,23 @@ pub fn analyze(
     schemes: &[Scheme],
     mc: &MonteCarloConfig,
 ) -> Result<FilterAnalysis, FilterError> {
+    analyze_with_progress(scenario, schemes, mc, &|| {})
+}
+
+/// [`analyze`], calling `done` once after each finished Monte Carlo run (from any thread).
+///
+/// # Errors
+/// As [`analyze`].
+pub fn analyze_with_progress(
+    scenario: &FilterScenario,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+    done: &(dyn Fn() + Sync),
+) -> Result<FilterAnalysis, FilterError> {
     scenario.validate()?;
     validate_schemes(schemes)?;
     let truth = simulate_truth(scenario)?;
-    let outcomes = monte_carlo(scenario, schemes, &truth, mc)?;
+    let outcomes = monte_carlo_with_progress(scenario, schemes, &truth, mc, done)?;
     let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut reports = Vec::with_capacity(schemes.len());

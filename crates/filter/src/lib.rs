@@ -37,7 +37,8 @@ pub mod truth;
 
 pub use analysis::{
     FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
-    RunOutcome, SchemeReport, StateMap, analyze, chi_square_quantile, monte_carlo, nees_interval,
+    RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress, chi_square_quantile,
+    monte_carlo, monte_carlo_with_progress, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;

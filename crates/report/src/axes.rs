@@ -9,10 +9,10 @@ use crate::figure::{LineStyle, Rgb, Scale};
 use crate::ticks::{Axis, build_axis};
 
 pub(crate) const TITLE_SIZE: f64 = 19.0;
-pub(crate) const LABEL_SIZE: f64 = 15.0;
-pub(crate) const TICK_SIZE: f64 = 13.0;
-pub(crate) const LEGEND_SIZE: f64 = 13.0;
-pub(crate) const PANEL_TITLE_SIZE: f64 = 15.0;
+pub(crate) const LABEL_SIZE: f64 = 17.0;
+pub(crate) const TICK_SIZE: f64 = 16.0;
+pub(crate) const LEGEND_SIZE: f64 = 15.0;
+pub(crate) const PANEL_TITLE_SIZE: f64 = 16.0;
 pub(crate) const TICK_LEN: f64 = 5.0;
 const MINOR_LEN: f64 = 3.0;
 const FRAME: Paint = Paint::solid(Rgb(40, 40, 40));

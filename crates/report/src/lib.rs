@@ -29,6 +29,7 @@ mod font;
 mod heat;
 mod html;
 mod line;
+mod markdown;
 mod render;
 mod scatter;
 mod table;
@@ -44,6 +45,7 @@ pub use figure::{
 };
 pub use font::{DEJAVU_SANS, FONT_FAMILY};
 pub use html::{Block, FigureRef, HtmlPage, Section};
+pub use markdown::{TopLinks, html_link_target, markdown_to_html};
 pub use render::{MAX_SIDE, render, render_png, render_rgb, render_svg, render_svg_string};
 pub use table::{
     Align, Table, escape_html, format_compact, format_pretty, format_rel_diff, format_sci,

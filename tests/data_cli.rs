@@ -1,0 +1,281 @@
+//! End-to-end tests of the data a researcher takes away: `--csv DIR` files (columns, units,
+//! values equal to the JSON document's), the `units` map and `scenario` of every JSON
+//! document, `report --set`, `-q`, completions and the man page.
+
+mod common;
+use common::{alignlab, stderr, stdout, temp_dir};
+
+use serde_json::Value;
+use std::path::Path;
+
+/// A CSV file as (header, rows of fields); fields here never hold commas except quoted ones
+/// with none of the tested columns.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("header row")
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| {
+            let mut out = Vec::new();
+            let mut cur = String::new();
+            let mut quoted = false;
+            for c in l.chars() {
+                match c {
+                    '"' => quoted = !quoted,
+                    ',' if !quoted => out.push(std::mem::take(&mut cur)),
+                    c => cur.push(c),
+                }
+            }
+            out.push(cur);
+            out
+        })
+        .collect();
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{}: row {r:?}", path.display());
+    }
+    (header, rows)
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = alignlab(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("one JSON document")
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+#[test]
+fn filter_csv_history_matches_the_json_in_field_units() {
+    let dir = temp_dir("filter-csv");
+    let csv = dir.join("csv");
+    let csv_s = csv.to_str().unwrap();
+    let doc = json(&[
+        "filter",
+        "analyses/table3.toml",
+        "--runs",
+        "1",
+        "--json",
+        "--csv",
+        csv_s,
+        "-q",
+    ]);
+    let (header, rows) = read_csv(&csv.join("filter_history.csv"));
+    assert_eq!(
+        header,
+        [
+            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error"
+        ]
+    );
+    // Every scheme's every estimated state at every time, and nothing else.
+    let histories = doc["histories"].as_array().expect("histories");
+    let expected: usize = histories
+        .iter()
+        .map(|h| h["times_s"].as_array().unwrap().len() * h["states"].as_object().unwrap().len())
+        .sum();
+    assert_eq!(rows.len(), expected);
+    let ii = histories
+        .iter()
+        .find(|h| h["scheme"] == "II")
+        .expect("scheme II");
+    let per_si = doc["units"]["phi_y"]["per_si"].as_f64().unwrap();
+    assert!(close(per_si, 180.0 * 3600.0 / std::f64::consts::PI));
+    let last = ii["times_s"].as_array().unwrap().len() - 1;
+    let row = rows
+        .iter()
+        .filter(|r| r[1] == "II" && r[2] == "phi_y")
+        .nth(last)
+        .expect("last row of II phi_y");
+    assert_eq!(row[3], "arcsec");
+    let t: f64 = row[0].parse().unwrap();
+    assert!(close(t, ii["times_s"][last].as_f64().unwrap()));
+    for (col, key) in [(4, "estimate"), (5, "sigma"), (6, "truth"), (7, "error")] {
+        let v: f64 = row[col].parse().unwrap();
+        let si = ii["states"]["phi_y"][key][last].as_f64().unwrap();
+        assert!(close(v, si * per_si), "{key}: {v} vs {}", si * per_si);
+    }
+    let e: f64 = row[4].parse().unwrap();
+    let tr: f64 = row[6].parse().unwrap();
+    let err: f64 = row[7].parse().unwrap();
+    assert!(
+        (e - tr - err).abs() <= 1e-9 * e.abs().max(1.0),
+        "error = estimate − truth"
+    );
+    // Units of the other kinds.
+    assert!(rows.iter().any(|r| r[2] == "k_x" && r[3] == "ppm"));
+    assert!(rows.iter().any(|r| r[2] == "kg0_z" && r[3] == "deg/h"));
+
+    let (header, rows) = read_csv(&csv.join("filter_summary.csv"));
+    assert_eq!(header[..4], ["scheme", "state", "unit", "single_run_error"]);
+    let r = rows
+        .iter()
+        .find(|r| r[0] == "II" && r[1] == "phi_y")
+        .expect("II phi_y");
+    let rms: f64 = r[4].parse().unwrap();
+    let si = doc["schemes"][0]["mc_rms"]["phi_y"].as_f64().unwrap();
+    assert!(close(rms, si * per_si));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sensitivity_observability_and_subsets_csv_columns() {
+    let dir = temp_dir("csv-columns");
+    let d = dir.to_str().unwrap();
+    let o = alignlab(&["sensitivity", "analyses/figs2-6.toml", "--csv", d, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "-q: {}", stderr(&o));
+    let (h, rows) = read_csv(&dir.join("sensitivity_series.csv"));
+    assert_eq!(h, ["t_s", "output", "state", "unit", "value"]);
+    // 361 times × 2 outputs × 15 states.
+    assert_eq!(rows.len(), 361 * 2 * 15);
+    let (h, rows) = read_csv(&dir.join("sensitivity_characteristic.csv"));
+    assert_eq!(h[0], "state");
+    assert_eq!(rows.len(), 15);
+    let top = rows.iter().find(|r| r[6] == "1").expect("rank 1");
+    assert_eq!(top[0], "kg0_x");
+
+    let o = alignlab(&["observability", "analyses/table1.toml", "--csv", d, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (h, rows) = read_csv(&dir.join("observability_singular_values.csv"));
+    assert_eq!(
+        h,
+        [
+            "case",
+            "index",
+            "singular_value",
+            "above_tolerance",
+            "paper"
+        ]
+    );
+    let scheme_i_above = rows
+        .iter()
+        .filter(|r| r[0] == "Scheme I" && r[3] == "true")
+        .count();
+    assert_eq!(scheme_i_above, 12, "Table 1: rank 12");
+    let (_, rows) = read_csv(&dir.join("observability_cases.csv"));
+    assert_eq!(rows.len(), 2);
+
+    let o = alignlab(&[
+        "subsets",
+        "analyses/subsets.toml",
+        "--csv",
+        d,
+        "-q",
+        "--set",
+        "subsets.drop_up_to=0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (h, rows) = read_csv(&dir.join("subsets.csv"));
+    assert_eq!(h[..3], ["rank", "subset", "frame"]);
+    assert!(h.contains(&"phi_y_total_arcsec".to_owned()));
+    assert!(!rows.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_json_document_echoes_its_scenario_and_units() {
+    let docs = [
+        json(&["observability", "analyses/table1.toml", "--json"]),
+        json(&["sensitivity", "analyses/figs2-6.toml", "--json"]),
+        json(&[
+            "subsets",
+            "analyses/subsets.toml",
+            "--json",
+            "--set",
+            "subsets.drop_up_to=0",
+        ]),
+    ];
+    for d in &docs {
+        assert!(d["analysis"].is_string());
+        assert!(d["scenario"].is_object(), "{}: scenario", d["analysis"]);
+        assert!(d["scenario"]["latitude_deg"].is_number());
+        let units = d["units"].as_object().expect("units");
+        assert_eq!(units["k_x"]["field"], "ppm");
+        assert_eq!(units["kg0_x"]["si"], "rad/s");
+    }
+    // Subsets: the bound is keyed by state name.
+    let rows = docs[2]["rows"].as_array().unwrap();
+    assert!(rows[0]["bound"]["phi_y"].is_number());
+    assert_eq!(rows[0]["bound"].as_object().unwrap().len(), 3);
+}
+
+#[test]
+fn report_set_applies_to_every_file_with_the_key_and_rejects_unknown_keys() {
+    let dir = temp_dir("report-set");
+    let analyses = dir.join("analyses");
+    std::fs::create_dir_all(&analyses).unwrap();
+    for name in ["table1.toml", "table2.toml"] {
+        std::fs::copy(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("analyses")
+                .join(name),
+            analyses.join(name),
+        )
+        .unwrap();
+    }
+    let out = dir.join("out");
+    let o = alignlab(&[
+        "report",
+        "--analyses",
+        analyses.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "latitude_deg=30",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for stem in ["table1", "table2"] {
+        let doc: Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join("paper").join(format!("{stem}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(doc["scenario"]["latitude_deg"], 30.0, "{stem}");
+    }
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    assert!(
+        index.contains("`--set latitude_deg=30`"),
+        "provenance names the override"
+    );
+
+    let o = alignlab(&[
+        "report",
+        "--analyses",
+        analyses.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "no_such.key=1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no_such.key"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn completions_and_man_page() {
+    for shell in ["bash", "zsh", "fish"] {
+        let o = alignlab(&["completions", shell]);
+        assert!(o.status.success(), "{shell}: {}", stderr(&o));
+        let s = stdout(&o);
+        assert!(s.contains("alignlab"), "{shell}");
+        assert!(
+            s.contains("observability") && s.contains("--csv"),
+            "{shell}"
+        );
+    }
+    let o = alignlab(&["completions", "tcsh"]);
+    assert_eq!(o.status.code(), Some(2), "unknown shell is a usage error");
+    let o = alignlab(&["man"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(s.starts_with(".ie") || s.contains(".TH alignlab 1"), "roff");
+    assert!(s.contains(".TH alignlab 1"));
+    assert!(s.contains(".TH alignlab-filter 1"), "a page per subcommand");
+}
