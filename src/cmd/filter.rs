@@ -28,6 +28,7 @@ pub struct FilterOutput {
     /// The gyro-axes frame diagnostics, per truth premise.
     pub frames: Vec<PremiseFrame>,
     /// Run 0 of every scheme against time (file order), SI.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub histories: Vec<HistoryOutput>,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,

@@ -70,8 +70,12 @@ fn rms(r: &SchemeResult, st: State) -> f64 {
 }
 
 pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Result<Contribution> {
-    let result = run(scenario, None)?;
+    let mut result = run(scenario, None)?;
+    // The step-by-step histories (megabytes) stay out of the committed JSON: the page says
+    // how to get them.
+    let histories = std::mem::take(&mut result.output.histories);
     super::write_json(dir, stem, &result.output)?;
+    result.output.histories = histories;
     let figures = write_figures(&result, dir)?;
     let out = &result.output;
     let sc = &out.scenario;
@@ -342,7 +346,16 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
 
     // Assumptions.
     c.assumptions = assumptions(sc, stem);
-    c.finish_page(md, stem, dir, "")?;
+    c.finish_page(
+        md,
+        stem,
+        dir,
+        &format!(
+            " (final-time numbers, SI). The step-by-step estimates, σ and truths of run 0 behind \
+             Figs. 7-11: `alignlab filter analyses/{stem}.toml --csv DIR` (tidy CSV, field units) \
+             or `--json`"
+        ),
+    )?;
     Ok(c)
 }
 
