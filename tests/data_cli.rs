@@ -266,7 +266,7 @@ fn completions_and_man_page() {
         let s = stdout(&o);
         assert!(s.contains("alignlab"), "{shell}");
         assert!(
-            s.contains("observability") && s.contains("--csv"),
+            s.contains("observability") && s.contains("csv") && s.contains("completions"),
             "{shell}"
         );
     }

@@ -49,7 +49,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 if sub.get_name() == "help" {
                     continue;
                 }
-                clap_mangen::Man::new(sub.clone())
+                clap_mangen::Man::new(sub.clone().version(env!("CARGO_PKG_VERSION")))
                     .title(format!("alignlab-{}", sub.get_name()))
                     .render(&mut buf)?;
             }
