@@ -254,14 +254,16 @@ fn subsets_lists_schemes_ii_to_v() {
     // Sorted by the φy total; II estimates all 15 states (rank 15) and has no consider bias.
     let totals: Vec<f64> = rows
         .iter()
-        .map(|r| r["total_rss"][1].as_f64().unwrap())
+        .map(|r| r["total_rss"]["phi_y"].as_f64().unwrap())
         .collect();
     assert!(totals.windows(2).all(|w| w[0] <= w[1]));
     let ii = rows.iter().find(|r| r["name"] == "II").unwrap();
     assert_eq!(ii["som_rank"], 15);
     let all = rows.iter().find(|r| r["name"] == "all").unwrap();
-    let rel =
-        (ii["total_rss"][1].as_f64().unwrap() / all["total_rss"][1].as_f64().unwrap() - 1.0).abs();
+    let rel = (ii["total_rss"]["phi_y"].as_f64().unwrap()
+        / all["total_rss"]["phi_y"].as_f64().unwrap()
+        - 1.0)
+        .abs();
     assert!(rel < 1e-12, "II is the all-states subset: {rel}");
     let text = alignlab(&[
         "subsets",

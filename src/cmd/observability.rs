@@ -106,8 +106,13 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
             linearization_point: scenario.linearization_point.0,
             tolerance: scenario.tolerance,
         };
-        let analysis =
+        let mut analysis =
             analyze(&model, &problem).map_err(|e| anyhow::anyhow!("case {:?}: {e}", case.name))?;
+        // A rank-deficient SOM has σₙ at round-off: σ₁/σₙ is then a number like 1e16 that
+        // means "infinite", and is reported as such (`null` in JSON, "∞" in tables).
+        if analysis.rank < analysis.cols {
+            analysis.condition_number = f64::INFINITY;
+        }
         cases.push(CaseResult {
             name: case.name.clone(),
             analysis,

@@ -324,7 +324,9 @@ pub fn main(args: &SweepArgs) -> anyhow::Result<()> {
     }
     if let Some(dir) = &args.out {
         for f in write_figures(&out, dir, "sweep")? {
-            eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            if !args.quiet {
+                eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+            }
         }
     }
     if args.json {
@@ -493,6 +495,39 @@ pub fn infeasible_counts(r: &SweepResult) -> Vec<(String, usize)> {
     counts.into_iter().collect()
 }
 
+/// Scheme II's own envelope: one revolution in 360 s at up to 1.5 °/s (paper, Sec. 2.3).
+pub const SCHEME_II_TIME_S: f64 = 360.0;
+pub const SCHEME_II_RATE_DEG_S: f64 = 1.5;
+/// Slack on the time and rate comparisons (a profile that ends at 360.0000001 s is in it).
+const ENVELOPE_SLACK: f64 = 1e-6;
+
+fn within_scheme_ii(e: &Evaluation) -> bool {
+    e.feasible
+        && e.alignment_time_s
+            .is_some_and(|t| t <= SCHEME_II_TIME_S * (1.0 + ENVELOPE_SLACK))
+        && e.max_rate
+            .is_some_and(|w| w <= SCHEME_II_RATE_DEG_S * DEG_PER_S * (1.0 + ENVELOPE_SLACK))
+}
+
+/// The best evaluated profile (candidates and refinements) in scheme II's envelope.
+pub fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
+    let mut best: Option<(&str, &Evaluation)> = None;
+    for f in &out.families {
+        let all = f
+            .result
+            .evaluations
+            .iter()
+            .chain(f.result.refinements.iter().map(|r| &r.result.evaluation));
+        for e in all.filter(|e| within_scheme_ii(e)) {
+            let b = bound_arcsec(e);
+            if b.is_finite() && best.is_none_or(|(_, x)| b < bound_arcsec(x)) {
+                best = Some((f.name.as_str(), e));
+            }
+        }
+    }
+    best
+}
+
 /// The table printed on stdout.
 pub fn text(out: &SweepOutput) -> String {
     let mut s = String::new();
@@ -591,6 +626,30 @@ pub fn text(out: &SweepOutput) -> String {
             num(vii),
             num(vb / vii)
         );
+    }
+    if let Some(ii) = reference(out, "scheme_ii") {
+        let vii = bound_arcsec(&ii.evaluation);
+        match best_within(out) {
+            Some((fam, e)) => {
+                let v = bound_arcsec(e);
+                let _ = writeln!(
+                    s,
+                    "Like for like (at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, scheme II's own limits): {fam} ({}), φy bound {} ″ in {} s — {} scheme II's {} ″ ({}×)",
+                    params_text(e),
+                    num(v),
+                    num(e.alignment_time_s.unwrap_or(f64::NAN)),
+                    if v < vii { "beats" } else { "does not beat" },
+                    num(vii),
+                    num(v / vii)
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "Like for like: no evaluated profile ends within {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s (scheme II's own limits)"
+                );
+            }
+        }
     }
     if let Some(l) = &out.lens {
         let _ = writeln!(

@@ -3,8 +3,8 @@
 
 use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::sweep::{
-    SweepOutput, bound_arcsec, infeasible_counts, num, params_text, reference, reference_name, run,
-    write_figures,
+    SCHEME_II_RATE_DEG_S, SCHEME_II_TIME_S, best_within, bound_arcsec, infeasible_counts, num,
+    params_text, reference, reference_name, run, write_figures,
 };
 use alignlab_model::units::{DEG_PER_H, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{Align, Table};
@@ -12,39 +12,6 @@ use alignlab_scenario::SweepScenario;
 use alignlab_sweep::{Evaluation, ObjectiveKind, Search};
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// Scheme II's own envelope: one revolution in 360 s at up to 1.5 °/s (paper, Sec. 2.3).
-const SCHEME_II_TIME_S: f64 = 360.0;
-const SCHEME_II_RATE_DEG_S: f64 = 1.5;
-/// Slack on the time and rate comparisons (a profile that ends at 360.0000001 s is in it).
-const ENVELOPE_SLACK: f64 = 1e-6;
-
-fn within_scheme_ii(e: &Evaluation) -> bool {
-    e.feasible
-        && e.alignment_time_s
-            .is_some_and(|t| t <= SCHEME_II_TIME_S * (1.0 + ENVELOPE_SLACK))
-        && e.max_rate
-            .is_some_and(|w| w <= SCHEME_II_RATE_DEG_S * DEG_PER_S * (1.0 + ENVELOPE_SLACK))
-}
-
-/// The best evaluated profile (candidates and refinements) in scheme II's envelope.
-fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
-    let mut best: Option<(&str, &Evaluation)> = None;
-    for f in &out.families {
-        let all = f
-            .result
-            .evaluations
-            .iter()
-            .chain(f.result.refinements.iter().map(|r| &r.result.evaluation));
-        for e in all.filter(|e| within_scheme_ii(e)) {
-            let b = bound_arcsec(e);
-            if b.is_finite() && best.is_none_or(|(_, x)| b < bound_arcsec(x)) {
-                best = Some((f.name.as_str(), e));
-            }
-        }
-    }
-    best
-}
 
 fn som_rank(e: &Evaluation) -> Option<usize> {
     e.objectives.as_ref().and_then(|o| o.som_rank)
