@@ -225,10 +225,17 @@ fn peak(v: &[f64]) -> f64 {
 }
 
 /// One figure of Figs. 2-6: panels ΔIx and ΔIz, one curve per state, in field units.
-pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) -> Figure {
+/// One of Figs. 2-6, and the outputs left out because none of the states enters them (their
+/// panel would be a flat line at zero; the caption says so instead).
+pub fn sensitivity_figure(
+    r: &SensitivityReport,
+    title: &str,
+    states: &[State],
+) -> (Figure, Vec<&'static str>) {
     let times = r.result.series.times_s();
     let unit = field_unit(states[0]);
     let mut panels = Vec::new();
+    let mut zero_outputs = Vec::new();
     for (o, out_name) in ["ΔIx", "ΔIz"].iter().enumerate() {
         let curves: Vec<(State, Vec<f64>)> = states
             .iter()
@@ -248,6 +255,10 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
             .map(|(_, v)| peak(v))
             .filter(|p| *p > 0.0)
             .collect();
+        if peaks.is_empty() {
+            zero_outputs.push(*out_name);
+            continue;
+        }
         let (lo, hi) = peaks
             .iter()
             .fold((f64::INFINITY, 0.0_f64), |(l, h), p| (l.min(*p), h.max(*p)));
@@ -278,7 +289,15 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
         }
         panels.push(panel);
     }
-    Figure::line(title, LineChart::grid(panels, 2)).with_size(1200, 560)
+    let (cols, width) = if panels.len() == 1 {
+        (1, 700)
+    } else {
+        (2, 1200)
+    };
+    (
+        Figure::line(title, LineChart::grid(panels, cols)).with_size(width, 560),
+        zero_outputs,
+    )
 }
 
 /// The ranking figure: raw and scaled characteristic of all 15 states, by raw rank.
@@ -306,11 +325,21 @@ pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
         .iter()
         .map(|(stem, title, states)| {
             let names: Vec<&str> = states.iter().map(|s| s.symbol()).collect();
+            let (fig, zero) = sensitivity_figure(r, title, states);
+            let note = if zero.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " {} does not depend on {} (∂/∂a ≡ 0 over the whole run), so its panel is left out.",
+                    zero.join(" and "),
+                    names.join(", ")
+                )
+            };
             (
                 (*stem).to_owned(),
-                sensitivity_figure(r, title, states),
+                fig,
                 format!(
-                    "{title} ({}), per {}, against time.",
+                    "{title} ({}), per {}, against time.{note}",
                     names.join(", "),
                     states[0].kind().display_unit().symbol()
                 ),
