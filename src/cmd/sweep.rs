@@ -476,6 +476,19 @@ pub fn short_name(source: &str) -> &str {
     }
 }
 
+/// The colour of a reference profile, the same in every figure of every sweep (the best
+/// profiles take the first colours of the palette, the references these).
+pub fn reference_color(source: &str) -> alignlab_report::Rgb {
+    use alignlab_report::Rgb;
+    match source {
+        "scheme_i" => Rgb(148, 103, 189),
+        "scheme_ii" => Rgb(140, 86, 75),
+        "indexing_2_position" => Rgb(227, 119, 194),
+        "indexing_4_position" => Rgb(127, 127, 127),
+        _ => Rgb(23, 190, 207),
+    }
+}
+
 /// The reference profile `source` of the output.
 pub fn reference<'a>(out: &'a SweepOutput, source: &str) -> Option<&'a ProfileRecord> {
     out.reference_profiles.iter().find(|r| r.source == source)
@@ -999,11 +1012,16 @@ pub fn write_figures(
             short_name(&r.source),
             num(bound_arcsec(&r.evaluation))
         );
+        let color = reference_color(&r.source);
         rate = rate.with_series(
-            curve_series(&label, r, |p| p.rate / DEG_PER_S).with_style(LineStyle::Dashed),
+            curve_series(&label, r, |p| p.rate / DEG_PER_S)
+                .with_style(LineStyle::Dashed)
+                .with_color(color),
         );
         bound = bound.with_series(
-            curve_series(&label, r, |p| p.phi_y_bound / ARCSEC).with_style(LineStyle::Dashed),
+            curve_series(&label, r, |p| p.phi_y_bound / ARCSEC)
+                .with_style(LineStyle::Dashed)
+                .with_color(color),
         );
     }
     figs.push((
