@@ -895,7 +895,7 @@ pub fn write_figures(
             );
         }
         // Scheme II on the ramp family's map: ω0 = 0.5 °/s, α = 1/360 °/s².
-        let marks: Vec<HeatMark> = ii
+        let mut marks: Vec<HeatMark> = ii
             .filter(|_| f.result.definition.family.name() == "ramp")
             .and_then(|ii| {
                 let e = &ii.evaluation;
@@ -907,6 +907,23 @@ pub fn write_figures(
             })
             .into_iter()
             .collect();
+        // The refined optimum (off the grid), where refinement found one.
+        if let Some(b) = f.result.best.as_ref().filter(|b| b.source == "refined") {
+            let e = &b.evaluation;
+            if let (Some(x), Some(y)) = (e.parameter(&h.x_name), e.parameter(&h.y_name)) {
+                marks.push(HeatMark {
+                    label: format!("refined optimum ({}″)", num(bound_arcsec(e))),
+                    x: x * sx,
+                    y: y * sy,
+                });
+                let _ = write!(
+                    caption,
+                    " The refined optimum, off the grid, is marked: {} (φy bound {}″).",
+                    params_text(e),
+                    num(bound_arcsec(e))
+                );
+            }
+        }
         figs.push((
             format!("{prefix}-heat-{slug}"),
             caption,
