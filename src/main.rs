@@ -9,6 +9,7 @@
 
 mod cli;
 mod cmd;
+mod csv;
 mod fmt;
 mod load;
 mod output;

@@ -1,10 +1,11 @@
 //! `alignlab filter`: Table 3 and Figs. 7-11 (the Kalman-filter simulations of Sec. 4).
 
 use crate::cli::FilterArgs;
+use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_filter::{
     FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
-    StateMap, TransportFrame, analyze,
+    StateMap, TransportFrame, analyze_with_progress,
 };
 use alignlab_model::State;
 use alignlab_report::{
@@ -27,6 +28,65 @@ pub struct FilterOutput {
     pub schemes: Vec<SchemeResult>,
     /// The gyro-axes frame diagnostics, per truth premise.
     pub frames: Vec<PremiseFrame>,
+    /// Run 0 of every scheme against time (file order), SI.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub histories: Vec<HistoryOutput>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
+}
+
+/// Run 0 of one scheme, step by step (SI units).
+#[derive(Debug, Serialize)]
+pub struct HistoryOutput {
+    /// The scheme's name.
+    pub scheme: String,
+    /// t₀ = 0, t₁, …, s.
+    pub times_s: Vec<f64>,
+    /// Per estimated state (Eq. 18 order): its series at `times_s`.
+    pub states: super::Ordered<StateHistory>,
+}
+
+/// One state's series of one run.
+#[derive(Debug, Serialize)]
+pub struct StateHistory {
+    /// The filter's estimate.
+    pub estimate: Vec<f64>,
+    /// The filter's 1σ.
+    pub sigma: Vec<f64>,
+    /// The true value (in the scheme's frame).
+    pub truth: Vec<f64>,
+    /// estimate − truth.
+    pub error: Vec<f64>,
+}
+
+impl HistoryOutput {
+    fn new(h: &History) -> Self {
+        let states = h
+            .states
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                (
+                    (*name).to_owned(),
+                    StateHistory {
+                        estimate: h.estimate[i].clone(),
+                        sigma: h.sigma[i].clone(),
+                        truth: h.truth[i].clone(),
+                        error: h.estimate[i]
+                            .iter()
+                            .zip(&h.truth[i])
+                            .map(|(e, t)| e - t)
+                            .collect(),
+                    },
+                )
+            })
+            .collect();
+        Self {
+            scheme: h.scheme.clone(),
+            times_s: h.times.clone(),
+            states: super::Ordered(states),
+        }
+    }
 }
 
 /// One scheme's result.
@@ -72,53 +132,24 @@ pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()
     let Analysis::Filter(scenario) = analysis else {
         return Err(super::wrong_kind(file, "filter", analysis.kind()));
     };
-    let staged = super::staged_out(args.out.as_deref(), args.force)?;
-    let spinner = Spinner::start(estimate.work(), scenario.monte_carlo.runs, args.runs);
-    let result = run(&scenario, args.runs);
-    spinner.finish();
-    let result = result?;
+    let quiet = args.analysis.quiet;
+    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
+    let result = run_with_progress(&scenario, args.runs, quiet)?;
+    if let Some(dir) = &args.analysis.csv {
+        let out = args.out.as_deref().zip(staged.as_ref());
+        super::write_csv(dir, &csv_files(&result), args.analysis.force, out, quiet)?;
+    }
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&result, staged.path())?;
         staged.commit()?;
-        super::wrote(dir, written.into_iter().map(|f| f.stem));
+        if !quiet {
+            super::wrote(dir, written.into_iter().map(|f| f.stem));
+        }
     }
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&result.output)?)
     } else {
         crate::output::stdout(&text(&result.output))
-    }
-}
-
-/// Long Monte Carlo work (estimated over ten seconds) shows a spinner with the elapsed time
-/// on stderr, if it is a terminal. The filter crate reports no progress, so it counts time,
-/// not runs; Ctrl-C stops the run (and leaves no output).
-struct Spinner(Option<indicatif::ProgressBar>);
-
-impl Spinner {
-    fn start(work: f64, file_runs: usize, runs: Option<usize>) -> Self {
-        use std::io::IsTerminal as _;
-        if work < 1e10 || !std::io::stderr().is_terminal() {
-            return Self(None);
-        }
-        let bar = indicatif::ProgressBar::new_spinner();
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{spinner} {msg} ({elapsed} elapsed; Ctrl-C stops, writing nothing)",
-        ) {
-            bar.set_style(style);
-        }
-        bar.set_message(format!(
-            "Monte Carlo: {} runs, about {:.1e} work units",
-            runs.unwrap_or(file_runs),
-            work
-        ));
-        bar.enable_steady_tick(std::time::Duration::from_millis(200));
-        Self(Some(bar))
-    }
-
-    fn finish(&self) {
-        if let Some(b) = &self.0 {
-            b.finish_and_clear();
-        }
     }
 }
 
@@ -141,6 +172,50 @@ fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
 /// Run every scheme of a resolved filter analysis; `runs` overrides the Monte Carlo size.
 /// Schemes with the same truth premise run together on the same data (file order kept).
 pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<FilterRun> {
+    run_with(scenario, runs, &|| {})
+}
+
+/// [`run`] with a progress bar of the Monte Carlo runs on stderr: only on a terminal, not
+/// when `quiet`, and only once the run has taken a second.
+pub fn run_with_progress(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<FilterRun> {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    use std::io::IsTerminal as _;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let per_group = runs.unwrap_or(scenario.monte_carlo.runs);
+    let total = per_group.saturating_mul(scenario.groups().len());
+    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
+    if let Ok(style) =
+        ProgressStyle::with_template("Monte Carlo [{bar:40}] {pos}/{len} runs, {eta} left")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    let enabled = !quiet && std::io::stderr().is_terminal();
+    let shown = AtomicBool::new(false);
+    let start = std::time::Instant::now();
+    let tick = || {
+        bar.inc(1);
+        if enabled
+            && !shown.load(Ordering::Relaxed)
+            && start.elapsed() > std::time::Duration::from_secs(1)
+            && !shown.swap(true, Ordering::Relaxed)
+        {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+        }
+    };
+    let out = run_with(scenario, runs, &tick);
+    bar.finish_and_clear();
+    out
+}
+
+fn run_with(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> anyhow::Result<FilterRun> {
     let mut scenario = scenario.clone();
     if let Some(n) = runs {
         if n == 0 || n > 100_000_000 {
@@ -160,7 +235,8 @@ pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<Fil
             .iter()
             .map(|&i| scenario.schemes[i].scheme.clone())
             .collect();
-        let a = analyze(&sim, &schemes, &mc).map_err(|e| filter_error(premise, e))?;
+        let a = analyze_with_progress(&sim, &schemes, &mc, tick)
+            .map_err(|e| filter_error(premise, e))?;
         for ((&i, report), history) in idx.iter().zip(a.report.schemes).zip(a.histories) {
             results[i] = Some((
                 SchemeResult {
@@ -176,13 +252,17 @@ pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<Fil
             frame: a.report.frame,
         });
     }
-    let (schemes, histories) = results.into_iter().flatten().unzip();
+    let (schemes, histories): (Vec<SchemeResult>, Vec<History>) =
+        results.into_iter().flatten().unzip();
+    let units = super::Units::of(&scenario.model);
     Ok(FilterRun {
         output: FilterOutput {
             analysis: "filter",
             scenario,
             schemes,
             frames,
+            histories: histories.iter().map(HistoryOutput::new).collect(),
+            units,
         },
         histories,
     })
@@ -563,4 +643,74 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
         ));
     }
     super::render_figures(figs, dir)
+}
+
+/// The CSV files of `alignlab filter --csv DIR` (field units; see docs/data.md).
+pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
+    let mut hist = Csv::new(
+        "filter_history.csv",
+        &[
+            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error",
+        ],
+    );
+    for h in &run.histories {
+        for (i, name) in h.states.iter().enumerate() {
+            let Ok(st) = State::from_name_in(name, run.output.scenario.model.states()) else {
+                continue;
+            };
+            let f = crate::csv::to_field(st);
+            let unit = crate::csv::unit_name(st);
+            for (k, &t) in h.times.iter().enumerate() {
+                let (e, tr, sg) = (h.estimate[i][k], h.truth[i][k], h.sigma[i][k]);
+                hist.row(&[
+                    Cell::Num(t),
+                    Cell::Text(&h.scheme),
+                    Cell::Text(name),
+                    Cell::Text(unit),
+                    Cell::Num(e * f),
+                    Cell::Num(sg * f),
+                    Cell::Num(tr * f),
+                    Cell::Num((e - tr) * f),
+                ]);
+            }
+        }
+    }
+    let mut summary = Csv::new(
+        "filter_summary.csv",
+        &[
+            "scheme",
+            "state",
+            "unit",
+            "single_run_error",
+            "mc_rms",
+            "mc_mean",
+            "mc_std",
+            "filter_sigma",
+            "bound",
+            "paper_error",
+        ],
+    );
+    for r in &run.output.schemes {
+        let rep = &r.report;
+        for &st in run.output.scenario.model.states() {
+            if !rep.states.contains(&st.name()) {
+                continue;
+            }
+            let f = crate::csv::to_field(st);
+            let get = |m: &StateMap| Cell::opt(m.get(st.name()).map(|v| v * f));
+            summary.row(&[
+                Cell::Text(&rep.name),
+                Cell::Text(st.name()),
+                Cell::Text(crate::csv::unit_name(st)),
+                get(&rep.single_run_error),
+                get(&rep.mc_rms),
+                get(&rep.mc_mean),
+                get(&rep.mc_std),
+                get(&rep.filter_sigma),
+                get(&rep.bound),
+                get(&r.paper_error),
+            ]);
+        }
+    }
+    vec![hist, summary]
 }

@@ -18,7 +18,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => sweep::main(&args, limits),
         Command::Subsets(args) => subsets::main(&args, limits),
         Command::Report(args) => {
-            let sources = crate::report::sources(args.analyses.as_deref())?;
+            let mut sources = crate::report::sources(args.analyses.as_deref())?;
+            crate::report::apply_overrides(&mut sources, &args.set)?;
             if args.check {
                 crate::report::check(&args.out, &sources, limits)
             } else {
@@ -29,9 +30,36 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Init(args) => {
             let mut list = String::new();
             for p in crate::report::init(&args.dir, args.force)? {
-                list.push_str(&format!("{}\n", p.display()));
+                if !args.quiet {
+                    list.push_str(&format!(
+                        "{}
+",
+                        p.display()
+                    ));
+                }
             }
             crate::output::stdout(&list)
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            let mut buf = Vec::new();
+            clap_complete::generate(shell, &mut cmd, "alignlab", &mut buf);
+            crate::output::stdout(&String::from_utf8(buf)?)
+        }
+        Command::Man => {
+            use clap::CommandFactory;
+            let mut buf = Vec::new();
+            clap_mangen::Man::new(Cli::command()).render(&mut buf)?;
+            for sub in Cli::command().get_subcommands() {
+                if sub.get_name() == "help" {
+                    continue;
+                }
+                clap_mangen::Man::new(sub.clone().version(env!("CARGO_PKG_VERSION")))
+                    .title(format!("alignlab-{}", sub.get_name()))
+                    .render(&mut buf)?;
+            }
+            crate::output::stdout(&String::from_utf8(buf)?)
         }
     }
 }
@@ -44,6 +72,31 @@ pub fn staged_out(
 ) -> anyhow::Result<Option<crate::output::Staged>> {
     out.map(|dir| crate::output::Staged::new(dir, crate::output::Kind::Figures, force))
         .transpose()
+}
+
+/// `--csv DIR`: the files go into the figures' staging folder when DIR is also the `--out`
+/// folder (one folder, moved into place once), else into a staged folder of their own; the
+/// "wrote …" lines unless `quiet`.
+///
+/// # Errors
+/// As [`crate::csv::write_all`].
+pub fn write_csv(
+    dir: &std::path::Path,
+    files: &[crate::csv::Csv],
+    force: bool,
+    out: Option<(&std::path::Path, &crate::output::Staged)>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let written = match out {
+        Some((o, staged)) if o == dir => crate::csv::write_into(staged.path(), dir, files)?,
+        _ => crate::csv::write_all(dir, files, force)?,
+    };
+    if !quiet {
+        for p in written {
+            crate::output::note(&format!("wrote {}", p.display()));
+        }
+    }
+    Ok(())
 }
 
 /// Print the "wrote …" lines of figures written into `dir` (after the commit).
@@ -91,4 +144,99 @@ pub fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::
         file.display()
     ))
     .into()
+}
+
+/// The `units` map of every JSON document: for each state, its SI unit (the unit of every
+/// value in the document) and its field unit with the factor from SI (multiply an SI value
+/// by `per_si` to get the field unit), plus the units of times and outputs.
+#[derive(Debug, Clone, Copy)]
+pub struct Units(pub &'static [alignlab_model::State]);
+
+/// One entry of [`Units`].
+#[derive(Debug, serde::Serialize)]
+pub struct UnitEntry {
+    /// The unit of the values in the document.
+    pub si: &'static str,
+    /// The unit of tables, figures, analysis files and CSV files.
+    pub field: &'static str,
+    /// Field value = SI value × per_si.
+    pub per_si: f64,
+}
+
+impl Units {
+    /// The units of `model`'s states.
+    pub fn of(model: &alignlab_model::ModelKind) -> Self {
+        Self(model.states())
+    }
+
+    /// The entries, states in the model's order (Eq. 18 for the printed model), then `time`
+    /// and `output` (ΔIx, ΔIz).
+    pub fn entries(&self) -> Vec<(&'static str, UnitEntry)> {
+        let mut v: Vec<(&'static str, UnitEntry)> = self
+            .0
+            .iter()
+            .map(|&s| {
+                (
+                    s.name(),
+                    UnitEntry {
+                        si: s.kind().si_unit(),
+                        field: s.kind().display_unit().symbol(),
+                        per_si: crate::csv::to_field(s),
+                    },
+                )
+            })
+            .collect();
+        v.push((
+            "time",
+            UnitEntry {
+                si: "s",
+                field: "s",
+                per_si: 1.0,
+            },
+        ));
+        v.push((
+            "output",
+            UnitEntry {
+                si: "rad/s",
+                field: "°/h",
+                per_si: 1.0 / alignlab_model::units::DEG_PER_H,
+            },
+        ));
+        v.push((
+            "rate",
+            UnitEntry {
+                si: "rad/s",
+                field: "°/s",
+                per_si: 1.0 / alignlab_model::units::DEG_PER_S,
+            },
+        ));
+        v
+    }
+}
+
+impl serde::Serialize for Units {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let entries = self.entries();
+        let mut m = s.serialize_map(Some(entries.len()))?;
+        for (k, v) in &entries {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+/// A JSON object whose keys keep the given order (state maps in Eq. 18 order).
+#[derive(Debug, Clone)]
+pub struct Ordered<V>(pub Vec<(String, V)>);
+
+impl<V: serde::Serialize> serde::Serialize for Ordered<V> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
 }

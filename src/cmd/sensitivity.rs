@@ -24,6 +24,8 @@ pub struct SensitivityReport {
     /// ranking, nominal, prior_sigma, integration (see `alignlab_sensitivity::result`).
     #[serde(flatten)]
     pub result: SensitivityResult,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
 }
 
 /// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
@@ -34,12 +36,16 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     let Analysis::Sensitivity(scenario) = analysis else {
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
     };
-    let staged = super::staged_out(args.out.as_deref(), args.force)?;
+    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
     let report = run(&scenario)?;
+    if let Some(dir) = &a.csv {
+        let out = args.out.as_deref().zip(staged.as_ref());
+        super::write_csv(dir, &csv_files(&report), a.force, out, a.quiet)?;
+    }
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&report, staged.path())?;
         staged.commit()?;
-        if !a.json {
+        if !a.json && !a.quiet {
             for p in written {
                 let name = p.file_name().map(PathBuf::from).unwrap_or_default();
                 crate::output::note(&format!("wrote {}", dir.join(name).display()));
@@ -64,6 +70,7 @@ pub fn run(scenario: &SensitivityScenario) -> anyhow::Result<SensitivityReport> 
         analysis: "sensitivity",
         scenario: scenario.clone(),
         result,
+        units: super::Units::of(&scenario.model),
     })
 }
 
@@ -223,10 +230,17 @@ fn peak(v: &[f64]) -> f64 {
 }
 
 /// One figure of Figs. 2-6: panels ΔIx and ΔIz, one curve per state, in field units.
-pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) -> Figure {
+/// One of Figs. 2-6, and the outputs left out because none of the states enters them (their
+/// panel would be a flat line at zero; the caption says so instead).
+pub fn sensitivity_figure(
+    r: &SensitivityReport,
+    title: &str,
+    states: &[State],
+) -> (Figure, Vec<&'static str>) {
     let times = r.result.series.times_s();
     let unit = field_unit(states[0]);
     let mut panels = Vec::new();
+    let mut zero_outputs = Vec::new();
     for &o in r.result.series.output_names() {
         let out_name = o.symbol();
         let curves: Vec<(State, Vec<f64>)> = states
@@ -247,6 +261,10 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
             .map(|(_, v)| peak(v))
             .filter(|p| *p > 0.0)
             .collect();
+        if peaks.is_empty() {
+            zero_outputs.push(out_name);
+            continue;
+        }
         let (lo, hi) = peaks
             .iter()
             .fold((f64::INFINITY, 0.0_f64), |(l, h), p| (l.min(*p), h.max(*p)));
@@ -277,7 +295,15 @@ pub fn sensitivity_figure(r: &SensitivityReport, title: &str, states: &[State]) 
         }
         panels.push(panel);
     }
-    Figure::line(title, LineChart::grid(panels, 2)).with_size(1200, 560)
+    let (cols, width) = if panels.len() == 1 {
+        (1, 700)
+    } else {
+        (2, 1200)
+    };
+    (
+        Figure::line(title, LineChart::grid(panels, cols)).with_size(width, 560),
+        zero_outputs,
+    )
 }
 
 /// The ranking figure: raw and scaled characteristic of all 15 states, by raw rank.
@@ -308,11 +334,21 @@ pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
         .iter()
         .map(|(stem, title, states)| {
             let names: Vec<&str> = states.iter().map(|s| s.symbol()).collect();
+            let (fig, zero) = sensitivity_figure(r, title, states);
+            let note = if zero.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " {} does not depend on {} (∂/∂a ≡ 0 over the whole run), so its panel is left out.",
+                    zero.join(" and "),
+                    names.join(", ")
+                )
+            };
             (
                 (*stem).to_owned(),
-                sensitivity_figure(r, title, states),
+                fig,
                 format!(
-                    "{title} ({}), per {}, against time.",
+                    "{title} ({}), per {}, against time.{note}",
                     names.join(", "),
                     states[0].kind().display_unit().symbol()
                 ),
@@ -337,4 +373,84 @@ pub fn write_figures(r: &SensitivityReport, dir: &Path) -> anyhow::Result<Vec<Pa
         written.extend(paths);
     }
     Ok(written)
+}
+
+/// The CSV files of `alignlab sensitivity --csv DIR` (field units; see docs/data.md).
+pub fn csv_files(r: &SensitivityReport) -> Vec<crate::csv::Csv> {
+    use crate::csv::{Cell, Csv};
+    let res = &r.result;
+    let times = res.series.times_s();
+    let mut series = Csv::new(
+        "sensitivity_series.csv",
+        &["t_s", "output", "state", "unit", "value"],
+    );
+    for &st in res.series.states() {
+        let f = field_factor(st);
+        let unit = field_unit(st);
+        for &o in res.series.output_names() {
+            let output = o.name();
+            let Some(curve) = res.series.curve(st, o) else {
+                continue;
+            };
+            for (&t, v) in times.iter().zip(curve) {
+                series.row(&[
+                    Cell::Num(t),
+                    Cell::Text(output),
+                    Cell::Text(st.name()),
+                    Cell::Text(&unit),
+                    Cell::Num(v * f),
+                ]);
+            }
+        }
+    }
+    let mut nominal = Csv::new(
+        "sensitivity_nominal_output.csv",
+        &["t_s", "output", "value_deg_h"],
+    );
+    for (o, output) in res
+        .series
+        .output_names()
+        .iter()
+        .map(|o| o.name())
+        .enumerate()
+    {
+        for (&t, y) in times.iter().zip(res.series.outputs()) {
+            nominal.row(&[
+                Cell::Num(t),
+                Cell::Text(output),
+                Cell::Num(y[o] / DEG_PER_H),
+            ]);
+        }
+    }
+    let mut ch = Csv::new(
+        "sensitivity_characteristic.csv",
+        &[
+            "state",
+            "raw",
+            "raw_unit",
+            "raw_field",
+            "raw_field_unit",
+            "scaled_deg_h",
+            "rank_raw",
+            "rank_scaled",
+        ],
+    );
+    for &st in res.states() {
+        let Some(c) = res.characteristic(st) else {
+            continue;
+        };
+        let rank = |r: &[State]| r.iter().position(|x| *x == st).map_or(0, |i| i + 1);
+        let field = field_unit(st);
+        ch.row(&[
+            Cell::Text(st.name()),
+            Cell::Num(c.raw),
+            Cell::Text(si_unit(st)),
+            Cell::Num(c.raw * field_factor(st)),
+            Cell::Text(&field),
+            Cell::Num(c.scaled / DEG_PER_H),
+            Cell::Int(rank(&res.ranking_raw)),
+            Cell::Int(rank(&res.ranking_scaled)),
+        ]);
+    }
+    vec![series, nominal, ch]
 }

@@ -1,4 +1,4 @@
-//! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps (issue 5).
+//! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps.
 
 use crate::cli::{SweepArgs, SweepCommand};
 use crate::load::BadInput;
@@ -50,6 +50,8 @@ pub struct SweepOutput {
     pub analysis: &'static str,
     /// The analysis title.
     pub title: String,
+    /// The resolved scenario (SI units; for a merge, as the shards echo it).
+    pub scenario: serde_json::Value,
     /// The best feasible profile over all families (smallest objective; file order on ties).
     pub best: Option<BestProfile>,
     /// Schemes I and II and the 2- and 4-position gyrocompass, evaluated with the same
@@ -63,6 +65,8 @@ pub struct SweepOutput {
     /// result, not an error.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lens_not_run: Option<String>,
+    /// The SI unit of each quantity and the factor to its field unit.
+    pub units: super::Units,
 }
 
 /// The lens study of one family.
@@ -83,6 +87,9 @@ pub struct ShardFile {
     pub analysis: String,
     /// The analysis title.
     pub title: String,
+    /// The resolved scenario (SI units), echoed by the merged result.
+    #[serde(default)]
+    pub scenario: serde_json::Value,
     /// Which shard.
     pub shard: ShardSpec,
     /// The lens study to run after the merge.
@@ -177,12 +184,18 @@ fn run_with(scenario: &SweepScenario, bar: Option<&Bar>) -> anyhow::Result<Sweep
         let r = run_sweep(&f.definition, Some(&cb)).map_err(|e| sweep_error(&f.name, e))?;
         results.push((f.name.clone(), r));
     }
-    assemble(&scenario.title, scenario.lens.as_ref(), results)
+    assemble(
+        &scenario.title,
+        serde_json::to_value(scenario)?,
+        scenario.lens.as_ref(),
+        results,
+    )
 }
 
 /// Best over the families, the references, the lens study.
 fn assemble(
     title: &str,
+    scenario: serde_json::Value,
     lens: Option<&LensSpec>,
     results: Vec<(String, SweepResult)>,
 ) -> anyhow::Result<SweepOutput> {
@@ -234,9 +247,14 @@ fn assemble(
             })
         }
     };
+    let units = results.first().map_or(
+        super::Units::of(&alignlab_model::ModelKind::default()),
+        |(_, r)| super::Units::of(&r.definition.settings.model),
+    );
     Ok(SweepOutput {
         analysis: "sweep",
         title: title.to_owned(),
+        scenario,
         best,
         reference_profiles,
         families: results
@@ -245,6 +263,8 @@ fn assemble(
             .collect(),
         lens,
         lens_not_run,
+        // One model per analysis file: every family's.
+        units,
     })
 }
 
@@ -309,6 +329,7 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
         let file = ShardFile {
             analysis: "sweep_shard".into(),
             title: scenario.title.clone(),
+            scenario: serde_json::to_value(&scenario)?,
             shard,
             lens: scenario.lens.clone(),
             families,
@@ -340,7 +361,9 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&out, staged.path(), "sweep")?;
         staged.commit()?;
-        super::wrote(dir, written.into_iter().map(|f| f.stem));
+        if !args.quiet {
+            super::wrote(dir, written.into_iter().map(|f| f.stem));
+        }
     }
     if args.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
@@ -414,7 +437,12 @@ pub fn merge(paths: &[std::path::PathBuf]) -> anyhow::Result<SweepOutput> {
         let r = merge_shards(&fam.definition, shards).map_err(|e| sweep_error(&fam.name, e))?;
         results.push((fam.name.clone(), r));
     }
-    assemble(&first.title, first.lens.as_ref(), results)
+    assemble(
+        &first.title,
+        first.scenario.clone(),
+        first.lens.as_ref(),
+        results,
+    )
 }
 
 /// A parameter in field units, by its name (the families' and the references' names).
@@ -490,6 +518,19 @@ pub fn short_name(source: &str) -> &str {
     }
 }
 
+/// The colour of a reference profile, the same in every figure of every sweep (the best
+/// profiles take the first colours of the palette, the references these).
+pub fn reference_color(source: &str) -> alignlab_report::Rgb {
+    use alignlab_report::Rgb;
+    match source {
+        "scheme_i" => Rgb(148, 103, 189),
+        "scheme_ii" => Rgb(140, 86, 75),
+        "indexing_2_position" => Rgb(227, 119, 194),
+        "indexing_4_position" => Rgb(127, 127, 127),
+        _ => Rgb(23, 190, 207),
+    }
+}
+
 /// The reference profile `source` of the output.
 pub fn reference<'a>(out: &'a SweepOutput, source: &str) -> Option<&'a ProfileRecord> {
     out.reference_profiles.iter().find(|r| r.source == source)
@@ -507,6 +548,39 @@ pub fn infeasible_counts(r: &SweepResult) -> Vec<(String, usize)> {
         }
     }
     counts.into_iter().collect()
+}
+
+/// Scheme II's own envelope: one revolution in 360 s at up to 1.5 °/s (paper, Sec. 2.3).
+pub const SCHEME_II_TIME_S: f64 = 360.0;
+pub const SCHEME_II_RATE_DEG_S: f64 = 1.5;
+/// Slack on the time and rate comparisons (a profile that ends at 360.0000001 s is in it).
+const ENVELOPE_SLACK: f64 = 1e-6;
+
+fn within_scheme_ii(e: &Evaluation) -> bool {
+    e.feasible
+        && e.alignment_time_s
+            .is_some_and(|t| t <= SCHEME_II_TIME_S * (1.0 + ENVELOPE_SLACK))
+        && e.max_rate
+            .is_some_and(|w| w <= SCHEME_II_RATE_DEG_S * DEG_PER_S * (1.0 + ENVELOPE_SLACK))
+}
+
+/// The best evaluated profile (candidates and refinements) in scheme II's envelope.
+pub fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
+    let mut best: Option<(&str, &Evaluation)> = None;
+    for f in &out.families {
+        let all = f
+            .result
+            .evaluations
+            .iter()
+            .chain(f.result.refinements.iter().map(|r| &r.result.evaluation));
+        for e in all.filter(|e| within_scheme_ii(e)) {
+            let b = bound_arcsec(e);
+            if b.is_finite() && best.is_none_or(|(_, x)| b < bound_arcsec(x)) {
+                best = Some((f.name.as_str(), e));
+            }
+        }
+    }
+    best
 }
 
 /// The table printed on stdout.
@@ -607,6 +681,30 @@ pub fn text(out: &SweepOutput) -> String {
             num(vii),
             num(vb / vii)
         );
+    }
+    if let Some(ii) = reference(out, "scheme_ii") {
+        let vii = bound_arcsec(&ii.evaluation);
+        match best_within(out) {
+            Some((fam, e)) => {
+                let v = bound_arcsec(e);
+                let _ = writeln!(
+                    s,
+                    "Like for like (at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, scheme II's own limits): {fam} ({}), φy bound {} ″ in {} s — {} scheme II's {} ″ ({}×)",
+                    params_text(e),
+                    num(v),
+                    num(e.alignment_time_s.unwrap_or(f64::NAN)),
+                    if v < vii { "beats" } else { "does not beat" },
+                    num(vii),
+                    num(v / vii)
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "Like for like: no evaluated profile ends within {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s (scheme II's own limits)"
+                );
+            }
+        }
     }
     if let Some(why) = &out.lens_not_run {
         let _ = writeln!(s, "\n{why}");
@@ -842,7 +940,7 @@ pub fn write_figures(
             );
         }
         // Scheme II on the ramp family's map: ω0 = 0.5 °/s, α = 1/360 °/s².
-        let marks: Vec<HeatMark> = ii
+        let mut marks: Vec<HeatMark> = ii
             .filter(|_| f.result.definition.family.name() == "ramp")
             .and_then(|ii| {
                 let e = &ii.evaluation;
@@ -854,6 +952,23 @@ pub fn write_figures(
             })
             .into_iter()
             .collect();
+        // The refined optimum (off the grid), where refinement found one.
+        if let Some(b) = f.result.best.as_ref().filter(|b| b.source == "refined") {
+            let e = &b.evaluation;
+            if let (Some(x), Some(y)) = (e.parameter(&h.x_name), e.parameter(&h.y_name)) {
+                marks.push(HeatMark {
+                    label: format!("refined optimum ({}″)", num(bound_arcsec(e))),
+                    x: x * sx,
+                    y: y * sy,
+                });
+                let _ = write!(
+                    caption,
+                    " The refined optimum, off the grid, is marked: {} (φy bound {}″).",
+                    params_text(e),
+                    num(bound_arcsec(e))
+                );
+            }
+        }
         figs.push((
             format!("{prefix}-heat-{slug}"),
             caption,
@@ -959,11 +1074,16 @@ pub fn write_figures(
             short_name(&r.source),
             num(bound_arcsec(&r.evaluation))
         );
+        let color = reference_color(&r.source);
         rate = rate.with_series(
-            curve_series(&label, r, |p| p.rate / DEG_PER_S).with_style(LineStyle::Dashed),
+            curve_series(&label, r, |p| p.rate / DEG_PER_S)
+                .with_style(LineStyle::Dashed)
+                .with_color(color),
         );
         bound = bound.with_series(
-            curve_series(&label, r, |p| p.phi_y_bound / ARCSEC).with_style(LineStyle::Dashed),
+            curve_series(&label, r, |p| p.phi_y_bound / ARCSEC)
+                .with_style(LineStyle::Dashed)
+                .with_color(color),
         );
     }
     figs.push((
