@@ -165,8 +165,7 @@ where
         let full = self.full(z);
         let f = self.model.rates(&full, k);
         let ja = self.model.active_tangent(&full, k);
-        let fx = ja.fixed_columns::<ND>(0).into_owned();
-        let mut s = fx * z.s;
+        let mut s = ja.fixed_columns::<ND>(0) * z.s;
         // The constant columns get the direct forcing ∂f/∂X_C.
         for c in ND..NA {
             for r in 0..ND {

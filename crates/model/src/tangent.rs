@@ -78,10 +78,20 @@ pub fn dynamics_tangent(
 #[inline]
 #[must_use]
 pub fn active_tangent(x: &[f64; N_STATES], k: &Kinematics) -> SMatrix<f64, N_DYNAMIC, N_ACTIVE> {
-    let (fx, fa) = dynamics_tangent(x, k);
-    let mut m = SMatrix::<f64, N_DYNAMIC, N_ACTIVE>::zeros();
-    m.fixed_columns_mut::<N_DYNAMIC>(0).copy_from(&fx);
-    m.fixed_columns_mut::<4>(N_DYNAMIC).copy_from(&fa);
+    let g = |s: State| x[s as usize];
+    let sw = k.sin_azimuth * k.horizontal_earth_rate;
+    let cw = k.cos_azimuth * k.horizontal_earth_rate;
+    let v = k.vertical_rate;
+    let (phi_y, k_y, d_sy, d_oy) = (g(State::PhiY), g(State::KY), g(State::DSy), g(State::DOy));
+    // The entries of `dynamics_tangent`, laid out in one matrix: columns φx, φy, φz, then
+    // k_y, kg0_y, Δsy, Δoy (only the φy row is forced).
+    #[rustfmt::skip]
+    let m = SMatrix::<f64, N_DYNAMIC, N_ACTIVE>::from_row_slice(&[
+        0.0, sw, v, 0.0, 0.0, 0.0, 0.0,
+        -sw, -d_oy * sw + d_sy * cw, cw,
+        -d_oy * cw + v - d_sy * sw, 1.0, phi_y * cw - (1.0 + k_y) * sw, -(1.0 + k_y) * cw - phi_y * sw,
+        -v, cw, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ]);
     m
 }
 
