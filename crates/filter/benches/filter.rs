@@ -3,7 +3,7 @@
 //! schemes II-V.
 
 use alignlab_filter::{
-    EkfConfig, FilterScenario, MonteCarloConfig, Scheme, measure, monte_carlo, run_ekf, run_rng,
+    EkfConfig, FilterSetup, MonteCarloConfig, Scheme, measure, monte_carlo, run_ekf, run_rng,
     simulate_truth,
 };
 use alignlab_model::StateSet;
@@ -12,7 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
 fn ekf_15_states(c: &mut Criterion) {
-    let sc = FilterScenario::default();
+    let sc = FilterSetup::default();
     let truth = simulate_truth(&sc).unwrap();
     let meas = measure(&truth, sc.noise_sigma, &mut run_rng(1, 0));
     let cfg = EkfConfig {
@@ -30,7 +30,7 @@ fn ekf_15_states(c: &mut Criterion) {
 }
 
 fn monte_carlo_1000(c: &mut Criterion) {
-    let sc = FilterScenario::default();
+    let sc = FilterSetup::default();
     let truth = simulate_truth(&sc).unwrap();
     let mc = MonteCarloConfig {
         runs: 1000,

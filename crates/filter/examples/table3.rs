@@ -3,13 +3,13 @@
 //! [gyro] [random]` (`gyro` selects the gyro-axes transport frame for the truth, `random` draws
 //! each run's prior mean from the prior).
 
-use alignlab_filter::{FilterScenario, MonteCarloConfig, Scheme, TransportFrame, analyze};
+use alignlab_filter::{FilterSetup, MonteCarloConfig, Scheme, TransportFrame, analyze};
 use alignlab_model::units::ARCSEC;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let runs = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200);
-    let mut scenario = FilterScenario::default();
+    let mut scenario = FilterSetup::default();
     if args.iter().any(|a| a == "gyro") {
         scenario.transport_frame = TransportFrame::GyroAxes;
     }

@@ -23,7 +23,7 @@ use crate::frame::{
     FrameResiduals, FrameStates, VirtualFrame, dynamics_mismatch_in, output_mismatch_in,
 };
 use crate::information::{Bound, information_analysis};
-use crate::scenario::FilterScenario;
+use crate::scenario::FilterSetup;
 use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
 use crate::truth::{Measurements, TruthTrajectory, measure, run_rng, simulate_truth};
 use alignlab_model::{AlignmentModel, State, StateSet, with_model};
@@ -282,7 +282,7 @@ pub struct RunOutcome {
 }
 
 fn one_run(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     truth: &TruthTrajectory,
     mc: &MonteCarloConfig,
@@ -321,7 +321,7 @@ fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
 /// # Errors
 /// Scenario, scheme and filter errors; [`FilterError::InvalidCount`] for zero runs.
 pub fn monte_carlo(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     truth: &TruthTrajectory,
     mc: &MonteCarloConfig,
@@ -335,7 +335,7 @@ pub fn monte_carlo(
 /// # Errors
 /// As [`monte_carlo`].
 pub fn monte_carlo_with_progress(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     truth: &TruthTrajectory,
     mc: &MonteCarloConfig,
@@ -391,7 +391,7 @@ fn history(r: &SchemeRun, truth: &TruthTrajectory, at: &FrameStates) -> History 
 }
 
 fn frame_summary(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     truth: &TruthTrajectory,
     at: &FrameStates,
 ) -> Result<FrameSummary, FilterError> {
@@ -437,7 +437,7 @@ where
 
 /// The covariance analysis of one scheme: bound, consider terms, degree of observability.
 fn covariance_analysis(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     scheme: &Scheme,
     truth: &TruthTrajectory,
     earlier: &[(String, StateSet, Bound)],
@@ -505,7 +505,7 @@ fn covariance_analysis(
 /// # Errors
 /// Any scenario, scheme, Monte Carlo or filter error.
 pub fn analyze(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     mc: &MonteCarloConfig,
 ) -> Result<FilterAnalysis, FilterError> {
@@ -517,7 +517,7 @@ pub fn analyze(
 /// # Errors
 /// As [`analyze`].
 pub fn analyze_with_progress(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     mc: &MonteCarloConfig,
     done: &(dyn Fn() + Sync),

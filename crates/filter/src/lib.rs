@@ -28,7 +28,7 @@
 //! # Models
 //! Every analysis is written once against [`alignlab_model::AlignmentModel`] and runs on the
 //! fixed-size matrices of the model's sizes; the public entry points take the runtime
-//! [`alignlab_model::PlatformModel`] (a field of [`FilterScenario`]) and dispatch with
+//! [`alignlab_model::PlatformModel`] (a field of [`FilterSetup`]) and dispatch with
 //! [`alignlab_model::with_model`]. Per-state values are `Vec<f64>` in the model's state order
 //! (checked against the model, the error naming the key); per-output values likewise.
 //!
@@ -53,7 +53,7 @@ pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
 pub use frame::{FrameResiduals, FrameStates, VirtualFrame, exact_virtual_state};
 pub use information::{Bound, InformationAnalysis, information_analysis};
-pub use scenario::{FilterScenario, TransportFrame, default_truth};
+pub use scenario::{FilterSetup, TransportFrame, default_truth};
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
 pub use truth::{Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_truth};
 

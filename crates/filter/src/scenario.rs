@@ -4,7 +4,7 @@
 //! The paper (Sec. 4) fixes the rotation profile (scheme II, $\omega(t) = (0.5 + t/360)$ °/s for
 //! one revolution, 360 s) and the measurement noise, 0.01 °/h (1σ) on each gyro output
 //! expressed as a rate. It does not state the sampling interval, the true coefficients, the
-//! initial misalignments, the filter priors or the process noise; [`FilterScenario::default`]
+//! initial misalignments, the filter priors or the process noise; [`FilterSetup::default`]
 //! chooses navigation-grade values and lists every one.
 //!
 //! Measurements are taken at $t_k = k\,\Delta t$, $k = 1 \dots N$, $N = \lfloor T/\Delta t
@@ -43,7 +43,7 @@ pub enum TransportFrame {
 /// value per state of [`Self::model`], in the model's order ([`PlatformModel::states`]);
 /// [`Self::validate`] checks their lengths and names the key of a list that does not fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FilterScenario {
+pub struct FilterSetup {
     /// Site, rotation profile and error model.
     pub model: PlatformModel,
     /// Length of the run, s (the last sample is at ⌊duration / interval⌋·interval).
@@ -70,7 +70,7 @@ pub struct FilterScenario {
     pub filter_substeps: usize,
 }
 
-/// The default true value of a state at t = 0 (see [`FilterScenario::default`]).
+/// The default true value of a state at t = 0 (see [`FilterSetup::default`]).
 #[must_use]
 pub fn default_truth(s: State) -> f64 {
     match s {
@@ -89,7 +89,7 @@ pub fn default_truth(s: State) -> f64 {
     }
 }
 
-impl Default for FilterScenario {
+impl Default for FilterSetup {
     /// The defaults for the printed model (paper values where it states them, chosen values
     /// marked *chosen*):
     ///
@@ -125,8 +125,8 @@ impl Default for FilterScenario {
     }
 }
 
-impl FilterScenario {
-    /// The defaults of [`FilterScenario::default`] for `model` (site, profile and error
+impl FilterSetup {
+    /// The defaults of [`FilterSetup::default`] for `model` (site, profile and error
     /// model), with one value per state of the model.
     #[must_use]
     pub fn for_model(model: PlatformModel) -> Self {
@@ -217,7 +217,7 @@ fn check_vector(
     Ok(())
 }
 
-impl FilterScenario {
+impl FilterSetup {
     /// Check that every per-state list has one value per state of the model (cheap; the
     /// entry points that take a scenario call it, or [`Self::validate`]).
     ///

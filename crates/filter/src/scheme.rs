@@ -17,7 +17,7 @@
 use crate::ekf::{EkfConfig, EkfRun, run_ekf};
 use crate::error::FilterError;
 use crate::frame::{FrameStates, VirtualFrame};
-use crate::scenario::FilterScenario;
+use crate::scenario::FilterSetup;
 use crate::truth::Measurements;
 use alignlab_model::{State, StateSet};
 use serde::{Deserialize, Serialize};
@@ -319,7 +319,7 @@ impl SchemeRun {
 /// [`FilterError::MissingState`] for a gyro-axes scheme on a model without the frame's
 /// states; scheme validation errors and EKF errors.
 pub fn run_schemes(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     schemes: &[Scheme],
     measurements: &Measurements,
     truth_initial: &[f64],

@@ -2,9 +2,9 @@
 //! the true values, and noisy gyro outputs.
 //!
 //! The dynamic states are integrated with the model crate's RK4 step
-//! ([`alignlab_model::rk4_step`] on f64) with [`FilterScenario::truth_substeps`] steps per
+//! ([`alignlab_model::rk4_step`] on f64) with [`FilterSetup::truth_substeps`] steps per
 //! sample interval. The outputs are $y_k = h(X(t_k), t_k) + v_k$, $v_k \sim N(0, \sigma^2 I)$
-//! (one entry per output of the model), with σ = [`FilterScenario::noise_sigma`].
+//! (one entry per output of the model), with σ = [`FilterSetup::noise_sigma`].
 //!
 //! Random numbers: every run `r` of a Monte Carlo with seed `s` draws from its own ChaCha8
 //! stream, `ChaCha8Rng::seed_from_u64(s)` with `set_stream(r)`, in the fixed order
@@ -14,7 +14,7 @@
 use crate::error::FilterError;
 use crate::fixed;
 use crate::frame::{FrameStates, VirtualFrame};
-use crate::scenario::{FilterScenario, TransportFrame};
+use crate::scenario::{FilterSetup, TransportFrame};
 use alignlab_model::{AlignmentModel, rk4_step, with_model};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -44,11 +44,11 @@ impl TruthTrajectory {
 /// Simulate the truth of `scenario` (validated first).
 ///
 /// # Errors
-/// Any [`FilterScenario::validate`] error; [`FilterError::MissingState`] for the gyro-axes
+/// Any [`FilterSetup::validate`] error; [`FilterError::MissingState`] for the gyro-axes
 /// transport frame on a model without the frame's states; [`FilterError::NonFinite`] if the
 /// integration produces a NaN (it cannot for finite inputs of moderate size, but it is
 /// checked).
-pub fn simulate_truth(scenario: &FilterScenario) -> Result<TruthTrajectory, FilterError> {
+pub fn simulate_truth(scenario: &FilterSetup) -> Result<TruthTrajectory, FilterError> {
     scenario.validate()?;
     let frame = match scenario.transport_frame {
         TransportFrame::Platform => None,
@@ -62,7 +62,7 @@ pub fn simulate_truth(scenario: &FilterScenario) -> Result<TruthTrajectory, Filt
 
 fn simulate<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     model: &M,
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     frame: Option<&(FrameStates, VirtualFrame)>,
 ) -> Result<TruthTrajectory, FilterError>
 where

@@ -5,7 +5,7 @@
 use alignlab_filter::analysis::monte_carlo;
 use alignlab_filter::frame::{dynamics_mismatch, output_mismatch};
 use alignlab_filter::{
-    EkfConfig, FilterError, FilterScenario, FrameStates, HeldState, HeldValue, MonteCarloConfig,
+    EkfConfig, FilterError, FilterSetup, FrameStates, HeldState, HeldValue, MonteCarloConfig,
     Scheme, SchemeFrame, TransportFrame, VirtualFrame, analyze, chi_square_quantile,
     exact_virtual_state, information_analysis, nees_interval, noise_free, run_ekf, simulate_truth,
 };
@@ -39,9 +39,9 @@ fn matched_schemes_are_consistent() {
         (TransportFrame::Platform, Scheme::ii(&STATES)),
         (TransportFrame::GyroAxes, Scheme::iii(&STATES)),
     ] {
-        let scenario = FilterScenario {
+        let scenario = FilterSetup {
             transport_frame: transport,
-            ..FilterScenario::default()
+            ..FilterSetup::default()
         };
         let truth = simulate_truth(&scenario).unwrap();
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc).unwrap();
@@ -60,7 +60,7 @@ fn matched_schemes_are_consistent() {
 /// mismatch, see `frame` docs) has a NEES far above its interval.
 #[test]
 fn mismatched_frame_is_detected_by_nees() {
-    let scenario = FilterScenario::default();
+    let scenario = FilterSetup::default();
     let truth = simulate_truth(&scenario).unwrap();
     let mc = MonteCarloConfig {
         runs: 4,
@@ -88,15 +88,15 @@ fn wilson_hilferty_quantiles() {
     }
 }
 
-fn small_scenario() -> FilterScenario {
+fn small_scenario() -> FilterSetup {
     // The same integrator in truth and filter, so that a noise-free run with the prior mean at
     // the truth keeps the EKF exactly on the true trajectory (its linearisation points are
     // those of the Fisher analysis).
-    FilterScenario {
+    FilterSetup {
         truth_substeps: 1,
         filter_substeps: 1,
         duration: 120.0,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     }
 }
 
@@ -152,9 +152,9 @@ proptest! {
 /// 2 % of the largest misalignment bias.
 #[test]
 fn consider_bias_matches_actual_bias() {
-    let sc = FilterScenario {
+    let sc = FilterSetup {
         truth_substeps: 1,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     };
     let truth = simulate_truth(&sc).unwrap();
     let set = StateSet::all(&STATES).without(&[State::DOx]).unwrap();
@@ -193,9 +193,9 @@ fn consider_bias_matches_actual_bias() {
 /// Same seed, same numbers, for a 1-thread and a 2-thread pool (bitwise).
 #[test]
 fn monte_carlo_is_deterministic_across_thread_counts() {
-    let sc = FilterScenario {
+    let sc = FilterSetup {
         duration: 60.0,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     };
     let truth = simulate_truth(&sc).unwrap();
     let mc = MonteCarloConfig {
@@ -265,7 +265,7 @@ proptest! {
         ang in prop::array::uniform9(-1.0f64..1.0),
         t in 0.0f64..360.0,
     ) {
-        let sc = FilterScenario::default();
+        let sc = FilterSetup::default();
         let eps = 2.0 * ARCMIN;
         let mut x = sc.truth.clone();
         for i in 0..3 { x[i] = ang[i] * eps; }
@@ -291,7 +291,7 @@ proptest! {
 
 #[test]
 fn invalid_inputs_are_errors_not_panics() {
-    let ok = FilterScenario::default();
+    let ok = FilterSetup::default();
     let mut s = ok.clone();
     s.prior_sigma[idx(State::PhiY)] = 0.0;
     assert!(
@@ -360,9 +360,9 @@ fn invalid_inputs_are_errors_not_panics() {
 /// consider entries for every omitted state, and the history covers t0..tN.
 #[test]
 fn report_shape_and_history() {
-    let sc = FilterScenario {
+    let sc = FilterSetup {
         duration: 30.0,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     };
     let mc = MonteCarloConfig {
         runs: 2,
@@ -397,9 +397,9 @@ fn report_shape_and_history() {
 /// Measurements are stored flat but serialise as before: one array of the outputs per sample.
 #[test]
 fn measurements_serialise_one_row_per_sample() {
-    let sc = FilterScenario {
+    let sc = FilterSetup {
         duration: 2.0,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     };
     let truth = simulate_truth(&sc).unwrap();
     let m = noise_free(&truth);

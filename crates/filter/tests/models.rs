@@ -4,9 +4,9 @@
 //! biases reproduces the printed filter, and bias process noise enters the filter.
 
 use alignlab_filter::{
-    EkfConfig, FilterError, FilterScenario, MonteCarloConfig, Scheme, SchemeReport, StateMap,
-    analyze, information_analysis, measure, monte_carlo, nees_interval, noise_free, run_ekf,
-    run_rng, run_schemes, simulate_truth,
+    EkfConfig, FilterError, FilterSetup, MonteCarloConfig, Scheme, SchemeReport, StateMap, analyze,
+    information_analysis, measure, monte_carlo, nees_interval, noise_free, run_ekf, run_rng,
+    run_schemes, simulate_truth,
 };
 use alignlab_model::units::{DEG, DEG_PER_H};
 use alignlab_model::{ModelKind, PlatformModel, RotationProfile, Site, State, StateSet};
@@ -15,11 +15,11 @@ fn platform(kind: ModelKind) -> PlatformModel {
     PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii()).with_kind(kind)
 }
 
-fn gauss_markov(tau_s: f64) -> FilterScenario {
-    FilterScenario::for_model(platform(ModelKind::printed_gauss_markov(tau_s).unwrap()))
+fn gauss_markov(tau_s: f64) -> FilterSetup {
+    FilterSetup::for_model(platform(ModelKind::printed_gauss_markov(tau_s).unwrap()))
 }
 
-fn pos(sc: &FilterScenario, s: State) -> usize {
+fn pos(sc: &FilterSetup, s: State) -> usize {
     sc.position(s).unwrap()
 }
 
@@ -46,7 +46,7 @@ fn sizes_and_names_come_from_the_model() {
         Some(0.01 * DEG_PER_H)
     );
     // The printed defaults are the first 15 entries, unchanged.
-    let printed = FilterScenario::default();
+    let printed = FilterSetup::default();
     assert_eq!(&sc.truth[..15], &printed.truth[..]);
     assert_eq!(&sc.prior_sigma[..15], &printed.prior_sigma[..]);
 
@@ -220,9 +220,9 @@ fn close(a: f64, b: f64) -> bool {
 /// and the decay 1/τ is 1e-15).
 #[test]
 fn huge_tau_and_zero_biases_reproduce_the_printed_results() {
-    let printed = FilterScenario {
+    let printed = FilterSetup {
         duration: 90.0,
-        ..FilterScenario::default()
+        ..FilterSetup::default()
     };
     let mut gm = gauss_markov(1e15);
     gm.duration = 90.0;
@@ -243,7 +243,7 @@ fn huge_tau_and_zero_biases_reproduce_the_printed_results() {
     }
     // The same noisy measurements for both filters.
     let meas = measure(&tp, printed.noise_sigma, &mut run_rng(3, 0));
-    let run = |sc: &FilterScenario, t: &alignlab_filter::TruthTrajectory| {
+    let run = |sc: &FilterSetup, t: &alignlab_filter::TruthTrajectory| {
         run_schemes(
             sc,
             &schemes,
@@ -333,7 +333,7 @@ fn bias_process_noise_keeps_the_filter_consistent() {
     let scheme = Scheme::ii(sc.model.states());
     let n = scheme.state_set(sc.model.states()).unwrap().len();
     assert_eq!(n, 18);
-    let run = |sc: &FilterScenario| monte_carlo(sc, std::slice::from_ref(&scheme), &truth, &mc);
+    let run = |sc: &FilterSetup| monte_carlo(sc, std::slice::from_ref(&scheme), &truth, &mc);
     let quiet = run(&sc).unwrap();
     let mean = |o: &[Vec<alignlab_filter::RunOutcome>]| {
         o.iter().map(|r| r[0].nees).sum::<f64>() / o.len() as f64

@@ -163,8 +163,8 @@ pub struct FilterScenario {
 impl FilterScenario {
     /// The filter crate's scenario for the truth premise `frame`.
     #[must_use]
-    pub fn simulation(&self, frame: TransportFrame) -> alignlab_filter::FilterScenario {
-        alignlab_filter::FilterScenario {
+    pub fn simulation(&self, frame: TransportFrame) -> alignlab_filter::FilterSetup {
+        alignlab_filter::FilterSetup {
             model: PlatformModel::new(self.site, self.profile.profile.clone())
                 .with_kind(self.model),
             duration: self.duration_s,
@@ -259,7 +259,7 @@ pub(crate) fn resolve(
 ) -> Result<FilterScenario, ScenarioError> {
     let section = raw.filter.clone().unwrap_or_default();
     let states = model.states();
-    let defaults = alignlab_filter::FilterScenario::for_model(
+    let defaults = alignlab_filter::FilterSetup::for_model(
         PlatformModel::new(site, alignlab_model::RotationProfile::scheme_ii()).with_kind(model),
     );
     let values = |key: &str, v: &[f64]| {

@@ -70,7 +70,7 @@ pub struct SubsetsScenario {
 impl SubsetsScenario {
     /// The filter crate's scenario the table is computed on (the section's truth premise).
     #[must_use]
-    pub fn simulation(&self) -> alignlab_filter::FilterScenario {
+    pub fn simulation(&self) -> alignlab_filter::FilterSetup {
         self.filter.simulation(self.filter.transport_frame)
     }
 }

@@ -68,7 +68,7 @@ fn display_units_become_si() {
     let q = s.process_noise_psd.get(State::Kg0X).unwrap();
     assert!(rel(q, (0.001 * DEG_PER_H).powi(2)) < 1e-12);
     // Unlisted states keep the filter crate's defaults.
-    let d = alignlab_filter::FilterScenario::default();
+    let d = alignlab_filter::FilterSetup::default();
     assert_eq!(s.truth.get(State::PhiX).unwrap(), d.truth[0]);
     let sim = s.simulation(TransportFrame::GyroAxes);
     assert_eq!(sim.transport_frame, TransportFrame::GyroAxes);

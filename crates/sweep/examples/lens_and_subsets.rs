@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release -p alignlab-sweep --example lens_and_subsets`
 
-use alignlab_filter::{FilterScenario, Scheme};
+use alignlab_filter::{FilterSetup, Scheme};
 use alignlab_model::units::{ARCSEC, DEG_PER_S};
 use alignlab_sweep::{
     Family, LensConfig, ParamRange, Search, SweepDefinition, drop_up_to, lens_study, run_sweep,
@@ -65,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
 
-    let sc = FilterScenario::default();
+    let sc = FilterSetup::default();
     let mut cands = Scheme::paper(sc.model.states());
     cands.extend(drop_up_to(sc.model.states(), 2)?);
     let t0 = std::time::Instant::now();

@@ -19,7 +19,7 @@ use crate::family::Built;
 use crate::objective::{ObjectiveKind, Objectives};
 use crate::search::SweepResult;
 use alignlab_filter::{
-    FilterScenario, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
+    FilterSetup, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
 };
 use alignlab_model::{PlatformModel, Site, State, state};
 use serde::{Deserialize, Serialize};
@@ -199,14 +199,14 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
             continue;
         };
         let t = e.alignment_time_s.unwrap_or(0.0);
-        let scenario = FilterScenario {
+        let scenario = FilterSetup {
             duration: t,
             sample_interval: s.sample_interval_s,
             noise_sigma: s.noise_sigma,
             truth: s.nominal.clone(),
             prior_sigma: s.prior_sigma.clone(),
             filter_substeps: s.substeps,
-            ..FilterScenario::for_model(PlatformModel::new(site, profile).with_kind(s.model))
+            ..FilterSetup::for_model(PlatformModel::new(site, profile).with_kind(s.model))
         };
         let truth = simulate_truth(&scenario)?;
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc)?;

@@ -60,7 +60,7 @@
 //! (the columns are checked, when the crate compiles, to hold every objective once).
 
 use crate::error::{SweepError, check_finite, check_positive};
-use alignlab_filter::FilterScenario;
+use alignlab_filter::FilterSetup;
 use alignlab_model::state::name_list;
 use alignlab_model::units::DisplayUnit;
 use alignlab_model::{
@@ -466,12 +466,12 @@ impl Default for EvalSettings {
 }
 
 impl EvalSettings {
-    /// The filter crate's defaults for `model` ([`FilterScenario::for_model`]: 45°, truth as
+    /// The filter crate's defaults for `model` ([`FilterSetup::for_model`]: 45°, truth as
     /// nominal, its priors, 0.01 °/h, 1 Hz, 1 RK4 step per interval), every state of the
     /// model, the paper's 2 s segments from 2 s, and every objective.
     #[must_use]
     pub fn for_model(model: ModelKind) -> Self {
-        let sc = FilterScenario::for_model(FilterScenario::default().model.with_kind(model));
+        let sc = FilterSetup::for_model(FilterSetup::default().model.with_kind(model));
         Self {
             model,
             latitude: sc.model.site.latitude(),

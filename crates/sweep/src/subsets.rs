@@ -26,7 +26,7 @@
 
 use crate::error::SweepError;
 use alignlab_filter::{
-    Bound, FilterScenario, FrameStates, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
+    Bound, FilterSetup, FrameStates, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
     VirtualFrame, information_analysis,
 };
 use alignlab_model::{State, StateSet};
@@ -156,7 +156,7 @@ pub fn drop_up_to(states: &[State], k: usize) -> Result<Vec<Scheme>, SweepError>
 /// Scenario and scheme validation errors, an empty candidate list, bad segments, a
 /// compensation naming a candidate that does not come earlier, bound failures.
 pub fn subset_table(
-    scenario: &FilterScenario,
+    scenario: &FilterSetup,
     candidates: &[Scheme],
     som_first_s: f64,
     som_segment_s: f64,
@@ -320,7 +320,7 @@ mod tests {
     /// relative).
     #[test]
     fn paper_schemes_match_the_filter_crates_consider_analysis() {
-        let sc = FilterScenario::default();
+        let sc = FilterSetup::default();
         let schemes = Scheme::paper(sc.model.states());
         let table = subset_table(&sc, &schemes, 2.0, 2.0).unwrap();
         let mc = MonteCarloConfig {
@@ -368,10 +368,10 @@ mod tests {
     /// states never raises the SOM rank above the number estimated.
     #[test]
     fn subset_table_runs_for_the_gauss_markov_model() {
-        let model = FilterScenario::default()
+        let model = FilterSetup::default()
             .model
             .with_kind(ModelKind::printed_gauss_markov(600.0).unwrap());
-        let sc = FilterScenario::for_model(model);
+        let sc = FilterSetup::for_model(model);
         let states = sc.model.states();
         let mut candidates = Scheme::paper(states);
         candidates.extend(drop_up_to(states, 1).unwrap());
