@@ -38,26 +38,17 @@ pub const N_ACTIVE: usize = 10;
 const P: usize = printed::N_STATES;
 
 /// The printed states, then b_x, b_y, b_z.
-pub const STATES: [State; N_STATES] = [
-    State::PhiX,
-    State::PhiY,
-    State::PhiZ,
-    State::KX,
-    State::KY,
-    State::KZ,
-    State::Kg0X,
-    State::Kg0Y,
-    State::Kg0Z,
-    State::DSx,
-    State::DSy,
-    State::DSz,
-    State::DOx,
-    State::DOy,
-    State::DOz,
-    State::BX,
-    State::BY,
-    State::BZ,
-];
+pub const STATES: [State; N_STATES] = {
+    let mut states = [State::BX; N_STATES];
+    let mut i = 0;
+    while i < P {
+        states[i] = printed::STATES[i];
+        i += 1;
+    }
+    states[P + 1] = State::BY;
+    states[P + 2] = State::BZ;
+    states
+};
 
 /// The printed model's outputs.
 pub const OUTPUTS: [Output; N_OUTPUTS] = printed::OUTPUTS;
