@@ -153,6 +153,11 @@ pub struct ModelInfo {
 /// navigation-grade bias-instability time constant).
 pub const DEFAULT_BIAS_CORRELATION_TIME_S: f64 = 3600.0;
 
+/// The correlation times a Gauss-Markov bias state may have, s: from 1 s (bias-instability
+/// time constants are minutes to hours; at 1 s the decay is still stable for the RK4 steps
+/// of every analysis, ≤ 1 s) to 1e16 s (the bias is then constant for any run).
+pub const GAUSS_MARKOV_TAU_RANGE_S: (f64, f64) = (1.0, 1e16);
+
 impl ModelKind {
     /// The names of every model, in a fixed order.
     pub const NAMES: [&'static str; 2] = ["printed", "printed_gauss_markov"];
@@ -177,13 +182,15 @@ impl ModelKind {
     /// The printed model with Gauss-Markov bias states of correlation time `tau_s`.
     ///
     /// # Errors
-    /// A non-finite or non-positive correlation time.
+    /// A correlation time outside [`GAUSS_MARKOV_TAU_RANGE_S`] (not finite, or so short that
+    /// the bias decay −b/τ is stiff against the integration steps and overflows).
     pub fn printed_gauss_markov(tau_s: f64) -> Result<Self, ModelError> {
-        if !(tau_s.is_finite() && tau_s > 0.0) {
+        let (lo, hi) = GAUSS_MARKOV_TAU_RANGE_S;
+        if !(tau_s.is_finite() && (lo..=hi).contains(&tau_s)) {
             return Err(ModelError::InvalidParameter {
                 name: "bias_correlation_time_s",
                 value: tau_s,
-                expected: "a finite correlation time > 0 s",
+                expected: "a correlation time from 1 s to 1e16 s",
             });
         }
         Ok(Self::PrintedGaussMarkov {

@@ -505,7 +505,7 @@ pub fn resolve_model(
             .map_err(|_| {
                 ScenarioError::invalid(
                     "bias_correlation_time_s",
-                    "a finite correlation time > 0 s",
+                    "a correlation time from 1 s to 1e16 s",
                     tau,
                 )
             }),

@@ -96,6 +96,11 @@ fn the_model_is_chosen_by_name() {
         ],
     );
     assert!(m.starts_with("bias_correlation_time_s"), "{m}");
+    for tiny in ["1e-300", "0.5"] {
+        let set = format!("bias_correlation_time_s={tiny}");
+        let m = err(TABLE1, &["model=\"printed_gauss_markov\"", &set]);
+        assert!(m.starts_with("bias_correlation_time_s"), "{m}");
+    }
 }
 
 #[test]
