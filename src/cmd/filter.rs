@@ -31,8 +31,29 @@ pub struct FilterOutput {
     /// Run 0 of every scheme against time (file order), SI.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub histories: Vec<HistoryOutput>,
+    /// The noise-density fit to the paper's errors, when the file asks for one
+    /// (`[filter.noise_fit]`); the study above then ran at the fitted density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_fit: Option<NoiseFitOutput>,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,
+}
+
+/// The fitted white-noise density and what it was fitted to (SI).
+#[derive(Debug, Serialize)]
+pub struct NoiseFitOutput {
+    /// The fitted state.
+    pub state: &'static str,
+    /// The schemes fitted, in the fit's order.
+    pub schemes: Vec<String>,
+    /// The angle random walk of the file, at which the unit bounds were first computed,
+    /// rad/√s.
+    pub file_density: f64,
+    /// Density, interval, printed errors, unit bounds and the proportionality check.
+    #[serde(flatten)]
+    pub fit: alignlab_filter::NoiseFit,
+    /// The fitted state's bound of each fitted scheme at the fitted density (SI).
+    pub bounds_at_fit: Vec<f64>,
 }
 
 /// Run 0 of one scheme, step by step (SI units).
@@ -225,6 +246,18 @@ fn run_with(
         }
         scenario.monte_carlo.runs = n;
     }
+    let noise_fit = match &scenario.noise_fit {
+        None => None,
+        Some(spec) => {
+            let fit = fit_noise(&scenario, spec)?;
+            // The study runs at the fitted density (white noise, as the fit assumes).
+            let noise = alignlab_model::GyroNoise::white(fit.fit.density)
+                .map_err(|e| BadInput(format!("filter.noise_fit: fitted density: {e}")))?;
+            scenario.noise = noise;
+            scenario.noise_sigma = noise.sample_sigma(scenario.sample_interval_s);
+            Some(fit)
+        }
+    };
     let mc: MonteCarloConfig = scenario.monte_carlo;
     let n = scenario.schemes.len();
     let mut results: Vec<Option<(SchemeResult, History)>> = (0..n).map(|_| None).collect();
@@ -262,9 +295,86 @@ fn run_with(
             schemes,
             frames,
             histories: histories.iter().map(HistoryOutput::new).collect(),
+            noise_fit,
             units,
         },
         histories,
+    })
+}
+
+/// The bound of `spec.state` of each fitted scheme at the white-noise density `density`
+/// (covariance analysis only, each scheme with its truth premise and the schemes of that
+/// premise that run before it).
+fn fit_bounds(
+    scenario: &FilterScenario,
+    spec: &alignlab_scenario::filter::NoiseFitSpec,
+    density: f64,
+) -> anyhow::Result<Vec<f64>> {
+    let mut sc = scenario.clone();
+    sc.noise = alignlab_model::GyroNoise::white(density)
+        .map_err(|e| BadInput(format!("filter.noise_fit: density: {e}")))?;
+    sc.noise_sigma = sc.noise.sample_sigma(sc.sample_interval_s);
+    let mut out = vec![f64::NAN; spec.schemes.len()];
+    for (premise, idx) in sc.groups() {
+        let sim = sc.simulation(premise);
+        let schemes: Vec<_> = idx.iter().map(|&i| sc.schemes[i].scheme.clone()).collect();
+        let b = alignlab_filter::bounds(&sim, &schemes).map_err(|e| filter_error(premise, e))?;
+        for (k, &want) in spec.schemes.iter().enumerate() {
+            if let Some(j) = idx.iter().position(|&i| i == want) {
+                let set = schemes[j]
+                    .state_set(sim.model.states())
+                    .map_err(|e| filter_error(premise, e))?;
+                let p = set
+                    .iter()
+                    .position(|s| s == spec.state)
+                    .context("a fitted scheme estimates the fitted state (checked at load)")?;
+                out[k] = b[j].final_covariance[(p, p)].sqrt();
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Fit the white-noise density to the paper's errors (the filter crate's `noise_fit`),
+/// from the unit bounds at the file's density, and check Eq. F1 by recomputing the bounds
+/// at the fitted density.
+fn fit_noise(
+    scenario: &FilterScenario,
+    spec: &alignlab_scenario::filter::NoiseFitSpec,
+) -> anyhow::Result<NoiseFitOutput> {
+    let n0 = scenario.noise.angle_random_walk();
+    let b0 = fit_bounds(scenario, spec, n0)?;
+    let errors: Vec<f64> = spec
+        .schemes
+        .iter()
+        .map(|&i| {
+            scenario.schemes[i]
+                .paper_error
+                .get(spec.state.name())
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    let unit: Vec<f64> = b0.iter().map(|b| b / n0).collect();
+    let mut fit = alignlab_filter::fit_density(&errors, &unit)
+        .map_err(|e| BadInput(format!("filter.noise_fit: {e}")))?;
+    let at_fit = fit_bounds(scenario, spec, fit.density)?;
+    fit.proportionality = Some(
+        at_fit
+            .iter()
+            .zip(&unit)
+            .map(|(b, c)| (b / (c * fit.density) - 1.0).abs())
+            .fold(0.0, f64::max),
+    );
+    Ok(NoiseFitOutput {
+        state: spec.state.name(),
+        schemes: spec
+            .schemes
+            .iter()
+            .map(|&i| scenario.schemes[i].scheme.name.clone())
+            .collect(),
+        file_density: n0,
+        fit,
+        bounds_at_fit: at_fit,
     })
 }
 

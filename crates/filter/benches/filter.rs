@@ -14,14 +14,15 @@ use std::hint::black_box;
 fn ekf_15_states(c: &mut Criterion) {
     let sc = FilterSetup::default();
     let truth = simulate_truth(&sc).unwrap();
-    let meas = measure(&truth, sc.noise_sigma, &mut run_rng(1, 0));
+    let meas = measure(&truth, sc.noise_sigma(), &mut run_rng(1, 0));
     let cfg = EkfConfig {
         model: &sc.model,
         estimated: StateSet::all(&STATES),
         initial: sc.prior_mean.clone(),
         prior_sigma: sc.prior_sigma.clone(),
         process_noise_psd: sc.process_noise_psd.clone(),
-        noise_sigma: sc.noise_sigma,
+        noise_sigma: sc.noise_sigma(),
+        gyro_noise: None,
         substeps: sc.filter_substeps,
     };
     c.bench_function("ekf_15_states_360_s_1_hz", |b| {

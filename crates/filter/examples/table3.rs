@@ -3,16 +3,19 @@
 //! [gyro] [random]` (`gyro` selects the gyro-axes transport frame for the truth, `random` draws
 //! each run's prior mean from the prior).
 
-use alignlab_filter::{FilterSetup, MonteCarloConfig, Scheme, TransportFrame, analyze};
+use alignlab_filter::{FilterConfig, MonteCarloConfig, Scheme, TransportFrame, analyze};
 use alignlab_model::units::ARCSEC;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let runs = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(200);
-    let mut scenario = FilterSetup::default();
+    let mut config = FilterConfig::default();
     if args.iter().any(|a| a == "gyro") {
-        scenario.transport_frame = TransportFrame::GyroAxes;
+        config.transport_frame = TransportFrame::GyroAxes;
     }
+    let scenario = config
+        .build()
+        .expect("the default set-up with either premise is valid");
     let mc = MonteCarloConfig {
         runs,
         randomize_prior: args.iter().any(|a| a == "random"),

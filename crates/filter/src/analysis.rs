@@ -13,7 +13,10 @@
 //!
 //! Run r of a Monte Carlo with seed s draws, from its own stream ([`crate::truth::run_rng`]),
 //! first one standard normal per state of the model (the prior offset, used when
-//! [`MonteCarloConfig::randomize_prior`] is set) and then the measurement noise. Runs are
+//! [`MonteCarloConfig::randomize_prior`] is set), then the measurement noise, then — only
+//! when the scenario has process noise — the process noise of its own truth realisation
+//! ([`crate::truth::simulate_noisy_truth`]; without process noise every run shares the
+//! nominal truth and draws nothing more, so those numbers are unchanged). Runs are
 //! computed in parallel (rayon) but reduced in run order, so the numbers are identical for any
 //! thread count. The single run reported (and recorded for the figures) is run 0.
 
@@ -25,7 +28,9 @@ use crate::frame::{
 use crate::information::{Bound, information_analysis};
 use crate::scenario::FilterSetup;
 use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
-use crate::truth::{Measurements, TruthTrajectory, measure, run_rng, simulate_truth};
+use crate::truth::{
+    Measurements, TruthTrajectory, measure, run_rng, simulate_noisy_truth, simulate_truth,
+};
 use alignlab_model::{AlignmentModel, State, StateSet, with_model};
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -281,6 +286,8 @@ pub struct RunOutcome {
     pub nees: f64,
 }
 
+/// One run: its schemes' filters and the truth it ran against (the nominal `truth` unless
+/// the scenario has process noise, then its own realisation).
 fn one_run(
     scenario: &FilterSetup,
     schemes: &[Scheme],
@@ -288,22 +295,48 @@ fn one_run(
     mc: &MonteCarloConfig,
     run: usize,
     record: bool,
-) -> Result<(Vec<SchemeRun>, Measurements), FilterError> {
+) -> Result<(Vec<SchemeRun>, Option<TruthTrajectory>), FilterError> {
     let mut rng = run_rng(mc.seed, run as u64);
     let offset: Vec<f64> = (0..scenario.model.states().len())
         .map(|_| StandardNormal.sample(&mut rng))
         .collect();
-    let meas = measure(truth, scenario.noise_sigma, &mut rng);
+    let (meas, own) = if scenario.has_process_noise() {
+        // The measurement noise first (the same draws as without process noise), then the
+        // process noise of this run's truth.
+        let sigma = scenario.noise_sigma();
+        let draws: Vec<Vec<f64>> = truth
+            .outputs
+            .iter()
+            .map(|y| y.iter().map(|_| StandardNormal.sample(&mut rng)).collect())
+            .collect();
+        let own = simulate_noisy_truth(scenario, &mut rng)?;
+        let rows: Vec<Vec<f64>> = own
+            .outputs
+            .iter()
+            .zip(&draws)
+            .map(|(y, a): (&Vec<f64>, &Vec<f64>)| {
+                y.iter().zip(a).map(|(y, a)| y + sigma * a).collect()
+            })
+            .collect();
+        let n = truth.outputs.first().map_or(0, Vec::len);
+        (
+            Measurements::new(own.times[1..].to_vec(), n, &rows)?,
+            Some(own),
+        )
+    } else {
+        (measure(truth, scenario.noise_sigma(), &mut rng), None)
+    };
+    let t = own.as_ref().unwrap_or(truth);
     let runs = run_schemes(
         scenario,
         schemes,
         &meas,
-        &truth.states[0],
-        truth.final_state(),
+        &t.states[0],
+        t.final_state(),
         mc.randomize_prior.then_some(offset.as_slice()),
         record,
     )?;
-    Ok((runs, meas))
+    Ok((runs, own))
 }
 
 fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
@@ -453,10 +486,17 @@ fn covariance_analysis(
         &scenario.model,
         &x0,
         times,
-        scenario.noise_sigma,
+        scenario.noise_sigma(),
         scenario.filter_substeps,
     )?;
-    let bound = info.bound(set, &scenario.prior_sigma)?;
+    let mut bound = info.bound(set, &scenario.prior_sigma)?;
+    if scenario.has_process_noise() {
+        // The states keep moving: the bound at t_N is the Riccati posterior (information
+        // module docs); J^{-1} still describes X(0).
+        bound.final_covariance = info.posterior(set, &scenario.prior_sigma, &|dt| {
+            scenario.process_noise_over(dt)
+        })?;
+    }
     let mut consider = Vec::new();
     for (i, &c) in states
         .iter()
@@ -499,6 +539,27 @@ fn covariance_analysis(
     Ok((bound, NamedMaps(consider)))
 }
 
+/// The covariance analysis of `schemes` alone, without simulation: each scheme's bound
+/// (the Fisher bound, or the Riccati posterior under process noise) along the nominal truth,
+/// in scheme order. What a density fit needs ([`crate::noise_fit`]).
+///
+/// # Errors
+/// Any scenario or scheme error.
+pub fn bounds(scenario: &FilterSetup, schemes: &[Scheme]) -> Result<Vec<Bound>, FilterError> {
+    let states = scenario.model.states();
+    validate_schemes(states, schemes)?;
+    let at = FrameStates::of(states)?;
+    let truth = simulate_truth(scenario)?;
+    let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
+    let mut out = Vec::with_capacity(schemes.len());
+    for s in schemes {
+        let (bound, _) = covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+        earlier.push((s.name.clone(), s.state_set(states)?, bound.clone()));
+        out.push(bound);
+    }
+    Ok(out)
+}
+
 /// The full study of `schemes` on `scenario`: truth, single run (run 0, recorded), Monte
 /// Carlo, Fisher bounds, consider terms and the frame diagnostics.
 ///
@@ -530,7 +591,7 @@ pub fn analyze_with_progress(
     let at = FrameStates::of(states)?;
     let truth = simulate_truth(scenario)?;
     let outcomes = monte_carlo_with_progress(scenario, schemes, &truth, mc, done)?;
-    let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
+    let (single, single_truth) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut reports = Vec::with_capacity(schemes.len());
     let n_runs = outcomes.len();
@@ -593,7 +654,8 @@ pub fn analyze_with_progress(
         });
         earlier.push((s.name.clone(), set, bound));
     }
-    let histories = single.iter().map(|r| history(r, &truth, &at)).collect();
+    let run0_truth = single_truth.as_ref().unwrap_or(&truth);
+    let histories = single.iter().map(|r| history(r, run0_truth, &at)).collect();
     Ok(FilterAnalysis {
         report: FilterReport {
             monte_carlo: *mc,

@@ -22,8 +22,11 @@
 //! $P_2 = P_1 - (P_1H^T)K^T$, $P^+ = P_2 + KRK^T$), which is the same product without forming
 //! the $N_X \times N_X$ matrix $I - KH$. P is symmetrised after every step, its diagonal
 //! checked positive at every step and its estimated block checked positive definite
-//! (Cholesky) at the end. $R = \sigma^2 I$ (one σ for every output); the process noise is
-//! $Q = \mathrm{diag}(q)$ (PSD) on the estimated states.
+//! (Cholesky) at the end. $R = \sigma^2 I$ (one σ for every output); the process noise over
+//! an interval Δt is $Q = \mathrm{diag}(q\,\Delta t) + Q_{\text{gyro}}(\Delta t)$ on the
+//! estimated states: white noise of PSD q plus the gyro noise's bias-instability and
+//! rate-random-walk terms ([`crate::scenario::discrete_process_noise`], the formula the truth
+//! and the bound use too).
 //!
 //! Inside, the filter runs on the fixed-size matrices of the model's sizes
 //! ([`alignlab_model::with_model`]); the results are model-sized vectors and matrices.
@@ -32,7 +35,9 @@ use crate::error::FilterError;
 use crate::fixed;
 use crate::truth::Measurements;
 use alignlab_model::state::name_list;
-use alignlab_model::{AlignmentModel, PlatformModel, StateSet, propagate_step, with_model};
+use alignlab_model::{
+    AlignmentModel, GyroNoise, PlatformModel, StateSet, propagate_step, with_model,
+};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use serde::Serialize;
 
@@ -56,6 +61,9 @@ pub struct EkfConfig<'a> {
     pub process_noise_psd: Vec<f64>,
     /// Measurement noise 1σ on each output, rad/s.
     pub noise_sigma: f64,
+    /// The gyro noise whose bias instability and rate random walk drive the states
+    /// (`None`: only `process_noise_psd`).
+    pub gyro_noise: Option<GyroNoise>,
     /// RK4 sub-steps per interval.
     pub substeps: usize,
 }
@@ -162,7 +170,11 @@ where
     let mask: [bool; NX] = std::array::from_fn(|i| cfg.estimated.contains_position(i));
     let dynamic: [bool; NX] = std::array::from_fn(|i| M::DYNAMIC.contains(&i));
     let prior_sigma: [f64; NX] = fixed("prior_sigma", &cfg.prior_sigma)?;
-    let q: [f64; NX] = fixed("process_noise_psd", &cfg.process_noise_psd)?;
+    let psd: [f64; NX] = fixed("process_noise_psd", &cfg.process_noise_psd)?;
+    let states = cfg.model.states();
+    // Q over one interval, recomputed only when the interval changes.
+    let mut q_dt = f64::NAN;
+    let mut q = [0.0; NX];
     let mut x: [f64; NX] = fixed("prior_mean", &cfg.initial)?;
     let mut p = SMatrix::<f64, NX, NX>::zeros();
     for i in 0..NX {
@@ -202,9 +214,15 @@ where
             }
         }
         let dt = t - t_prev;
+        if dt != q_dt {
+            let d =
+                crate::scenario::discrete_process_noise(states, &psd, cfg.gyro_noise.as_ref(), dt);
+            q = fixed("process noise", &d)?;
+            q_dt = dt;
+        }
         for i in 0..NX {
             if mask[i] {
-                p[(i, i)] += q[i] * dt;
+                p[(i, i)] += q[i];
             } else {
                 // A held dynamic state stays known: no covariance leaks into it.
                 for c in 0..NX {

@@ -18,6 +18,26 @@
 //! The bound at the final time is $\Psi_{N,ee}J^{-1}\Psi_{N,ee}^T$ (no process noise; for a
 //! linear-Gaussian problem it equals the Kalman filter's final covariance).
 //!
+//! **With process noise** (bias instability, rate random walk or white process noise on the
+//! estimated states) the information about X(0) no longer bounds the final error: the states
+//! keep moving after the data that determined them. The bound at $t_N$ is then the posterior
+//! covariance of the Kalman filter linearised along the same nominal trajectory, the Riccati
+//! recursion ([`InformationAnalysis::posterior`])
+//!
+//! $$ P_k^- = \Psi_{k,k-1} P_{k-1} \Psi_{k,k-1}^T + Q_k, \qquad
+//!    P_k = (I - K_kH_k)P_k^-(I - K_kH_k)^T + K_kRK_k^T, \quad
+//!    K_k = P_k^-H_k^T(H_kP_k^-H_k^T + R)^{-1}, $$
+//!
+//! from $P_0$ = the prior on the estimated states and 0 on the held ones (known), with
+//! $Q_k$ on the estimated states. It is taken in covariance form, not information form,
+//! because $Q_k$ is singular (only a few states are driven) and the held states have no
+//! prior information: the information form would need $Q_k^{-1}$ and $P_0^{-1}$, the
+//! covariance form needs neither, and it is the filter's own recursion evaluated at the
+//! truth, so the two cannot drift apart. With $Q = 0$ it equals
+//! $\Psi_{N,ee}J^{-1}\Psi_{N,ee}^T$ (in exact arithmetic; a test pins the agreement). The
+//! Fisher information, the degree of observability and the consider terms below keep their
+//! no-process-noise meaning (they refer to X(0)).
+//!
 //! **Consider analysis.** A state c outside e, whose true value differs from the value the
 //! filter assumes by $\delta c$ (true − assumed), leaves the residual $S_{k,c}\,\delta c$ in the
 //! outputs, which the estimator fits with the states it has:
@@ -63,6 +83,14 @@ pub struct InformationAnalysis {
     pub noise_sigma: f64,
     /// Final sample time, s.
     pub final_time: f64,
+    /// Per sample: the interval's step Jacobian $[\Phi_k\ \Gamma_k]$ ($N_D \times N_X$).
+    pub step_jacobians: Vec<DMatrix<f64>>,
+    /// Per sample: $H_k = \partial h/\partial X$ at the nominal state ($N_Y \times N_X$).
+    pub output_jacobians: Vec<DMatrix<f64>>,
+    /// The sample times, s.
+    pub times: Vec<f64>,
+    /// The positions of the model's states with dynamics.
+    pub dynamic: Vec<usize>,
 }
 
 /// The Cramér-Rao bound of one estimated subset.
@@ -160,6 +188,8 @@ where
     let mut g = SMatrix::<f64, NX, NX>::zeros();
     let mut sens = Vec::with_capacity(times.len());
     let mut outs = Vec::with_capacity(times.len());
+    let mut steps = Vec::with_capacity(times.len());
+    let mut hs = Vec::with_capacity(times.len());
     let mut t_prev = 0.0;
     for &t in times {
         if !(t.is_finite() && t > t_prev) {
@@ -183,6 +213,8 @@ where
         let lin = model.linearize(&x, &model.kinematics(t));
         let s = lin.dh * psi;
         g += (s.transpose() * s) * w;
+        steps.push(DMatrix::from_column_slice(ND, NX, step.jacobian.as_slice()));
+        hs.push(DMatrix::from_column_slice(NY, NX, lin.dh.as_slice()));
         sens.push(DMatrix::from_column_slice(NY, NX, s.as_slice()));
         outs.push(lin.h.to_vec());
         t_prev = t;
@@ -197,6 +229,10 @@ where
         nominal_final: x.to_vec(),
         noise_sigma,
         final_time: t_prev,
+        step_jacobians: steps,
+        output_jacobians: hs,
+        times: times.to_vec(),
+        dynamic: M::DYNAMIC.to_vec(),
     })
 }
 
@@ -244,6 +280,98 @@ impl InformationAnalysis {
             final_covariance: fin,
             prior_sigma: sd,
         })
+    }
+
+    /// The posterior covariance at the final time of the estimated subset `estimated` under
+    /// process noise (module docs: the Riccati recursion, covariance form), n × n in the
+    /// model's order. `process_noise(dt)` gives the variance added to each state of the model
+    /// over an interval dt (only the estimated entries are used).
+    ///
+    /// # Errors
+    /// As [`Self::bound`]; [`FilterError::WrongLength`] for a process noise that does not fit
+    /// the model; [`FilterError::InvalidValue`] for a negative or non-finite one;
+    /// [`FilterError::NotPositiveDefinite`] if an innovation covariance cannot be inverted.
+    pub fn posterior(
+        &self,
+        estimated: StateSet,
+        prior_sigma: &[f64],
+        process_noise: &dyn Fn(f64) -> Vec<f64>,
+    ) -> Result<DMatrix<f64>, FilterError> {
+        self.check_set("estimated", estimated)?;
+        check_length("prior_sigma", prior_sigma, self.states)?;
+        let nx = self.states.len();
+        let mask: Vec<bool> = (0..nx).map(|i| estimated.contains_position(i)).collect();
+        let mut p = DMatrix::<f64>::zeros(nx, nx);
+        for i in (0..nx).filter(|&i| mask[i]) {
+            let s = prior_sigma[i];
+            if !(s.is_finite() && s > 0.0) {
+                return Err(FilterError::InvalidValue {
+                    key: format!("prior_sigma.{}", self.states[i].name()),
+                    expected: "a finite value > 0 (the prior covariance must be positive definite)",
+                    found: s,
+                });
+            }
+            p[(i, i)] = s * s;
+        }
+        let r = self.noise_sigma * self.noise_sigma;
+        let mut q_dt = f64::NAN;
+        let mut q = vec![0.0; nx];
+        let mut t_prev = 0.0;
+        let mut f = DMatrix::<f64>::identity(nx, nx);
+        for ((j, h), &t) in self
+            .step_jacobians
+            .iter()
+            .zip(&self.output_jacobians)
+            .zip(&self.times)
+        {
+            let dt = t - t_prev;
+            if dt != q_dt {
+                q = process_noise(dt);
+                check_length("process noise", &q, self.states)?;
+                if let Some((i, v)) = q
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| !(v.is_finite() && **v >= 0.0))
+                {
+                    return Err(FilterError::InvalidValue {
+                        key: format!("process noise.{}", self.states[i].name()),
+                        expected: "a finite variance ≥ 0",
+                        found: *v,
+                    });
+                }
+                q_dt = dt;
+            }
+            // Ψ_{k,k-1}: the dynamic rows from the step, identity rows for the constants.
+            for (row, &d) in self.dynamic.iter().enumerate() {
+                for c in 0..nx {
+                    f[(d, c)] = j[(row, c)];
+                }
+            }
+            p = &f * &p * f.transpose();
+            for i in (0..nx).filter(|&i| mask[i]) {
+                p[(i, i)] += q[i];
+            }
+            let ph = &p * h.transpose();
+            let mut s = h * &ph;
+            for i in 0..s.nrows() {
+                s[(i, i)] += r;
+            }
+            let s_inv = s.try_inverse().ok_or(FilterError::NotPositiveDefinite {
+                what: "innovation covariance of the bound",
+                time_s: t,
+            })?;
+            let k = &ph * s_inv;
+            // Joseph form as two rank-N_Y corrections (the filter's own arithmetic).
+            let p1 = &p - &k * ph.transpose();
+            let p1h = &p1 * h.transpose();
+            let p2 = &p1 - p1h * k.transpose();
+            p = p2 + (&k * k.transpose()) * r;
+            p = 0.5 * (&p + p.transpose());
+            t_prev = t;
+        }
+        let idx = estimated.indices();
+        let n = idx.len();
+        Ok(DMatrix::from_fn(n, n, |a, b| p[(idx[a], idx[b])]))
     }
 
     /// The final-time error (estimate − truth) of each estimated state caused by the omitted

@@ -8,12 +8,16 @@
 //! analysis ([`information`]) and a seeded, thread-count-independent Monte Carlo with NEES
 //! consistency ([`analysis`]).
 //!
-//! - [`scenario`]: the configuration and its stated defaults.
+//! - [`scenario`]: the configuration, its stated defaults and the checked [`FilterSetup`];
+//!   the gyro noise model ([`alignlab_model::GyroNoise`]) the truth, the filter and the
+//!   bound share.
 //! - [`truth`]: truth trajectory and noisy gyro outputs.
 //! - [`ekf`]: the filter (Joseph-form update, structured covariance propagation).
 //! - [`scheme`]: which states, which frame, what the others are held at.
-//! - [`information`]: $J = P_0^{-1} + \sum_k S_k^TR^{-1}S_k$ and the consider biases.
+//! - [`information`]: $J = P_0^{-1} + \sum_k S_k^TR^{-1}S_k$, the consider biases, and the
+//!   Riccati posterior that bounds the final error under process noise.
 //! - [`analysis`]: Monte Carlo and the serialisable report.
+//! - [`noise_fit`]: the noise density printed errors imply (maximum likelihood, χ² interval).
 //!
 //! # A finding the user must know
 //! The printed model (Eqs. 9-12) is not covariant under a change to another frame fixed to
@@ -39,6 +43,7 @@ pub mod ekf;
 pub mod error;
 pub mod frame;
 pub mod information;
+pub mod noise_fit;
 pub mod scenario;
 pub mod scheme;
 pub mod truth;
@@ -46,16 +51,22 @@ pub mod truth;
 pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
     FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
-    RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress, chi_square_quantile,
-    monte_carlo, monte_carlo_with_progress, nees_interval,
+    RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress, bounds,
+    chi_square_quantile, monte_carlo, monte_carlo_with_progress, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
 pub use frame::{FrameResiduals, FrameStates, VirtualFrame, exact_virtual_state};
 pub use information::{Bound, InformationAnalysis, information_analysis};
-pub use scenario::{FilterSetup, TransportFrame, default_truth};
+pub use noise_fit::{NoiseFit, fit_density};
+pub use scenario::{
+    FilterConfig, FilterSetup, TransportFrame, default_truth, discrete_process_noise,
+};
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
-pub use truth::{Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_truth};
+pub use truth::{
+    Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_noisy_truth,
+    simulate_truth,
+};
 
 /// `x` as the fixed-size array of a model's size, or an error naming `key`.
 pub(crate) fn fixed<const N: usize>(key: &str, x: &[f64]) -> Result<[f64; N], FilterError> {

@@ -13,7 +13,7 @@
 
 use crate::error::FilterError;
 use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
-use alignlab_model::{ModelKind, PlatformModel, RotationProfile, Site, State};
+use alignlab_model::{GyroNoise, ModelKind, PlatformModel, RotationProfile, Site, State};
 use serde::{Deserialize, Serialize};
 
 /// Which frame obeys the printed horizontal transport equations (Eqs. 9, 10) in the *truth*.
@@ -37,21 +37,26 @@ pub enum TransportFrame {
     GyroAxes,
 }
 
-/// Everything a filter simulation needs. All values SI (rad, rad/s, s, dimensionless).
+/// Everything a filter simulation needs, as given (not yet checked). All values SI (rad,
+/// rad/s, s, dimensionless). [`FilterConfig::build`] checks it and gives the
+/// [`FilterSetup`] every analysis takes.
 ///
 /// The per-state lists (`truth`, `prior_mean`, `prior_sigma`, `process_noise_psd`) hold one
 /// value per state of [`Self::model`], in the model's order ([`PlatformModel::states`]);
 /// [`Self::validate`] checks their lengths and names the key of a list that does not fit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FilterSetup {
+pub struct FilterConfig {
     /// Site, rotation profile and error model.
     pub model: PlatformModel,
     /// Length of the run, s (the last sample is at ⌊duration / interval⌋·interval).
     pub duration: f64,
     /// Sampling interval of the gyro outputs, s.
     pub sample_interval: f64,
-    /// 1σ white noise on each gyro output (as a rate), rad/s.
-    pub noise_sigma: f64,
+    /// The gyro noise ([`GyroNoise`]): its angle random walk gives the 1σ of each output at
+    /// the sampling interval ([`FilterSetup::noise_sigma`], Eq. N1); its bias instability
+    /// and rate random walk drive the states (Eqs. N3, N4) in the truth, the filter and the
+    /// bound alike.
+    pub noise: GyroNoise,
     /// The true initial state X(0), in the physical platform frame p (model order).
     pub truth: Vec<f64>,
     /// Which frame obeys Eqs. 9-12 in the truth.
@@ -63,11 +68,126 @@ pub struct FilterSetup {
     pub prior_mean: Vec<f64>,
     /// The filter's prior 1σ of X(0) (diagonal covariance; model order).
     pub prior_sigma: Vec<f64>,
-    /// Process-noise power spectral density per state (units²/s; model order); the discrete
-    /// process noise over an interval Δt is diag(q)·Δt.
+    /// Further white process noise, as a power spectral density per state (units²/s; model
+    /// order): it adds diag(q)·Δt per interval, beside the gyro noise's terms.
     pub process_noise_psd: Vec<f64>,
     /// RK4 sub-steps per sample interval in the filter's propagation.
     pub filter_substeps: usize,
+}
+
+/// A checked filter simulation set-up: a [`FilterConfig`] that passed
+/// [`FilterConfig::validate`]. It can only be made by [`FilterSetup::new`] (or
+/// [`FilterConfig::build`], or deserialised through the same check), so every analysis that
+/// takes one may rely on its values; it reads as its configuration (`Deref`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "FilterConfig", into = "FilterConfig")]
+pub struct FilterSetup {
+    config: FilterConfig,
+}
+
+impl std::ops::Deref for FilterSetup {
+    type Target = FilterConfig;
+    fn deref(&self) -> &FilterConfig {
+        &self.config
+    }
+}
+
+impl TryFrom<FilterConfig> for FilterSetup {
+    type Error = FilterError;
+    fn try_from(config: FilterConfig) -> Result<Self, FilterError> {
+        Self::new(config)
+    }
+}
+
+impl From<FilterSetup> for FilterConfig {
+    fn from(s: FilterSetup) -> Self {
+        s.config
+    }
+}
+
+impl FilterSetup {
+    /// The set-up `config`, checked ([`FilterConfig::validate`]).
+    ///
+    /// # Errors
+    /// As [`FilterConfig::validate`].
+    pub fn new(config: FilterConfig) -> Result<Self, FilterError> {
+        config.validate()?;
+        Ok(Self { config })
+    }
+
+    /// The defaults of [`FilterSetup::default`] for `model` (site, profile and error
+    /// model), with one value per state of the model.
+    ///
+    /// # Panics
+    /// Never for a valid profile: the defaults are valid (tested). A profile that does not
+    /// validate panics; take [`FilterConfig::for_model`] and [`FilterConfig::build`] for
+    /// profiles that come from users.
+    #[must_use]
+    pub fn for_model(model: PlatformModel) -> Self {
+        FilterConfig::for_model(model)
+            .build()
+            .expect("the default filter set-up is valid")
+    }
+
+    /// The configuration (to change and build again).
+    #[must_use]
+    pub fn config(&self) -> &FilterConfig {
+        &self.config
+    }
+
+    /// The same set-up with `change` applied, checked again.
+    ///
+    /// # Errors
+    /// As [`FilterConfig::validate`].
+    pub fn with(&self, change: impl FnOnce(&mut FilterConfig)) -> Result<Self, FilterError> {
+        let mut c = self.config.clone();
+        change(&mut c);
+        Self::new(c)
+    }
+
+    /// The 1σ white noise on each gyro output at the sampling interval, rad/s (Eq. N1).
+    #[must_use]
+    pub fn noise_sigma(&self) -> f64 {
+        self.config.noise.sample_sigma(self.config.sample_interval)
+    }
+
+    /// Whether any process noise drives the states (the gyro noise's bias instability or
+    /// rate random walk, or a non-zero `process_noise_psd`).
+    #[must_use]
+    pub fn has_process_noise(&self) -> bool {
+        self.config.noise.drives_states() || self.config.process_noise_psd.iter().any(|q| *q > 0.0)
+    }
+
+    /// The variance the process noise adds to each state over an interval `dt` (model
+    /// order): $q_i\,\Delta t$ plus the gyro noise's Eqs. N3, N4. The truth draws it, the
+    /// filter adds it and the bound's Riccati recursion adds it: one formula for all three.
+    #[must_use]
+    pub fn process_noise_over(&self, dt: f64) -> Vec<f64> {
+        discrete_process_noise(
+            self.config.model.states(),
+            &self.config.process_noise_psd,
+            Some(&self.config.noise),
+            dt,
+        )
+    }
+}
+
+/// The variance added to each of `states` over `dt` by white process noise of density
+/// `psd` (per state) and by the state-driving terms of `noise` (Eqs. N3, N4).
+#[must_use]
+pub fn discrete_process_noise(
+    states: &[State],
+    psd: &[f64],
+    noise: Option<&GyroNoise>,
+    dt: f64,
+) -> Vec<f64> {
+    let driven = noise.map(|n| n.discrete_process_noise(states, dt));
+    (0..states.len())
+        .map(|i| {
+            let white = psd.get(i).copied().unwrap_or(0.0) * dt;
+            white + driven.as_ref().map_or(0.0, |d| d[i])
+        })
+        .collect()
 }
 
 /// The default true value of a state at t = 0 (see [`FilterSetup::default`]).
@@ -90,6 +210,12 @@ pub fn default_truth(s: State) -> f64 {
 }
 
 impl Default for FilterSetup {
+    fn default() -> Self {
+        Self::for_model(FilterConfig::default().model)
+    }
+}
+
+impl Default for FilterConfig {
     /// The defaults for the printed model (paper values where it states them, chosen values
     /// marked *chosen*):
     ///
@@ -125,7 +251,7 @@ impl Default for FilterSetup {
     }
 }
 
-impl FilterSetup {
+impl FilterConfig {
     /// The defaults of [`FilterSetup::default`] for `model` (site, profile and error
     /// model), with one value per state of the model.
     #[must_use]
@@ -135,7 +261,8 @@ impl FilterSetup {
         Self {
             duration: 360.0,
             sample_interval: 1.0,
-            noise_sigma: 0.01 * DEG_PER_H,
+            noise: GyroNoise::from_sigma_at_interval(0.01 * DEG_PER_H, 1.0)
+                .expect("0.01 °/h at 1 s is a valid noise"),
             truth: per_state(default_truth),
             transport_frame: TransportFrame::Platform,
             truth_substeps: 10,
@@ -145,6 +272,14 @@ impl FilterSetup {
             filter_substeps: 1,
             model,
         }
+    }
+
+    /// This configuration, checked.
+    ///
+    /// # Errors
+    /// As [`Self::validate`].
+    pub fn build(self) -> Result<FilterSetup, FilterError> {
+        FilterSetup::new(self)
     }
 
     /// The value of `state` in the per-state list `values` of this scenario (`None` when the
@@ -217,7 +352,7 @@ fn check_vector(
     Ok(())
 }
 
-impl FilterSetup {
+impl FilterConfig {
     /// Check that every per-state list has one value per state of the model (cheap; the
     /// entry points that take a scenario call it, or [`Self::validate`]).
     ///
@@ -249,7 +384,7 @@ impl FilterSetup {
         }
         check_positive("duration", self.duration)?;
         check_positive("sample_interval", self.sample_interval)?;
-        check_positive("noise_sigma", self.noise_sigma)?;
+        self.check_noise()?;
         let states = self.model.states();
         check_vector("truth", &self.truth, states, false, false)?;
         check_vector("prior_mean", &self.prior_mean, states, false, false)?;
@@ -280,6 +415,48 @@ impl FilterSetup {
                 expected: "1 to 1e7 samples (duration / sample_interval)",
                 found: n,
             });
+        }
+        Ok(())
+    }
+
+    /// The gyro noise against the model: a bias instability needs the model's bias states
+    /// with the same correlation time, a rate random walk the repeatable biases kg0.
+    fn check_noise(&self) -> Result<(), FilterError> {
+        let states = self.model.states();
+        if let Some(b) = self.noise.bias_instability() {
+            for s in [State::BX, State::BY, State::BZ] {
+                if !states.contains(&s) {
+                    return Err(FilterError::MissingState {
+                        key: "bias_instability_deg_h",
+                        expected: s.name(),
+                        found: alignlab_model::state::name_list(states),
+                    });
+                }
+            }
+            let model_tau = match self.model.kind {
+                ModelKind::PrintedGaussMarkov {
+                    bias_correlation_time_s,
+                } => bias_correlation_time_s,
+                ModelKind::Printed => f64::NAN,
+            };
+            if model_tau != b.correlation_time() {
+                return Err(FilterError::InvalidValue {
+                    key: "bias_correlation_time_s".into(),
+                    expected: "the correlation time of the model's bias states",
+                    found: b.correlation_time(),
+                });
+            }
+        }
+        if self.noise.rate_random_walk().is_some() {
+            for s in [State::Kg0X, State::Kg0Y, State::Kg0Z] {
+                if !states.contains(&s) {
+                    return Err(FilterError::MissingState {
+                        key: "rrw_deg_h_rt_h",
+                        expected: s.name(),
+                        found: alignlab_model::state::name_list(states),
+                    });
+                }
+            }
         }
         Ok(())
     }

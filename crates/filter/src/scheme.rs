@@ -385,7 +385,8 @@ pub fn run_schemes(
             initial,
             prior_sigma: scenario.prior_sigma.clone(),
             process_noise_psd: scenario.process_noise_psd.clone(),
-            noise_sigma: scenario.noise_sigma,
+            noise_sigma: scenario.noise_sigma(),
+            gyro_noise: Some(scenario.noise),
             substeps: scenario.filter_substeps,
         };
         let ekf = run_ekf(&cfg, measurements, record)?;

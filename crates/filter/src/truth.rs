@@ -6,6 +6,15 @@
 //! sample interval. The outputs are $y_k = h(X(t_k), t_k) + v_k$, $v_k \sim N(0, \sigma^2 I)$
 //! (one entry per output of the model), with σ = [`FilterSetup::noise_sigma`].
 //!
+//! Process noise ([`FilterSetup::process_noise_over`]: the gyro noise's bias instability
+//! and rate random walk, and any white `process_noise_psd`) enters the truth as it enters
+//! the filter and the bound: at the end of each sample interval every state i receives
+//! $w_{k,i} \sim N(0, Q_{ii})$ with the same discrete $Q$ the filter adds (for a
+//! Gauss-Markov bias that is its exact discretisation, Eq. N3 of the model crate's `noise`
+//! module; the O(qΔt²) correlation the noise would build with φy inside one interval is left
+//! out of both). [`simulate_truth`] is the nominal truth without it (the linearisation point
+//! of the bound and the consider analysis); [`simulate_noisy_truth`] draws one realisation.
+//!
 //! Random numbers: every run `r` of a Monte Carlo with seed `s` draws from its own ChaCha8
 //! stream, `ChaCha8Rng::seed_from_u64(s)` with `set_stream(r)`, in the fixed order
 //! (k = 1..N, then the outputs in the model's order: ΔIx then ΔIz). A run's numbers therefore
@@ -57,13 +66,45 @@ pub fn simulate_truth(scenario: &FilterSetup) -> Result<TruthTrajectory, FilterE
             Some((at, VirtualFrame::gyro_axes(&at, &scenario.truth)))
         }
     };
-    with_model!(&scenario.model, |m| simulate(&m, scenario, frame.as_ref()))
+    with_model!(&scenario.model, |m| simulate(
+        &m,
+        scenario,
+        frame.as_ref(),
+        None
+    ))
+}
+
+/// One realisation of the truth of `scenario` with its process noise drawn from `rng`, per
+/// sample k = 1..N, the states in the model's order (only states with a non-zero variance
+/// draw). Without process noise it is [`simulate_truth`] and draws nothing.
+///
+/// # Errors
+/// As [`simulate_truth`].
+pub fn simulate_noisy_truth(
+    scenario: &FilterSetup,
+    rng: &mut ChaCha8Rng,
+) -> Result<TruthTrajectory, FilterError> {
+    let frame = match scenario.transport_frame {
+        TransportFrame::Platform => None,
+        TransportFrame::GyroAxes => {
+            let at = FrameStates::of(scenario.model.states())?;
+            Some((at, VirtualFrame::gyro_axes(&at, &scenario.truth)))
+        }
+    };
+    let q = scenario.process_noise_over(scenario.sample_interval);
+    with_model!(&scenario.model, |m| simulate(
+        &m,
+        scenario,
+        frame.as_ref(),
+        Some((q.as_slice(), &mut *rng))
+    ))
 }
 
 fn simulate<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     model: &M,
     scenario: &FilterSetup,
     frame: Option<&(FrameStates, VirtualFrame)>,
+    mut process: Option<(&[f64], &mut ChaCha8Rng)>,
 ) -> Result<TruthTrajectory, FilterError>
 where
     M: AlignmentModel<NX, NY, ND, NA>,
@@ -93,6 +134,14 @@ where
         let t0 = (k - 1) as f64 * dt;
         for j in 0..m {
             rk4_step(model, &mut x, t0 + j as f64 * h, h);
+        }
+        if let Some((q, rng)) = process.as_mut() {
+            for (xi, &qi) in x.iter_mut().zip(q.iter()) {
+                if qi > 0.0 {
+                    let a: f64 = StandardNormal.sample(*rng);
+                    *xi += qi.sqrt() * a;
+                }
+            }
         }
         let t = k as f64 * dt;
         let mut xp = x;

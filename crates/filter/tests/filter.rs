@@ -5,9 +5,10 @@
 use alignlab_filter::analysis::monte_carlo;
 use alignlab_filter::frame::{dynamics_mismatch, output_mismatch};
 use alignlab_filter::{
-    EkfConfig, FilterError, FilterSetup, FrameStates, HeldState, HeldValue, MonteCarloConfig,
-    Scheme, SchemeFrame, TransportFrame, VirtualFrame, analyze, chi_square_quantile,
-    exact_virtual_state, information_analysis, nees_interval, noise_free, run_ekf, simulate_truth,
+    EkfConfig, FilterConfig, FilterError, FilterSetup, FrameStates, HeldState, HeldValue,
+    MonteCarloConfig, Scheme, SchemeFrame, TransportFrame, VirtualFrame, analyze,
+    chi_square_quantile, exact_virtual_state, information_analysis, nees_interval, noise_free,
+    run_ekf, simulate_truth,
 };
 use alignlab_model::printed::{N_STATES, STATES};
 use alignlab_model::units::{ARCMIN, ARCSEC};
@@ -39,10 +40,12 @@ fn matched_schemes_are_consistent() {
         (TransportFrame::Platform, Scheme::ii(&STATES)),
         (TransportFrame::GyroAxes, Scheme::iii(&STATES)),
     ] {
-        let scenario = FilterSetup {
+        let scenario = FilterConfig {
             transport_frame: transport,
-            ..FilterSetup::default()
-        };
+            ..FilterConfig::default()
+        }
+        .build()
+        .unwrap();
         let truth = simulate_truth(&scenario).unwrap();
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc).unwrap();
         let n = scheme.state_set(&STATES).unwrap().len();
@@ -92,12 +95,14 @@ fn small_scenario() -> FilterSetup {
     // The same integrator in truth and filter, so that a noise-free run with the prior mean at
     // the truth keeps the EKF exactly on the true trajectory (its linearisation points are
     // those of the Fisher analysis).
-    FilterSetup {
+    FilterConfig {
         truth_substeps: 1,
         filter_substeps: 1,
         duration: 120.0,
-        ..FilterSetup::default()
+        ..FilterConfig::default()
     }
+    .build()
+    .unwrap()
 }
 
 proptest! {
@@ -114,9 +119,10 @@ proptest! {
         scale in 0.2f64..3.0,
         drop_oy in any::<bool>(),
     ) {
-        let mut sc = small_scenario();
-        for (t, p) in sc.truth.iter_mut().zip(phi) { *t = p * ARCMIN; }
-        for s in sc.prior_sigma.iter_mut() { *s *= scale; }
+        let sc = small_scenario().with(|c| {
+            for (t, p) in c.truth.iter_mut().zip(phi) { *t = p * ARCMIN; }
+            for s in c.prior_sigma.iter_mut() { *s *= scale; }
+        }).unwrap();
         let set = if drop_oy {
             StateSet::all(&STATES).without(&[State::DOy]).unwrap()
         } else {
@@ -131,11 +137,12 @@ proptest! {
             initial,
             prior_sigma: sc.prior_sigma.clone(),
             process_noise_psd: vec![0.0; N_STATES],
-            noise_sigma: sc.noise_sigma,
+            noise_sigma: sc.noise_sigma(),
+            gyro_noise: None,
             substeps: 1,
         };
         let run = run_ekf(&cfg, &noise_free(&truth), false).unwrap();
-        let info = information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma, 1).unwrap();
+        let info = information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma(), 1).unwrap();
         let bound = info.bound(set, &sc.prior_sigma).unwrap();
         for (k, &i) in set.indices().iter().enumerate() {
             let a = run.covariance[(i, i)].sqrt();
@@ -152,10 +159,12 @@ proptest! {
 /// 2 % of the largest misalignment bias.
 #[test]
 fn consider_bias_matches_actual_bias() {
-    let sc = FilterSetup {
+    let sc = FilterConfig {
         truth_substeps: 1,
-        ..FilterSetup::default()
-    };
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
     let truth = simulate_truth(&sc).unwrap();
     let set = StateSet::all(&STATES).without(&[State::DOx]).unwrap();
     let mut initial = sc.truth.clone();
@@ -166,13 +175,14 @@ fn consider_bias_matches_actual_bias() {
         initial,
         prior_sigma: sc.prior_sigma.clone(),
         process_noise_psd: vec![0.0; N_STATES],
-        noise_sigma: sc.noise_sigma,
+        noise_sigma: sc.noise_sigma(),
+        gyro_noise: None,
         substeps: 1,
     };
     let run = run_ekf(&cfg, &noise_free(&truth), false).unwrap();
     let fin = truth.final_state();
     let info =
-        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma, 1).unwrap();
+        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma(), 1).unwrap();
     let bound = info.bound(set, &sc.prior_sigma).unwrap();
     let predicted = info
         .consider_bias(&bound, State::DOx, sc.truth[idx(State::DOx)])
@@ -193,10 +203,12 @@ fn consider_bias_matches_actual_bias() {
 /// Same seed, same numbers, for a 1-thread and a 2-thread pool (bitwise).
 #[test]
 fn monte_carlo_is_deterministic_across_thread_counts() {
-    let sc = FilterSetup {
+    let sc = FilterConfig {
         duration: 60.0,
-        ..FilterSetup::default()
-    };
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
     let truth = simulate_truth(&sc).unwrap();
     let mc = MonteCarloConfig {
         runs: 6,
@@ -291,29 +303,30 @@ proptest! {
 
 #[test]
 fn invalid_inputs_are_errors_not_panics() {
-    let ok = FilterSetup::default();
-    let mut s = ok.clone();
+    let ok_config = FilterConfig::default();
+    let ok = ok_config.clone().build().unwrap();
+    let mut s = ok_config.clone();
     s.prior_sigma[idx(State::PhiY)] = 0.0;
     assert!(
         matches!(s.validate(), Err(FilterError::InvalidValue { ref key, .. }) if key == "prior_sigma.phi_y")
     );
-    let mut s = ok.clone();
-    s.noise_sigma = -1.0;
-    assert!(
-        matches!(s.validate(), Err(FilterError::InvalidValue { ref key, .. }) if key == "noise_sigma")
-    );
-    let mut s = ok.clone();
+    // An invalid set-up cannot be built: FilterSetup::new (and deserialising) refuse it.
+    assert!(FilterSetup::new(s.clone()).is_err());
+    let json = serde_json::to_string(&s).unwrap();
+    assert!(serde_json::from_str::<FilterSetup>(&json).is_err());
+    assert!(serde_json::from_str::<FilterSetup>(&serde_json::to_string(&ok).unwrap()).is_ok());
+    let mut s = ok_config.clone();
     s.sample_interval = 0.0;
     assert!(s.validate().is_err());
-    let mut s = ok.clone();
+    let mut s = ok_config.clone();
     s.truth[idx(State::KX)] = f64::NAN;
     assert!(
         matches!(s.validate(), Err(FilterError::InvalidValue { ref key, .. }) if key == "truth.k_x")
     );
-    let mut s = ok.clone();
+    let mut s = ok_config.clone();
     s.process_noise_psd[0] = -1e-20;
     assert!(s.validate().is_err());
-    let mut s = ok.clone();
+    let mut s = ok_config.clone();
     s.sample_interval = 1000.0;
     assert!(matches!(
         s.validate(),
@@ -360,10 +373,12 @@ fn invalid_inputs_are_errors_not_panics() {
 /// consider entries for every omitted state, and the history covers t0..tN.
 #[test]
 fn report_shape_and_history() {
-    let sc = FilterSetup {
+    let sc = FilterConfig {
         duration: 30.0,
-        ..FilterSetup::default()
-    };
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
     let mc = MonteCarloConfig {
         runs: 2,
         ..MonteCarloConfig::default()
@@ -397,10 +412,12 @@ fn report_shape_and_history() {
 /// Measurements are stored flat but serialise as before: one array of the outputs per sample.
 #[test]
 fn measurements_serialise_one_row_per_sample() {
-    let sc = FilterSetup {
+    let sc = FilterConfig {
         duration: 2.0,
-        ..FilterSetup::default()
-    };
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
     let truth = simulate_truth(&sc).unwrap();
     let m = noise_free(&truth);
     assert_eq!((m.len(), m.output_count()), (2, 2));

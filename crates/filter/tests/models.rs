@@ -4,9 +4,9 @@
 //! biases reproduces the printed filter, and bias process noise enters the filter.
 
 use alignlab_filter::{
-    EkfConfig, FilterError, FilterSetup, MonteCarloConfig, Scheme, SchemeReport, StateMap, analyze,
-    information_analysis, measure, monte_carlo, nees_interval, noise_free, run_ekf, run_rng,
-    run_schemes, simulate_truth,
+    EkfConfig, FilterConfig, FilterError, FilterSetup, MonteCarloConfig, Scheme, SchemeReport,
+    StateMap, analyze, information_analysis, measure, monte_carlo, nees_interval, noise_free,
+    run_ekf, run_rng, run_schemes, simulate_truth,
 };
 use alignlab_model::units::{DEG, DEG_PER_H};
 use alignlab_model::{ModelKind, PlatformModel, RotationProfile, Site, State, StateSet};
@@ -15,11 +15,11 @@ fn platform(kind: ModelKind) -> PlatformModel {
     PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii()).with_kind(kind)
 }
 
-fn gauss_markov(tau_s: f64) -> FilterSetup {
-    FilterSetup::for_model(platform(ModelKind::printed_gauss_markov(tau_s).unwrap()))
+fn gauss_markov(tau_s: f64) -> FilterConfig {
+    FilterConfig::for_model(platform(ModelKind::printed_gauss_markov(tau_s).unwrap()))
 }
 
-fn pos(sc: &FilterSetup, s: State) -> usize {
+fn pos(sc: &FilterConfig, s: State) -> usize {
     sc.position(s).unwrap()
 }
 
@@ -31,6 +31,7 @@ const BIASES: [State; 3] = [State::BX, State::BY, State::BZ];
 fn sizes_and_names_come_from_the_model() {
     let mut sc = gauss_markov(600.0);
     sc.duration = 30.0;
+    let sc = sc.build().unwrap();
     let states = sc.model.states();
     assert_eq!(states.len(), 18);
     for list in [
@@ -62,7 +63,8 @@ fn sizes_and_names_come_from_the_model() {
         initial: sc.prior_mean.clone(),
         prior_sigma: sc.prior_sigma.clone(),
         process_noise_psd: sc.process_noise_psd.clone(),
-        noise_sigma: sc.noise_sigma,
+        noise_sigma: sc.noise_sigma(),
+        gyro_noise: None,
         substeps: 1,
     };
     let run = run_ekf(&cfg, &noise_free(&truth), true).unwrap();
@@ -71,7 +73,7 @@ fn sizes_and_names_come_from_the_model() {
     assert!(run.trace.unwrap().sigmas.iter().all(|s| s.len() == 18));
 
     let info =
-        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma, 1).unwrap();
+        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma(), 1).unwrap();
     assert_eq!(info.states, states);
     assert_eq!(info.information.shape(), (18, 18));
     assert_eq!(info.final_transition.shape(), (18, 18));
@@ -112,13 +114,13 @@ fn sizes_and_names_come_from_the_model() {
     assert_eq!(a.histories[0].states, names);
 
     // Lists sized for the printed model are refused, naming the key.
-    let mut bad = sc.clone();
+    let mut bad = sc.config().clone();
     bad.prior_sigma.truncate(15);
     assert!(matches!(
         bad.validate(),
         Err(FilterError::WrongLength { ref key, expected: 18, found: 15 }) if key == "prior_sigma"
     ));
-    assert!(simulate_truth(&bad).is_err());
+    assert!(bad.build().is_err());
     // A state set of the printed model does not fit the Gauss-Markov model.
     let wrong = EkfConfig {
         estimated: StateSet::all(printed.model.states()),
@@ -143,6 +145,7 @@ fn fisher_bound_equals_ekf_covariance_with_dynamic_bias_states() {
         let i = pos(&sc, *s);
         sc.truth[i] = v * DEG_PER_H;
     }
+    let sc = sc.build().unwrap();
     let truth = simulate_truth(&sc).unwrap();
     // The bias states decayed as e^{-t/τ} in the truth.
     let by = pos(&sc, State::BY);
@@ -155,12 +158,13 @@ fn fisher_bound_equals_ekf_covariance_with_dynamic_bias_states() {
         initial: sc.truth.clone(),
         prior_sigma: sc.prior_sigma.clone(),
         process_noise_psd: vec![0.0; 18],
-        noise_sigma: sc.noise_sigma,
+        noise_sigma: sc.noise_sigma(),
+        gyro_noise: None,
         substeps: 1,
     };
     let run = run_ekf(&cfg, &noise_free(&truth), false).unwrap();
     let info =
-        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma, 1).unwrap();
+        information_analysis(&sc.model, &sc.truth, &truth.times[1..], sc.noise_sigma(), 1).unwrap();
     let bound = info.bound(set, &sc.prior_sigma).unwrap();
     for (k, &i) in set.indices().iter().enumerate() {
         let a = run.covariance[(i, i)].sqrt();
@@ -220,12 +224,15 @@ fn close(a: f64, b: f64) -> bool {
 /// and the decay 1/τ is 1e-15).
 #[test]
 fn huge_tau_and_zero_biases_reproduce_the_printed_results() {
-    let printed = FilterSetup {
+    let printed = FilterConfig {
         duration: 90.0,
-        ..FilterSetup::default()
-    };
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
     let mut gm = gauss_markov(1e15);
     gm.duration = 90.0;
+    let gm = gm.build().unwrap();
     assert_eq!(&gm.truth[15..], &[0.0; 3]);
     // The paper's schemes over the printed states: the bias states are held at zero.
     let schemes = Scheme::paper(printed.model.states());
@@ -242,7 +249,7 @@ fn huge_tau_and_zero_biases_reproduce_the_printed_results() {
         assert!(yg.iter().zip(yp).all(|(a, b)| close(*a, *b)));
     }
     // The same noisy measurements for both filters.
-    let meas = measure(&tp, printed.noise_sigma, &mut run_rng(3, 0));
+    let meas = measure(&tp, printed.noise_sigma(), &mut run_rng(3, 0));
     let run = |sc: &FilterSetup, t: &alignlab_filter::TruthTrajectory| {
         run_schemes(
             sc,
@@ -312,10 +319,9 @@ fn huge_tau_and_zero_biases_reproduce_the_printed_results() {
 
 /// NEES consistency of the 18-state filter on a truth with decaying bias states (τ = 600 s),
 /// prior drawn from the prior: without process noise the average NEES lies in its 95 %
-/// interval. The truth has no driving noise, so process noise on the bias states
-/// (q = 2σ_b²/τ with σ_b = 0.01 °/h, the stationary density) makes the filter conservative:
-/// on the same data its σ of the biases grows and the NEES falls, staying below the upper end
-/// of the interval (never over-confident).
+/// interval. White process noise on the bias states (q = 2σ_b²/τ with σ_b = 0.01 °/h, the
+/// stationary density) now drives the truth as it enters the filter, so the filter stays
+/// consistent with it, and its σ of the biases grows.
 #[test]
 fn bias_process_noise_keeps_the_filter_consistent() {
     let tau = 600.0;
@@ -324,6 +330,7 @@ fn bias_process_noise_keeps_the_filter_consistent() {
         let i = pos(&sc, *s);
         sc.truth[i] = v * DEG_PER_H;
     }
+    let sc = sc.build().unwrap();
     let truth = simulate_truth(&sc).unwrap();
     let mc = MonteCarloConfig {
         runs: 40,
@@ -342,19 +349,18 @@ fn bias_process_noise_keeps_the_filter_consistent() {
     let m0 = mean(&quiet);
     assert!((lo..=hi).contains(&m0), "NEES {m0} outside [{lo}, {hi}]");
 
-    let mut noisy = sc.clone();
     let sigma_b = 0.01 * DEG_PER_H;
-    for s in BIASES {
-        let i = pos(&sc, s);
-        noisy.process_noise_psd[i] = 2.0 * sigma_b * sigma_b / tau;
-    }
+    let noisy = sc
+        .with(|c| {
+            for s in BIASES {
+                let i = pos(c, s);
+                c.process_noise_psd[i] = 2.0 * sigma_b * sigma_b / tau;
+            }
+        })
+        .unwrap();
     let with_q = run(&noisy).unwrap();
     let m1 = mean(&with_q);
-    assert!(
-        m1 < m0,
-        "process noise must make the filter more conservative: {m1} vs {m0}"
-    );
-    assert!(m1 <= hi, "NEES {m1} above {hi}");
+    assert!((lo..=hi).contains(&m1), "NEES {m1} outside [{lo}, {hi}]");
     let by = pos(&sc, State::BY);
     assert!(with_q[0][0].variance[by] > 1.01 * quiet[0][0].variance[by]);
 }

@@ -18,6 +18,7 @@
 //!   [`ModelKind`] and [`PlatformModel`], and [`with_model!`].
 //! - [`printed`]: the paper's equations as printed (Eqs. 9, 10, 12, 14, 16), the default.
 //! - [`gauss_markov`]: the printed model with Gauss-Markov bias-instability states.
+//! - [`noise`]: gyro noise as a data sheet states it (ARW, bias instability, RRW).
 //! - [`tangent`]: the printed model's Jacobians in closed form for hot loops.
 //! - [`propagate`]: the one RK4 integrator of state and trajectory sensitivity.
 //! - [`kinematics`]: site, turntable and the rotation kinematics of a time (one place).
@@ -29,6 +30,7 @@ pub mod error;
 pub mod gauss_markov;
 pub mod kinematics;
 pub mod model;
+pub mod noise;
 pub mod printed;
 pub mod profile;
 pub mod propagate;
@@ -39,6 +41,7 @@ pub mod units;
 pub use error::ModelError;
 pub use kinematics::{Kinematics, Site, Turntable};
 pub use model::{AlignmentModel, Linearization, ModelInfo, ModelKind, PlatformModel, Scalar};
+pub use noise::{BiasInstability, GyroNoise};
 pub use profile::{RateSegment, RotationProfile};
 pub use propagate::{Augmented, Midpoint, Propagator, StepSensitivity, propagate_step, rk4_step};
 pub use state::{Output, State, StateKind, StateSet, StateValues};

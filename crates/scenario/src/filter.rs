@@ -4,7 +4,8 @@
 //! ```toml
 //! [filter]
 //! sample_interval_s = 1.0          # default 1 (the paper does not state it)
-//! noise_sigma_deg_h = 0.01         # 1σ white noise per gyro output, °/h (paper: 0.01)
+//! noise_sigma_deg_h = 0.01         # 1σ white noise per gyro output at sample_interval_s, °/h
+//!                                  # (paper: 0.01); or give the density in [filter.noise]
 //! # duration_s = 360               # default: the end of the profile's revolutions
 //! transport_frame = "platform"     # which frame obeys Eqs. 9-12 in the truth: platform | gyro_axes
 //! truth_substeps = 10              # RK4 sub-steps per interval, truth
@@ -13,6 +14,12 @@
 //! prior_mean = {}                  # default 0
 //! prior_sigma = { phi_y = 3600 }   # default: the filter crate's (10′, 1°, 200 ppm, 0.1 °/h, 5′)
 //! process_noise = {}               # √PSD per state, display unit/√s (default 0)
+//!
+//! [filter.noise]                   # the gyro data sheet (instead of noise_sigma_deg_h)
+//! arw_deg_rt_h = 1.667e-4          # angle random walk, °/√h: 1σ per sample = N/√Δt
+//! bias_instability_deg_h = 0.01    # Gauss-Markov bias 1σ, °/h (model = "printed_gauss_markov";
+//!                                  # its τ is the top-level bias_correlation_time_s)
+//! rrw_deg_h_rt_h = 0.001           # rate random walk of kg0, °/h/√h (optional)
 //!
 //! [filter.monte_carlo]
 //! runs = 200
@@ -37,8 +44,9 @@ use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_filter::{
     HeldState, HeldValue, MonteCarloConfig, Scheme, SchemeFrame, StateMap, TransportFrame,
 };
+use alignlab_model::noise::{DEG_PER_H_PER_RT_H, DEG_PER_RT_H};
 use alignlab_model::units::DEG_PER_H;
-use alignlab_model::{ModelKind, PlatformModel, Site, State, StateValues};
+use alignlab_model::{GyroNoise, ModelKind, PlatformModel, Site, State, StateValues};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -66,10 +74,47 @@ pub struct RawFilter {
     pub prior_sigma: Option<BTreeMap<String, f64>>,
     /// Process noise √PSD per state, display unit/√s (default 0).
     pub process_noise: Option<BTreeMap<String, f64>>,
+    /// The gyro noise as a data sheet states it (alternative to `noise_sigma_deg_h`).
+    pub noise: Option<RawNoise>,
+    /// Fit the white-noise density to the paper's printed errors of these schemes.
+    pub noise_fit: Option<RawNoiseFit>,
     /// Monte Carlo settings.
     pub monte_carlo: Option<RawMonteCarlo>,
     /// The schemes, in run order (default: the paper's II-V).
     pub scheme: Option<Vec<RawScheme>>,
+}
+
+/// `[filter.noise]` as written: the gyro data sheet.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNoise {
+    /// Angle random walk N, °/√h (the 1σ per sample is N/√Δt).
+    pub arw_deg_rt_h: Option<f64>,
+    /// Bias instability: stationary 1σ of the Gauss-Markov bias states, °/h.
+    pub bias_instability_deg_h: Option<f64>,
+    /// Rate random walk of the repeatable biases kg0, °/h/√h.
+    pub rrw_deg_h_rt_h: Option<f64>,
+}
+
+/// `[filter.noise_fit]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNoiseFit {
+    /// The schemes whose `paper_error` of `state` enter the fit, by name.
+    pub schemes: Vec<String>,
+    /// The state whose printed errors are fitted (default `phi_y`).
+    pub state: Option<String>,
+}
+
+/// A resolved `[filter.noise_fit]`: the white-noise density is fitted (maximum likelihood)
+/// to the printed errors of `state` of these schemes, and the study runs at the fitted
+/// density.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NoiseFitSpec {
+    /// Indices into [`FilterScenario::schemes`].
+    pub schemes: Vec<usize>,
+    /// The fitted state.
+    pub state: State,
 }
 
 /// `[filter.monte_carlo]` as written.
@@ -138,8 +183,10 @@ pub struct FilterScenario {
     pub duration_s: f64,
     /// Sampling interval, s.
     pub sample_interval_s: f64,
-    /// 1σ noise per gyro output, rad/s.
+    /// 1σ noise per gyro output at the sampling interval, rad/s (from [`Self::noise`]).
     pub noise_sigma: f64,
+    /// The gyro noise (angle random walk, bias instability, rate random walk; SI).
+    pub noise: GyroNoise,
     /// The section's truth premise (schemes may override it).
     pub transport_frame: TransportFrame,
     /// RK4 sub-steps per interval, truth.
@@ -158,18 +205,28 @@ pub struct FilterScenario {
     pub monte_carlo: MonteCarloConfig,
     /// The schemes, in run order.
     pub schemes: Vec<FilterScheme>,
+    /// The noise-density fit to the paper's errors, when asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub noise_fit: Option<NoiseFitSpec>,
 }
 
 impl FilterScenario {
-    /// The filter crate's scenario for the truth premise `frame`.
+    /// The filter crate's scenario for the truth premise `frame` (checked when the analysis
+    /// was resolved; [`resolve`] refuses a file whose set-up does not build).
     #[must_use]
     pub fn simulation(&self, frame: TransportFrame) -> alignlab_filter::FilterSetup {
-        alignlab_filter::FilterSetup {
+        self.config(frame)
+            .build()
+            .expect("resolved filter analyses build (checked in resolve)")
+    }
+
+    fn config(&self, frame: TransportFrame) -> alignlab_filter::FilterConfig {
+        alignlab_filter::FilterConfig {
             model: PlatformModel::new(self.site, self.profile.profile.clone())
                 .with_kind(self.model),
             duration: self.duration_s,
             sample_interval: self.sample_interval_s,
-            noise_sigma: self.noise_sigma,
+            noise: self.noise,
             truth: self.truth.as_slice().to_vec(),
             transport_frame: frame,
             truth_substeps: self.truth_substeps,
@@ -300,17 +357,8 @@ pub(crate) fn resolve(
             sample_interval_s,
         ));
     }
-    let noise_deg_h = section
-        .noise_sigma_deg_h
-        .unwrap_or(defaults.noise_sigma / DEG_PER_H);
-    if !(1e-12..=1e12).contains(&noise_deg_h) {
-        return Err(ScenarioError::invalid(
-            "filter.noise_sigma_deg_h",
-            "a noise 1σ within [1e-12, 1e12] °/h (its square weighs every measurement)",
-            noise_deg_h,
-        ));
-    }
-    let noise_sigma = noise_deg_h * DEG_PER_H;
+    let noise = resolve_noise(&section, model, sample_interval_s)?;
+    let noise_sigma = noise.sample_sigma(sample_interval_s);
     let truth_substeps = count(
         "filter.truth_substeps",
         section.truth_substeps,
@@ -334,10 +382,23 @@ pub(crate) fn resolve(
         section.prior_mean.as_ref(),
         values("filter.prior_mean", &defaults.prior_mean)?,
     )?;
+    // A stated bias instability is the stationary 1σ of the bias states: their default
+    // prior σ (the filter starts from the process's own distribution).
+    let mut prior_default = values("filter.prior_sigma", &defaults.prior_sigma)?;
+    if let Some(b) = noise.bias_instability() {
+        for s in [State::BX, State::BY, State::BZ] {
+            prior_default
+                .set(s, b.sigma())
+                .map_err(|e| ScenarioError::Schema {
+                    key: "filter.noise.bias_instability_deg_h".into(),
+                    message: e.to_string(),
+                })?;
+        }
+    }
     let prior_sigma = resolve_state_values(
         "filter.prior_sigma",
         section.prior_sigma.as_ref(),
-        values("filter.prior_sigma", &defaults.prior_sigma)?,
+        prior_default,
     )?;
     for (st, v) in prior_sigma.iter() {
         let name = st.name();
@@ -411,6 +472,11 @@ pub(crate) fn resolve(
         Some(list) => resolve_schemes(list, states, section_frame)?,
     };
 
+    let noise_fit = match &section.noise_fit {
+        None => None,
+        Some(f) => Some(resolve_noise_fit(f, &schemes, states, &noise)?),
+    };
+
     let scenario = FilterScenario {
         title: raw
             .title
@@ -424,6 +490,7 @@ pub(crate) fn resolve(
         duration_s,
         sample_interval_s,
         noise_sigma,
+        noise,
         transport_frame: section_frame,
         truth_substeps,
         filter_substeps,
@@ -433,12 +500,14 @@ pub(crate) fn resolve(
         process_noise_psd,
         monte_carlo,
         schemes,
+        noise_fit,
     };
-    // The filter crate's own checks, as a backstop (everything above should have caught it).
+    // The filter crate's own constructor, as a backstop (everything above should have
+    // caught it): `simulation` relies on it.
     for (frame, idx) in scenario.groups() {
         scenario
-            .simulation(frame)
-            .validate()
+            .config(frame)
+            .build()
             .map_err(|e| ScenarioError::invalid("filter", "a valid filter scenario", e))?;
         let group: Vec<Scheme> = idx
             .iter()
@@ -448,6 +517,144 @@ pub(crate) fn resolve(
             .map_err(|e| ScenarioError::invalid("filter.scheme", "valid schemes", e))?;
     }
     Ok(scenario)
+}
+
+fn resolve_noise_fit(
+    raw: &RawNoiseFit,
+    schemes: &[FilterScheme],
+    states: &'static [State],
+    noise: &GyroNoise,
+) -> Result<NoiseFitSpec, ScenarioError> {
+    let key = "filter.noise_fit";
+    let st = match &raw.state {
+        None => State::PhiY,
+        Some(n) => state(key, states, n)?,
+    };
+    if noise.drives_states() {
+        return Err(ScenarioError::Schema {
+            key: format!("{key}.schemes"),
+            message: "the fit is of a white-noise density (the bound is proportional to it only \
+                      without process noise); leave out bias_instability_deg_h and rrw_deg_h_rt_h"
+                .into(),
+        });
+    }
+    if raw.schemes.is_empty() {
+        return Err(ScenarioError::Schema {
+            key: format!("{key}.schemes"),
+            message: "an empty list; name at least one scheme with a paper_error".into(),
+        });
+    }
+    let mut idx = Vec::with_capacity(raw.schemes.len());
+    for (j, name) in raw.schemes.iter().enumerate() {
+        let k = format!("{key}.schemes.{j}");
+        let Some(i) = schemes.iter().position(|s| s.scheme.name == *name) else {
+            return Err(ScenarioError::invalid(
+                k,
+                "the name of a [[filter.scheme]]",
+                format!("{name:?}"),
+            ));
+        };
+        if idx.contains(&i) {
+            return Err(ScenarioError::invalid(
+                k,
+                "a scheme not listed before",
+                format!("{name:?}"),
+            ));
+        }
+        if schemes[i].paper_error.get(st.name()).is_none() {
+            return Err(ScenarioError::invalid(
+                k,
+                format!("a scheme with a paper_error of {}", st.name()),
+                format!("{name:?}"),
+            ));
+        }
+        if !schemes[i].scheme.estimated.contains(&st) {
+            return Err(ScenarioError::invalid(
+                k,
+                format!("a scheme that estimates {}", st.name()),
+                format!("{name:?}"),
+            ));
+        }
+        idx.push(i);
+    }
+    Ok(NoiseFitSpec {
+        schemes: idx,
+        state: st,
+    })
+}
+
+/// The gyro noise of `[filter]`: `[filter.noise]` (a data sheet) or `noise_sigma_deg_h` at
+/// `sample_interval_s` (the paper's form), not both; by default 0.01 °/h at the interval.
+fn resolve_noise(
+    section: &RawFilter,
+    model: ModelKind,
+    sample_interval_s: f64,
+) -> Result<GyroNoise, ScenarioError> {
+    let raw = section.noise.clone().unwrap_or_default();
+    let model_err = |key: &str, e: alignlab_model::ModelError| match e {
+        alignlab_model::ModelError::InvalidParameter {
+            name,
+            value,
+            expected,
+        } => ScenarioError::invalid(format!("{key}.{name}"), expected, value),
+        other => ScenarioError::Schema {
+            key: key.into(),
+            message: other.to_string(),
+        },
+    };
+    let white = match (section.noise_sigma_deg_h, raw.arw_deg_rt_h) {
+        (Some(_), Some(_)) => {
+            return Err(ScenarioError::Schema {
+                key: "filter.noise.arw_deg_rt_h".into(),
+                message: "give the white noise once: either filter.noise_sigma_deg_h (1σ at \
+                          sample_interval_s) or filter.noise.arw_deg_rt_h (density), not both"
+                    .into(),
+            });
+        }
+        (None, Some(n)) => {
+            GyroNoise::white(n * DEG_PER_RT_H).map_err(|e| model_err("filter.noise", e))?
+        }
+        (sigma, None) => {
+            let deg_h = sigma.unwrap_or(0.01);
+            if !(1e-12..=1e12).contains(&deg_h) {
+                return Err(ScenarioError::invalid(
+                    "filter.noise_sigma_deg_h",
+                    "a noise 1σ within [1e-12, 1e12] °/h (its square weighs every measurement)",
+                    deg_h,
+                ));
+            }
+            GyroNoise::from_sigma_at_interval(deg_h * DEG_PER_H, sample_interval_s).map_err(
+                |e| ScenarioError::invalid("filter.noise_sigma_deg_h", "a valid noise", e),
+            )?
+        }
+    };
+    let mut noise = white;
+    if let Some(b) = raw.bias_instability_deg_h {
+        let tau = match model {
+            ModelKind::PrintedGaussMarkov {
+                bias_correlation_time_s,
+            } => bias_correlation_time_s,
+            ModelKind::Printed => {
+                return Err(ScenarioError::Schema {
+                    key: "filter.noise.bias_instability_deg_h".into(),
+                    message: format!(
+                        "needs a model with bias-instability states (model = \"printed_gauss_markov\", \
+                         correlation time bias_correlation_time_s); this file's model is {:?}",
+                        model.name()
+                    ),
+                });
+            }
+        };
+        noise = noise
+            .with_bias_instability(b * DEG_PER_H, tau)
+            .map_err(|e| model_err("filter.noise", e))?;
+    }
+    if let Some(k) = raw.rrw_deg_h_rt_h {
+        noise = noise
+            .with_rate_random_walk(k * DEG_PER_H_PER_RT_H)
+            .map_err(|e| model_err("filter.noise", e))?;
+    }
+    Ok(noise)
 }
 
 fn resolve_schemes(

@@ -190,3 +190,65 @@ fn a_profile_is_required() {
     .unwrap_err();
     assert_eq!(key_of(&e), "profile");
 }
+
+/// `[filter.noise]`: a data sheet's densities, converted once to SI; the paper's σ-at-Δt form
+/// is the same density; both forms at once, or a bias instability on a model without bias
+/// states, are refused naming the key.
+#[test]
+fn the_noise_table_is_a_data_sheet() {
+    use alignlab_model::noise::{DEG_PER_H_PER_RT_H, DEG_PER_RT_H};
+    // 0.01 °/h at 4 s is 0.02/60 °/√h.
+    let s = resolve("sample_interval_s = 4.0\nnoise_sigma_deg_h = 0.01").unwrap();
+    assert!(rel(s.noise.angle_random_walk(), 0.02 / 60.0 * DEG_PER_RT_H) < 1e-12);
+    assert!(rel(s.noise_sigma, 0.01 * DEG_PER_H) < 1e-15);
+    let d = resolve("sample_interval_s = 4.0\n[filter.noise]\narw_deg_rt_h = 0.003").unwrap();
+    assert!(rel(d.noise_sigma, 0.003 * DEG_PER_RT_H / 2.0) < 1e-12);
+    assert!(!d.noise.drives_states());
+
+    let gm = format!(
+        "{}model = \"printed_gauss_markov\"\nbias_correlation_time_s = 600.0\n[filter]\n[filter.noise]\narw_deg_rt_h = 0.002\nbias_instability_deg_h = 0.01\nrrw_deg_h_rt_h = 0.001\n",
+        HEAD.replace("[profile]", "").replace("kind = \"ramp\"\ninitial_rate_deg_s = 0.5\nacceleration_deg_s2 = 0.002777777777777778\n", "")
+    ) + "[profile]\nkind = \"ramp\"\ninitial_rate_deg_s = 0.5\nacceleration_deg_s2 = 0.002777777777777778\n";
+    let Analysis::Filter(g) = load(&gm, &[], &NoFiles).unwrap() else {
+        panic!("a filter analysis")
+    };
+    let b = g.noise.bias_instability().unwrap();
+    assert!(rel(b.sigma(), 0.01 * DEG_PER_H) < 1e-12);
+    assert_eq!(b.correlation_time(), 600.0);
+    assert!(
+        rel(
+            g.noise.rate_random_walk().unwrap(),
+            0.001 * DEG_PER_H_PER_RT_H
+        ) < 1e-12
+    );
+    // The bias states' prior is the stationary 1σ unless stated.
+    assert!(rel(g.prior_sigma.get(State::BY).unwrap(), 0.01 * DEG_PER_H) < 1e-12);
+    assert!(g.simulation(TransportFrame::Platform).has_process_noise());
+
+    for (body, key) in [
+        (
+            "noise_sigma_deg_h = 0.01\n[filter.noise]\narw_deg_rt_h = 0.001",
+            "filter.noise.arw_deg_rt_h",
+        ),
+        (
+            "[filter.noise]\narw_deg_rt_h = -0.001",
+            "filter.noise.arw_deg_rt_h",
+        ),
+        (
+            "[filter.noise]\narw_deg_rt_h = nan",
+            "filter.noise.arw_deg_rt_h",
+        ),
+        (
+            "[filter.noise]\nbias_instability_deg_h = 0.01",
+            "filter.noise.bias_instability_deg_h",
+        ),
+        (
+            "[filter.noise]\nrrw_deg_h_rt_h = 0.0",
+            "filter.noise.rrw_deg_h_rt_h",
+        ),
+        ("[filter.noise]\nwhite = 1", "filter.noise.white"),
+    ] {
+        let e = resolve(body).unwrap_err();
+        assert_eq!(key_of(&e), key, "{body}: {e}");
+    }
+}

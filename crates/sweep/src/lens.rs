@@ -19,9 +19,9 @@ use crate::family::Built;
 use crate::objective::{ObjectiveKind, Objectives};
 use crate::search::SweepResult;
 use alignlab_filter::{
-    FilterSetup, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
+    FilterConfig, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
 };
-use alignlab_model::{PlatformModel, Site, State, state};
+use alignlab_model::{GyroNoise, PlatformModel, Site, State, state};
 use serde::{Deserialize, Serialize};
 
 /// Average ranks (1-based) of `v`; ties share the mean of their positions.
@@ -199,15 +199,16 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
             continue;
         };
         let t = e.alignment_time_s.unwrap_or(0.0);
-        let scenario = FilterSetup {
+        let scenario = FilterConfig {
             duration: t,
             sample_interval: s.sample_interval_s,
-            noise_sigma: s.noise_sigma,
+            noise: GyroNoise::from_sigma_at_interval(s.noise_sigma, s.sample_interval_s)?,
             truth: s.nominal.clone(),
             prior_sigma: s.prior_sigma.clone(),
             filter_substeps: s.substeps,
-            ..FilterSetup::for_model(PlatformModel::new(site, profile).with_kind(s.model))
-        };
+            ..FilterConfig::for_model(PlatformModel::new(site, profile).with_kind(s.model))
+        }
+        .build()?;
         let truth = simulate_truth(&scenario)?;
         let out = monte_carlo(&scenario, std::slice::from_ref(&scheme), &truth, &mc)?;
         let ms = out.iter().map(|r| r[0].error[phi_y].powi(2)).sum::<f64>() / out.len() as f64;

@@ -471,14 +471,16 @@ impl EvalSettings {
     /// model, the paper's 2 s segments from 2 s, and every objective.
     #[must_use]
     pub fn for_model(model: ModelKind) -> Self {
-        let sc = FilterSetup::for_model(FilterSetup::default().model.with_kind(model));
+        let sc = FilterSetup::for_model(FilterSetup::default().model.clone().with_kind(model));
+        let noise_sigma = sc.noise_sigma();
+        let sc = sc.config().clone();
         Self {
             model,
             latitude: sc.model.site.latitude(),
             estimated: model.states().to_vec(),
             nominal: sc.truth,
             prior_sigma: sc.prior_sigma,
-            noise_sigma: sc.noise_sigma,
+            noise_sigma,
             sample_interval_s: sc.sample_interval,
             substeps: sc.filter_substeps,
             som_first_s: 2.0,

@@ -188,7 +188,7 @@ pub fn subset_table(
                 &scenario.model,
                 &x0,
                 &times,
-                scenario.noise_sigma,
+                scenario.noise_sigma(),
                 scenario.filter_substeps,
             )?,
             x0,
@@ -370,6 +370,7 @@ mod tests {
     fn subset_table_runs_for_the_gauss_markov_model() {
         let model = FilterSetup::default()
             .model
+            .clone()
             .with_kind(ModelKind::printed_gauss_markov(600.0).unwrap());
         let sc = FilterSetup::for_model(model);
         let states = sc.model.states();
