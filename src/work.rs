@@ -257,7 +257,15 @@ fn filter_parts(
     // Histories of run 0 (estimate, σ and truth per state and sample) and the per-sample
     // information and consider matrices of each scheme.
     let memory = schemes_f * samples * (3.0 * n + 2.0 * n * n) * F64;
-    let once = schemes_f * samples * 3.0 * n * n * n;
+    // Under process noise each scheme's bound is also a Riccati recursion over the samples
+    // (two n × n × n products and the update per sample).
+    let riccati =
+        if s.noise.drives_states() || s.process_noise_psd.as_slice().iter().any(|q| *q > 0.0) {
+            schemes_f * samples * 4.0 * n * n * n
+        } else {
+            0.0
+        };
+    let once = schemes_f * samples * 3.0 * n * n * n + riccati;
     e.push(
         format!("{prefix}.sample_interval_s = {}", s.sample_interval_s),
         format!(
@@ -288,6 +296,23 @@ fn filter_parts(
 fn filter(s: &FilterScenario, runs: Option<usize>) -> Estimate {
     let runs = runs.unwrap_or(s.monte_carlo.runs);
     let mut e = filter_parts(s, runs, "filter", s.schemes.len(), s.groups().len());
+    if s.noise_fit.is_some() {
+        // The fit computes every scheme's bound twice (at the file's density and at the fit)
+        // before the study.
+        let Dims { n, .. } = Dims::of(&s.model);
+        let samples = (s.duration_s / s.sample_interval_s).floor() + 1.0;
+        let schemes = s.schemes.len() as f64;
+        e.push(
+            "filter.noise_fit".to_owned(),
+            format!(
+                "2 × {} scheme bounds × {} samples",
+                short(schemes),
+                short(samples)
+            ),
+            schemes * samples * 2.0 * n * n * F64,
+            2.0 * schemes * samples * 3.0 * n * n * n,
+        );
+    }
     if let Some(p) = e.parts.get_mut(1)
         && runs != s.monte_carlo.runs
     {

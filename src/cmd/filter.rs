@@ -335,6 +335,9 @@ fn fit_bounds(
     Ok(out)
 }
 
+/// Largest departure from proportionality (Eq. F1) for which the closed-form fit stands.
+const PROPORTIONAL_TOLERANCE: f64 = 0.01;
+
 /// Fit the white-noise density to the paper's errors (the filter crate's `noise_fit`),
 /// from the unit bounds at the file's density, and check Eq. F1 by recomputing the bounds
 /// at the fitted density.
@@ -365,6 +368,17 @@ fn fit_noise(
             .map(|(b, c)| (b / (c * fit.density) - 1.0).abs())
             .fold(0.0, f64::max),
     );
+    // Where the bounds are not proportional to N (the prior's information), maximise the
+    // likelihood with the bounds themselves (Eqs. F5, F6).
+    if fit
+        .proportionality
+        .is_some_and(|p| p > PROPORTIONAL_TOLERANCE)
+    {
+        fit = alignlab_filter::noise_fit::refine_density(&fit, &mut |n| {
+            fit_bounds(scenario, spec, n)
+        })?;
+    }
+    let at_fit = fit_bounds(scenario, spec, fit.density)?;
     Ok(NoiseFitOutput {
         state: spec.state.name(),
         schemes: spec

@@ -205,6 +205,11 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     let _ = writeln!(md, "{bound_note}\n");
     c.summary.push(bound_note);
 
+    if let Some(fit) = &out.noise_fit {
+        let note = noise_fit_section(&result, fit, &mut md)?;
+        c.summary.push(note);
+    }
+
     // The schemes.
     let _ = writeln!(md, "## The schemes\n");
     for (spec, r) in sc.schemes.iter().zip(&out.schemes) {
@@ -357,6 +362,196 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
         ),
     )?;
     Ok(c)
+}
+
+/// The paper's accuracy claims on the azimuth misalignment, ″, with where they are made.
+const ACCURACY_CLAIMS: [(f64, &str); 3] = [
+    (1.0, "English abstract: \"within 1″\""),
+    (7.0, "conclusion: \"under 7″\""),
+    (10.0, "Chinese abstract: \"within 10″\""),
+];
+
+/// The sampling interval at which a per-sample 1σ `sigma` (rad/s) has the density `n`
+/// (rad/√s): Δt = (N/σ)² (Eq. N1).
+fn interval_for(n: f64, sigma: f64) -> f64 {
+    (n / sigma).powi(2)
+}
+
+/// The section of a page whose study ran at the density fitted to the paper's errors: the
+/// fit, its check, Table 3 at that density against the paper, and the accuracy claims as
+/// densities. Returns its summary sentence.
+fn noise_fit_section(
+    result: &FilterRun,
+    fit: &crate::cmd::filter::NoiseFitOutput,
+    md: &mut String,
+) -> anyhow::Result<String> {
+    use alignlab_model::noise::DEG_PER_RT_H;
+    let out = &result.output;
+    let paper_sigma = 0.01 * DEG_PER_H;
+    let f = &fit.fit;
+    let dens = |x: f64| format_compact(x / DEG_PER_RT_H, 4);
+    let hz = |n: f64| 1.0 / interval_for(n, paper_sigma);
+    let _ = writeln!(
+        md,
+        "## The paper's noise reading: the density its Table 3 implies
+"
+    );
+    let summary = format!(
+        "Only the density N = σ·√Δt of the white gyro noise enters the bound, and the paper \
+         gives σ = 0.01 °/h without Δt. Reading each printed {st} error of {schemes} as one draw \
+         from N(0, bound²), the maximum-likelihood density is \
+         N̂ = {n} °/√h (95 % interval {lo} to {hi} °/√h, {how}): \
+         0.01 °/h sampled at {r} Hz (Δt = {dt} s; interval {rlo} to {rhi} Hz). Everything on this \
+         page ran at N̂ (the outputs sampled every {own} s with σ = N̂/√Δt = {sig} °/h).",
+        st = fit.state,
+        schemes = fit.schemes.join(", "),
+        n = dens(f.density),
+        lo = dens(f.lower),
+        hi = dens(f.upper),
+        how = if f.method == "likelihood" {
+            "profile likelihood, the bounds recomputed at each density".to_owned()
+        } else {
+            format!("χ² with {} degrees of freedom", f.errors.len())
+        },
+        r = format_compact(hz(f.density), 3),
+        dt = format_compact(interval_for(f.density, paper_sigma), 3),
+        rlo = format_compact(hz(f.upper), 3),
+        rhi = format_compact(hz(f.lower), 3),
+        own = format_compact(out.scenario.sample_interval_s, 6),
+        sig = format_compact(out.scenario.noise_sigma / DEG_PER_H, 4),
+    );
+    let _ = writeln!(md, "{summary}\n");
+    let _ = writeln!(
+        md,
+        "The fit (Eqs. F1-F4 of the filter crate's `noise_fit` module): N̂² = Σ(eᵢ/cᵢ)²/k with cᵢ \
+         the bound at unit density, computed at the file's density ({file} °/√h), gives \
+         {p0} °/√h ({p1} to {p2}). Checked at that density, the bounds depart from \
+         proportionality by up to {prop}: the prior's information does not scale with N, and \
+         the φy bound falls more slowly than N. {then}\n",
+        file = dens(fit.file_density),
+        p0 = dens(f.proportional.0),
+        p1 = dens(f.proportional.1),
+        p2 = dens(f.proportional.2),
+        prop = f
+            .proportionality
+            .map_or("—".into(), |p| format!("{:.0} %", 100.0 * p)),
+        then = if f.method == "likelihood" {
+            "So the closed form does not stand, and N̂ above maximises the likelihood with each \
+             bound recomputed at every trial density (Eqs. F5, F6)."
+        } else {
+            "Within 1 %, so the closed form stands."
+        },
+    );
+    let mut t = Table::new([
+        "Scheme",
+        "Paper",
+        "Bound at N̂",
+        "Paper / bound",
+        "MC RMS at N̂",
+        "MC RMS vs paper",
+        "Within ±30 %",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Center,
+    ]);
+    let st = State::from_name_in(fit.state, out.scenario.model.states())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (k, name) in fit.schemes.iter().enumerate() {
+        let r = out
+            .schemes
+            .iter()
+            .find(|r| r.report.name == *name)
+            .ok_or_else(|| anyhow::anyhow!("fitted scheme {name} has no result"))?;
+        let paper = f.errors[k] / ARCSEC;
+        let ours = rms(r, st);
+        let within = (ours / paper - 1.0).abs() <= 0.30;
+        t.push_row([
+            name.clone(),
+            arcsec(paper),
+            arcsec(fit.bounds_at_fit[k] / ARCSEC),
+            format!("{:.2}", f.standardised[k]),
+            arcsec(ours),
+            format_rel_diff(ours, paper, 1),
+            if within { "yes" } else { "no" }.to_owned(),
+        ])?;
+    }
+    // Schemes run but not fitted (e.g. the other reading of IV), for comparison.
+    for r in out
+        .schemes
+        .iter()
+        .filter(|r| !fit.schemes.contains(&r.report.name))
+    {
+        let paper = display(&r.paper_error, st);
+        let ours = rms(r, st);
+        t.push_row([
+            format!("{} (not fitted)", r.report.name),
+            if paper.is_finite() {
+                arcsec(paper)
+            } else {
+                "—".into()
+            },
+            arcsec(display(&r.report.bound, st)),
+            if paper.is_finite() {
+                format!("{:.2}", paper / display(&r.report.bound, st))
+            } else {
+                "—".into()
+            },
+            arcsec(ours),
+            format_rel_diff(ours, paper, 1),
+            if paper.is_finite() && (ours / paper - 1.0).abs() <= 0.30 {
+                "yes"
+            } else {
+                "no"
+            }
+            .to_owned(),
+        ])?;
+    }
+    md.push_str(&t.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "\"Paper / bound\" is each printed error in units of its bound at N̂: a printed error \
+         that the bound explains is of order 1. The Monte Carlo RMS includes the consider \
+         biases of states held at a wrong value (the bound does not), which is where RMS and \
+         bound part.\n"
+    );
+    // The accuracy claims as densities.
+    let _ = writeln!(md, "### The paper's accuracy claims as noise densities\n");
+    let mut claims = Table::new([
+        "Claim",
+        "Scheme",
+        "Holds (1σ bound) for N up to",
+        "= 0.01 °/h sampled at",
+    ])
+    .with_align(&[Align::Left, Align::Left, Align::Right, Align::Right]);
+    for (limit, said) in ACCURACY_CLAIMS {
+        for (k, name) in fit.schemes.iter().enumerate() {
+            let n_max = limit * ARCSEC / f.unit_bounds[k];
+            claims.push_row([
+                said.to_owned(),
+                name.clone(),
+                format!("{} °/√h", dens(n_max)),
+                format!("{} Hz", format_compact(hz(n_max), 3)),
+            ])?;
+        }
+    }
+    md.push_str(&claims.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "A claim holds, for a scheme, when its {st} bound at the final time is under the stated \
+         angle. The largest density is claim/cᵢ with cᵢ the bound per unit density at N̂ (the \
+         bound is not proportional to N far from N̂, so the rows far from N̂ are \
+         approximate). A navigation-grade gyro has 0.001-0.003 °/√h.\n",
+        st = fit.state
+    );
+    Ok(summary)
 }
 
 fn premise_short(p: TransportFrame) -> &'static str {

@@ -37,6 +37,7 @@ const PREFERRED_ORDER: &[&str] = &[
     "table2",
     "figs2-6",
     "table3",
+    "table3-paper-noise",
     "subsets",
     "sweep-ramp",
     "sweep-families",

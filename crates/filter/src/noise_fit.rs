@@ -21,8 +21,15 @@
 //! ([`chi_square_cdf`], a convergent series; no approximation in the quantile beyond the
 //! bisection tolerance).
 //!
-//! Eq. F1 is an approximation (the prior adds information that does not scale with N); the
-//! caller checks it by recomputing the bounds at $\hat N$ ([`NoiseFit::proportionality`]).
+//! Eq. F1 is an approximation: the prior adds information that does not scale with N, so
+//! the bound falls more slowly than N where the prior's information matters. The caller
+//! checks it by recomputing the bounds at $\hat N$ ([`NoiseFit::proportionality`]); where it
+//! fails, [`refine_density`] maximises the likelihood with the bounds $b_i(N)$ themselves,
+//!
+//! $$ \ell(N) = -\sum_i \Big(\ln b_i(N) + \frac{e_i^2}{2b_i(N)^2}\Big), \qquad (F5) $$
+//!
+//! by golden-section search in ln N, with the 95 % profile-likelihood interval
+//! $2(\ell(\hat N) - \ell(N)) \le \chi^2_{1,0.95} = 3.841$ (Eq. F6; one parameter).
 
 use crate::error::FilterError;
 use serde::Serialize;
@@ -45,6 +52,85 @@ pub struct NoiseFit {
     /// Largest relative departure from Eq. F1 over the schemes, |b_i(N̂)/(c_i N̂) − 1|
     /// (set by the caller after recomputing the bounds at N̂; `None` until then).
     pub proportionality: Option<f64>,
+    /// How `density`, `lower`, `upper` were obtained: `"proportional"` (Eqs. F3, F4) or
+    /// `"likelihood"` (Eqs. F5, F6, with the bounds recomputed at every trial density).
+    pub method: &'static str,
+    /// The closed-form estimate and interval of Eqs. F3-F4 (rad/√s), kept beside a
+    /// likelihood refinement.
+    pub proportional: (f64, f64, f64),
+}
+
+/// ℓ(N) of Eq. F5 for bounds `b` and errors `e`.
+fn log_likelihood(e: &[f64], b: &[f64]) -> f64 {
+    -e.iter()
+        .zip(b)
+        .map(|(e, b)| b.ln() + e * e / (2.0 * b * b))
+        .sum::<f64>()
+}
+
+/// Refine `fit` by maximising Eq. F5 with the bounds `bounds(N)` recomputed at each trial
+/// density (golden section in ln N over a factor 30 either side of the closed-form
+/// estimate), and give the profile-likelihood interval of Eq. F6. `errors` as in
+/// [`fit_density`].
+///
+/// # Errors
+/// Whatever `bounds` returns.
+pub fn refine_density<E>(
+    fit: &NoiseFit,
+    bounds: &mut dyn FnMut(f64) -> Result<Vec<f64>, E>,
+) -> Result<NoiseFit, E> {
+    let e = &fit.errors;
+    let mut ll = |u: f64| -> Result<f64, E> { Ok(log_likelihood(e, &bounds(u.exp())?)) };
+    let (mut a, mut b) = (fit.density.ln() - 30f64.ln(), fit.density.ln() + 30f64.ln());
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (ll(c)?, ll(d)?);
+    for _ in 0..40 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = ll(c)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = ll(d)?;
+        }
+    }
+    let u_hat = 0.5 * (a + b);
+    let l_hat = ll(u_hat)?;
+    let threshold = 0.5 * chi_square_quantile_exact(1, 0.95);
+    // The interval's ends: where ℓ has fallen by χ²₁(0.95)/2, by bisection on each side.
+    let mut end = |toward: f64| -> Result<f64, E> {
+        let (mut inside, mut outside) = (u_hat, u_hat + toward * 30f64.ln() * 2.0);
+        for _ in 0..50 {
+            let mid = 0.5 * (inside + outside);
+            if l_hat - ll(mid)? <= threshold {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        Ok((0.5 * (inside + outside)).exp())
+    };
+    let lower = end(-1.0)?;
+    let upper = end(1.0)?;
+    let density = u_hat.exp();
+    let at = bounds(density)?;
+    Ok(NoiseFit {
+        density,
+        lower,
+        upper,
+        errors: fit.errors.clone(),
+        unit_bounds: at.iter().map(|b| b / density).collect(),
+        standardised: fit.errors.iter().zip(&at).map(|(e, b)| e / b).collect(),
+        proportionality: fit.proportionality,
+        method: "likelihood",
+        proportional: fit.proportional,
+    })
 }
 
 /// The regularised lower incomplete gamma function P(a, x) by its series
@@ -151,6 +237,8 @@ pub fn fit_density(errors: &[f64], unit_bounds: &[f64]) -> Result<NoiseFit, Filt
             .map(|(e, c)| e / (c * density))
             .collect(),
         proportionality: None,
+        method: "proportional",
+        proportional: (density, (s / hi_q).sqrt(), (s / lo_q).sqrt()),
     })
 }
 
