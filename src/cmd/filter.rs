@@ -626,6 +626,16 @@ const CONVERGED_FROM_S: f64 = 300.0;
 /// scheme that compensates states from an earlier one (IV: Fig. 11). A figure whose scheme
 /// is not in the file is not written (and not listed).
 pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenFigure>> {
+    write_figures_prefixed(run, dir, "")
+}
+
+/// [`write_figures`] with every file stem prefixed by `prefix` (so that two filter pages of
+/// one report do not write the same `fig7` …).
+pub fn write_figures_prefixed(
+    run: &FilterRun,
+    dir: &Path,
+    prefix: &str,
+) -> anyhow::Result<Vec<WrittenFigure>> {
     let out = &run.output;
     let specs = &out.scenario.schemes;
     let pick = |f: &dyn Fn(usize) -> bool| (0..specs.len()).find(|&i| f(i));
@@ -765,6 +775,9 @@ pub fn write_figures(run: &FilterRun, dir: &Path) -> anyhow::Result<Vec<WrittenF
             )
             .with_size(1200, 500),
         ));
+    }
+    for f in &mut figs {
+        f.0 = format!("{prefix}{}", f.0);
     }
     super::render_figures(figs, dir)
 }

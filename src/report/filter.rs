@@ -3,7 +3,7 @@
 use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::filter::{
     FilterRun, MISALIGNMENTS, SchemeResult, display, frame_name, held_text, premise_name, run,
-    write_figures,
+    write_figures, write_figures_prefixed,
 };
 use alignlab_filter::{SchemeFrame, TransportFrame};
 use alignlab_model::units::{ARCSEC, DEG_PER_H};
@@ -76,7 +76,13 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     let histories = std::mem::take(&mut result.output.histories);
     super::write_json(dir, stem, &result.output)?;
     result.output.histories = histories;
-    let figures = write_figures(&result, dir)?;
+    // The paper's figure names belong to the paper's Table 3 page; another filter page
+    // prefixes its own with its stem.
+    let figures = if stem == "table3" {
+        write_figures(&result, dir)?
+    } else {
+        write_figures_prefixed(&result, dir, &format!("{stem}-"))?
+    };
     let out = &result.output;
     let sc = &out.scenario;
     let page = format!("paper/{stem}.md");
