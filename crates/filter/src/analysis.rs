@@ -268,6 +268,10 @@ pub struct FilterAnalysis {
     pub report: FilterReport,
     /// Run 0 of each scheme, step by step.
     pub histories: Vec<History>,
+    /// The Monte Carlo RMS error of each scheme's estimated states against time.
+    pub mc_rms_histories: Vec<crate::StateSeries>,
+    /// The Cramér-Rao bound (1σ) of each scheme's estimated states against time.
+    pub bound_histories: Vec<crate::StateSeries>,
 }
 
 /// The final results of one scheme in one run.
@@ -281,7 +285,7 @@ pub struct RunOutcome {
     pub nees: f64,
 }
 
-fn one_run(
+pub(crate) fn one_run(
     scenario: &FilterSetup,
     schemes: &[Scheme],
     truth: &TruthTrajectory,
@@ -306,7 +310,7 @@ fn one_run(
     Ok((runs, meas))
 }
 
-fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
+pub(crate) fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
     let t = &r.ekf.covariance;
     Ok(RunOutcome {
         error: r.final_error(),
@@ -343,13 +347,7 @@ pub fn monte_carlo_with_progress(
 ) -> Result<Vec<Vec<RunOutcome>>, FilterError> {
     scenario.validate()?;
     validate_schemes(scenario.model.states(), schemes)?;
-    if mc.runs == 0 || mc.runs > 100_000_000 {
-        return Err(FilterError::InvalidCount {
-            key: "runs",
-            expected: "1 to 1e8 Monte Carlo runs",
-            found: mc.runs,
-        });
-    }
+    check_run_count(mc)?;
     (0..mc.runs)
         .into_par_iter()
         .map(|r| {
@@ -360,6 +358,18 @@ pub fn monte_carlo_with_progress(
             out
         })
         .collect()
+}
+
+/// 1 to 1e8 Monte Carlo runs.
+pub(crate) fn check_run_count(mc: &MonteCarloConfig) -> Result<(), FilterError> {
+    if mc.runs == 0 || mc.runs > 100_000_000 {
+        return Err(FilterError::InvalidCount {
+            key: "runs",
+            expected: "1 to 1e8 Monte Carlo runs",
+            found: mc.runs,
+        });
+    }
+    Ok(())
 }
 
 fn history(r: &SchemeRun, truth: &TruthTrajectory, at: &FrameStates) -> History {
@@ -529,7 +539,8 @@ pub fn analyze_with_progress(
     // states (misalignments and installation angles).
     let at = FrameStates::of(states)?;
     let truth = simulate_truth(scenario)?;
-    let outcomes = monte_carlo_with_progress(scenario, schemes, &truth, mc, done)?;
+    let (outcomes, mc_rms_histories) =
+        crate::series::monte_carlo_with_rms(scenario, schemes, &truth, mc, &at, done)?;
     let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut reports = Vec::with_capacity(schemes.len());
@@ -594,6 +605,7 @@ pub fn analyze_with_progress(
         earlier.push((s.name.clone(), set, bound));
     }
     let histories = single.iter().map(|r| history(r, &truth, &at)).collect();
+    let bound_histories = crate::series::bound_histories(scenario, schemes, &truth, &at)?;
     Ok(FilterAnalysis {
         report: FilterReport {
             monte_carlo: *mc,
@@ -601,5 +613,7 @@ pub fn analyze_with_progress(
             frame: frame_summary(scenario, &truth, &at)?,
         },
         histories,
+        mc_rms_histories,
+        bound_histories,
     })
 }

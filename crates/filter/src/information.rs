@@ -55,6 +55,14 @@ pub struct InformationAnalysis {
     pub final_transition: DMatrix<f64>,
     /// $S_k$ at each sample time ($N_Y \times N_X$).
     pub output_sensitivities: Vec<DMatrix<f64>>,
+    /// The dynamic rows of $\Psi_k$ at each sample time ($N_D \times N_X$, rows in the order
+    /// of the model's dynamic states; the rows of the constant states are $[0\ I]$), for the
+    /// bound against time ([`InformationAnalysis::bound_history`]).
+    pub dynamic_transitions: Vec<DMatrix<f64>>,
+    /// The positions of the model's dynamic states (the rows of `dynamic_transitions`).
+    pub dynamic: &'static [usize],
+    /// The sample times $t_k$, s.
+    pub sample_times: Vec<f64>,
     /// The nominal outputs $h(X^\circ(t_k), t_k)$.
     pub nominal_outputs: Vec<Vec<f64>>,
     /// The nominal state at $t_N$.
@@ -133,9 +141,10 @@ pub fn information_analysis(
         });
     }
     let states = model.states();
+    let dynamic = model.kind.dynamic_positions();
     with_model!(model, |m| analyse(
         &m,
-        states,
+        (states, dynamic),
         x_nominal,
         times,
         noise_sigma,
@@ -145,7 +154,7 @@ pub fn information_analysis(
 
 fn analyse<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     model: &M,
-    states: &'static [State],
+    (states, dynamic): (&'static [State], &'static [usize]),
     x_nominal: &[f64],
     times: &[f64],
     noise_sigma: f64,
@@ -159,6 +168,7 @@ where
     let mut psi = SMatrix::<f64, NX, NX>::identity();
     let mut g = SMatrix::<f64, NX, NX>::zeros();
     let mut sens = Vec::with_capacity(times.len());
+    let mut dyn_rows = Vec::with_capacity(times.len());
     let mut outs = Vec::with_capacity(times.len());
     let mut t_prev = 0.0;
     for &t in times {
@@ -184,6 +194,7 @@ where
         let s = lin.dh * psi;
         g += (s.transpose() * s) * w;
         sens.push(DMatrix::from_column_slice(NY, NX, s.as_slice()));
+        dyn_rows.push(DMatrix::from_fn(ND, NX, |i, c| psi[(M::DYNAMIC[i], c)]));
         outs.push(lin.h.to_vec());
         t_prev = t;
     }
@@ -193,6 +204,9 @@ where
         information: DMatrix::from_column_slice(NX, NX, g.as_slice()),
         final_transition: DMatrix::from_column_slice(NX, NX, psi.as_slice()),
         output_sensitivities: sens,
+        dynamic_transitions: dyn_rows,
+        dynamic,
+        sample_times: times.to_vec(),
         nominal_outputs: outs,
         nominal_final: x.to_vec(),
         noise_sigma,

@@ -41,6 +41,7 @@ pub mod frame;
 pub mod information;
 pub mod scenario;
 pub mod scheme;
+pub mod series;
 pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
@@ -55,6 +56,7 @@ pub use frame::{FrameResiduals, FrameStates, VirtualFrame, exact_virtual_state};
 pub use information::{Bound, InformationAnalysis, information_analysis};
 pub use scenario::{FilterSetup, TransportFrame, default_truth};
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
+pub use series::StateSeries;
 pub use truth::{Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_truth};
 
 /// `x` as the fixed-size array of a model's size, or an error naming `key`.
