@@ -125,20 +125,6 @@ pub fn unit_name(state: State) -> &'static str {
     }
 }
 
-/// Write `files` into `dir` as one staged folder moved into place (created if needed; an
-/// earlier alignlab output folder is replaced, a foreign non-empty one only with `force`);
-/// returns the paths written.
-///
-/// # Errors
-/// A foreign non-empty folder without `force`, a folder or file that cannot be written.
-pub fn write_all(dir: &Path, files: &[Csv], force: bool) -> anyhow::Result<Vec<PathBuf>> {
-    let staged = crate::output::Staged::new(dir, crate::output::Kind::Figures, force)
-        .map_err(|e| BadInput(format!("--csv {}: {e}", dir.display())))?;
-    let written = write_into(staged.path(), dir, files)?;
-    staged.commit()?;
-    Ok(written)
-}
-
 /// Write `files` into the staging folder `staging` of the folder `dir`; returns the paths
 /// they will have in `dir`.
 ///

@@ -220,7 +220,7 @@ fn observability(s: &ObservabilityScenario) -> Estimate {
 
 fn sensitivity(s: &SensitivityScenario) -> Estimate {
     let mut e = Estimate::default();
-    let samples = ((s.window_end_s - s.window_start_s) / s.sampling_interval_s).max(0.0) + 1.0;
+    let samples = ((s.window_end_s - s.window_start_s) / s.sample_interval_s).max(0.0) + 1.0;
     let substeps = s.substeps as f64;
     let Dims { n, m } = Dims::of(&s.model);
     // State and trajectory sensitivities (states + states² values) for every RK4 stage, run
@@ -228,10 +228,7 @@ fn sensitivity(s: &SensitivityScenario) -> Estimate {
     let work = 3.0 * samples * substeps * 4.0 * n * n * n;
     let memory = 3.0 * samples * (m * n + n * n + n) * F64;
     e.push(
-        format!(
-            "sensitivity.sampling_interval_s = {}",
-            s.sampling_interval_s
-        ),
+        format!("sensitivity.sample_interval_s = {}", s.sample_interval_s),
         format!("{} samples × {} sub-steps", short(samples), s.substeps),
         memory,
         work,
@@ -468,7 +465,7 @@ mod tests {
         let fine = estimate(
             &load(
                 embedded("figs2-6.toml"),
-                &["sensitivity.sampling_interval_s=0.1"],
+                &["sensitivity.sample_interval_s=0.1"],
             ),
             None,
         );

@@ -534,9 +534,9 @@ fn refused_work_names_the_key_and_the_flag() {
                 "sensitivity",
                 "analyses/figs2-6.toml",
                 "--set",
-                "sensitivity.sampling_interval_s=1e-4",
+                "sensitivity.sample_interval_s=1e-4",
             ],
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s",
         ),
         (
             &[
@@ -595,4 +595,111 @@ fn a_sweep_without_feasible_profiles_is_a_result() {
     assert!(o.status.success(), "{}", stderr(&o));
     let page = std::fs::read_to_string(report.join("paper/nofeasible.md")).unwrap();
     assert!(page.contains("No feasible profile"), "{page}");
+}
+
+#[test]
+fn csv_folders_keep_user_files_without_force_and_are_written_whole() {
+    let dir = temp_dir("csv-dir");
+    let csv = dir.join("csv");
+    std::fs::create_dir_all(&csv).unwrap();
+    std::fs::write(csv.join("notes.txt"), "mine").unwrap();
+    std::fs::write(csv.join("sensitivity_series.csv"), "my own data").unwrap();
+    let csv_s = csv.display().to_string();
+    let sens = |extra: &[&str]| {
+        let mut a = vec![
+            "sensitivity",
+            "analyses/figs2-6.toml",
+            "--csv",
+            &csv_s,
+            "-q",
+        ];
+        a.extend_from_slice(extra);
+        alignlab(&a)
+    };
+    // A folder of the user's: refused before any work, untouched, no staging left behind.
+    let o = sens(&[]);
+    assert_one_line(&o, 2, "--force");
+    assert_one_line(&o, 2, "--csv");
+    assert_eq!(files(&csv), ["notes.txt", "sensitivity_series.csv"]);
+    assert_eq!(
+        std::fs::read_to_string(csv.join("sensitivity_series.csv")).unwrap(),
+        "my own data"
+    );
+    assert!(leftovers(&csv).is_empty(), "{:?}", leftovers(&csv));
+    // With --force: namesakes replaced, every other file kept.
+    let o = sens(&["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(csv.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let series = std::fs::read_to_string(csv.join("sensitivity_series.csv")).unwrap();
+    assert!(series.starts_with("t_s,output,state,"), "{series:.80}");
+    assert!(csv.join("sensitivity_characteristic.csv").is_file());
+    assert!(leftovers(&csv).is_empty(), "{:?}", leftovers(&csv));
+
+    // A fresh folder, written twice: our own output is replaced as a whole.
+    let fresh = dir.join("fresh");
+    let fresh_s = fresh.display().to_string();
+    let obs = |extra: &[&str]| {
+        let mut a = vec![
+            "observability",
+            "analyses/table1.toml",
+            "--csv",
+            &fresh_s,
+            "-q",
+        ];
+        a.extend_from_slice(extra);
+        alignlab(&a)
+    };
+    assert!(obs(&[]).status.success());
+    let first = snapshot(&fresh);
+    assert!(
+        first
+            .iter()
+            .any(|(f, _)| f == "observability_singular_values.csv"),
+        "{first:?}"
+    );
+    let o = obs(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(snapshot(&fresh), first);
+    assert!(leftovers(&fresh).is_empty());
+    // A run that fails (here: a bad override, found before any work) leaves it as it was.
+    let o = obs(&["--set", "latitude_deg=100"]);
+    assert_one_line(&o, 2, "latitude_deg");
+    assert_eq!(snapshot(&fresh), first);
+    assert!(leftovers(&fresh).is_empty());
+    // A run whose --out folder is refused writes no CSV folder either (both are checked
+    // before the work and moved into place together).
+    let other = dir.join("other-csv");
+    let figs = dir.join("figs");
+    std::fs::create_dir_all(&figs).unwrap();
+    std::fs::write(figs.join("fig2.png"), "my own picture").unwrap();
+    let o = alignlab(&[
+        "sensitivity",
+        "analyses/figs2-6.toml",
+        "--csv",
+        &other.display().to_string(),
+        "--out",
+        &figs.display().to_string(),
+        "-q",
+    ]);
+    assert_one_line(&o, 2, "--force");
+    assert!(!other.exists(), "no CSV folder for a refused run");
+    assert!(leftovers(&other).is_empty(), "{:?}", leftovers(&other));
+    // --csv and --out the same folder: one folder with both, moved into place once.
+    let both = dir.join("both");
+    let o = alignlab(&[
+        "sensitivity",
+        "analyses/figs2-6.toml",
+        "--csv",
+        &both.display().to_string(),
+        "--out",
+        &both.display().to_string(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(both.join("sensitivity_series.csv").is_file());
+    assert!(both.join("fig2.png").is_file());
+    assert!(leftovers(&both).is_empty());
 }

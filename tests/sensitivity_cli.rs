@@ -98,7 +98,7 @@ fn json_has_the_documented_keys_in_si() {
     assert_eq!(v["ranking"]["raw"][0], "kg0_x");
     let s = &v["scenario"];
     assert_eq!(s["latitude_deg"].as_f64(), Some(45.0));
-    assert_eq!(s["sampling_interval_s"].as_f64(), Some(1.0));
+    assert_eq!(s["sample_interval_s"].as_f64(), Some(1.0));
     assert_eq!(s["window_start_s"].as_f64(), Some(0.0));
     assert!((s["window_end_s"].as_f64().unwrap() - 360.0).abs() < 1e-9);
     // SI: the file's priors are 1° and 0.1 °/h; the JSON has rad and rad/s (to 1e-15 rel.).
@@ -161,9 +161,9 @@ fn assert_bad_input(out: &Output, key: &str) {
 fn a_zero_sampling_interval_is_bad_input() {
     let out = run_file(
         &analysis_file(),
-        &["--set", "sensitivity.sampling_interval_s=0"],
+        &["--set", "sensitivity.sample_interval_s=0"],
     );
-    assert_bad_input(&out, "sensitivity.sampling_interval_s");
+    assert_bad_input(&out, "sensitivity.sample_interval_s");
 }
 
 #[test]
@@ -197,8 +197,8 @@ fn other_bad_values_name_their_key() {
             "sensitivity.prior_sigma.k_x",
         ),
         (
-            "sensitivity.sampling_interval_s=inf",
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s=inf",
+            "sensitivity.sample_interval_s",
         ),
         (
             "sensitivity.window_revolutions=0",

@@ -5,7 +5,7 @@ use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_filter::{
     FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
-    StateMap, TransportFrame, analyze_with_progress,
+    StateMap, StateSeries, TransportFrame, analyze_with_progress,
 };
 use alignlab_model::State;
 use alignlab_report::{
@@ -31,6 +31,12 @@ pub struct FilterOutput {
     /// Run 0 of every scheme against time (file order), SI.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub histories: Vec<HistoryOutput>,
+    /// The Monte Carlo RMS error of every scheme's estimated states against time (file
+    /// order), SI.
+    pub mc_rms_histories: Vec<SeriesOutput>,
+    /// The Cramér-Rao bound (1σ) of every scheme's estimated states against time (file
+    /// order), SI.
+    pub bound_histories: Vec<SeriesOutput>,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,
 }
@@ -44,6 +50,33 @@ pub struct HistoryOutput {
     pub times_s: Vec<f64>,
     /// Per estimated state (Eq. 18 order): its series at `times_s`.
     pub states: super::Ordered<StateHistory>,
+}
+
+/// One value per estimated state and time, for one scheme (SI units).
+#[derive(Debug, Serialize)]
+pub struct SeriesOutput {
+    /// The scheme's name.
+    pub scheme: String,
+    /// t₀ = 0, t₁, …, s (the times of `histories`).
+    pub times_s: Vec<f64>,
+    /// Per estimated state (the model's order): its values at `times_s`.
+    pub states: super::Ordered<Vec<f64>>,
+}
+
+impl SeriesOutput {
+    fn new(s: &StateSeries) -> Self {
+        Self {
+            scheme: s.scheme.clone(),
+            times_s: s.times.clone(),
+            states: super::Ordered(
+                s.states
+                    .iter()
+                    .zip(&s.values)
+                    .map(|(n, v)| ((*n).to_owned(), v.clone()))
+                    .collect(),
+            ),
+        }
+    }
 }
 
 /// One state's series of one run.
@@ -134,17 +167,25 @@ pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()
     };
     let quiet = args.analysis.quiet;
     let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
+    let csv = super::staged_csv(
+        args.analysis.csv.as_deref(),
+        args.out.as_deref(),
+        args.analysis.force,
+    )?;
     let result = run_with_progress(&scenario, args.runs, quiet)?;
-    if let Some(dir) = &args.analysis.csv {
-        let out = args.out.as_deref().zip(staged.as_ref());
-        super::write_csv(dir, &csv_files(&result), args.analysis.force, out, quiet)?;
-    }
+    let csv_written = match &csv {
+        Some(c) => c.write(&csv_files(&result), staged.as_ref())?,
+        None => Vec::new(),
+    };
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&result, staged.path())?;
         staged.commit()?;
         if !quiet {
             super::wrote(dir, written.into_iter().map(|f| f.stem));
         }
+    }
+    if let Some(c) = csv {
+        c.commit(&csv_written, quiet)?;
     }
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&result.output)?)
@@ -227,7 +268,8 @@ fn run_with(
     }
     let mc: MonteCarloConfig = scenario.monte_carlo;
     let n = scenario.schemes.len();
-    let mut results: Vec<Option<(SchemeResult, History)>> = (0..n).map(|_| None).collect();
+    type Slot = (SchemeResult, History, SeriesOutput, SeriesOutput);
+    let mut results: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
     let mut frames = Vec::new();
     for (premise, idx) in scenario.groups() {
         let sim = scenario.simulation(premise);
@@ -237,7 +279,13 @@ fn run_with(
             .collect();
         let a = analyze_with_progress(&sim, &schemes, &mc, tick)
             .map_err(|e| filter_error(premise, e))?;
-        for ((&i, report), history) in idx.iter().zip(a.report.schemes).zip(a.histories) {
+        let series = a.mc_rms_histories.iter().zip(&a.bound_histories);
+        for (((&i, report), history), (rms, bound)) in idx
+            .iter()
+            .zip(a.report.schemes)
+            .zip(a.histories)
+            .zip(series)
+        {
             results[i] = Some((
                 SchemeResult {
                     transport_frame: premise,
@@ -245,6 +293,8 @@ fn run_with(
                     paper_error: scenario.schemes[i].paper_error.clone(),
                 },
                 history,
+                SeriesOutput::new(rms),
+                SeriesOutput::new(bound),
             ));
         }
         frames.push(PremiseFrame {
@@ -252,8 +302,16 @@ fn run_with(
             frame: a.report.frame,
         });
     }
-    let (schemes, histories): (Vec<SchemeResult>, Vec<History>) =
-        results.into_iter().flatten().unzip();
+    let mut schemes = Vec::with_capacity(n);
+    let mut histories = Vec::with_capacity(n);
+    let mut mc_rms_histories = Vec::with_capacity(n);
+    let mut bound_histories = Vec::with_capacity(n);
+    for (r, h, rms, bound) in results.into_iter().flatten() {
+        schemes.push(r);
+        histories.push(h);
+        mc_rms_histories.push(rms);
+        bound_histories.push(bound);
+    }
     let units = super::Units::of(&scenario.model);
     Ok(FilterRun {
         output: FilterOutput {
@@ -262,6 +320,8 @@ fn run_with(
             schemes,
             frames,
             histories: histories.iter().map(HistoryOutput::new).collect(),
+            mc_rms_histories,
+            bound_histories,
             units,
         },
         histories,
@@ -712,5 +772,29 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
             ]);
         }
     }
-    vec![hist, summary]
+    let series_csv = |name: &str, column: &str, list: &[SeriesOutput]| {
+        let mut csv = Csv::new(name, &["t_s", "scheme", "state", "unit", column]);
+        for s in list {
+            for (state, values) in &s.states.0 {
+                let Ok(st) = State::from_name_in(state, run.output.scenario.model.states()) else {
+                    continue;
+                };
+                let f = crate::csv::to_field(st);
+                let unit = crate::csv::unit_name(st);
+                for (&t, &v) in s.times_s.iter().zip(values) {
+                    csv.row(&[
+                        Cell::Num(t),
+                        Cell::Text(&s.scheme),
+                        Cell::Text(state),
+                        Cell::Text(unit),
+                        Cell::Num(v * f),
+                    ]);
+                }
+            }
+        }
+        csv
+    };
+    let rms = series_csv("filter_mc_rms.csv", "rms", &run.output.mc_rms_histories);
+    let bound = series_csv("filter_bound.csv", "bound", &run.output.bound_histories);
+    vec![hist, summary, rms, bound]
 }

@@ -74,29 +74,84 @@ pub fn staged_out(
         .transpose()
 }
 
-/// `--csv DIR`: the files go into the figures' staging folder when DIR is also the `--out`
-/// folder (one folder, moved into place once), else into a staged folder of their own; the
-/// "wrote …" lines unless `quiet`.
+/// The folder of `--csv DIR`, checked and staged before any work is done, written after it,
+/// and moved into place together with the `--out` folder: a run that fails or is interrupted
+/// leaves both folders as they were. When DIR is also the `--out` folder, the files go into
+/// that folder's staging (one folder, moved into place once).
+#[derive(Debug)]
+pub struct CsvTarget {
+    dir: std::path::PathBuf,
+    /// The folder's own staging; `None` when DIR is the `--out` folder.
+    staged: Option<crate::output::Staged>,
+}
+
+/// Check the `--csv` folder (a non-empty folder that is not alignlab output needs `force`)
+/// and create its staging folder, before the analysis runs.
 ///
 /// # Errors
-/// As [`crate::csv::write_all`].
-pub fn write_csv(
-    dir: &std::path::Path,
-    files: &[crate::csv::Csv],
+/// As [`crate::output::Staged::new`], as a bad input naming `--csv`.
+pub fn staged_csv(
+    csv: Option<&std::path::Path>,
+    out: Option<&std::path::Path>,
     force: bool,
-    out: Option<(&std::path::Path, &crate::output::Staged)>,
-    quiet: bool,
-) -> anyhow::Result<()> {
-    let written = match out {
-        Some((o, staged)) if o == dir => crate::csv::write_into(staged.path(), dir, files)?,
-        _ => crate::csv::write_all(dir, files, force)?,
+) -> anyhow::Result<Option<CsvTarget>> {
+    let Some(dir) = csv else {
+        return Ok(None);
     };
-    if !quiet {
-        for p in written {
-            crate::output::note(&format!("wrote {}", p.display()));
-        }
+    let staged = if out == Some(dir) {
+        None
+    } else {
+        Some(
+            crate::output::Staged::new(dir, crate::output::Kind::Figures, force)
+                .map_err(|e| crate::load::BadInput(format!("--csv {}: {e}", dir.display())))?,
+        )
+    };
+    Ok(Some(CsvTarget {
+        dir: dir.to_path_buf(),
+        staged,
+    }))
+}
+
+impl CsvTarget {
+    /// Write `files` into the staging folder (`out`: the `--out` folder's staging, used when
+    /// DIR is that folder); returns the paths they will have once committed.
+    ///
+    /// # Errors
+    /// A file that cannot be written.
+    pub fn write(
+        &self,
+        files: &[crate::csv::Csv],
+        out: Option<&crate::output::Staged>,
+    ) -> anyhow::Result<Vec<std::path::PathBuf>> {
+        let staging = match (&self.staged, out) {
+            (Some(own), _) => own.path(),
+            (None, Some(out)) => out.path(),
+            (None, None) => {
+                return Err(anyhow::anyhow!(
+                    "--csv {}: the --out folder's staging is missing",
+                    self.dir.display()
+                ));
+            }
+        };
+        crate::csv::write_into(staging, &self.dir, files)
     }
-    Ok(())
+
+    /// Move the folder into place (nothing to do when it is the `--out` folder, which its
+    /// own commit moves); then the "wrote …" lines of `written` unless `quiet`.
+    ///
+    /// # Errors
+    /// As [`crate::output::Staged::commit`].
+    pub fn commit(self, written: &[std::path::PathBuf], quiet: bool) -> anyhow::Result<()> {
+        if let Some(staged) = self.staged {
+            staged.commit()?;
+        }
+        if !quiet {
+            for p in written {
+                crate::output::note(&format!("wrote {}", p.display()));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Print the "wrote …" lines of figures written into `dir` (after the commit).

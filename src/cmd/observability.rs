@@ -50,9 +50,11 @@ pub fn main(args: &AnalysisArgs, limits: crate::work::Limits) -> anyhow::Result<
         ));
     };
     forget_paper_values(&mut scenario, &args.set);
+    let csv = super::staged_csv(args.csv.as_deref(), None, args.force)?;
     let result = run(&scenario)?;
-    if let Some(dir) = &args.csv {
-        super::write_csv(dir, &csv_files(&result), args.force, None, args.quiet)?;
+    if let Some(csv) = csv {
+        let written = csv.write(&csv_files(&result), None)?;
+        csv.commit(&written, args.quiet)?;
     }
     if args.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&result)?)

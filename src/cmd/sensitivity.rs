@@ -37,11 +37,12 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
     };
     let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
+    let csv = super::staged_csv(a.csv.as_deref(), args.out.as_deref(), a.force)?;
     let report = run(&scenario)?;
-    if let Some(dir) = &a.csv {
-        let out = args.out.as_deref().zip(staged.as_ref());
-        super::write_csv(dir, &csv_files(&report), a.force, out, a.quiet)?;
-    }
+    let csv_written = match &csv {
+        Some(c) => c.write(&csv_files(&report), staged.as_ref())?,
+        None => Vec::new(),
+    };
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&report, staged.path())?;
         staged.commit()?;
@@ -51,6 +52,9 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
                 crate::output::note(&format!("wrote {}", dir.join(name).display()));
             }
         }
+    }
+    if let Some(c) = csv {
+        c.commit(&csv_written, a.quiet)?;
     }
     if a.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&report)?)
@@ -116,7 +120,7 @@ pub fn text(r: &SensitivityReport) -> String {
         "latitude {}°, {} outputs every {} s from {} to {} s, nominal point {}, norm {}",
         s.latitude_deg,
         res.series.len(),
-        i.sampling_interval_s,
+        i.sample_interval_s,
         i.window_start_s,
         i.window_end_s,
         if s.nominal.as_slice().iter().all(|v| *v == 0.0) {
@@ -229,7 +233,8 @@ fn peak(v: &[f64]) -> f64 {
     v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
 }
 
-/// One figure of Figs. 2-6: panels ΔIx and ΔIz, one curve per state, in field units.
+/// One figure of Figs. 2-6: one panel per model output (ΔIx and ΔIz for the printed model), one
+/// curve per state, in field units.
 /// One of Figs. 2-6, and the outputs left out because none of the states enters them (their
 /// panel would be a flat line at zero; the caption says so instead).
 pub fn sensitivity_figure(

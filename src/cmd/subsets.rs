@@ -173,18 +173,26 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
         return Err(super::wrong_kind(file, "subsets", analysis.kind()));
     };
     let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
+    let csv = super::staged_csv(
+        args.analysis.csv.as_deref(),
+        args.out.as_deref(),
+        args.analysis.force,
+    )?;
     let out = run(&scenario)?;
     let quiet = args.analysis.quiet;
-    if let Some(dir) = &args.analysis.csv {
-        let into = args.out.as_deref().zip(staged.as_ref());
-        super::write_csv(dir, &csv_files(&out), args.analysis.force, into, quiet)?;
-    }
+    let csv_written = match &csv {
+        Some(c) => c.write(&csv_files(&out), staged.as_ref())?,
+        None => Vec::new(),
+    };
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&out, staged.path(), "subsets")?;
         staged.commit()?;
         if !quiet {
             super::wrote(dir, written.into_iter().map(|f| f.stem));
         }
+    }
+    if let Some(c) = csv {
+        c.commit(&csv_written, quiet)?;
     }
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)

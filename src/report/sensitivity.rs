@@ -37,13 +37,14 @@ pub fn write(
         let _ = writeln!(md, "{d}\n");
     }
     let settings = format!(
-        "Settings: latitude {}°, {} outputs of [ΔIx, ΔIz] every {} s from t = {} to {} s, \
+        "Settings: latitude {}°, {} outputs of [{}] every {} s from t = {} to {} s, \
          nominal point {}, classic RK4 with step {} s ({} per output interval). Halved-step \
          check: the largest relative change of Σ is {} (column {}, output {}). The \
          characteristic is the Frobenius norm of each column of Σ over the outputs, {}.",
         scenario.latitude_deg,
         res.series.len(),
-        i.sampling_interval_s,
+        output_symbols(&report).join(", "),
+        i.sample_interval_s,
         i.window_start_s,
         i.window_end_s,
         if scenario.nominal.as_slice().iter().all(|v| *v == 0.0) {
@@ -112,12 +113,17 @@ pub fn write(
         .push((format!("{}: ranking", scenario.title), table.clone()));
 
     let _ = writeln!(md, "## Figures\n");
+    let partials: Vec<String> = output_symbols(&report)
+        .iter()
+        .map(|o| format!("∂{o}/∂a"))
+        .collect();
     let _ = writeln!(
         md,
-        "Each figure shows ∂ΔIx/∂a and ∂ΔIz/∂a against time, in °/h of gyro current (as \
+        "Each figure shows {} against time, in °/h of gyro current (as \
          rate) per display unit of the parameter; a panel whose curves differ by more than \
          a factor 30 uses a log axis of the magnitude (dips there are zero crossings). A \
-         curve marked ≡ 0 is a structural zero: the parameter does not enter that output.\n"
+         curve marked ≡ 0 is a structural zero: the parameter does not enter that output.\n",
+        and_list(&partials)
     );
     for (fig_stem, fig, caption) in figures(&report) {
         alignlab_report::render(&fig, dir, &fig_stem)?;
@@ -214,26 +220,45 @@ fn ranking_table(r: &SensitivityReport) -> anyhow::Result<Table> {
     Ok(t)
 }
 
-/// The peak |Σ| of every curve of Figs. 2-6, in field units.
+/// The symbols of the model's outputs (ΔIx, ΔIz for the printed model), in its order.
+fn output_symbols(r: &SensitivityReport) -> Vec<&'static str> {
+    r.result
+        .series
+        .output_names()
+        .iter()
+        .map(|o| o.symbol())
+        .collect()
+}
+
+/// "a and b", "a, b and c".
+fn and_list(items: &[String]) -> String {
+    match items.split_last() {
+        None => String::new(),
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The peak |Σ| of every curve of Figs. 2-6, in field units, one column per model output.
 fn peak_table(r: &SensitivityReport) -> anyhow::Result<Table> {
-    let mut t = Table::new(["State", "Peak |∂ΔIx/∂a|", "Peak |∂ΔIz/∂a|", "Unit"]).with_align(&[
-        Align::Left,
-        Align::Right,
-        Align::Right,
-        Align::Left,
-    ]);
+    let outputs: &[Output] = r.result.series.output_names();
+    let mut header = vec!["State".to_owned()];
+    header.extend(outputs.iter().map(|o| format!("Peak |∂{}/∂a|", o.symbol())));
+    header.push("Unit".to_owned());
+    let mut align = vec![Align::Left];
+    align.extend(outputs.iter().map(|_| Align::Right));
+    align.push(Align::Left);
+    let mut t = Table::new(header).with_align(&align);
     for s in r.result.states().iter().filter(|s| !s.is_misalignment()) {
         let peak = |o: Output| {
             r.result.series.curve(*s, o).map_or(0.0, |c| {
                 c.fold(0.0_f64, |m, x| m.max(x.abs())) * field_factor(*s)
             })
         };
-        t.push_row([
-            s.symbol().to_owned(),
-            format_sig(peak(Output::DIx), 3),
-            format_sig(peak(Output::DIz), 3),
-            field_unit(*s),
-        ])?;
+        let mut row = vec![s.symbol().to_owned()];
+        row.extend(outputs.iter().map(|&o| format_sig(peak(o), 3)));
+        row.push(field_unit(*s));
+        t.push_row(row)?;
     }
     Ok(t)
 }
@@ -530,7 +555,7 @@ fn assumptions(
             what: format!("{}: sampling and window", scenario.title),
             value: format!(
                 "every {} s from {} to {} s ({} outputs); RK4 step {} s",
-                i.sampling_interval_s,
+                i.sample_interval_s,
                 i.window_start_s,
                 i.window_end_s,
                 res.series.len(),

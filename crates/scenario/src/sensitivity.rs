@@ -2,7 +2,7 @@
 //!
 //! ```toml
 //! [sensitivity]
-//! sampling_interval_s = 1.0       # output interval, s (default 1)
+//! sample_interval_s = 1.0       # output interval, s (default 1)
 //! window_start_s = 0.0            # first output time, s (default 0)
 //! # window_end_s = 360.0          # last output time, s, or
 //! # window_revolutions = 1.0      # the end of this many revolutions (default: the profile's)
@@ -19,7 +19,7 @@ use crate::common::{RawProfile, ResolvedProfile, resolve_state_values};
 use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_model::{ModelKind, PlatformModel, Site, State, StateValues};
 use alignlab_sensitivity::{
-    CharacteristicNorm, DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputWindow,
+    CharacteristicNorm, DEFAULT_SAMPLE_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputWindow,
     SensitivityConfig, SensitivityError, WindowEnd, default_prior_sigma,
 };
 use serde::{Deserialize, Serialize};
@@ -30,7 +30,11 @@ use std::collections::BTreeMap;
 #[serde(deny_unknown_fields)]
 pub struct RawSensitivity {
     /// Output sampling interval, s (default 1).
-    pub sampling_interval_s: Option<f64>,
+    pub sample_interval_s: Option<f64>,
+    /// The former spelling of `sample_interval_s`: read only to refuse it with the new name
+    /// (every analysis kind spells the key `sample_interval_s`).
+    #[serde(default, skip_serializing)]
+    pub sampling_interval_s: Option<toml::Value>,
     /// First output time, s (default 0).
     pub window_start_s: Option<f64>,
     /// Last output time, s (alternative to `window_revolutions`).
@@ -71,7 +75,7 @@ pub struct SensitivityScenario {
     /// The rotation profile and its duration.
     pub profile: ResolvedProfile,
     /// Output sampling interval, s.
-    pub sampling_interval_s: f64,
+    pub sample_interval_s: f64,
     /// First output time, s.
     pub window_start_s: f64,
     /// End of the output window, s (the last output is the last sample not after it).
@@ -104,7 +108,7 @@ impl SensitivityScenario {
     pub fn config(&self) -> SensitivityConfig {
         SensitivityConfig {
             nominal: self.nominal.as_slice().to_vec(),
-            sampling_interval_s: self.sampling_interval_s,
+            sample_interval_s: self.sample_interval_s,
             window: OutputWindow {
                 start_s: self.window_start_s,
                 end: WindowEnd::AtTime(self.window_end_s),
@@ -152,12 +156,18 @@ pub(crate) fn resolve(
     })?;
     let profile = profile_raw.resolve("profile", files)?;
 
+    if section.sampling_interval_s.is_some() {
+        return Err(ScenarioError::Schema {
+            key: format!("{KEY}.sampling_interval_s"),
+            message: format!("renamed: write {KEY}.sample_interval_s (s)"),
+        });
+    }
     let interval = section
-        .sampling_interval_s
-        .unwrap_or(DEFAULT_SAMPLING_INTERVAL_S);
+        .sample_interval_s
+        .unwrap_or(DEFAULT_SAMPLE_INTERVAL_S);
     if !(interval.is_finite() && interval > 0.0) {
         return Err(ScenarioError::invalid(
-            format!("{KEY}.sampling_interval_s"),
+            format!("{KEY}.sample_interval_s"),
             "a finite interval > 0 s",
             interval,
         ));
@@ -225,7 +235,7 @@ pub(crate) fn resolve(
     }
     if (end - start) / interval + 1e-9 < 1.0 {
         return Err(ScenarioError::invalid(
-            format!("{KEY}.sampling_interval_s"),
+            format!("{KEY}.sample_interval_s"),
             format!("an interval that gives at least two outputs in the window {start} … {end} s"),
             interval,
         ));
@@ -284,7 +294,7 @@ pub(crate) fn resolve(
         site,
         model,
         profile,
-        sampling_interval_s: interval,
+        sample_interval_s: interval,
         window_start_s: start,
         window_end_s: end,
         window_revolutions: revolutions,
@@ -307,7 +317,7 @@ pub(crate) fn resolve(
                 let (field, value) = if key.contains("steps") {
                     ("substeps", substeps.to_string())
                 } else {
-                    ("sampling_interval_s", interval.to_string())
+                    ("sample_interval_s", interval.to_string())
                 };
                 ScenarioError::Invalid {
                     key: format!("{KEY}.{field}"),

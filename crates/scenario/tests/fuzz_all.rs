@@ -83,7 +83,7 @@ fn check_valid(a: &Analysis) -> Result<(), TestCaseError> {
             }
         }
         Analysis::Sensitivity(s) => {
-            prop_assert!(s.sampling_interval_s.is_finite() && s.sampling_interval_s > 0.0);
+            prop_assert!(s.sample_interval_s.is_finite() && s.sample_interval_s > 0.0);
             prop_assert!(s.window_end_s.is_finite() && s.window_end_s > s.window_start_s);
         }
         Analysis::Filter(s) => {

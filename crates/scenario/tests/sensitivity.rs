@@ -44,7 +44,7 @@ fn err(text: &str, set: &[&str], key: &str) -> String {
 #[test]
 fn defaults_are_the_libraries() {
     let s = sensitivity(MINIMAL, &[]);
-    assert_eq!(s.sampling_interval_s, 1.0);
+    assert_eq!(s.sample_interval_s, 1.0);
     assert_eq!(s.window_start_s, 0.0);
     // One revolution of scheme II ends at 360 s (the revolution search is exact to 1e-9 s).
     assert!((s.window_end_s - 360.0).abs() < 1e-9, "{}", s.window_end_s);
@@ -128,20 +128,20 @@ fn the_window_can_end_at_a_time_or_after_revolutions() {
 fn bad_values_name_their_key() {
     for (set, key) in [
         (
-            "sensitivity.sampling_interval_s=0",
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s=0",
+            "sensitivity.sample_interval_s",
         ),
         (
-            "sensitivity.sampling_interval_s=-1",
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s=-1",
+            "sensitivity.sample_interval_s",
         ),
         (
-            "sensitivity.sampling_interval_s=nan",
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s=nan",
+            "sensitivity.sample_interval_s",
         ),
         (
-            "sensitivity.sampling_interval_s=1000",
-            "sensitivity.sampling_interval_s",
+            "sensitivity.sample_interval_s=1000",
+            "sensitivity.sample_interval_s",
         ),
         (
             "sensitivity.window_start_s=-1",
@@ -181,6 +181,13 @@ fn bad_values_name_their_key() {
     ] {
         err(MINIMAL, &[set], key);
     }
+    // The former spelling of the interval key is refused with the new one.
+    let msg = err(
+        MINIMAL,
+        &["sensitivity.sampling_interval_s=1"],
+        "sensitivity.sampling_interval_s",
+    );
+    assert!(msg.contains("sensitivity.sample_interval_s"), "{msg}");
     // An inverted window names the end that was given.
     err(
         MINIMAL,

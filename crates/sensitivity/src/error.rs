@@ -8,7 +8,7 @@ pub enum SensitivityError {
     /// A real-valued input is not finite or outside its domain.
     #[error("{key} = {found}: expected {expected}")]
     InvalidValue {
-        /// The input's name, as in analysis files (`nominal.phi_y`, `sampling_interval_s`).
+        /// The input's name, as in analysis files (`nominal.phi_y`, `sample_interval_s`).
         key: String,
         /// What would have been accepted.
         expected: &'static str,

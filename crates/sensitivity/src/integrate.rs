@@ -59,7 +59,7 @@ pub type OutputSensitivity<'a> = DMatrixView<'a, f64>;
 /// check then reports a relative change of Σ of 5e-10 (8.7e-9 with one substep).
 pub const DEFAULT_SUBSTEPS: usize = 2;
 /// Default output sampling interval, s (the paper's 1 Hz).
-pub const DEFAULT_SAMPLING_INTERVAL_S: f64 = 1.0;
+pub const DEFAULT_SAMPLE_INTERVAL_S: f64 = 1.0;
 /// How far ahead the end of the revolutions is searched for, s (one day).
 pub const REVOLUTION_SEARCH_LIMIT_S: f64 = 86_400.0;
 /// The most output samples one analysis may request.
@@ -103,7 +103,7 @@ pub struct SensitivityConfig {
     /// The nominal point $X_0$ (initial misalignments and $a_0$). Default 0.
     pub nominal: Vec<f64>,
     /// Output sampling interval, s. Default 1 s.
-    pub sampling_interval_s: f64,
+    pub sample_interval_s: f64,
     /// Output window. Default 0 s to the end of one revolution.
     pub window: OutputWindow,
     /// RK4 steps per sampling interval. Default [`DEFAULT_SUBSTEPS`].
@@ -123,7 +123,7 @@ impl SensitivityConfig {
     pub fn new(states: &[State]) -> Self {
         Self {
             nominal: vec![0.0; states.len()],
-            sampling_interval_s: DEFAULT_SAMPLING_INTERVAL_S,
+            sample_interval_s: DEFAULT_SAMPLE_INTERVAL_S,
             window: OutputWindow::default(),
             substeps: DEFAULT_SUBSTEPS,
             prior_sigma: default_prior_sigma(states),
@@ -157,7 +157,7 @@ impl OutputGrid {
     ) -> Result<Self, SensitivityError> {
         if !(interval_s.is_finite() && interval_s > 0.0) {
             return Err(SensitivityError::InvalidValue {
-                key: "sampling_interval_s".into(),
+                key: "sample_interval_s".into(),
                 expected: "a finite interval > 0 s",
                 found: interval_s,
             });
@@ -549,7 +549,7 @@ impl SensitivityProblem {
         let grid = OutputGrid::from_window(
             &model,
             &config.window,
-            config.sampling_interval_s,
+            config.sample_interval_s,
             config.substeps,
         )?;
         Ok(Self {
@@ -718,7 +718,7 @@ impl SensitivityProblem {
         Ok(SensitivityResult {
             integration: IntegrationReport {
                 method: "rk4",
-                sampling_interval_s: self.grid.interval_s,
+                sample_interval_s: self.grid.interval_s,
                 substeps: self.grid.substeps,
                 step_s: self.grid.step_s(),
                 window_start_s: self.grid.start_s(),

@@ -49,7 +49,7 @@ pub use characteristic::{
 };
 pub use error::SensitivityError;
 pub use integrate::{
-    DEFAULT_SAMPLING_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputSensitivity, OutputWindow,
+    DEFAULT_SAMPLE_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputSensitivity, OutputWindow,
     SensitivityConfig, SensitivityProblem, WindowEnd, check_nominal, for_each_output_sensitivity,
     for_each_output_sensitivity_of, state_vector_from_names,
 };

@@ -12,7 +12,7 @@
 //!   "ranking": { "raw": ["kg0_x", …], "scaled": [..],
 //!                "coefficients_raw": [..], "coefficients_scaled": [..] },
 //!   "nominal": { "phi_x": 0.0, … }, "prior_sigma": { "phi_x": …, … },
-//!   "integration": { "method": "rk4", "sampling_interval_s": 1.0, "substeps": 2,
+//!   "integration": { "method": "rk4", "sample_interval_s": 1.0, "substeps": 2,
 //!                    "step_s": 0.5, "window_start_s": 0.0, "window_end_s": 360.0,
 //!                    "convergence": { "step_s": 0.5, "halved_step_s": 0.25,
 //!                                     "max_relative_change": …, "worst_state": "…",
@@ -188,7 +188,7 @@ pub struct IntegrationReport {
     /// Always "rk4" (classic fixed-step fourth order).
     pub method: &'static str,
     /// Output sampling interval, s.
-    pub sampling_interval_s: f64,
+    pub sample_interval_s: f64,
     /// RK4 steps per sampling interval.
     pub substeps: usize,
     /// RK4 step, s.

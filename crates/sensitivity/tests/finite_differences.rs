@@ -88,7 +88,7 @@ proptest! {
     ) {
         let config = SensitivityConfig {
             nominal: x0.clone(),
-            sampling_interval_s: interval,
+            sample_interval_s: interval,
             window: OutputWindow {
                 start_s: start,
                 end: WindowEnd::AtTime(start + (samples - 1) as f64 * interval),

@@ -89,7 +89,7 @@ fn has_the_documented_shape_in_eq_18_order() {
     assert_eq!(v["ranking"]["raw"][0], "kg0_x");
     let int = &v["integration"];
     assert_eq!(int["method"], "rk4");
-    assert_eq!(int["sampling_interval_s"].as_f64(), Some(1.0));
+    assert_eq!(int["sample_interval_s"].as_f64(), Some(1.0));
     assert_eq!(int["substeps"].as_u64(), Some(2));
     assert_eq!(int["step_s"].as_f64(), Some(0.5));
     let conv = &int["convergence"];

@@ -139,7 +139,7 @@ fn characteristic_paths_agree_and_workspace_reuse_is_exact() {
         alignlab_model::RotationProfile::scheme_ii(),
     );
     let config = SensitivityConfig {
-        sampling_interval_s: 2.0,
+        sample_interval_s: 2.0,
         ..SensitivityConfig::new(&alignlab_model::printed::STATES)
     };
     let p = SensitivityProblem::new(model, &config).unwrap();

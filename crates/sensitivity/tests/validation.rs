@@ -49,10 +49,10 @@ fn non_finite_nominal_values_name_the_state() {
 fn bad_sampling_intervals_are_rejected() {
     for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         match err(SensitivityConfig {
-            sampling_interval_s: bad,
+            sample_interval_s: bad,
             ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }) {
-            SensitivityError::InvalidValue { key, .. } => assert_eq!(key, "sampling_interval_s"),
+            SensitivityError::InvalidValue { key, .. } => assert_eq!(key, "sample_interval_s"),
             e => panic!("{bad}: {e}"),
         }
     }
@@ -119,7 +119,7 @@ fn bad_priors_and_absurd_sizes_are_rejected() {
     }
     assert!(matches!(
         err(SensitivityConfig {
-            sampling_interval_s: 1e-9,
+            sample_interval_s: 1e-9,
             ..SensitivityConfig::new(&alignlab_model::printed::STATES)
         }),
         SensitivityError::TooLarge { .. }
@@ -191,7 +191,7 @@ proptest! {
         substeps in 0usize..5,
     ) {
         let config = SensitivityConfig {
-            sampling_interval_s: interval,
+            sample_interval_s: interval,
             window: window(start, end),
             substeps,
             ..SensitivityConfig::new(&alignlab_model::printed::STATES)
