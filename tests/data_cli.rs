@@ -120,6 +120,42 @@ fn filter_csv_history_matches_the_json_in_field_units() {
     let rms: f64 = r[4].parse().unwrap();
     let si = doc["schemes"][0]["mc_rms"]["phi_y"].as_f64().unwrap();
     assert!(close(rms, si * per_si));
+
+    // The Monte Carlo RMS and the bound against time: the JSON's series in field units, the
+    // last RMS equal to Table 3's, the bound starting at the prior σ and ending at Table 3's.
+    for (file, key, col, end) in [
+        ("filter_mc_rms.csv", "mc_rms_histories", "rms", "mc_rms"),
+        ("filter_bound.csv", "bound_histories", "bound", "bound"),
+    ] {
+        let (header, rows) = read_csv(&csv.join(file));
+        assert_eq!(header, ["t_s", "scheme", "state", "unit", col], "{file}");
+        let series = doc[key].as_array().expect(key);
+        let expected: usize = series
+            .iter()
+            .map(|h| {
+                h["times_s"].as_array().unwrap().len() * h["states"].as_object().unwrap().len()
+            })
+            .sum();
+        assert_eq!(rows.len(), expected, "{file}");
+        let ii = series.iter().find(|h| h["scheme"] == "II").expect("II");
+        let values = ii["states"]["phi_y"].as_array().unwrap();
+        let ii_rows: Vec<&Vec<String>> = rows
+            .iter()
+            .filter(|r| r[1] == "II" && r[2] == "phi_y")
+            .collect();
+        assert_eq!(ii_rows.len(), values.len(), "{file}");
+        for (r, v) in ii_rows.iter().zip(values) {
+            assert_eq!(r[3], "arcsec");
+            let x: f64 = r[4].parse().unwrap();
+            assert!(close(x, v.as_f64().unwrap() * per_si), "{file}: {x}");
+        }
+        let last = values.last().unwrap().as_f64().unwrap();
+        let table = doc["schemes"][0][end]["phi_y"].as_f64().unwrap();
+        assert!(
+            (last - table).abs() <= 1e-9 * table,
+            "{file}: {last} vs {table}"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -16,7 +16,7 @@ pub(crate) const PANEL_TITLE_SIZE: f64 = 16.0;
 pub(crate) const TICK_LEN: f64 = 5.0;
 const MINOR_LEN: f64 = 3.0;
 const FRAME: Paint = Paint::solid(Rgb(40, 40, 40));
-const GRID: Paint = Paint::solid(Rgb(222, 222, 222));
+pub(crate) const GRID: Paint = Paint::solid(Rgb(222, 222, 222));
 const GRID_MINOR: Paint = Paint::solid(Rgb(240, 240, 240));
 
 /// The palette (Tableau 10, reordered so the first colours contrast most).

@@ -7,7 +7,7 @@ use crate::axes::{
     self, AxesSpec, LegendEntry, Marker, REF_PATTERN, Swatch, XKind, draw_frame, draw_grid,
     draw_legend, draw_marker, legend_size, palette, stroke,
 };
-use crate::canvas::{Canvas, Paint, Rect, clip_polygon, clip_polyline};
+use crate::canvas::{Canvas, HAlign, Paint, Rect, VAlign, clip_polygon, clip_polyline};
 use crate::figure::{EnvelopeStyle, LineChart, LineStyle, Panel, Rgb, Scale, Series};
 use crate::ticks::{axis_label, extent, to_plot};
 
@@ -125,6 +125,43 @@ struct PanelPlan<'a> {
     y_extent: (f64, f64),
     y_label: String,
     legend: Vec<LegendEntry>,
+    /// No finite data: drawn as a "no data" cell.
+    empty: bool,
+}
+
+/// The cell of a panel without finite data: a light frame, the panel's title and "no data".
+fn draw_no_data<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    outer: Rect,
+    title: Option<&str>,
+) -> Result<(), ReportError> {
+    let frame = Rect {
+        x0: outer.x0 + 40.0,
+        y0: outer.y0 + 28.0,
+        x1: outer.x1 - 8.0,
+        y1: outer.y1 - 30.0,
+    };
+    c.stroke_rect(frame, crate::axes::GRID, 1.0)?;
+    if let Some(t) = title {
+        c.text(
+            t,
+            ((frame.x0 + frame.x1) / 2.0, outer.y0 + 6.0),
+            crate::axes::PANEL_TITLE_SIZE,
+            HAlign::Center,
+            VAlign::Top,
+            crate::canvas::TEXT,
+            false,
+        )?;
+    }
+    c.text(
+        "no data",
+        ((frame.x0 + frame.x1) / 2.0, (frame.y0 + frame.y1) / 2.0),
+        crate::axes::PANEL_TITLE_SIZE,
+        HAlign::Center,
+        VAlign::Middle,
+        crate::canvas::TEXT,
+        false,
+    )
 }
 
 pub(crate) fn draw<DB: DrawingBackend>(
@@ -146,32 +183,39 @@ pub(crate) fn draw<DB: DrawingBackend>(
         });
     }
     let multi = chart.panels.len() > 1;
-    let mut plans = Vec::with_capacity(chart.panels.len());
-    for (i, p) in chart.panels.iter().enumerate() {
-        let PanelExtent {
-            x: x_extent,
-            y: y_extent,
-            negative,
-        } = panel_extent(p).ok_or(ReportError::Empty {
+    // A panel without finite data is drawn as a titled "no data" cell; only a chart with no
+    // data at all is an error (the figure is then left out).
+    if chart.panels.iter().all(|p| panel_extent(p).is_none()) {
+        return Err(ReportError::Empty {
             figure: figure.to_string(),
-            panel: multi.then_some(i),
-        })?;
-        let y_label = axis_label(&p.y_label, p.y_scale, negative);
+            panel: None,
+        });
+    }
+    let mut plans = Vec::with_capacity(chart.panels.len());
+    for p in &chart.panels {
+        let (x_extent, y_extent, y_label, empty) = match panel_extent(p) {
+            Some(PanelExtent { x, y, negative }) => {
+                (x, y, axis_label(&p.y_label, p.y_scale, negative), false)
+            }
+            None => ((0.0, 1.0), (0.0, 1.0), p.y_label.clone(), true),
+        };
         plans.push(PanelPlan {
             panel: p,
             x_extent,
             y_extent,
             y_label,
-            legend: legend_entries(p),
+            legend: if empty { Vec::new() } else { legend_entries(p) },
+            empty,
         });
     }
-    let shared = !multi || plans.windows(2).all(|w| w[0].legend == w[1].legend);
+    let with_data: Vec<&PanelPlan> = plans.iter().filter(|p| !p.empty).collect();
+    let shared = !multi || with_data.windows(2).all(|w| w[0].legend == w[1].legend);
     let columns = chart.columns.min(plans.len());
     let rows = plans.len().div_ceil(columns);
 
     let mut grid_area = area;
     let shared_legend = if shared {
-        plans[0].legend.clone()
+        with_data[0].legend.clone()
     } else {
         Vec::new()
     };
@@ -233,6 +277,9 @@ pub(crate) fn draw<DB: DrawingBackend>(
     // largest, so their plot areas line up.
     let mut insets = vec![0.0f64; columns];
     for i in 0..plans.len() {
+        if plans[i].empty {
+            continue;
+        }
         let outer = outer_of(i);
         let (olw, _) = legend_size(c, &legend_of(&plans[i]))?;
         let a = axes::layout(c, outer, &spec_of(i, olw, 0.0))?;
@@ -240,6 +287,10 @@ pub(crate) fn draw<DB: DrawingBackend>(
     }
     for (i, plan) in plans.iter().enumerate() {
         let outer = outer_of(i);
+        if plan.empty {
+            draw_no_data(c, outer, plan.panel.title.as_deref())?;
+            continue;
+        }
         let own_legend = legend_of(plan);
         let (olw, _) = legend_size(c, &own_legend)?;
         let spec = spec_of(i, olw, insets[i % columns]);

@@ -262,10 +262,31 @@ fn empty_and_non_finite_data_is_an_error() {
             2,
         ),
     );
+    // One empty panel of two: the other is drawn, the empty one says "no data".
+    let svg = render_svg_string(&second_panel_empty).expect("drawn");
+    assert!(svg.contains("no data"), "the empty panel is marked");
+    let rgb = render_rgb(&second_panel_empty).expect("drawn");
+    assert!(
+        count_color(&rgb, (31, 119, 180), 12) > 50,
+        "the first panel's curve"
+    );
+    // Every panel empty: still an error (the figure is left out).
+    let all_empty = Figure::line(
+        "All panels empty",
+        LineChart::grid(vec![Panel::new("x", "y"), Panel::new("x", "y")], 2),
+    );
     assert!(matches!(
-        render_svg_string(&second_panel_empty),
-        Err(ReportError::Empty { panel: Some(1), .. })
+        render_svg_string(&all_empty),
+        Err(ReportError::Empty { panel: None, .. })
     ));
+    let one = Figure::line(
+        "One panel with data",
+        LineChart::grid(
+            vec![Panel::new("x", "y").with_series(Series::new("s", vec![(0.0, 1.0), (1.0, 2.0)]))],
+            1,
+        ),
+    );
+    assert!(!render_svg_string(&one).unwrap().contains("no data"));
 
     let bars = Figure::bar(
         "No bars",
