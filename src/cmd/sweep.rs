@@ -891,6 +891,23 @@ pub fn write_figures(
 ) -> anyhow::Result<Vec<WrittenFigure>> {
     let mut figs: Vec<(String, String, Figure)> = Vec::new();
     let ii = reference(out, "scheme_ii");
+    // One colour scale for every family's φy map, so that a colour means the same bound on
+    // each: the extent of all their feasible cells, in ″.
+    let phi_y_maps = || {
+        out.families
+            .iter()
+            .filter_map(|f| f.result.heat_map.as_ref())
+            .filter(|h| h.objective == ObjectiveKind::PhiYBound)
+    };
+    let shared_range = phi_y_maps()
+        .flat_map(|h| h.values.iter().flatten().filter_map(|v| *v))
+        .map(|v| v / ARCSEC)
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold(None, |r: Option<(f64, f64)>, v| {
+            Some(r.map_or((v, v), |(lo, hi)| (lo.min(v), hi.max(v))))
+        })
+        .filter(|(lo, hi)| lo < hi);
+    let n_maps = phi_y_maps().count();
     for f in &out.families {
         let Some(h) = &f.result.heat_map else {
             continue;
@@ -916,7 +933,12 @@ pub fn write_figures(
             .collect::<Vec<_>>()
             .join("-");
         let mut caption = format!(
-            "φy bound (1σ, ″, log colour scale) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is outlined; a dot marks scheme II where it lies on the grid.",
+            "φy bound (1σ, ″, log colour scale{}) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is outlined; a dot marks scheme II where it lies on the grid.",
+            if n_maps > 1 {
+                ", the same for every family's map"
+            } else {
+                ""
+            },
             h.values.len() * h.values.first().map_or(0, Vec::len),
             f.name
         );
@@ -982,6 +1004,7 @@ pub fn write_figures(
                     y: h.y_values.iter().map(|v| v * sy).collect(),
                     values,
                     color_scale: Scale::Log,
+                    value_range: shared_range,
                     best: BestCell::Min,
                     marks,
                 },

@@ -406,6 +406,10 @@ pub struct HeatMap {
     pub values: Vec<Vec<f64>>,
     /// Colour scale (log needs positive values; others are drawn grey).
     pub color_scale: Scale,
+    /// The values the colour bar spans, `(low, high)`, when several maps share one scale
+    /// (values outside are drawn in the end colours); `None`: the map's own extent.
+    #[serde(default)]
+    pub value_range: Option<(f64, f64)>,
     /// Which cell to mark.
     pub best: BestCell,
     /// Labelled points to mark on the map (e.g. a reference design), in axis coordinates;

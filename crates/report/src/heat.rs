@@ -110,7 +110,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
         )));
     }
     let cs = map.color_scale;
-    let v_extent = extent(map.values.iter().flatten().filter_map(|&v| {
+    let own = extent(map.values.iter().flatten().filter_map(|&v| {
         if cs == Scale::Log && v <= 0.0 {
             None
         } else {
@@ -118,6 +118,25 @@ pub(crate) fn draw<DB: DrawingBackend>(
         }
     }))
     .ok_or_else(empty)?;
+    let v_extent = match map.value_range {
+        None => own,
+        Some((lo, hi)) => {
+            let shared = (to_plot(cs, lo), to_plot(cs, hi));
+            match shared {
+                (Some(a), Some(b)) if a < b => (a, b),
+                _ => {
+                    return Err(invalid(format!(
+                        "heat-map value range ({lo}, {hi}) must be finite and increasing{}",
+                        if cs == Scale::Log {
+                            ", and positive on a log scale"
+                        } else {
+                            ""
+                        }
+                    )));
+                }
+            }
+        }
+    };
 
     // Best cell.
     let mut best: Option<(usize, usize, f64)> = None;
@@ -141,7 +160,11 @@ pub(crate) fn draw<DB: DrawingBackend>(
 
     // Colour axis (sized with a provisional height).
     let bar_ticks = ((area.h() - 90.0) / 55.0).floor().clamp(3.0, 9.0) as usize;
-    let caxis = build_axis(cs, v_extent, 0.0, bar_ticks, false);
+    let mut caxis = build_axis(cs, v_extent, 0.0, bar_ticks, false);
+    // A log colour bar over a few decades reads better with 1-2-5 ticks in plain numbers.
+    if cs == Scale::Log {
+        crate::ticks::one_two_five(&mut caxis, bar_ticks);
+    }
     let mut widest: f64 = 0.0;
     for (_, l) in &caxis.ticks {
         widest = widest.max(c.text_width(l, TICK_SIZE)?);

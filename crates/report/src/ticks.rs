@@ -113,6 +113,37 @@ pub(crate) fn build_axis(
     }
 }
 
+/// On a log axis of at most three decades, ticks at 1, 2 and 5 × 10^k labelled as plain
+/// numbers (`20`, `50`, `100`, `0.5`), the decades and the other multiples as minor ticks;
+/// left as it is when that would give more than `max_ticks` ticks.
+pub(crate) fn one_two_five(axis: &mut Axis, max_ticks: usize) {
+    if axis.scale != Scale::Log || axis.hi - axis.lo > 3.0 + 1e-9 {
+        return;
+    }
+    let mut ticks = Vec::new();
+    let mut minor = Vec::new();
+    let (first, last) = (axis.lo.floor() as i64, axis.hi.ceil() as i64);
+    for k in first..=last {
+        for m in 1..=9 {
+            let p = k as f64 + f64::from(m).log10();
+            if p < axis.lo - 1e-9 || p > axis.hi + 1e-9 {
+                continue;
+            }
+            if matches!(m, 1 | 2 | 5) {
+                let decimals = usize::try_from(-k).unwrap_or(0);
+                let v = f64::from(m) * 10f64.powi(k as i32);
+                ticks.push((p, format!("{v:.decimals$}")));
+            } else {
+                minor.push(p);
+            }
+        }
+    }
+    if ticks.len() >= 2 && ticks.len() <= max_ticks.max(2) {
+        axis.ticks = ticks;
+        axis.minor = minor;
+    }
+}
+
 fn linear_axis(lo: f64, hi: f64, max_ticks: usize) -> Axis {
     let span = hi - lo;
     // The smallest nice step that gives at most `max_ticks` ticks (and at least two,
@@ -363,6 +394,23 @@ mod tests {
         let a = build_axis(Scale::Linear, (0.0, 1.0), 0.0, 5, false);
         let labels: Vec<&str> = a.ticks.iter().map(|t| t.1.as_str()).collect();
         assert_eq!(labels, vec!["0.00", "0.25", "0.50", "0.75", "1.00"]);
+    }
+
+    #[test]
+    fn one_two_five_ticks_on_a_short_log_axis() {
+        let mut a = build_axis(Scale::Log, (1.2, 2.6), 0.0, 9, false);
+        one_two_five(&mut a, 9);
+        let labels: Vec<&str> = a.ticks.iter().map(|t| t.1.as_str()).collect();
+        assert_eq!(labels, ["10", "20", "50", "100", "200", "500", "1000"]);
+        let mut b = build_axis(Scale::Log, (-0.9, 0.2), 0.0, 9, false);
+        one_two_five(&mut b, 9);
+        let labels: Vec<&str> = b.ticks.iter().map(|t| t.1.as_str()).collect();
+        assert_eq!(labels, ["0.1", "0.2", "0.5", "1", "2", "5", "10"]);
+        // Too many decades: the decade ticks stay.
+        let mut c = build_axis(Scale::Log, (-6.0, 2.0), 0.0, 9, false);
+        let before = c.ticks.clone();
+        one_two_five(&mut c, 9);
+        assert_eq!(c.ticks, before);
     }
 
     #[test]

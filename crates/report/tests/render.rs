@@ -85,6 +85,7 @@ fn heat_figure() -> Figure {
             y,
             values,
             color_scale: Scale::Linear,
+            value_range: None,
             best: BestCell::Max,
             marks: Vec::new(),
         },

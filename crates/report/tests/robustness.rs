@@ -74,6 +74,7 @@ proptest! {
             y: vec![-1.0, 1.0],
             values: vec![vals[..3].to_vec(), vals[3..].to_vec()],
             color_scale: s2,
+            value_range: None,
             best: BestCell::Min,
             marks: Vec::new(),
         };
