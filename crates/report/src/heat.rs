@@ -163,7 +163,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let mut caxis = build_axis(cs, v_extent, 0.0, bar_ticks, false);
     // A log colour bar over a few decades reads better with 1-2-5 ticks in plain numbers.
     if cs == Scale::Log {
-        crate::ticks::one_two_five(&mut caxis, bar_ticks);
+        crate::ticks::one_two_five(&mut caxis, v_extent, bar_ticks);
     }
     let mut widest: f64 = 0.0;
     for (_, l) in &caxis.ticks {

@@ -113,35 +113,50 @@ pub(crate) fn build_axis(
     }
 }
 
-/// On a log axis of at most three decades, ticks at 1, 2 and 5 × 10^k labelled as plain
-/// numbers (`20`, `50`, `100`, `0.5`), the decades and the other multiples as minor ticks;
-/// left as it is when that would give more than `max_ticks` ticks.
-pub(crate) fn one_two_five(axis: &mut Axis, max_ticks: usize) {
-    if axis.scale != Scale::Log || axis.hi - axis.lo > 3.0 + 1e-9 {
+/// A log axis over the data extent `(lo, hi)` (plot space, log₁₀) of at most three decades,
+/// ending at the 1-2-5 values just outside the data and with ticks at every 1, 2 and 5 × 10^k
+/// between, labelled as plain numbers (`20`, `50`, `100`, `0.5`); the other multiples are
+/// minor ticks. `axis` is left as it is (whole decades) when the data span more than three
+/// decades or the ticks would be more than `max_ticks`.
+pub(crate) fn one_two_five(axis: &mut Axis, (lo, hi): (f64, f64), max_ticks: usize) {
+    if axis.scale != Scale::Log || !(hi - lo <= 3.0) {
         return;
     }
-    let mut ticks = Vec::new();
-    let mut minor = Vec::new();
-    let (first, last) = (axis.lo.floor() as i64, axis.hi.ceil() as i64);
-    for k in first..=last {
-        for m in 1..=9 {
-            let p = k as f64 + f64::from(m).log10();
-            if p < axis.lo - 1e-9 || p > axis.hi + 1e-9 {
-                continue;
-            }
-            if matches!(m, 1 | 2 | 5) {
-                let decimals = usize::try_from(-k).unwrap_or(0);
-                let v = f64::from(m) * 10f64.powi(k as i32);
-                ticks.push((p, format!("{v:.decimals$}")));
-            } else {
-                minor.push(p);
-            }
-        }
+    let (first, last) = (lo.floor() as i64 - 1, hi.ceil() as i64 + 1);
+    let nice: Vec<(f64, i64, u8)> = (first..=last)
+        .flat_map(|k| [1u8, 2, 5].map(|m| (k as f64 + f64::from(m).log10(), k, m)))
+        .collect();
+    let tol = 1e-9;
+    let Some(&(a, ..)) = nice.iter().rev().find(|(p, ..)| *p <= lo + tol) else {
+        return;
+    };
+    let Some(&(b, ..)) = nice.iter().find(|(p, ..)| *p >= hi - tol) else {
+        return;
+    };
+    let b = if b - a < tol { a + 2f64.log10() } else { b };
+    let ticks: Vec<(f64, String)> = nice
+        .iter()
+        .filter(|(p, ..)| *p >= a - tol && *p <= b + tol)
+        .map(|&(p, k, m)| {
+            let decimals = usize::try_from(-k).unwrap_or(0);
+            let v = f64::from(m) * 10f64.powi(k as i32);
+            (p, format!("{v:.decimals$}"))
+        })
+        .collect();
+    if ticks.len() < 2 || ticks.len() > max_ticks.max(2) {
+        return;
     }
-    if ticks.len() >= 2 && ticks.len() <= max_ticks.max(2) {
-        axis.ticks = ticks;
-        axis.minor = minor;
-    }
+    let minor = (first..=last)
+        .flat_map(|k| [3u8, 4, 6, 7, 8, 9].map(|m| k as f64 + f64::from(m).log10()))
+        .filter(|p| *p > a && *p < b)
+        .collect();
+    *axis = Axis {
+        scale: Scale::Log,
+        lo: a,
+        hi: b,
+        ticks,
+        minor,
+    };
 }
 
 fn linear_axis(lo: f64, hi: f64, max_ticks: usize) -> Axis {
@@ -398,19 +413,26 @@ mod tests {
 
     #[test]
     fn one_two_five_ticks_on_a_short_log_axis() {
-        let mut a = build_axis(Scale::Log, (1.2, 2.6), 0.0, 9, false);
-        one_two_five(&mut a, 9);
-        let labels: Vec<&str> = a.ticks.iter().map(|t| t.1.as_str()).collect();
-        assert_eq!(labels, ["10", "20", "50", "100", "200", "500", "1000"]);
-        let mut b = build_axis(Scale::Log, (-0.9, 0.2), 0.0, 9, false);
-        one_two_five(&mut b, 9);
-        let labels: Vec<&str> = b.ticks.iter().map(|t| t.1.as_str()).collect();
-        assert_eq!(labels, ["0.1", "0.2", "0.5", "1", "2", "5", "10"]);
+        let labels = |lo: f64, hi: f64| {
+            let mut a = build_axis(Scale::Log, (lo, hi), 0.0, 9, false);
+            one_two_five(&mut a, (lo, hi), 9);
+            a.ticks.iter().map(|t| t.1.clone()).collect::<Vec<_>>()
+        };
+        // 12″ to 90″: from 10 to 100.
+        assert_eq!(
+            labels(12f64.log10(), 90f64.log10()),
+            ["10", "20", "50", "100"]
+        );
+        // 0.15 to 4: from 0.1 to 5.
+        assert_eq!(
+            labels(0.15f64.log10(), 4f64.log10()),
+            ["0.1", "0.2", "0.5", "1", "2", "5"]
+        );
         // Too many decades: the decade ticks stay.
         let mut c = build_axis(Scale::Log, (-6.0, 2.0), 0.0, 9, false);
-        let before = c.ticks.clone();
-        one_two_five(&mut c, 9);
-        assert_eq!(c.ticks, before);
+        let before = c.clone();
+        one_two_five(&mut c, (-6.0, 2.0), 9);
+        assert_eq!(c, before);
     }
 
     #[test]
