@@ -119,7 +119,8 @@ pub(crate) fn build_axis(
 /// minor ticks. `axis` is left as it is (whole decades) when the data span more than three
 /// decades or the ticks would be more than `max_ticks`.
 pub(crate) fn one_two_five(axis: &mut Axis, (lo, hi): (f64, f64), max_ticks: usize) {
-    if axis.scale != Scale::Log || !(hi - lo <= 3.0) {
+    let span = hi - lo;
+    if axis.scale != Scale::Log || span.is_nan() || span > 3.0 {
         return;
     }
     let (first, last) = (lo.floor() as i64 - 1, hi.ceil() as i64 + 1);
