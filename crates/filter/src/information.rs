@@ -75,6 +75,14 @@ pub struct InformationAnalysis {
     pub final_transition: DMatrix<f64>,
     /// $S_k$ at each sample time ($N_Y \times N_X$).
     pub output_sensitivities: Vec<DMatrix<f64>>,
+    /// The dynamic rows of $\Psi_k$ at each sample time ($N_D \times N_X$, rows in the order
+    /// of the model's dynamic states; the rows of the constant states are $[0\ I]$), for the
+    /// bound against time ([`InformationAnalysis::bound_history`]).
+    pub dynamic_transitions: Vec<DMatrix<f64>>,
+    /// The positions of the model's dynamic states (the rows of `dynamic_transitions`).
+    pub dynamic: &'static [usize],
+    /// The sample times $t_k$, s.
+    pub sample_times: Vec<f64>,
     /// The nominal outputs $h(X^\circ(t_k), t_k)$.
     pub nominal_outputs: Vec<Vec<f64>>,
     /// The nominal state at $t_N$.
@@ -87,10 +95,6 @@ pub struct InformationAnalysis {
     pub step_jacobians: Vec<DMatrix<f64>>,
     /// Per sample: $H_k = \partial h/\partial X$ at the nominal state ($N_Y \times N_X$).
     pub output_jacobians: Vec<DMatrix<f64>>,
-    /// The sample times, s.
-    pub times: Vec<f64>,
-    /// The positions of the model's states with dynamics.
-    pub dynamic: Vec<usize>,
 }
 
 /// The Cramér-Rao bound of one estimated subset.
@@ -161,9 +165,10 @@ pub fn information_analysis(
         });
     }
     let states = model.states();
+    let dynamic = model.kind.dynamic_positions();
     with_model!(model, |m| analyse(
         &m,
-        states,
+        (states, dynamic),
         x_nominal,
         times,
         noise_sigma,
@@ -173,7 +178,7 @@ pub fn information_analysis(
 
 fn analyse<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     model: &M,
-    states: &'static [State],
+    (states, dynamic): (&'static [State], &'static [usize]),
     x_nominal: &[f64],
     times: &[f64],
     noise_sigma: f64,
@@ -187,6 +192,7 @@ where
     let mut psi = SMatrix::<f64, NX, NX>::identity();
     let mut g = SMatrix::<f64, NX, NX>::zeros();
     let mut sens = Vec::with_capacity(times.len());
+    let mut dyn_rows = Vec::with_capacity(times.len());
     let mut outs = Vec::with_capacity(times.len());
     let mut steps = Vec::with_capacity(times.len());
     let mut hs = Vec::with_capacity(times.len());
@@ -216,6 +222,7 @@ where
         steps.push(DMatrix::from_column_slice(ND, NX, step.jacobian.as_slice()));
         hs.push(DMatrix::from_column_slice(NY, NX, lin.dh.as_slice()));
         sens.push(DMatrix::from_column_slice(NY, NX, s.as_slice()));
+        dyn_rows.push(DMatrix::from_fn(ND, NX, |i, c| psi[(M::DYNAMIC[i], c)]));
         outs.push(lin.h.to_vec());
         t_prev = t;
     }
@@ -225,14 +232,15 @@ where
         information: DMatrix::from_column_slice(NX, NX, g.as_slice()),
         final_transition: DMatrix::from_column_slice(NX, NX, psi.as_slice()),
         output_sensitivities: sens,
+        dynamic_transitions: dyn_rows,
+        dynamic,
+        sample_times: times.to_vec(),
         nominal_outputs: outs,
         nominal_final: x.to_vec(),
         noise_sigma,
         final_time: t_prev,
         step_jacobians: steps,
         output_jacobians: hs,
-        times: times.to_vec(),
-        dynamic: M::DYNAMIC.to_vec(),
     })
 }
 
@@ -297,6 +305,47 @@ impl InformationAnalysis {
         prior_sigma: &[f64],
         process_noise: &dyn Fn(f64) -> Vec<f64>,
     ) -> Result<DMatrix<f64>, FilterError> {
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |_| {})
+    }
+
+    /// The 1σ posterior of each state of `estimated` at t₀ = 0 (the prior σ) and after every
+    /// sample under process noise: `[state][time]`, N + 1 values per state, the last the
+    /// diagonal of [`Self::posterior`] (the same recursion, read at every step).
+    ///
+    /// # Errors
+    /// As [`Self::posterior`].
+    pub fn posterior_history(
+        &self,
+        estimated: StateSet,
+        prior_sigma: &[f64],
+        process_noise: &dyn Fn(f64) -> Vec<f64>,
+    ) -> Result<Vec<Vec<f64>>, FilterError> {
+        let idx = estimated.indices();
+        let mut out: Vec<Vec<f64>> = idx
+            .iter()
+            .map(|&i| {
+                let mut v = Vec::with_capacity(self.sample_times.len() + 1);
+                v.extend(prior_sigma.get(i).copied());
+                v
+            })
+            .collect();
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |p| {
+            for (row, &i) in out.iter_mut().zip(&idx) {
+                row.push(p[(i, i)].max(0.0).sqrt());
+            }
+        })?;
+        Ok(out)
+    }
+
+    /// The Riccati recursion of [`Self::posterior`], handing the full covariance after each
+    /// sample's update to `after_update`.
+    fn posterior_recursion(
+        &self,
+        estimated: StateSet,
+        prior_sigma: &[f64],
+        process_noise: &dyn Fn(f64) -> Vec<f64>,
+        after_update: &mut dyn FnMut(&DMatrix<f64>),
+    ) -> Result<DMatrix<f64>, FilterError> {
         self.check_set("estimated", estimated)?;
         check_length("prior_sigma", prior_sigma, self.states)?;
         let nx = self.states.len();
@@ -322,7 +371,7 @@ impl InformationAnalysis {
             .step_jacobians
             .iter()
             .zip(&self.output_jacobians)
-            .zip(&self.times)
+            .zip(&self.sample_times)
         {
             let dt = t - t_prev;
             if dt != q_dt {
@@ -367,6 +416,7 @@ impl InformationAnalysis {
             let p2 = &p1 - p1h * k.transpose();
             p = p2 + (&k * k.transpose()) * r;
             p = 0.5 * (&p + p.transpose());
+            after_update(&p);
             t_prev = t;
         }
         let idx = estimated.indices();

@@ -46,6 +46,7 @@ pub mod information;
 pub mod noise_fit;
 pub mod scenario;
 pub mod scheme;
+pub mod series;
 pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
@@ -63,6 +64,7 @@ pub use scenario::{
     FilterConfig, FilterSetup, TransportFrame, default_truth, discrete_process_noise,
 };
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
+pub use series::StateSeries;
 pub use truth::{
     Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_noisy_truth,
     simulate_truth,
