@@ -6,6 +6,7 @@
 //! version and a hash of every input file are recorded instead.
 
 mod filter;
+mod mechanisation;
 mod observability;
 mod sensitivity;
 mod subsets;
@@ -37,6 +38,7 @@ const PREFERRED_ORDER: &[&str] = &[
     "table2",
     "figs2-6",
     "table3",
+    "mechanisation",
     "subsets",
     "sweep-ramp",
     "sweep-families",

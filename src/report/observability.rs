@@ -182,25 +182,40 @@ pub fn write(
             });
         }
     }
+    c.tables.push((scenario.title.clone(), summary_table));
+    if !scenario.model.is_printed() {
+        md.push_str(&super::mechanisation::relabelling_section(
+            stem, scenario, dir, &mut c,
+        )?);
+    }
     let _ = writeln!(
         md,
         "Source: {}. Machine-readable results: [{stem}.json]({stem}.json).",
         super::source_link(stem)
     );
-    c.tables.push((scenario.title.clone(), summary_table));
     c.assumptions.push(Assumption {
         what: format!(
             "{}: latitude, segments, linearisation point, rank tolerance",
             scenario.title
         ),
         value: format!(
-            "{}°, {} × {} s from t = {} s, X = 0, {}",
+            "{}°, {} × {} s from t = {} s, {}, {}",
             scenario.latitude_deg,
             starts.len(),
             scenario
                 .segment_s
                 .map_or("varying".into(), |v| v.to_string()),
             starts[0],
+            if scenario
+                .linearization_point
+                .as_slice()
+                .iter()
+                .all(|v| *v == 0.0)
+            {
+                "X = 0"
+            } else {
+                "X at the file's linearisation point"
+            },
             tolerance_text(scenario.tolerance)
         ),
         source: format!("analyses/{stem}.toml"),

@@ -18,6 +18,10 @@
 //!   [`ModelKind`] and [`PlatformModel`], and [`with_model!`].
 //! - [`printed`]: the paper's equations as printed (Eqs. 9, 10, 12, 14, 16), the default.
 //! - [`gauss_markov`]: the printed model with Gauss-Markov bias-instability states.
+//! - [`mechanisation`]: the set-up's mechanisation derived from first principles (frames,
+//!   gyros, loops, the relabelling symmetry), shared by the consistent models:
+//!   [`levelled`] (tilt held by the levelling loops) and [`caged`] (horizontal gimbals
+//!   caged to the base).
 //! - [`tangent`]: the printed model's Jacobians in closed form for hot loops.
 //! - [`propagate`]: the one RK4 integrator of state and trajectory sensitivity.
 //! - [`kinematics`]: site, turntable and the rotation kinematics of a time (one place).
@@ -25,9 +29,12 @@
 //! - [`profile`]: rotation profiles ω(t), A(t) in closed form, revolution times.
 //! - [`units`]: conversions between the field's units and SI (used at the edges only).
 
+pub mod caged;
 pub mod error;
 pub mod gauss_markov;
 pub mod kinematics;
+pub mod levelled;
+pub mod mechanisation;
 pub mod model;
 pub mod printed;
 pub mod profile;

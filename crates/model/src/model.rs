@@ -26,7 +26,7 @@
 use crate::kinematics::{Kinematics, Site, Turntable};
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
-use crate::{ModelError, gauss_markov, printed};
+use crate::{ModelError, caged, gauss_markov, levelled, printed};
 use nalgebra::SMatrix;
 use num_dual::{DualNum, DualSVec64};
 use serde::{Deserialize, Serialize};
@@ -130,6 +130,12 @@ pub enum ModelKind {
         /// Correlation time τ of the three bias processes, s.
         bias_correlation_time_s: f64,
     },
+    /// A consistent mechanisation: the tilt held constant by the levelling loops
+    /// ([`crate::levelled`]).
+    Levelled,
+    /// A consistent mechanisation: the horizontal gimbals caged to the base, the tilt
+    /// rotating with the turntable ([`crate::caged`]).
+    Caged,
 }
 
 /// What `alignlab models` lists of a model.
@@ -160,7 +166,7 @@ pub const GAUSS_MARKOV_TAU_RANGE_S: (f64, f64) = (1.0, 1e16);
 
 impl ModelKind {
     /// The names of every model, in a fixed order.
-    pub const NAMES: [&'static str; 2] = ["printed", "printed_gauss_markov"];
+    pub const NAMES: [&'static str; 4] = ["printed", "printed_gauss_markov", "levelled", "caged"];
 
     /// The model called `name`, with its parameters at their defaults.
     ///
@@ -172,6 +178,8 @@ impl ModelKind {
             "printed_gauss_markov" => Ok(Self::PrintedGaussMarkov {
                 bias_correlation_time_s: DEFAULT_BIAS_CORRELATION_TIME_S,
             }),
+            "levelled" => Ok(Self::Levelled),
+            "caged" => Ok(Self::Caged),
             _ => Err(ModelError::UnknownModel {
                 name: name.to_owned(),
                 expected: Self::NAMES.join(" "),
@@ -219,6 +227,8 @@ impl ModelKind {
         match self {
             Self::Printed => Self::NAMES[0],
             Self::PrintedGaussMarkov { .. } => Self::NAMES[1],
+            Self::Levelled => Self::NAMES[2],
+            Self::Caged => Self::NAMES[3],
         }
     }
 
@@ -228,6 +238,8 @@ impl ModelKind {
         match self {
             Self::Printed => &printed::STATES,
             Self::PrintedGaussMarkov { .. } => &gauss_markov::STATES,
+            Self::Levelled => &levelled::STATES,
+            Self::Caged => &caged::STATES,
         }
     }
 
@@ -237,6 +249,8 @@ impl ModelKind {
         match self {
             Self::Printed => &printed::OUTPUTS,
             Self::PrintedGaussMarkov { .. } => &gauss_markov::OUTPUTS,
+            Self::Levelled => &levelled::OUTPUTS,
+            Self::Caged => &caged::OUTPUTS,
         }
     }
 
@@ -246,6 +260,8 @@ impl ModelKind {
         match self {
             Self::Printed => &printed::DYNAMIC,
             Self::PrintedGaussMarkov { .. } => &gauss_markov::DYNAMIC,
+            Self::Levelled => &levelled::DYNAMIC,
+            Self::Caged => &caged::DYNAMIC,
         }
     }
 
@@ -262,6 +278,8 @@ impl ModelKind {
         let (description, frame) = match self {
             Self::Printed => (printed::DESCRIPTION, printed::FRAME),
             Self::PrintedGaussMarkov { .. } => (gauss_markov::DESCRIPTION, gauss_markov::FRAME),
+            Self::Levelled => (levelled::DESCRIPTION, levelled::FRAME),
+            Self::Caged => (caged::DESCRIPTION, caged::FRAME),
         };
         let states = self.states();
         ModelInfo {
@@ -372,6 +390,14 @@ macro_rules! with_model {
                     &platform.profile,
                     bias_correlation_time_s,
                 );
+                $body
+            }
+            $crate::ModelKind::Levelled => {
+                let $m = $crate::levelled::Levelled::new(&platform.site, &platform.profile);
+                $body
+            }
+            $crate::ModelKind::Caged => {
+                let $m = $crate::caged::Caged::new(&platform.site, &platform.profile);
                 $body
             }
         }

@@ -509,13 +509,15 @@ pub fn resolve_model(
                     tau,
                 )
             }),
-        (ModelKind::Printed, Some(_)) => Err(ScenarioError::Schema {
-            key: "bias_correlation_time_s".into(),
-            message: format!(
-                "not used by model = {:?} (it has no bias-instability states)",
-                kind.name()
-            ),
-        }),
+        (ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged, Some(_)) => {
+            Err(ScenarioError::Schema {
+                key: "bias_correlation_time_s".into(),
+                message: format!(
+                    "not used by model = {:?} (it has no bias-instability states)",
+                    kind.name()
+                ),
+            })
+        }
     }
 }
 

@@ -599,7 +599,7 @@ impl Evaluator {
     /// than 1000 substeps, bad segment settings.
     pub fn new(settings: &EvalSettings) -> Result<Self, SweepError> {
         match settings.model {
-            ModelKind::Printed => {}
+            ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => {}
             ModelKind::PrintedGaussMarkov {
                 bias_correlation_time_s,
             } => {

@@ -1,0 +1,145 @@
+//! The `caged` model: the horizontal gimbals caged (locked) to the stationary base after
+//! levelling, the platform turned about its azimuth gimbal axis by the Y-gyro servo loop,
+//! the X and Z gyros in torque feedback.
+//!
+//! Derived in [`crate::mechanisation`] (Eqs. M1-M9, shorthand $W = \Omega\cos L$,
+//! $V = \omega + \Omega\sin L$, $s = \sin A_t$, $c = \cos A_t$; ω = ω(t) is the turntable
+//! rate alone). Assumptions beyond M-a to M-e:
+//!
+//! (C-a) With the horizontal gimbals caged, the platform's only motion relative to the
+//! base (and so to n) is the rotation about the azimuth gimbal axis a, fixed in n and in p:
+//! $\omega_{np}^p = \omega_g\,a$.
+//!
+//! (C-b) The Y gyro's input axis is the azimuth gimbal axis, $a = u_y$ (the Y gyro is
+//! mounted on that axis; a misalignment between the two would be two further constants,
+//! not modelled). This makes the gimbal axis a physical axis described by existing states,
+//! so the model keeps its form under a relabelling of the platform axes.
+//!
+//! The azimuth loop (M8) with $\omega_{ip}^p = C_c^p\omega_e + \omega_g u_y$ and $u_y\cdot
+//! u_y = 1$ gives $\omega_g = (V - k_{g0y})/(1 + k_y) - u_y\cdot C_c^p\omega_e$, and the
+//! misalignment rate $\dot\varphi = \omega_{ip}^p - C_c^p\omega_c = \omega_g u_y -
+//! \omega(e_y - \varphi\times e_y)$ is, to first order,
+//!
+//! $$ \dot\varphi_x = -\omega\,(\varphi_z + \Delta_{oy}), \qquad
+//!    \dot\varphi_z = \omega\,(\varphi_x + \Delta_{sy}), \quad (C1) $$
+//! $$ \dot\varphi_y = \varphi_z\,cW - \varphi_x\,sW - k_{g0y} - k_y V + \Delta_{oy}\,cW
+//!    {} - \Delta_{sy}\,sW \quad (C2) $$
+//!
+//! ((C2) is the levelled model's L2: $(\varphi\times\omega_e)_y = (\varphi\times\omega_c)_y$.)
+//! (C1) is the kinematic coupling of this reading: the tilt of the gimbal axis,
+//! $(\varphi_x + \Delta_{sy}, \varphi_z + \Delta_{oy})$, is fixed in n, so in the turning frame
+//! c it rotates at the turntable rate ω — not at V, and without the earth-rate terms of
+//! Eqs. 9-10, whose ω×φ coupling belongs to a platform held in inertial space.
+//!
+//! The torque currents (M5, M7) with the platform rate (M4) now include the tilt rate
+//! (C1): the X gyro senses $-(\varphi\times\omega_c)_x + \dot\varphi_x = -\varphi_y sW +
+//! \varphi_z V - \omega\varphi_z - \omega\Delta_{oy}$, so the $\varphi_z V$ of the geometric
+//! term shrinks to $\varphi_z\,\Omega\sin L$:
+//!
+//! $$ \Delta I_x = k_x\,cW + k_{g0x} - \varphi_y\,sW + \varphi_z\,\Omega\sin L
+//!    {} - \omega\,\Delta_{oy} + \Delta_{sx}V - \Delta_{ox}\,sW, \quad (C3) $$
+//! $$ \Delta I_z = k_z\,sW + k_{g0z} - \varphi_x\,\Omega\sin L + \varphi_y\,cW
+//!    {} + \omega\,\Delta_{sy} + \Delta_{sz}\,cW - \Delta_{oz}V. \quad (C4) $$
+//!
+//! The Y-gyro installation angles appear in the horizontal currents: a gimbal axis tilted
+//! against the platform makes the platform cone as it turns, and the horizontal gyros sense
+//! the coning. Under the relabelling (M9) (C1)-(C4) are unchanged (e.g. in (C3)
+//! $\theta_z(\Omega\sin L + \omega - V) = 0$), so the three θ directions are unobservable.
+//!
+//! States: the 15 of Eq. 18; the misalignments have dynamics.
+
+use crate::kinematics::{Kinematics, Site, Turntable};
+use crate::levelled::azimuth_rate;
+use crate::mechanisation::{cross, gyro_output_errors, ideal_platform_rate};
+use crate::model::{AlignmentModel, Scalar};
+use crate::printed;
+use crate::profile::RotationProfile;
+use crate::state::{Output, State};
+
+/// Number of states (Eq. 18).
+pub const N_STATES: usize = 15;
+/// Number of states with dynamics: the misalignments.
+pub const N_DYNAMIC: usize = 3;
+/// Number of outputs: the X and Z gyro torque-current errors.
+pub const N_OUTPUTS: usize = 2;
+/// Sensitivity columns that can be non-zero: the misalignments, then the constants in
+/// (C1, C2): k_y, kg0_y, Δsy, Δoy.
+pub const N_ACTIVE: usize = 7;
+
+/// The 15 states in the order of Eq. 18.
+pub const STATES: [State; N_STATES] = printed::STATES;
+/// The outputs [ΔIx, ΔIz].
+pub const OUTPUTS: [Output; N_OUTPUTS] = printed::OUTPUTS;
+/// The misalignments have dynamics (C1, C2).
+pub const DYNAMIC: [usize; N_DYNAMIC] = [0, 1, 2];
+/// The misalignments, then k_y, kg0_y, Δsy, Δoy.
+pub const ACTIVE: [usize; N_ACTIVE] = [0, 1, 2, 4, 7, 10, 13];
+
+/// What `alignlab models` says of this model.
+pub const DESCRIPTION: &str = "consistent mechanisation, horizontal gimbals caged to the base: \
+                               the platform turns about its azimuth gimbal axis (the Y-gyro \
+                               axis), the tilt rotates with the turntable and the X/Z gyros \
+                               sense its rate (first order, invariant under a relabelling of \
+                               the platform axes)";
+
+/// The frame in which the equations hold.
+pub const FRAME: &str = crate::levelled::FRAME;
+
+/// The caged mechanisation of a platform at a site, turned by a rotation profile.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Caged<'a> {
+    turntable: Turntable<'a>,
+    /// Ω sin L, rad/s: the turntable rate is ω = V − Ω sin L.
+    vertical_earth_rate: f64,
+}
+
+impl<'a> Caged<'a> {
+    /// The caged model of `profile` at `site`.
+    #[must_use]
+    pub fn new(site: &Site, profile: &'a RotationProfile) -> Self {
+        Self {
+            turntable: Turntable::new(site, profile),
+            vertical_earth_rate: site.vertical_earth_rate(),
+        }
+    }
+
+    /// (C1): the tilt rates $[\dot\varphi_x, \dot\varphi_z]$.
+    #[inline]
+    fn tilt_rate<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; 2] {
+        let omega = k.vertical_rate - self.vertical_earth_rate;
+        let (phi_x, phi_z, d_sy, d_oy) = (x[0], x[2], x[10], x[13]);
+        [-(phi_z + d_oy) * omega, (phi_x + d_sy) * omega]
+    }
+}
+
+impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Caged<'_> {
+    const STATES: [State; N_STATES] = STATES;
+    const OUTPUTS: [Output; N_OUTPUTS] = OUTPUTS;
+    const DYNAMIC: [usize; N_DYNAMIC] = DYNAMIC;
+    const ACTIVE: [usize; N_ACTIVE] = ACTIVE;
+
+    #[inline]
+    fn turntable(&self) -> Turntable<'_> {
+        self.turntable
+    }
+
+    #[inline]
+    fn rates<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
+        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
+        // (C1, C2)
+        [dphi_x, azimuth_rate(x, k), dphi_z]
+    }
+
+    #[inline]
+    fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
+        let w = ideal_platform_rate(k);
+        let coupling = cross([x[0], x[1], x[2]], w);
+        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
+        // (M4): geometric term plus the tilt rate the gyros sense.
+        let zero = D::from(0.0);
+        let d_omega = [dphi_x - coupling[0], zero, dphi_z - coupling[2]];
+        let o = gyro_output_errors(x, k, d_omega);
+        // (C3, C4)
+        [o[0], o[2]]
+    }
+}
