@@ -6,6 +6,7 @@
 //! version and a hash of every input file are recorded instead.
 
 mod filter;
+mod mechanisation;
 mod observability;
 mod sensitivity;
 mod subsets;
@@ -38,6 +39,7 @@ const PREFERRED_ORDER: &[&str] = &[
     "figs2-6",
     "table3",
     "table3-paper-noise",
+    "mechanisation",
     "subsets",
     "sweep-ramp",
     "sweep-families",

@@ -437,7 +437,8 @@ impl FilterConfig {
                 ModelKind::PrintedGaussMarkov {
                     bias_correlation_time_s,
                 } => bias_correlation_time_s,
-                ModelKind::Printed => f64::NAN,
+                // Models without bias states were refused above.
+                ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => f64::NAN,
             };
             if model_tau != b.correlation_time() {
                 return Err(FilterError::InvalidValue {

@@ -634,7 +634,7 @@ fn resolve_noise(
             ModelKind::PrintedGaussMarkov {
                 bias_correlation_time_s,
             } => bias_correlation_time_s,
-            ModelKind::Printed => {
+            ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => {
                 return Err(ScenarioError::Schema {
                     key: "filter.noise.bias_instability_deg_h".into(),
                     message: format!(
