@@ -816,7 +816,7 @@ pub(crate) fn resolve(
         };
         // The sweep crate's own checks, as a backstop (everything above should catch it).
         definition
-            .candidates()
+            .validate()
             .map_err(|e| ScenarioError::invalid(key.clone(), "a valid sweep", e))?;
         families.push(SweepFamily { name, definition });
     }

@@ -17,7 +17,7 @@
 use crate::error::SweepError;
 use crate::family::Built;
 use crate::objective::{ObjectiveKind, Objectives};
-use crate::search::SweepResult;
+use crate::search::{Evaluation, Progress, SweepResult, evaluate_candidates};
 use alignlab_filter::{
     FilterSetup, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
 };
@@ -140,15 +140,43 @@ pub struct LensReport {
 /// Run the lens comparison on the feasible profiles of `result`.
 ///
 /// # Errors
-/// Fewer than 3 feasible profiles or requested; zero runs; filter errors.
+/// As [`lens_study_with`].
 pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensReport, SweepError> {
+    lens_study_with(result, config, None)
+}
+
+/// Run the lens comparison on the feasible profiles of `result`: from its evaluations if it
+/// kept them, else from its ranking ([`crate::Retention::ranking`]), the picked candidates
+/// evaluated again (the evaluation is deterministic, so they are the sweep's own).
+/// `progress(done, total)` is called after each profile's Monte Carlo.
+///
+/// # Errors
+/// Fewer than 3 feasible profiles or requested; zero runs; a result that kept neither its
+/// evaluations nor its ranking; filter errors.
+pub fn lens_study_with(
+    result: &SweepResult,
+    config: &LensConfig,
+    progress: Progress<'_>,
+) -> Result<LensReport, SweepError> {
     let def = &result.definition;
     let kind = def.objective;
-    let mut feasible: Vec<_> = result
-        .evaluations
-        .iter()
-        .filter(|e| e.internal(kind).is_finite() && e.alignment_time_s.is_some())
-        .collect();
+    // (internal objective, index) of the feasible profiles.
+    let mut feasible: Vec<(f64, usize)> = if result.evaluations_kept {
+        result
+            .evaluations
+            .iter()
+            .filter(|e| e.internal(kind).is_finite() && e.alignment_time_s.is_some())
+            .map(|e| (e.internal(kind), e.index.unwrap_or(0)))
+            .collect()
+    } else if let Some(r) = &result.ranking {
+        r.clone()
+    } else {
+        return Err(SweepError::NotEnoughData {
+            what: "lens study",
+            expected: "a sweep result that kept its evaluations or its ranking".into(),
+            found: 0,
+        });
+    };
     if config.profiles < 3 || feasible.len() < 3 {
         return Err(SweepError::NotEnoughData {
             what: "lens study",
@@ -163,15 +191,19 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
             found: 0,
         });
     }
-    feasible.sort_by(|a, b| {
-        a.internal(kind)
-            .total_cmp(&b.internal(kind))
-            .then(a.index.cmp(&b.index))
-    });
+    feasible.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let m = config.profiles.min(feasible.len());
-    let picks: Vec<_> = (0..m)
-        .map(|i| feasible[i * (feasible.len() - 1) / (m - 1)])
+    let picked: Vec<usize> = (0..m)
+        .map(|i| feasible[i * (feasible.len() - 1) / (m - 1)].1)
         .collect();
+    let picks: Vec<Evaluation> = if result.evaluations_kept {
+        picked
+            .iter()
+            .filter_map(|&i| result.evaluations.get(i).cloned())
+            .collect()
+    } else {
+        evaluate_candidates(def, &picked)?
+    };
     let s = &def.settings;
     let scheme = Scheme {
         name: "sweep".into(),
@@ -193,7 +225,10 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
         }
     })?;
     let mut profiles = Vec::with_capacity(m);
-    for e in picks {
+    for (done, e) in picks.iter().enumerate() {
+        if let Some(cb) = progress {
+            cb(done, m);
+        }
         let p: Vec<f64> = e.parameters.iter().map(|v| v.value).collect();
         let Built::Profile { profile, .. } = def.family.build(&p)? else {
             continue;
@@ -216,6 +251,9 @@ pub fn lens_study(result: &SweepResult, config: &LensConfig) -> Result<LensRepor
             rms_phi_y: ms.sqrt(),
             objectives: e.objectives.clone().unwrap_or_default(),
         });
+    }
+    if let Some(cb) = progress {
+        cb(m, m);
     }
     let rms: Vec<f64> = profiles.iter().map(|p| p.rms_phi_y).collect();
     let correlations = ObjectiveKind::ALL

@@ -11,7 +11,9 @@
 //!   default), their one table (names, signs, units, CSV columns) and the allocation-free
 //!   Fisher fast path, generic over the model.
 //! - [`search`]: grid and Latin-hypercube sweeps, shards and their merge, Nelder-Mead
-//!   refinement ([`neldermead`]), heat map, Pareto front and reference profiles.
+//!   refinement ([`neldermead`]), heat map, Pareto front and reference profiles; the
+//!   evaluations stream ([`EvaluationStream`]) into a [`SweepAccumulator`] whose memory is
+//!   that of the summaries, not of the number of candidates.
 //!
 //! - [`lens`]: Spearman correlation of each objective with the Monte Carlo EKF φy error.
 //! - [`subsets`]: the state-subset table (SOM, bounds, consider biases, total RSS).
@@ -55,14 +57,18 @@ pub mod subsets;
 pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile};
 pub use error::SweepError;
 pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
-pub use lens::{LensConfig, LensCorrelation, LensProfile, LensReport, lens_study, ranks, spearman};
+pub use lens::{
+    LensConfig, LensCorrelation, LensProfile, LensReport, lens_study, lens_study_with, ranks,
+    spearman,
+};
 pub use objective::{
     CurvePoint, EvalSettings, Evaluator, MAX_STATES, ObjectiveKind, ObjectiveSpec, Objectives,
     Quantity, Workspace,
 };
 pub use search::{
-    Evaluation, HeatMap, NamedValue, ObjectiveInfo, ParamRange, ProfileRecord, Progress,
-    RefineConfig, Refinement, Search, ShardResult, ShardSpec, SweepDefinition, SweepResult,
-    evaluate_shard, merge_shards, run_sweep,
+    CandidateSet, EVALUATIONS_KEPT_UP_TO, Evaluation, EvaluationStream, HeatMap, MAX_CANDIDATES,
+    NamedValue, ObjectiveInfo, ParamRange, ProfileRecord, Progress, RefineConfig, Refinement,
+    Retention, STREAM_BATCH, Search, ShardResult, ShardSpec, SweepAccumulator, SweepDefinition,
+    SweepResult, evaluate_shard, merge_shards, run_sweep,
 };
 pub use subsets::{ConsiderTerm, SubsetRow, SubsetTable, drop_up_to, subset_table};

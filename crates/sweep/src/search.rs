@@ -10,13 +10,28 @@
 //! exactly one sample.
 //!
 //! # Determinism, shards and merging
-//! Candidates are evaluated in parallel (rayon) and collected in index order, so results do
+//! Candidates are evaluated in parallel (rayon) and consumed in index order, so results do
 //! not depend on the thread count. Shard I of N evaluates candidates
 //! $\lfloor (I-1)M/N\rfloor \dots \lfloor IM/N\rfloor - 1$; every shard carries the
 //! fingerprint of the sweep definition (FNV-1a 64 of its canonical JSON), and
 //! [`merge_shards`] accepts only shards of that definition that tile $0 \dots M-1$ exactly,
 //! then finishes the sweep as [`run_sweep`] does, so the merged result equals the unsharded
 //! one.
+//!
+//! # Streaming and bounded memory
+//! Candidates are generated on demand (a grid point from its index; a Latin hypercube is
+//! drawn once and stored column by column, 8 bytes per sample and parameter) and evaluated
+//! by an [`EvaluationStream`] in parallel batches of [`STREAM_BATCH`], yielded in index
+//! order. A [`SweepAccumulator`] folds them, one at a time, into what the result keeps:
+//! the best $\max(k, 1)$ feasible candidates for $k$ refinement starts (ordered by
+//! objective, then index), the heat map's cells, the Pareto front, the counts — and every
+//! evaluation only for sweeps of at most [`EVALUATIONS_KEPT_UP_TO`] candidates (the
+//! JSON's `evaluations`; larger sweeps stream them to the caller, e.g. a CSV file). The
+//! front is kept online: a new point $(T, b)$ is dropped if a kept point has
+//! $T' \le T$ and $b' \le b$ (an earlier index wins exact ties, as in the sort by
+//! $(T, b, \text{index})$ of the whole list), and it removes the kept points it dominates;
+//! so every summary equals the one computed over the complete list, and a sweep's memory
+//! is that of its summaries, not of its number of candidates.
 //!
 //! # Refinement
 //! The best `refine.starts` feasible candidates start a Nelder-Mead minimisation of the
@@ -187,13 +202,35 @@ impl SweepDefinition {
         format!("{h:016x}")
     }
 
-    /// Check everything and generate the candidate list.
+    /// Check everything and generate the candidate list (every candidate materialised: for
+    /// large sweeps use [`SweepDefinition::candidate_set`], which generates grid points on
+    /// demand).
+    ///
+    /// # Errors
+    /// As [`SweepDefinition::candidate_set`].
+    pub fn candidates(&self) -> Result<Vec<Vec<f64>>, SweepError> {
+        let set = self.candidate_set()?;
+        Ok((0..set.len()).map(|i| set.get(i)).collect())
+    }
+
+    /// Check everything and return the number of candidates, without generating the grid
+    /// (a Latin hypercube is drawn, 8 bytes per sample and parameter, then dropped).
+    ///
+    /// # Errors
+    /// As [`SweepDefinition::candidate_set`].
+    pub fn validate(&self) -> Result<usize, SweepError> {
+        self.candidate_set().map(|c| c.len())
+    }
+
+    /// Check everything and return the candidates: grid points computed from their index on
+    /// demand, Latin-hypercube samples stored column by column (8 bytes per sample and
+    /// parameter).
     ///
     /// # Errors
     /// Invalid family settings, ranges that do not match the family's parameters, an empty
     /// range, a range outside the parameter's domain, bad counts, bad constraints or
     /// settings.
-    pub fn candidates(&self) -> Result<Vec<Vec<f64>>, SweepError> {
+    pub fn candidate_set(&self) -> Result<CandidateSet, SweepError> {
         self.family.validate()?;
         self.constraints.validate()?;
         Evaluator::new(&self.settings)?;
@@ -272,29 +309,23 @@ impl SweepDefinition {
                 let total = ranges
                     .iter()
                     .try_fold(1usize, |acc, r| acc.checked_mul(r.steps))
-                    .filter(|t| *t <= 10_000_000)
+                    .filter(|t| *t <= MAX_CANDIDATES)
                     .ok_or_else(|| SweepError::InvalidCount {
                         key: "search.grid".into(),
                         expected: "at most 10⁷ grid points".into(),
                         found: usize::MAX,
                     })?;
-                Ok((0..total)
-                    .map(|i| {
-                        let c = grid_coords(i, ranges);
-                        ranges
-                            .iter()
-                            .zip(c)
-                            .map(|(r, k)| grid_value(r, k))
-                            .collect()
-                    })
-                    .collect())
+                Ok(CandidateSet {
+                    len: total,
+                    kind: CandidateKind::Grid(ranges.clone()),
+                })
             }
             Search::LatinHypercube {
                 ranges,
                 samples,
                 seed,
             } => {
-                if *samples == 0 || *samples > 10_000_000 {
+                if *samples == 0 || *samples > MAX_CANDIDATES {
                     return Err(SweepError::InvalidCount {
                         key: "search.samples".into(),
                         expected: "1 to 10⁷ samples".into(),
@@ -303,26 +334,82 @@ impl SweepDefinition {
                 }
                 let m = *samples;
                 let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-                let mut cols: Vec<Vec<f64>> = Vec::with_capacity(ranges.len());
+                // Column-major: parameter d of sample j at d·m + j.
+                let mut columns: Vec<f64> = Vec::with_capacity(m * ranges.len());
+                let mut perm: Vec<u32> = Vec::with_capacity(m);
                 for r in ranges {
-                    let mut perm: Vec<usize> = (0..m).collect();
+                    perm.clear();
+                    // m ≤ 10⁷ < 2³² (checked above).
+                    perm.extend((0..m).map(|i| i as u32));
                     for i in (1..m).rev() {
                         let j = rng.random_range(0..=i);
                         perm.swap(i, j);
                     }
-                    let col = perm
-                        .iter()
-                        .map(|&p| {
-                            let u: f64 = rng.random();
-                            // (p + u)/m < 1 keeps the sample inside [min, max].
-                            (r.min + (p as f64 + u) / m as f64 * (r.max - r.min)).min(r.max)
-                        })
-                        .collect();
-                    cols.push(col);
+                    for &p in &perm {
+                        let u: f64 = rng.random();
+                        // (p + u)/m < 1 keeps the sample inside [min, max].
+                        columns.push(
+                            (r.min + (f64::from(p) + u) / m as f64 * (r.max - r.min)).min(r.max),
+                        );
+                    }
                 }
-                Ok((0..m)
-                    .map(|i| cols.iter().map(|c| c[i]).collect())
-                    .collect())
+                Ok(CandidateSet {
+                    len: m,
+                    kind: CandidateKind::Columns {
+                        dims: ranges.len(),
+                        columns,
+                    },
+                })
+            }
+        }
+    }
+}
+
+/// The largest number of candidates of one sweep.
+pub const MAX_CANDIDATES: usize = 10_000_000;
+
+/// The candidates of a sweep, in index order, without holding a list of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CandidateSet {
+    len: usize,
+    kind: CandidateKind,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum CandidateKind {
+    /// Grid points from their index.
+    Grid(Vec<ParamRange>),
+    /// Latin-hypercube samples, column-major.
+    Columns { dims: usize, columns: Vec<f64> },
+}
+
+impl CandidateSet {
+    /// The number of candidates.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether there are none (never, for a validated definition).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Candidate `i` (SI, in the family's parameter order); `i < len()`.
+    #[must_use]
+    pub fn get(&self, i: usize) -> Vec<f64> {
+        match &self.kind {
+            CandidateKind::Grid(ranges) => {
+                let c = grid_coords(i, ranges);
+                ranges
+                    .iter()
+                    .zip(c)
+                    .map(|(r, k)| grid_value(r, k))
+                    .collect()
+            }
+            CandidateKind::Columns { dims, columns } => {
+                (0..*dims).map(|d| columns[d * self.len + i]).collect()
             }
         }
     }
@@ -599,39 +686,129 @@ pub struct ShardResult {
     pub evaluations: Vec<Evaluation>,
 }
 
+/// Candidates evaluated per parallel batch of an [`EvaluationStream`]: large enough that
+/// the batch barrier costs nothing measurable (4096 profiles take about 0.1 s on two cores),
+/// small enough that the batch (a few MB) is what the stream holds.
+pub const STREAM_BATCH: usize = 4096;
+
+/// The evaluations of one shard of a sweep, in index order, computed in parallel batches
+/// of [`STREAM_BATCH`] candidates as the iterator is consumed: memory stays at one batch
+/// whatever the sweep's size, and the order (hence every result) does not depend on the
+/// thread count. `progress(done, total)` is called after each candidate, `total` being the
+/// shard's size.
+pub struct EvaluationStream<'a> {
+    ctx: Context,
+    candidates: CandidateSet,
+    range: std::ops::Range<usize>,
+    next: usize,
+    batch: std::vec::IntoIter<Evaluation>,
+    progress: Progress<'a>,
+    done: AtomicUsize,
+}
+
+impl std::fmt::Debug for EvaluationStream<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EvaluationStream")
+            .field("range", &self.range)
+            .field("next", &self.next)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> EvaluationStream<'a> {
+    /// The evaluations of shard `shard` of `def`.
+    ///
+    /// # Errors
+    /// Every validation error of [`SweepDefinition::candidate_set`].
+    pub fn new(
+        def: &SweepDefinition,
+        shard: ShardSpec,
+        progress: Progress<'a>,
+    ) -> Result<Self, SweepError> {
+        let candidates = def.candidate_set()?;
+        let ctx = Context::new(def)?;
+        let range = shard.range(candidates.len());
+        Ok(Self {
+            ctx,
+            candidates,
+            next: range.start,
+            range,
+            batch: Vec::new().into_iter(),
+            progress,
+            done: AtomicUsize::new(0),
+        })
+    }
+
+    /// Candidates of the whole sweep.
+    #[must_use]
+    pub fn total_candidates(&self) -> usize {
+        self.candidates.len()
+    }
+
+    /// The shard's candidate indices.
+    #[must_use]
+    pub fn range(&self) -> std::ops::Range<usize> {
+        self.range.clone()
+    }
+}
+
+impl Iterator for EvaluationStream<'_> {
+    type Item = Evaluation;
+
+    fn next(&mut self) -> Option<Evaluation> {
+        if let Some(e) = self.batch.next() {
+            return Some(e);
+        }
+        if self.next >= self.range.end {
+            return None;
+        }
+        let end = (self.next + STREAM_BATCH).min(self.range.end);
+        let total = self.range.len();
+        let (ctx, candidates, done, progress) =
+            (&self.ctx, &self.candidates, &self.done, self.progress);
+        let batch: Vec<Evaluation> = (self.next..end)
+            .into_par_iter()
+            .map_init(Workspace::default, |ws, i| {
+                let e = ctx.evaluate(ws, Some(i), &candidates.get(i));
+                if let Some(cb) = progress {
+                    cb(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                }
+                e
+            })
+            .collect();
+        self.next = end;
+        self.batch = batch.into_iter();
+        self.batch.next()
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        let n = self.batch.len() + (self.range.end - self.next);
+        (n, Some(n))
+    }
+}
+
+impl ExactSizeIterator for EvaluationStream<'_> {}
+
 /// Evaluate shard `shard` of the sweep `def` in parallel (results in index order,
-/// independent of the thread count). `progress(done, total)` is called after each
-/// candidate, `total` being the shard's size.
+/// independent of the thread count), holding every evaluation: [`EvaluationStream`]
+/// collected. `progress(done, total)` is called after each candidate, `total` being the
+/// shard's size.
 ///
 /// # Errors
-/// Every validation error of [`SweepDefinition::candidates`].
+/// Every validation error of [`SweepDefinition::candidate_set`].
 pub fn evaluate_shard(
     def: &SweepDefinition,
     shard: ShardSpec,
     progress: Progress<'_>,
 ) -> Result<ShardResult, SweepError> {
-    let candidates = def.candidates()?;
-    let ctx = Context::new(def)?;
-    let range = shard.range(candidates.len());
-    let total = range.len();
-    let done = AtomicUsize::new(0);
-    let evaluations: Vec<Evaluation> = range
-        .clone()
-        .into_par_iter()
-        .map_init(Workspace::default, |ws, i| {
-            let e = ctx.evaluate(ws, Some(i), &candidates[i]);
-            if let Some(cb) = progress {
-                cb(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            }
-            e
-        })
-        .collect();
+    let stream = EvaluationStream::new(def, shard, progress)?;
+    let (total, start) = (stream.total_candidates(), stream.range().start);
     Ok(ShardResult {
         fingerprint: def.fingerprint(),
         shard,
-        total_candidates: candidates.len(),
-        start: range.start,
-        evaluations,
+        total_candidates: total,
+        start,
+        evaluations: stream.collect(),
     })
 }
 
@@ -707,8 +884,15 @@ pub struct SweepResult {
     pub candidates: usize,
     /// Number of feasible candidates.
     pub feasible: usize,
-    /// Every candidate, in index order.
+    /// Every candidate, in index order — if the sweep has at most
+    /// [`Retention::evaluations_up_to`] candidates; empty otherwise (see
+    /// `evaluations_kept`).
     pub evaluations: Vec<Evaluation>,
+    /// Whether `evaluations` holds every candidate. Written to JSON only when false: the
+    /// sweep was too large to keep them, and they were streamed to the caller (the CSV) as
+    /// they were computed.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub evaluations_kept: bool,
     /// The refinements of the best candidates.
     pub refinements: Vec<Refinement>,
     /// The best feasible profile (over candidates and refinements), with its curve.
@@ -720,16 +904,37 @@ pub struct SweepResult {
     pub heat_map: Option<HeatMap>,
     /// Indices of the feasible candidates not dominated in (alignment time, φy bound).
     pub pareto_front: Vec<usize>,
+    /// The evaluations of the Pareto front, in its order (not serialised: the JSON names
+    /// them by index, the CSV has their rows).
+    #[serde(skip)]
+    pub pareto_evaluations: Vec<Evaluation>,
+    /// (internal objective, index) of every feasible candidate with a finite objective, in
+    /// index order, if [`Retention::ranking`] asked for it (not serialised).
+    #[serde(skip)]
+    pub ranking: Option<Vec<(f64, usize)>>,
 }
 
-/// Run the whole sweep: [`evaluate_shard`] of 1/1, then the refinement, references and
-/// summaries.
+fn yes() -> bool {
+    true
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+/// Run the whole sweep: the [`EvaluationStream`] of shard 1/1 into a
+/// [`SweepAccumulator`] (with the default [`Retention`]), then the refinement, references
+/// and summaries.
 ///
 /// # Errors
-/// As [`evaluate_shard`].
+/// As [`EvaluationStream::new`].
 pub fn run_sweep(def: &SweepDefinition, progress: Progress<'_>) -> Result<SweepResult, SweepError> {
-    let shard = evaluate_shard(def, ShardSpec::whole(), progress)?;
-    finalize(def, shard.evaluations)
+    let mut acc = SweepAccumulator::new(def, Retention::default())?;
+    for e in EvaluationStream::new(def, ShardSpec::whole(), progress)? {
+        acc.push(e);
+    }
+    acc.finish(None)
 }
 
 /// Why a shard's evaluation of `candidate` cannot be what [`evaluate_shard`] wrote, if it
@@ -802,10 +1007,6 @@ pub fn merge_shards(
     def: &SweepDefinition,
     shards: Vec<ShardResult>,
 ) -> Result<SweepResult, SweepError> {
-    let fp = def.fingerprint();
-    let candidates = def.candidates()?;
-    let total = candidates.len();
-    let names = names(&def.family.parameters());
     if shards.is_empty() {
         return Err(SweepError::ShardMismatch {
             reason: "no shards given",
@@ -813,79 +1014,294 @@ pub fn merge_shards(
             found: "none".into(),
         });
     }
+    let mut acc = SweepAccumulator::new(def, Retention::default())?;
     for s in &shards {
-        if s.fingerprint != fp {
-            return Err(SweepError::ShardMismatch {
-                reason: "a shard belongs to a different sweep definition",
-                expected: format!("fingerprint {fp}"),
-                found: format!("fingerprint {} (shard {})", s.fingerprint, s.shard),
-            });
-        }
-        if s.total_candidates != total {
-            return Err(SweepError::ShardMismatch {
-                reason: "a shard counts a different number of candidates",
-                expected: total.to_string(),
-                found: format!("{} (shard {})", s.total_candidates, s.shard),
-            });
-        }
-        for (k, e) in s.evaluations.iter().enumerate() {
-            if e.index != Some(s.start + k) {
-                return Err(SweepError::ShardMismatch {
-                    reason: "a shard's evaluations are not numbered consecutively",
-                    expected: format!("index {}", s.start + k),
-                    found: format!("{:?} (shard {})", e.index, s.shard),
-                });
-            }
-            let Some(candidate) = candidates.get(s.start + k) else {
-                return Err(SweepError::ShardMismatch {
-                    reason: "a shard has more evaluations than the sweep has candidates",
-                    expected: format!("at most {total} candidates"),
-                    found: format!("candidate {} (shard {})", s.start + k, s.shard),
-                });
-            };
-            if let Some(why) = implausible(e, &names, candidate, def.settings.estimated.len()) {
-                return Err(SweepError::ShardMismatch {
-                    reason: "a shard's evaluation is not one this sweep can produce",
-                    expected: "the candidate's parameters and finite, non-negative objectives"
-                        .into(),
-                    found: format!("candidate {}: {why} (shard {})", s.start + k, s.shard),
-                });
-            }
-        }
+        acc.check_shard(&s.fingerprint, s.total_candidates, s.shard)?;
     }
     let mut shards = shards;
     shards.sort_by_key(|s| (s.start, s.evaluations.len()));
-    let mut next = 0usize;
-    let mut evaluations = Vec::with_capacity(total);
     for s in shards {
         if s.evaluations.is_empty() {
             continue;
         }
-        if s.start < next {
+        acc.begin_shard(s.start, s.shard)?;
+        for e in s.evaluations {
+            acc.push_checked(e, s.shard)?;
+        }
+    }
+    acc.finish(None)
+}
+
+/// What a [`SweepAccumulator`] keeps besides the summaries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Retention {
+    /// Keep every evaluation in [`SweepResult::evaluations`] if the sweep has at most this
+    /// many candidates (default [`EVALUATIONS_KEPT_UP_TO`]); past it the result holds only
+    /// the summaries and the caller sees each evaluation as it streams by (the CSV).
+    pub evaluations_up_to: usize,
+    /// Keep (objective, index) of every feasible candidate, 16 bytes each, for
+    /// [`crate::lens_study`] (which subsamples them in objective order).
+    pub ranking: bool,
+}
+
+/// Sweeps of at most this many candidates keep every evaluation in the result (and its
+/// JSON): about 600 bytes each in memory, 60 MB at this size.
+pub const EVALUATIONS_KEPT_UP_TO: usize = 100_000;
+
+impl Default for Retention {
+    /// Evaluations kept up to [`EVALUATIONS_KEPT_UP_TO`] candidates, no ranking.
+    fn default() -> Self {
+        Self {
+            evaluations_up_to: EVALUATIONS_KEPT_UP_TO,
+            ranking: false,
+        }
+    }
+}
+
+/// The summaries of a sweep, built one evaluation at a time in index order, so memory is
+/// what the summaries keep — the best `max(refine.starts, 1)` candidates, the heat map's
+/// cells, the Pareto front, two counts (and, if asked, every evaluation or the ranking) —
+/// not the number of candidates. Each summary equals the one computed over the full list:
+/// the best are ordered by (objective, index), the front keeps, of points with equal time
+/// and bound, the first.
+#[derive(Debug)]
+pub struct SweepAccumulator {
+    def: SweepDefinition,
+    fingerprint: String,
+    candidates: CandidateSet,
+    names: Vec<String>,
+    /// The next index expected.
+    next: usize,
+    feasible: usize,
+    kept: Option<Vec<Evaluation>>,
+    /// The best feasible candidates, by (objective, index).
+    best: Vec<Evaluation>,
+    heat: Option<(usize, usize, HeatMap)>,
+    /// The Pareto front so far, by time (bounds strictly decreasing).
+    front: Vec<Evaluation>,
+    ranking: Option<Vec<(f64, usize)>>,
+}
+
+impl SweepAccumulator {
+    /// An empty accumulator of the sweep `def`.
+    ///
+    /// # Errors
+    /// Every validation error of [`SweepDefinition::candidate_set`].
+    pub fn new(def: &SweepDefinition, retention: Retention) -> Result<Self, SweepError> {
+        let candidates = def.candidate_set()?;
+        Context::new(def)?;
+        let total = candidates.len();
+        Ok(Self {
+            def: def.clone(),
+            fingerprint: def.fingerprint(),
+            names: names(&def.family.parameters()),
+            next: 0,
+            feasible: 0,
+            kept: (total <= retention.evaluations_up_to).then(|| Vec::with_capacity(total)),
+            best: Vec::new(),
+            heat: empty_heat_map(def),
+            front: Vec::new(),
+            ranking: retention.ranking.then(Vec::new),
+            candidates,
+        })
+    }
+
+    /// The number of candidates of the sweep.
+    #[must_use]
+    pub fn total_candidates(&self) -> usize {
+        self.candidates.len()
+    }
+
+    /// Add the next evaluation (index order, as an [`EvaluationStream`] yields them).
+    pub fn push(&mut self, e: Evaluation) {
+        let kind = self.def.objective;
+        self.next = e.index.map_or(self.next, |i| i + 1);
+        if e.feasible {
+            self.feasible += 1;
+        }
+        let v = e.internal(kind);
+        if v.is_finite() {
+            if let Some(r) = self.ranking.as_mut()
+                && e.alignment_time_s.is_some()
+            {
+                r.push((v, e.index.unwrap_or(0)));
+            }
+            let k = self.def.refine.starts.max(1);
+            let key = |x: &Evaluation| (x.internal(kind), x.index);
+            let at = self.best.partition_point(|b| {
+                let (bv, bi) = key(b);
+                bv.total_cmp(&v).then(bi.cmp(&e.index)).is_le()
+            });
+            if at < k {
+                self.best.insert(at, e.clone());
+                self.best.truncate(k);
+            }
+        }
+        if let (Some((dx, dy, h)), Some(i)) = (self.heat.as_mut(), e.index)
+            && let Search::Grid { ranges } = &self.def.search
+        {
+            let c = grid_coords(i, ranges);
+            h.values[c[*dy]][c[*dx]] = e.objectives.as_ref().and_then(|o| o.get(kind));
+        }
+        self.pareto_push(&e);
+        if let Some(k) = self.kept.as_mut() {
+            k.push(e);
+        }
+    }
+
+    /// Insert `e` into the front unless a point of it is at least as fast and as accurate
+    /// (earlier, hence first in the batch order, on ties); drop the points `e` dominates.
+    fn pareto_push(&mut self, e: &Evaluation) {
+        let Some((t, b)) = pareto_point(e) else {
+            return;
+        };
+        let pos = self
+            .front
+            .partition_point(|q| pareto_point(q).is_some_and(|(tq, _)| tq.total_cmp(&t).is_le()));
+        if pos > 0
+            && let Some((_, bq)) = pareto_point(&self.front[pos - 1])
+            && bq <= b
+        {
+            return;
+        }
+        // Points at the same time with a larger bound, and later ones with a bound ≥ b.
+        let mut lo = pos;
+        while lo > 0 && pareto_point(&self.front[lo - 1]).is_some_and(|(tq, _)| tq == t) {
+            lo -= 1;
+        }
+        let mut hi = pos;
+        while hi < self.front.len() && pareto_point(&self.front[hi]).is_some_and(|(_, bq)| bq >= b)
+        {
+            hi += 1;
+        }
+        self.front.splice(lo..hi, std::iter::once(e.clone()));
+    }
+
+    /// Check a shard's header against this sweep: fingerprint and candidate count.
+    ///
+    /// # Errors
+    /// [`SweepError::ShardMismatch`].
+    pub fn check_shard(
+        &self,
+        fingerprint: &str,
+        total_candidates: usize,
+        shard: ShardSpec,
+    ) -> Result<(), SweepError> {
+        let fp = &self.fingerprint;
+        if fingerprint != fp {
             return Err(SweepError::ShardMismatch {
-                reason: "shards overlap",
-                expected: format!("a shard starting at candidate {next}"),
-                found: format!("shard {} starting at {}", s.shard, s.start),
+                reason: "a shard belongs to a different sweep definition",
+                expected: format!("fingerprint {fp}"),
+                found: format!("fingerprint {fingerprint} (shard {shard})"),
             });
         }
-        if s.start > next {
+        let total = self.candidates.len();
+        if total_candidates != total {
             return Err(SweepError::ShardMismatch {
-                reason: "candidates are missing",
-                expected: format!("a shard starting at candidate {next}"),
-                found: format!("shard {} starting at {}", s.shard, s.start),
+                reason: "a shard counts a different number of candidates",
+                expected: total.to_string(),
+                found: format!("{total_candidates} (shard {shard})"),
             });
         }
-        next = s.start + s.evaluations.len();
-        evaluations.extend(s.evaluations);
+        Ok(())
     }
-    if next != total {
-        return Err(SweepError::ShardMismatch {
-            reason: "candidates are missing at the end",
-            expected: format!("{total} candidates"),
-            found: format!("{next}"),
-        });
+
+    /// Check that a (non-empty) shard starting at `start` continues the candidates pushed
+    /// so far.
+    ///
+    /// # Errors
+    /// [`SweepError::ShardMismatch`]: shards overlap, or candidates are missing.
+    pub fn begin_shard(&self, start: usize, shard: ShardSpec) -> Result<(), SweepError> {
+        let next = self.next;
+        if start == next {
+            return Ok(());
+        }
+        Err(SweepError::ShardMismatch {
+            reason: if start < next {
+                "shards overlap"
+            } else {
+                "candidates are missing"
+            },
+            expected: format!("a shard starting at candidate {next}"),
+            found: format!("shard {shard} starting at {start}"),
+        })
     }
-    finalize(def, evaluations)
+
+    /// [`SweepAccumulator::push`] of a shard's evaluation, after checking that it is the
+    /// next candidate's and could have been computed by this sweep.
+    ///
+    /// # Errors
+    /// [`SweepError::ShardMismatch`]: misnumbered, beyond the last candidate, implausible.
+    pub fn push_checked(&mut self, e: Evaluation, shard: ShardSpec) -> Result<(), SweepError> {
+        let k = self.next;
+        if e.index != Some(k) {
+            return Err(SweepError::ShardMismatch {
+                reason: "a shard's evaluations are not numbered consecutively",
+                expected: format!("index {k}"),
+                found: format!("{:?} (shard {shard})", e.index),
+            });
+        }
+        let total = self.candidates.len();
+        if k >= total {
+            return Err(SweepError::ShardMismatch {
+                reason: "a shard has more evaluations than the sweep has candidates",
+                expected: format!("at most {total} candidates"),
+                found: format!("candidate {k} (shard {shard})"),
+            });
+        }
+        let candidate = self.candidates.get(k);
+        let max_rank = self.def.settings.estimated.len();
+        if let Some(why) = implausible(&e, &self.names, &candidate, max_rank) {
+            return Err(SweepError::ShardMismatch {
+                reason: "a shard's evaluation is not one this sweep can produce",
+                expected: "the candidate's parameters and finite, non-negative objectives".into(),
+                found: format!("candidate {k}: {why} (shard {shard})"),
+            });
+        }
+        self.push(e);
+        Ok(())
+    }
+
+    /// Finish the sweep: refinement of the best candidates, references, summaries.
+    /// `refine_progress(done, at_most)` is called after each of the refinement's cost
+    /// evaluations, `at_most` bounding their number (runs that converge stop earlier).
+    ///
+    /// # Errors
+    /// [`SweepError::ShardMismatch`] if candidates are missing at the end.
+    pub fn finish(self, refine_progress: Progress<'_>) -> Result<SweepResult, SweepError> {
+        let total = self.candidates.len();
+        if self.next != total {
+            return Err(SweepError::ShardMismatch {
+                reason: "candidates are missing at the end",
+                expected: format!("{total} candidates"),
+                found: format!("{}", self.next),
+            });
+        }
+        finalize(self, refine_progress)
+    }
+}
+
+/// The evaluations of the candidates `indices` of `def` (as the sweep computed them: the
+/// evaluation is deterministic), for the lens study of a sweep that did not keep them.
+pub(crate) fn evaluate_candidates(
+    def: &SweepDefinition,
+    indices: &[usize],
+) -> Result<Vec<Evaluation>, SweepError> {
+    let candidates = def.candidate_set()?;
+    let ctx = Context::new(def)?;
+    let mut ws = Workspace::default();
+    Ok(indices
+        .iter()
+        .map(|&i| ctx.evaluate(&mut ws, Some(i), &candidates.get(i)))
+        .collect())
+}
+
+/// (alignment time, φy bound) of a feasible evaluation that has both, finite, and an index.
+fn pareto_point(e: &Evaluation) -> Option<(f64, f64)> {
+    e.index?;
+    let t = e.alignment_time_s?;
+    let b = e.objectives.as_ref()?.phi_y_bound?;
+    (t.is_finite() && b.is_finite()).then_some((t, b))
 }
 
 fn record(
@@ -968,24 +1384,16 @@ fn references(ctx: &Context, ws: &mut Workspace, stride: usize) -> Vec<ProfileRe
 }
 
 fn finalize(
-    def: &SweepDefinition,
-    evaluations: Vec<Evaluation>,
+    acc: SweepAccumulator,
+    refine_progress: Progress<'_>,
 ) -> Result<SweepResult, SweepError> {
+    let def = &acc.def;
     let ctx = Context::new(def)?;
     let ranges = def.search.ranges().to_vec();
     let kind = def.objective;
     let mut ws = Workspace::default();
-    // The best starts: feasible, finite objective, ordered by value then index.
-    let mut order: Vec<&Evaluation> = evaluations
-        .iter()
-        .filter(|e| e.internal(kind).is_finite())
-        .collect();
-    order.sort_by(|a, b| {
-        a.internal(kind)
-            .total_cmp(&b.internal(kind))
-            .then(a.index.cmp(&b.index))
-    });
-    let starts: Vec<(usize, Vec<f64>, f64)> = order
+    let starts: Vec<(usize, Vec<f64>, f64)> = acc
+        .best
         .iter()
         .take(def.refine.starts)
         .map(|e| {
@@ -997,6 +1405,11 @@ fn finalize(
         })
         .collect();
     let varying: Vec<usize> = (0..ranges.len()).filter(|&d| ranges[d].varies()).collect();
+    // At most n + 1 cost evaluations for the simplex and n + 2 per iteration (reflection,
+    // expansion or contraction, shrink of n vertices).
+    let n = varying.len();
+    let at_most = starts.len() * (n + 1 + def.refine.max_iterations * (n + 2));
+    let cost_done = AtomicUsize::new(0);
     let refinements: Vec<Refinement> = if varying.is_empty() {
         Vec::new()
     } else {
@@ -1023,7 +1436,13 @@ fn finalize(
                     simplex.push(y);
                 }
                 let m = minimize(
-                    |y| ctx.cost(ws, &full(y), &ranges),
+                    |y| {
+                        let c = ctx.cost(ws, &full(y), &ranges);
+                        if let Some(cb) = refine_progress {
+                            cb(cost_done.fetch_add(1, Ordering::Relaxed) + 1, at_most);
+                        }
+                        c
+                    },
                     simplex,
                     def.refine.max_iterations,
                     def.refine.f_tolerance,
@@ -1045,7 +1464,7 @@ fn finalize(
     // Best over candidates and refinements (a refinement never ends worse than its start,
     // but a candidate wins ties).
     let mut best: Option<(f64, &Evaluation, &str)> =
-        order.first().map(|e| (e.internal(kind), *e, "candidate"));
+        acc.best.first().map(|e| (e.internal(kind), e, "candidate"));
     for r in &refinements {
         let v = r.result.evaluation.internal(kind);
         if v.is_finite() && best.as_ref().is_none_or(|(b, _, _)| v < *b) {
@@ -1065,10 +1484,10 @@ fn finalize(
         )
     });
     let reference_profiles = references(&ctx, &mut ws, def.curve_stride);
-    let heat_map = heat_map(def, &evaluations);
-    let pareto_front = pareto(&evaluations);
+    let pareto_front = acc.front.iter().filter_map(|e| e.index).collect();
+    let evaluations_kept = acc.kept.is_some();
     Ok(SweepResult {
-        fingerprint: def.fingerprint(),
+        fingerprint: acc.fingerprint,
         definition: def.clone(),
         parameters: ctx.specs.clone(),
         objective: ObjectiveInfo {
@@ -1076,18 +1495,22 @@ fn finalize(
             unit: kind.unit().into(),
             display_sign: kind.display_sign(),
         },
-        candidates: evaluations.len(),
-        feasible: evaluations.iter().filter(|e| e.feasible).count(),
-        evaluations,
+        candidates: acc.candidates.len(),
+        feasible: acc.feasible,
+        evaluations: acc.kept.unwrap_or_default(),
+        evaluations_kept,
         refinements,
         best,
         reference_profiles,
-        heat_map,
+        heat_map: acc.heat.map(|(_, _, h)| h),
         pareto_front,
+        pareto_evaluations: acc.front,
+        ranking: acc.ranking,
     })
 }
 
-fn heat_map(def: &SweepDefinition, evaluations: &[Evaluation]) -> Option<HeatMap> {
+/// The heat map of a grid with exactly two varying parameters, every cell empty.
+fn empty_heat_map(def: &SweepDefinition) -> Option<(usize, usize, HeatMap)> {
     let Search::Grid { ranges } = &def.search else {
         return None;
     };
@@ -1096,49 +1519,18 @@ fn heat_map(def: &SweepDefinition, evaluations: &[Evaluation]) -> Option<HeatMap
         return None;
     };
     let (rx, ry) = (&ranges[dx], &ranges[dy]);
-    let mut values = vec![vec![None; rx.steps]; ry.steps];
-    for e in evaluations {
-        let Some(i) = e.index else { continue };
-        let c = grid_coords(i, ranges);
-        values[c[dy]][c[dx]] = e.objectives.as_ref().and_then(|o| o.get(def.objective));
-    }
-    Some(HeatMap {
-        x_name: rx.name.clone(),
-        y_name: ry.name.clone(),
-        x_values: (0..rx.steps).map(|k| grid_value(rx, k)).collect(),
-        y_values: (0..ry.steps).map(|k| grid_value(ry, k)).collect(),
-        objective: def.objective,
-        values,
-    })
-}
-
-/// Feasible candidates not dominated in (alignment time, φy bound), by time.
-fn pareto(evaluations: &[Evaluation]) -> Vec<usize> {
-    let mut pts: Vec<(f64, f64, usize)> = evaluations
-        .iter()
-        .filter_map(|e| {
-            Some((
-                e.alignment_time_s?,
-                e.objectives.as_ref()?.phi_y_bound?,
-                e.index?,
-            ))
-        })
-        .filter(|(t, b, _)| t.is_finite() && b.is_finite())
-        .collect();
-    pts.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
-            .then(a.1.total_cmp(&b.1))
-            .then(a.2.cmp(&b.2))
-    });
-    let mut front = Vec::new();
-    let mut best = f64::INFINITY;
-    for (_, b, i) in pts {
-        if b < best {
-            best = b;
-            front.push(i);
-        }
-    }
-    front
+    Some((
+        dx,
+        dy,
+        HeatMap {
+            x_name: rx.name.clone(),
+            y_name: ry.name.clone(),
+            x_values: (0..rx.steps).map(|k| grid_value(rx, k)).collect(),
+            y_values: (0..ry.steps).map(|k| grid_value(ry, k)).collect(),
+            objective: def.objective,
+            values: vec![vec![None; rx.steps]; ry.steps],
+        },
+    ))
 }
 
 #[cfg(test)]
@@ -1161,6 +1553,173 @@ mod tests {
         def.refine.max_iterations = 10;
         def.curve_stride = 60;
         def
+    }
+
+    /// The batch Pareto front over a complete list: sort by (T, b, index), keep the points
+    /// that lower the running minimum of b.
+    fn batch_front(evaluations: &[Evaluation]) -> Vec<usize> {
+        let mut pts: Vec<(f64, f64, usize)> = evaluations
+            .iter()
+            .filter_map(|e| {
+                let (t, b) = pareto_point(e)?;
+                Some((t, b, e.index?))
+            })
+            .collect();
+        pts.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.total_cmp(&b.1))
+                .then(a.2.cmp(&b.2))
+        });
+        let mut front = Vec::new();
+        let mut best = f64::INFINITY;
+        for (_, b, i) in pts {
+            if b < best {
+                best = b;
+                front.push(i);
+            }
+        }
+        front
+    }
+
+    fn point(i: usize, t: f64, b: f64) -> Evaluation {
+        Evaluation {
+            index: Some(i),
+            parameters: Vec::new(),
+            alignment_time_s: Some(t),
+            max_rate: None,
+            max_acceleration: None,
+            feasible: true,
+            violations: Vec::new(),
+            error: None,
+            objectives: Some(Objectives {
+                phi_y_bound: Some(b),
+                ..Objectives::default()
+            }),
+        }
+    }
+
+    proptest::proptest! {
+        /// The online front equals the batch front, ties (equal times, equal bounds, equal
+        /// points) included.
+        #[test]
+        fn the_online_pareto_front_is_the_batch_front(
+            pts in proptest::collection::vec((0u8..12, 0u8..12), 0..80)
+        ) {
+            let evaluations: Vec<Evaluation> = pts
+                .iter()
+                .enumerate()
+                .map(|(i, &(t, b))| point(i, f64::from(t), f64::from(b)))
+                .collect();
+            let mut acc = SweepAccumulator::new(&small_def(), Retention::default()).unwrap();
+            for e in &evaluations {
+                acc.pareto_push(e);
+            }
+            let online: Vec<usize> = acc.front.iter().filter_map(|e| e.index).collect();
+            proptest::prop_assert_eq!(online, batch_front(&evaluations));
+        }
+    }
+
+    #[test]
+    fn a_sweep_that_keeps_no_evaluations_has_the_same_summaries() {
+        let def = small_def();
+        let kept = run_sweep(&def, None).unwrap();
+        assert!(kept.evaluations_kept && kept.evaluations.len() == 12);
+        let mut acc = SweepAccumulator::new(
+            &def,
+            Retention {
+                evaluations_up_to: 0,
+                ranking: true,
+            },
+        )
+        .unwrap();
+        let mut all = Vec::new();
+        for e in EvaluationStream::new(&def, ShardSpec::whole(), None).unwrap() {
+            all.push(e.clone());
+            acc.push(e);
+        }
+        let streamed = acc.finish(None).unwrap();
+        assert!(!streamed.evaluations_kept && streamed.evaluations.is_empty());
+        assert_eq!(all, kept.evaluations);
+        assert_eq!(streamed.best, kept.best);
+        assert_eq!(streamed.refinements, kept.refinements);
+        assert_eq!(streamed.heat_map, kept.heat_map);
+        assert_eq!(streamed.pareto_front, kept.pareto_front);
+        assert_eq!(streamed.pareto_front, batch_front(&kept.evaluations));
+        assert_eq!(streamed.pareto_evaluations, kept.pareto_evaluations);
+        assert_eq!(
+            (streamed.candidates, streamed.feasible),
+            (12, kept.feasible)
+        );
+        // The ranking is every feasible candidate's objective, in index order.
+        let ranking: Vec<(f64, usize)> = kept
+            .evaluations
+            .iter()
+            .filter(|e| e.internal(def.objective).is_finite())
+            .map(|e| (e.internal(def.objective), e.index.unwrap()))
+            .collect();
+        assert_eq!(streamed.ranking.as_ref(), Some(&ranking));
+        // The JSON says the evaluations were not kept; a kept sweep's JSON does not.
+        let j = serde_json::to_value(&streamed).unwrap();
+        assert_eq!(j["evaluations_kept"], false);
+        assert!(
+            serde_json::to_value(&kept)
+                .unwrap()
+                .get("evaluations_kept")
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn the_lens_study_of_a_streamed_sweep_is_that_of_the_kept_one() {
+        let def = small_def();
+        let kept = run_sweep(&def, None).unwrap();
+        let mut acc = SweepAccumulator::new(
+            &def,
+            Retention {
+                evaluations_up_to: 0,
+                ranking: true,
+            },
+        )
+        .unwrap();
+        for e in EvaluationStream::new(&def, ShardSpec::whole(), None).unwrap() {
+            acc.push(e);
+        }
+        let streamed = acc.finish(None).unwrap();
+        let cfg = crate::LensConfig {
+            profiles: 3,
+            runs: 2,
+            seed: 1,
+        };
+        let a = crate::lens_study(&kept, &cfg).unwrap();
+        let b = crate::lens_study(&streamed, &cfg).unwrap();
+        assert_eq!(a, b);
+        // Without evaluations or ranking there is nothing to sample: an error, not a guess.
+        let mut bare = streamed;
+        bare.ranking = None;
+        assert!(crate::lens_study(&bare, &cfg).is_err());
+    }
+
+    #[test]
+    fn the_stream_yields_every_candidate_in_order_across_batches() {
+        // More candidates than one batch, over an uneven shard.
+        let mut def = small_def();
+        def.search = Search::LatinHypercube {
+            ranges: vec![
+                ParamRange::new("initial_rate", 0.3 * DEG_PER_S, 1.2 * DEG_PER_S, 0),
+                ParamRange::new("acceleration", 0.0, 0.006 * DEG_PER_S2, 0),
+            ],
+            samples: STREAM_BATCH + 123,
+            seed: 3,
+        };
+        let candidates = def.candidates().unwrap();
+        let shard = ShardSpec::new(1, 1).unwrap();
+        let s = EvaluationStream::new(&def, shard, None).unwrap();
+        assert_eq!(s.len(), STREAM_BATCH + 123);
+        for (k, e) in s.enumerate() {
+            assert_eq!(e.index, Some(k));
+            let p: Vec<f64> = e.parameters.iter().map(|p| p.value).collect();
+            assert_eq!(p, candidates[k]);
+        }
     }
 
     #[test]
