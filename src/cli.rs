@@ -63,7 +63,7 @@ pub enum Command {
     /// Sweep rotation profiles to maximise the observability of the azimuth misalignment φy.
     #[command(
         args_conflicts_with_subcommands = true,
-        after_help = "Examples:\n  alignlab sweep analyses/sweep-ramp.toml --csv ramp.csv\n  alignlab sweep analyses/sweep-ramp.toml --shard 1/3 --json > s1.json\n  alignlab sweep merge s1.json s2.json s3.json"
+        after_help = "Examples:\n  alignlab sweep analyses/sweep-ramp.toml --csv ramp/\n  alignlab sweep analyses/sweep-ramp.toml --shard 1/3 --json > s1.json\n  alignlab sweep merge s1.json s2.json s3.json"
     )]
     Sweep(SweepArgs),
     /// Compare candidate state subsets: rank, bound, consider bias of the omitted states.
@@ -135,8 +135,10 @@ pub struct SweepArgs {
     /// Print one JSON document (SI units) instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Write every evaluated profile to this CSV file.
-    #[arg(long, value_name = "FILE")]
+    /// Write every evaluated profile, as it is computed, to DIR/sweep_evaluations.csv (field
+    /// units, one header row), with its data dictionary DIR/sweep_columns.csv; docs/data.md
+    /// describes the columns.
+    #[arg(long, value_name = "DIR")]
     pub csv: Option<PathBuf>,
     /// Write figures (PNG and SVG) into this folder.
     #[arg(long)]
@@ -166,10 +168,11 @@ pub enum SweepCommand {
         /// Print the merged JSON instead of the table.
         #[arg(long)]
         json: bool,
-        /// Write every evaluated profile to this CSV file.
-        #[arg(long, value_name = "FILE")]
+        /// Write every evaluated profile, as it is read, to DIR/sweep_evaluations.csv, with
+        /// its data dictionary DIR/sweep_columns.csv (as `alignlab sweep --csv DIR`).
+        #[arg(long, value_name = "DIR")]
         csv: Option<PathBuf>,
-        /// Overwrite a CSV file alignlab did not write.
+        /// Write into a non-empty --csv folder that is not alignlab output.
         #[arg(long)]
         force: bool,
     },

@@ -88,7 +88,7 @@ impl Cell<'_> {
 
 /// `v` exactly (shortest round-trip digits), positional for 1e-4 ≤ |v| < 1e15 and 0,
 /// exponent notation otherwise.
-fn number(out: &mut String, v: f64) {
+pub fn number(out: &mut String, v: f64) {
     let a = v.abs();
     if a == 0.0 || (1e-4..1e15).contains(&a) {
         let _ = write!(out, "{v}");

@@ -8,7 +8,6 @@
 //!   the target as it was. A non-empty folder that is not alignlab output is refused without
 //!   `--force`; with `--force` the files written replace their namesakes and every other file
 //!   is kept.
-//! - Single files ([`FileTarget`]): written next to the target, then renamed over it.
 //! - Ctrl-C ([`install_interrupt_handler`]): every staging folder still open is removed and
 //!   the program exits with status 130.
 
@@ -365,56 +364,6 @@ impl Drop for ScratchDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
         unregister(&self.0);
-    }
-}
-
-/// A single output file (`--csv`), checked before the work starts and written atomically.
-#[derive(Debug)]
-pub struct FileTarget {
-    path: PathBuf,
-}
-
-impl FileTarget {
-    /// Check `path`: an existing file is replaced only if its first line starts with
-    /// `header` (our own earlier output) or with `force`.
-    ///
-    /// # Errors
-    /// A folder, or a foreign file without `force`.
-    pub fn new(path: &Path, header: &str, force: bool) -> anyhow::Result<Self> {
-        if path.is_dir() {
-            return Err(BadInput(format!("{} is a folder", path.display())).into());
-        }
-        if path.exists() && !force {
-            let ours = std::fs::read_to_string(path)
-                .is_ok_and(|t| t.lines().next().is_some_and(|l| l.starts_with(header)));
-            if !ours {
-                return Err(BadInput(format!(
-                    "{} exists and was not written by alignlab; use --force to overwrite it",
-                    path.display()
-                ))
-                .into());
-            }
-        }
-        Ok(Self {
-            path: path.to_path_buf(),
-        })
-    }
-
-    /// Write `text` next to the target, then rename it over the target.
-    ///
-    /// # Errors
-    /// The file cannot be written.
-    pub fn write(&self, text: &str) -> anyhow::Result<()> {
-        let tmp = sibling(&self.path, "tmp")?;
-        register(&tmp);
-        let r = std::fs::write(&tmp, text)
-            .and_then(|()| std::fs::rename(&tmp, &self.path))
-            .with_context(|| format!("cannot write {}", self.path.display()));
-        if r.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        unregister(&tmp);
-        r
     }
 }
 

@@ -17,6 +17,7 @@
 //! The estimates are upper bounds of the order of magnitude, not exact counts: they catch a
 //! sampling interval of 1e-4 s or a grid of 10⁹ points, not a run 20 % longer than usual.
 
+use crate::cmd::sweep_stream::SCATTER_KEEP;
 use crate::load::BadInput;
 use alignlab_model::ModelKind;
 use alignlab_scenario::sweep::SweepFamily;
@@ -24,7 +25,7 @@ use alignlab_scenario::{
     Analysis, FilterScenario, ObservabilityScenario, SensitivityScenario, SubsetsScenario,
     SweepScenario,
 };
-use alignlab_sweep::Search;
+use alignlab_sweep::{EVALUATIONS_KEPT_UP_TO, STREAM_BATCH, Search};
 
 /// Default memory limit, MB.
 pub const DEFAULT_MAX_MEMORY_MB: f64 = 4096.0;
@@ -318,9 +319,33 @@ fn sweep(s: &SweepScenario) -> Estimate {
         let per_candidate =
             samples * (set.substeps as f64 + 2.0) * n_states * n_states * n_states + som_work;
         let n = candidates(f);
-        // Each candidate's record (objectives, violations) and the curves of the best and
-        // the refined profiles.
-        let record = 2048.0 + d.search.ranges().len() as f64 * 64.0;
+        // The evaluations stream through the summaries: memory is one batch of records
+        // (objectives, violations), every record only if the sweep keeps them (small
+        // sweeps, for the JSON), the heat map's cells, a Latin hypercube's samples, the
+        // lens study's ranking, the scatter's points and the curves of the best and the
+        // refined profiles.
+        let dims = d.search.ranges().len() as f64;
+        let record = 2048.0 + dims * 64.0;
+        let kept = if n <= EVALUATIONS_KEPT_UP_TO as f64 {
+            n
+        } else {
+            0.0
+        };
+        let batch = n.min(STREAM_BATCH as f64);
+        let heat = match &d.search {
+            Search::Grid { ranges } if ranges.iter().filter(|r| r.steps > 1).count() == 2 => {
+                n * 2.0 * F64
+            }
+            Search::Grid { .. } => 0.0,
+            Search::LatinHypercube { .. } => n * dims * F64,
+        };
+        let ranking = if s.lens.as_ref().is_some_and(|l| l.family == i) {
+            n * 2.0 * F64
+        } else {
+            0.0
+        };
+        let scatter = n.min(SCATTER_KEEP as f64) * 2.0 * F64;
+        let summaries = (kept + batch) * record + heat + ranking + scatter;
         let curves = (d.refine.starts as f64 + 6.0) * samples / d.curve_stride as f64 * 4.0 * F64;
         let key = match &d.search {
             Search::Grid { .. } => format!("sweep.family.{i}.points"),
@@ -331,7 +356,7 @@ fn sweep(s: &SweepScenario) -> Estimate {
         e.push(
             key,
             format!("{} candidate profiles of family {:?}", short(n), f.name),
-            n * record + curves,
+            summaries + curves,
             n * per_candidate,
         );
         let refine = (d.refine.starts * d.refine.max_iterations) as f64

@@ -360,10 +360,11 @@ fn init_checks_every_file_before_writing_any() {
 }
 
 #[test]
-fn a_csv_file_of_the_user_is_not_overwritten() {
+fn a_csv_folder_of_the_user_is_not_overwritten() {
     let dir = temp_dir("csv");
-    let csv = dir.join("data.csv");
-    std::fs::write(&csv, "t,rate\n0,1\n").unwrap();
+    let csv = dir.join("data");
+    std::fs::create_dir_all(&csv).unwrap();
+    std::fs::write(csv.join("sweep_evaluations.csv"), "t,rate\n0,1\n").unwrap();
     let o = alignlab(&[
         "sweep",
         "merge",
@@ -372,7 +373,10 @@ fn a_csv_file_of_the_user_is_not_overwritten() {
         &csv.display().to_string(),
     ]);
     assert_one_line(&o, 2, "--force");
-    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "t,rate\n0,1\n");
+    assert_eq!(
+        std::fs::read_to_string(csv.join("sweep_evaluations.csv")).unwrap(),
+        "t,rate\n0,1\n"
+    );
 }
 
 #[test]

@@ -63,15 +63,16 @@ fn phi_y_bound(record: &Value) -> f64 {
 fn best_beats_or_matches_scheme_ii_and_csv_has_every_profile() {
     let dir = temp_dir("best");
     let file = ramp_file(&dir, "ramp.toml", "");
-    let csv = dir.join("all.csv");
+    let csv_dir = dir.join("csv");
     let o = alignlab(&[
         "sweep",
         file.to_str().unwrap(),
         "--json",
         "--quiet",
         "--csv",
-        csv.to_str().unwrap(),
+        csv_dir.to_str().unwrap(),
     ]);
+    let csv = csv_dir.join("sweep_evaluations.csv");
     let v = stdout_json(&o);
     let refs = v["reference_profiles"].as_array().expect("references");
     let ii = refs
@@ -122,6 +123,115 @@ fn best_beats_or_matches_scheme_ii_and_csv_has_every_profile() {
         rows.iter()
             .any(|r| r.contains(",false,") && r.contains("exceeds the limit"))
     );
+    // The data dictionary names every column, in order.
+    let dict = std::fs::read_to_string(csv_dir.join("sweep_columns.csv")).expect("dictionary");
+    let names: Vec<&str> = dict
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(names, header.split(',').collect::<Vec<_>>());
+    // A file where the folder should be is refused before any work, naming it.
+    let o = alignlab(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "-q",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, "is not a folder");
+}
+
+/// A sweep too large to keep its evaluations streams them: the CSV has every row, the JSON
+/// the summaries (best, heat map, Pareto front by index) and `evaluations_kept: false`, and
+/// the best, front and text equal those of the same sweep with its evaluations kept.
+#[test]
+fn a_streamed_sweep_keeps_its_summaries() {
+    let dir = temp_dir("streamed");
+    let file = ramp_file(&dir, "ramp.toml", "");
+    let small = stdout_json(&alignlab(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--json",
+        "-q",
+    ]));
+    assert!(
+        small.get("families").unwrap()[0]
+            .get("evaluations_kept")
+            .is_none()
+    );
+    // 320 × 320 = 102 400 candidates, just past the 10⁵ kept; most exceed the limits.
+    let big_file = dir.join("big.toml");
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replace("points = 6", "points = 320")
+        .replace("points = 5", "points = 320");
+    std::fs::write(&big_file, text).unwrap();
+    let csv_dir = dir.join("big-csv");
+    let o = alignlab(&[
+        "sweep",
+        big_file.to_str().unwrap(),
+        "--json",
+        "-q",
+        "--max-work",
+        "1e16",
+        "--csv",
+        csv_dir.to_str().unwrap(),
+    ]);
+    let v = stdout_json(&o);
+    let f = &v["families"][0];
+    assert_eq!(f["evaluations_kept"], false);
+    assert_eq!(f["evaluations"].as_array().unwrap().len(), 0);
+    assert_eq!(f["candidates"], 102_400);
+    let text = std::fs::read_to_string(csv_dir.join("sweep_evaluations.csv")).unwrap();
+    let refined = f["refinements"].as_array().unwrap().len();
+    assert_eq!(text.lines().count(), 1 + 102_400 + refined);
+    // The front's indices are feasible rows of the CSV with the JSON's front order.
+    let front: Vec<u64> = f["pareto_front"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i.as_u64().unwrap())
+        .collect();
+    assert!(!front.is_empty());
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (ti, bi, ii) = (
+        col("alignment_time_s"),
+        col("phi_y_bound_arcsec"),
+        col("index"),
+    );
+    let mut pts: Vec<(f64, f64, u64)> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.contains(",candidate,"))
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            Some((
+                c[ti].parse().ok()?,
+                c[bi].parse().ok()?,
+                c[ii].parse().ok()?,
+            ))
+        })
+        .collect();
+    pts.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.cmp(&b.2))
+    });
+    let mut best = f64::INFINITY;
+    let mut expected = Vec::new();
+    for (_, b, i) in pts {
+        if b < best {
+            best = b;
+            expected.push(i);
+        }
+    }
+    assert_eq!(
+        front, expected,
+        "the streamed front is the front of every row"
+    );
+    assert!(v["best"]["evaluation"]["feasible"].as_bool().unwrap());
 }
 
 #[test]

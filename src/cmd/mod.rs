@@ -6,6 +6,7 @@ pub mod observability;
 pub mod sensitivity;
 pub mod subsets;
 pub mod sweep;
+pub mod sweep_stream;
 
 use crate::cli::{Cli, Command};
 

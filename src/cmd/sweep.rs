@@ -1,5 +1,6 @@
 //! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps.
 
+use super::sweep_stream::{CsvStream, FamilyStats, parameter_columns};
 use crate::cli::{SweepArgs, SweepCommand};
 use crate::load::BadInput;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S, DEG_PER_S2};
@@ -10,16 +11,16 @@ use alignlab_report::{
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
 use alignlab_scenario::{Analysis, SweepScenario};
 use alignlab_sweep::{
-    Evaluation, LensReport, ObjectiveKind, ProfileRecord, ShardResult, ShardSpec, SweepError,
-    SweepResult, evaluate_shard, lens_study, merge_shards, run_sweep,
+    Evaluation, EvaluationStream, LensReport, ObjectiveKind, ProfileRecord, Retention, ShardSpec,
+    SweepAccumulator, SweepError, SweepResult, lens_study_with,
 };
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::IsTerminal as _;
-use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// One family's sweep in the output.
@@ -27,10 +28,13 @@ use std::time::{Duration, Instant};
 pub struct FamilyOutput {
     /// The family's label.
     pub name: String,
-    /// The sweep crate's result (every candidate, refinements, best, references, heat map,
-    /// Pareto front).
+    /// The sweep crate's result (every candidate if the sweep kept them, refinements, best,
+    /// references, heat map, Pareto front).
     #[serde(flatten)]
     pub result: SweepResult,
+    /// The binary's summaries of the evaluations (not in the JSON).
+    #[serde(skip)]
+    pub stats: FamilyStats,
 }
 
 /// The best profile over all families.
@@ -79,67 +83,71 @@ pub struct LensOutput {
     pub report: LensReport,
 }
 
-/// The JSON document of `alignlab sweep --shard I/N` (SI units): what `merge` needs to
-/// finish the sweep exactly as one unsharded run does.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct ShardFile {
-    /// Always "sweep_shard".
-    pub analysis: String,
-    /// The analysis title.
-    pub title: String,
-    /// The resolved scenario (SI units), echoed by the merged result.
-    #[serde(default)]
-    pub scenario: serde_json::Value,
-    /// Which shard.
-    pub shard: ShardSpec,
-    /// The lens study to run after the merge.
-    pub lens: Option<LensSpec>,
-    /// Each family's definition and this shard's evaluations.
-    pub families: Vec<ShardFamily>,
-}
-
-/// One family of a shard file.
-#[derive(Debug, Serialize, Deserialize)]
-pub struct ShardFamily {
-    /// The family's label.
-    pub name: String,
-    /// The whole sweep's definition.
-    pub definition: alignlab_sweep::SweepDefinition,
-    /// This shard's evaluations.
-    pub shard: ShardResult,
-}
-
 /// A sweep error as bad input (every sweep-crate error is about the input or the shards).
 fn sweep_error(family: &str, e: SweepError) -> anyhow::Error {
     BadInput(format!("sweep family {family:?}: {e}")).into()
 }
 
 /// The progress bar: drawn on stderr only if it is a terminal, not `--quiet`, and only once
-/// the run has taken a second (short runs stay silent).
-struct Bar {
+/// the run has taken a second (short runs stay silent). It follows the candidates of every
+/// family, then each family's refinement (cost evaluations, with their upper bound: a
+/// converged start stops early) and the lens study (profiles simulated).
+pub struct Bar {
     bar: ProgressBar,
     shown: AtomicBool,
     enabled: bool,
     start: Instant,
+    total: u64,
+    /// Candidates of the families before the current one.
+    before: AtomicU64,
 }
 
 impl Bar {
-    fn new(total: usize, quiet: bool) -> Self {
+    /// A bar over `total` candidates.
+    pub fn new(total: usize, quiet: bool) -> Self {
         let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
         if let Ok(style) =
-            ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} profiles, {eta} left")
+            ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {msg}, {eta} left")
         {
             bar.set_style(style.progress_chars("=> "));
         }
+        bar.set_message("profiles");
         Self {
             bar,
             shown: AtomicBool::new(false),
             enabled: !quiet && std::io::stderr().is_terminal(),
             start: Instant::now(),
+            total: total as u64,
+            before: AtomicU64::new(0),
         }
     }
-    fn tick(&self) {
-        self.bar.inc(1);
+
+    /// The candidates of `family`, which start after `before` others.
+    pub(crate) fn candidates(&self, family: &str, before: usize) {
+        self.bar.set_prefix(family.to_owned());
+        self.bar.set_message("profiles");
+        self.bar.set_length(self.total);
+        self.bar.set_position(before as u64);
+        self.bar.reset_eta();
+        self.before.store(before as u64, Ordering::Relaxed);
+    }
+
+    /// A stage after the candidates: `what` of `family`, `len` steps.
+    pub(crate) fn stage(&self, family: &str, what: &str, len: usize) {
+        self.bar.set_prefix(family.to_owned());
+        self.bar.set_message(what.to_owned());
+        self.bar.set_position(0);
+        self.bar.set_length(len as u64);
+        self.bar.reset_eta();
+    }
+
+    /// `done` steps of the current family's candidates.
+    pub(crate) fn candidate_done(&self, done: usize) {
+        self.set(self.before.load(Ordering::Relaxed) + done as u64);
+    }
+
+    pub(crate) fn set(&self, pos: u64) {
+        self.bar.set_position(pos);
         if self.enabled
             && !self.shown.load(Ordering::Relaxed)
             && self.start.elapsed() > Duration::from_secs(1)
@@ -148,7 +156,9 @@ impl Bar {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
         }
     }
-    fn finish(&self) {
+
+    /// Clear the bar.
+    pub fn finish(&self) {
         self.bar.finish_and_clear();
     }
 }
@@ -158,37 +168,91 @@ fn total_candidates(families: &[SweepFamily]) -> anyhow::Result<usize> {
     for f in families {
         n += f
             .definition
-            .candidates()
-            .map_err(|e| sweep_error(&f.name, e))?
-            .len();
+            .validate()
+            .map_err(|e| sweep_error(&f.name, e))?;
     }
     Ok(n)
 }
 
-/// Run every family of `scenario` (no progress bar) and assemble the output.
+/// Run every family of `scenario` (no progress bar, no CSV) and assemble the output.
 pub fn run(scenario: &SweepScenario) -> anyhow::Result<SweepOutput> {
-    run_with(scenario, None)
+    run_with(scenario, None, None)
 }
 
-fn run_with(scenario: &SweepScenario, bar: Option<&Bar>) -> anyhow::Result<SweepOutput> {
-    let mut results = Vec::with_capacity(scenario.families.len());
-    for f in &scenario.families {
+/// What to keep of family `k`'s evaluations: the ranking too if the lens study samples it.
+fn retention(lens: Option<&LensSpec>, k: usize) -> Retention {
+    Retention {
+        ranking: lens.is_some_and(|l| l.family == k),
+        ..Retention::default()
+    }
+}
+
+/// Finish one family's sweep (refinement under the bar) and stream its refinements' rows.
+fn finish_family(
+    name: &str,
+    acc: SweepAccumulator,
+    mut stats: FamilyStats,
+    bar: Option<&Bar>,
+    csv: &mut Option<&mut CsvStream>,
+) -> anyhow::Result<(String, SweepResult, FamilyStats)> {
+    let cb = |done: usize, at_most: usize| {
         if let Some(b) = bar {
-            b.bar.set_prefix(f.name.clone());
+            if done == 1 {
+                b.stage(name, "refinement cost evaluations (at most)", at_most);
+            }
+            b.set(done as u64);
         }
-        let cb = |_: usize, _: usize| {
+    };
+    let r = acc.finish(Some(&cb)).map_err(|e| sweep_error(name, e))?;
+    for rf in &r.refinements {
+        stats.refined(&rf.result.evaluation);
+        if let Some(c) = csv.as_deref_mut() {
+            c.row(name, "refined", &rf.result.evaluation)?;
+        }
+    }
+    Ok((name.to_owned(), r, stats))
+}
+
+/// Run every family, streaming each evaluation into the sweep's summaries, the binary's
+/// summaries and the CSV (if any), so nothing holds the evaluations of a large sweep.
+fn run_with(
+    scenario: &SweepScenario,
+    bar: Option<&Bar>,
+    mut csv: Option<&mut CsvStream>,
+) -> anyhow::Result<SweepOutput> {
+    let mut results = Vec::with_capacity(scenario.families.len());
+    let mut before = 0;
+    for (k, f) in scenario.families.iter().enumerate() {
+        let d = &f.definition;
+        if let Some(b) = bar {
+            b.candidates(&f.name, before);
+        }
+        let cb = |done: usize, _: usize| {
             if let Some(b) = bar {
-                b.tick();
+                b.candidate_done(done);
             }
         };
-        let r = run_sweep(&f.definition, Some(&cb)).map_err(|e| sweep_error(&f.name, e))?;
-        results.push((f.name.clone(), r));
+        let mut acc = SweepAccumulator::new(d, retention(scenario.lens.as_ref(), k))
+            .map_err(|e| sweep_error(&f.name, e))?;
+        let mut stats = FamilyStats::new(d.constraints.max_time_s);
+        let stream = EvaluationStream::new(d, ShardSpec::whole(), Some(&cb))
+            .map_err(|e| sweep_error(&f.name, e))?;
+        before += stream.total_candidates();
+        for e in stream {
+            stats.candidate(&e);
+            if let Some(c) = csv.as_deref_mut() {
+                c.row(&f.name, "candidate", &e)?;
+            }
+            acc.push(e);
+        }
+        results.push(finish_family(&f.name, acc, stats, bar, &mut csv)?);
     }
     assemble(
         &scenario.title,
         serde_json::to_value(scenario)?,
         scenario.lens.as_ref(),
         results,
+        bar,
     )
 }
 
@@ -197,10 +261,11 @@ fn assemble(
     title: &str,
     scenario: serde_json::Value,
     lens: Option<&LensSpec>,
-    results: Vec<(String, SweepResult)>,
+    results: Vec<(String, SweepResult, FamilyStats)>,
+    bar: Option<&Bar>,
 ) -> anyhow::Result<SweepOutput> {
     let mut best: Option<(f64, usize)> = None;
-    for (i, (_, r)) in results.iter().enumerate() {
+    for (i, (_, r, _)) in results.iter().enumerate() {
         if let Some(b) = &r.best {
             let v = b.evaluation.internal(r.definition.objective);
             if v.is_finite() && best.is_none_or(|(bv, _)| v < bv) {
@@ -216,7 +281,7 @@ fn assemble(
     });
     let reference_profiles = results
         .first()
-        .map(|(_, r)| r.reference_profiles.clone())
+        .map(|(_, r, _)| r.reference_profiles.clone())
         .unwrap_or_default();
     let mut lens_not_run = None;
     let lens = match lens {
@@ -224,9 +289,9 @@ fn assemble(
         Some(spec)
             if results
                 .get(spec.family)
-                .is_some_and(|(_, r)| r.feasible < LENS_MIN_FEASIBLE) =>
+                .is_some_and(|(_, r, _)| r.feasible < LENS_MIN_FEASIBLE) =>
         {
-            let (name, r) = &results[spec.family];
+            let (name, r, _) = &results[spec.family];
             lens_not_run = Some(format!(
                 "the lens study was not run: family {name:?} has {} feasible profile(s), it needs at least {LENS_MIN_FEASIBLE}",
                 r.feasible
@@ -234,7 +299,7 @@ fn assemble(
             None
         }
         Some(spec) => {
-            let (name, r) = results.get(spec.family).ok_or_else(|| {
+            let (name, r, _) = results.get(spec.family).ok_or_else(|| {
                 BadInput(format!(
                     "sweep.lens.family = {}: no such family",
                     spec.family
@@ -242,14 +307,25 @@ fn assemble(
             })?;
             Some(LensOutput {
                 family: name.clone(),
-                report: lens_study(r, &spec.config)
-                    .map_err(|e| BadInput(format!("sweep.lens (family {name:?}): {e}")))?,
+                report: lens_study_with(
+                    r,
+                    &spec.config,
+                    Some(&|done: usize, total: usize| {
+                        if let Some(b) = bar {
+                            if done == 0 {
+                                b.stage(name, "lens-study profiles (Monte Carlo)", total);
+                            }
+                            b.set(done as u64);
+                        }
+                    }),
+                )
+                .map_err(|e| BadInput(format!("sweep.lens (family {name:?}): {e}")))?,
             })
         }
     };
     let units = results.first().map_or(
         super::Units::of(&alignlab_model::ModelKind::default()),
-        |(_, r)| super::Units::of(&r.definition.settings.model),
+        |(_, r, _)| super::Units::of(&r.definition.settings.model),
     );
     Ok(SweepOutput {
         analysis: "sweep",
@@ -259,7 +335,11 @@ fn assemble(
         reference_profiles,
         families: results
             .into_iter()
-            .map(|(name, result)| FamilyOutput { name, result })
+            .map(|(name, result, stats)| FamilyOutput {
+                name,
+                result,
+                stats,
+            })
             .collect(),
         lens,
         lens_not_run,
@@ -271,6 +351,51 @@ fn assemble(
 /// The fewest feasible profiles a lens study ranks (Spearman's ρ needs three).
 const LENS_MIN_FEASIBLE: usize = 3;
 
+/// `--csv DIR`: a staged folder of its own, or the `--out` folder's staging folder when
+/// DIR is also the `--out` folder (one folder, moved into place once).
+fn csv_folder(
+    csv: Option<&Path>,
+    out: Option<(&Path, &crate::output::Staged)>,
+    force: bool,
+) -> anyhow::Result<(Option<crate::output::Staged>, Option<PathBuf>)> {
+    let Some(dir) = csv else {
+        return Ok((None, None));
+    };
+    if let Some((o, staged)) = out
+        && o == dir
+    {
+        return Ok((None, Some(staged.path().to_path_buf())));
+    }
+    let staged = crate::output::Staged::new(dir, crate::output::Kind::Figures, force)
+        .map_err(|e| BadInput(format!("--csv {}: {e}", dir.display())))?;
+    let path = staged.path().to_path_buf();
+    Ok((Some(staged), Some(path)))
+}
+
+/// Close the CSV stream, move its folder into place, say what was written.
+fn csv_done(
+    csv: Option<CsvStream>,
+    staged: Option<crate::output::Staged>,
+    dir: Option<&Path>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    if let Some(c) = csv {
+        c.finish()?;
+    }
+    if let Some(s) = staged {
+        s.commit()?;
+    }
+    if let (Some(dir), false) = (dir, quiet) {
+        for f in [
+            super::sweep_stream::EVALUATIONS_CSV,
+            super::sweep_stream::COLUMNS_CSV,
+        ] {
+            crate::output::note(&format!("wrote {}", dir.join(f).display()));
+        }
+    }
+    Ok(())
+}
+
 /// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
 pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     if let Some(SweepCommand::Merge {
@@ -280,11 +405,10 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
         force,
     }) = &args.merge
     {
-        let csv = csv_target(csv.as_deref(), *force)?;
-        let out = merge(shards)?;
-        if let Some(target) = csv {
-            target.write(&csv_text(&out))?;
-        }
+        let (staged, path) = csv_folder(csv.as_deref(), None, *force)?;
+        let out = merge(shards, path.as_deref())?;
+        csv_done(out.1, staged, csv.as_deref(), args.quiet)?;
+        let out = out.0;
         return if *json {
             crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
         } else {
@@ -303,6 +427,7 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
     let Analysis::Sweep(scenario) = analysis else {
         return Err(super::wrong_kind(file, "sweep", analysis.kind()));
     };
+    let params = parameter_columns(scenario.families.iter().map(|f| &f.definition));
     if let Some(spec) = &args.shard {
         let shard = ShardSpec::parse(spec).map_err(|e| BadInput(format!("--shard: {e}")))?;
         if args.out.is_some() {
@@ -311,53 +436,26 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
             )
             .into());
         }
-        let csv = csv_target(args.csv.as_deref(), args.force)?;
+        let (staged, path) = csv_folder(args.csv.as_deref(), None, args.force)?;
+        let mut csv = path.map(|p| CsvStream::new(&p, params)).transpose()?;
         let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-        let mut families = Vec::with_capacity(scenario.families.len());
-        for f in &scenario.families {
-            bar.bar.set_prefix(f.name.clone());
-            let cb = |_: usize, _: usize| bar.tick();
-            let r = evaluate_shard(&f.definition, shard, Some(&cb))
-                .map_err(|e| sweep_error(&f.name, e))?;
-            families.push(ShardFamily {
-                name: f.name.clone(),
-                definition: f.definition.clone(),
-                shard: r,
-            });
-        }
+        let r = super::sweep_stream::write_shard(&scenario, shard, &bar, csv.as_mut());
         bar.finish();
-        let file = ShardFile {
-            analysis: "sweep_shard".into(),
-            title: scenario.title.clone(),
-            scenario: serde_json::to_value(&scenario)?,
-            shard,
-            lens: scenario.lens.clone(),
-            families,
-        };
-        if let Some(target) = csv {
-            let rows: Vec<(&str, &Evaluation, &str)> = file
-                .families
-                .iter()
-                .flat_map(|f| {
-                    f.shard
-                        .evaluations
-                        .iter()
-                        .map(move |e| (f.name.as_str(), e, "candidate"))
-                })
-                .collect();
-            target.write(&csv_of(&rows))?;
-        }
-        return crate::output::stdout_line(&serde_json::to_string_pretty(&file)?);
+        r?;
+        return csv_done(csv, staged, args.csv.as_deref(), args.quiet);
     }
-    let csv = csv_target(args.csv.as_deref(), args.force)?;
     let staged = super::staged_out(args.out.as_deref(), args.force)?;
+    let (csv_staged, path) = csv_folder(
+        args.csv.as_deref(),
+        args.out.as_deref().zip(staged.as_ref()),
+        args.force,
+    )?;
+    let mut csv = path.map(|p| CsvStream::new(&p, params)).transpose()?;
     let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-    let out = run_with(&scenario, Some(&bar));
+    let out = run_with(&scenario, Some(&bar), csv.as_mut());
     bar.finish();
     let out = out?;
-    if let Some(target) = csv {
-        target.write(&csv_text(&out))?;
-    }
+    csv_done(csv, csv_staged, args.csv.as_deref(), args.quiet)?;
     if let (Some(dir), Some(staged)) = (&args.out, staged) {
         let written = write_figures(&out, staged.path(), "sweep")?;
         staged.commit()?;
@@ -372,77 +470,42 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
     }
 }
 
-/// Read shard files and merge them into the unsharded result.
-pub fn merge(paths: &[std::path::PathBuf]) -> anyhow::Result<SweepOutput> {
-    let mut files: Vec<(String, ShardFile)> = Vec::with_capacity(paths.len());
-    for p in paths {
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| BadInput(format!("cannot read {}: {e}", p.display())))?;
-        let f: ShardFile = serde_json::from_str(&text).map_err(|e| {
-            BadInput(format!(
-                "{}: not a shard of `alignlab sweep --shard I/N` ({e})",
-                p.display()
-            ))
-        })?;
-        if f.analysis != "sweep_shard" {
-            return Err(BadInput(format!(
-                "{}: analysis = {:?}, expected \"sweep_shard\"",
-                p.display(),
-                f.analysis
-            ))
-            .into());
-        }
-        if f.families.is_empty() {
-            return Err(BadInput(format!(
-                "{}: families = []: a shard holds at least one family",
-                p.display()
-            ))
-            .into());
-        }
-        files.push((p.display().to_string(), f));
-    }
-    let Some((first_path, first)) = files.first() else {
-        return Err(BadInput("sweep merge: no shard files given".into()).into());
-    };
-    for (path, f) in &files[1..] {
-        let same = f.title == first.title
-            && f.lens == first.lens
-            && f.families.len() == first.families.len()
-            && f.families
-                .iter()
-                .zip(&first.families)
-                .all(|(a, b)| a.name == b.name && a.definition == b.definition);
-        if !same {
-            let fp = |s: &ShardFile| {
-                s.families
-                    .iter()
-                    .map(|f| f.shard.fingerprint.clone())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            };
-            return Err(BadInput(format!(
-                "cannot merge shards of different sweeps: {path} (fingerprints {}) is not a shard of the sweep of {first_path} (fingerprints {})",
-                fp(f),
-                fp(first)
-            ))
-            .into());
-        }
-    }
+/// Read shard files and merge them into the unsharded result, streaming every evaluation
+/// into the CSV in `csv` (a staging folder) if given; returns the CSV stream to close.
+pub fn merge(
+    paths: &[PathBuf],
+    csv: Option<&Path>,
+) -> anyhow::Result<(SweepOutput, Option<CsvStream>)> {
+    let headers = super::sweep_stream::shard_headers(paths)?;
+    let (first_path, first) = &headers[0];
+    let mut csv = csv
+        .map(|p| {
+            CsvStream::new(
+                p,
+                parameter_columns(first.families.iter().map(|f| &f.definition)),
+            )
+        })
+        .transpose()?;
     let mut results = Vec::with_capacity(first.families.len());
     for (k, fam) in first.families.iter().enumerate() {
-        let shards: Vec<ShardResult> = files
-            .iter()
-            .map(|(_, f)| f.families[k].shard.clone())
-            .collect();
-        let r = merge_shards(&fam.definition, shards).map_err(|e| sweep_error(&fam.name, e))?;
-        results.push((fam.name.clone(), r));
+        let _ = first_path;
+        let (acc, stats) = super::sweep_stream::merge_family(&headers, k, csv.as_mut())?;
+        results.push(finish_family(
+            &fam.name,
+            acc,
+            stats,
+            None,
+            &mut csv.as_mut(),
+        )?);
     }
-    assemble(
+    let out = assemble(
         &first.title,
         first.scenario.clone(),
         first.lens.as_ref(),
         results,
-    )
+        None,
+    )?;
+    Ok((out, csv))
 }
 
 /// A parameter in field units, by its name (the families' and the references' names).
@@ -537,43 +600,23 @@ pub fn reference<'a>(out: &'a SweepOutput, source: &str) -> Option<&'a ProfileRe
 }
 
 /// Infeasible candidates per violated limit (a candidate can violate several).
-pub fn infeasible_counts(r: &SweepResult) -> Vec<(String, usize)> {
-    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
-    for e in &r.evaluations {
-        for v in &e.violations {
-            *counts.entry(v.constraint.clone()).or_default() += 1;
-        }
-        if e.error.is_some() {
-            *counts.entry("error".into()).or_default() += 1;
-        }
-    }
-    counts.into_iter().collect()
+pub fn infeasible_counts(f: &FamilyOutput) -> Vec<(String, usize)> {
+    f.stats
+        .infeasible
+        .iter()
+        .map(|(k, n)| (k.clone(), *n))
+        .collect()
 }
 
 /// Scheme II's own envelope: one revolution in 360 s at up to 1.5 °/s (paper, Sec. 2.3).
 pub const SCHEME_II_TIME_S: f64 = 360.0;
 pub const SCHEME_II_RATE_DEG_S: f64 = 1.5;
-/// Slack on the time and rate comparisons (a profile that ends at 360.0000001 s is in it).
-const ENVELOPE_SLACK: f64 = 1e-6;
-
-fn within_scheme_ii(e: &Evaluation) -> bool {
-    e.feasible
-        && e.alignment_time_s
-            .is_some_and(|t| t <= SCHEME_II_TIME_S * (1.0 + ENVELOPE_SLACK))
-        && e.max_rate
-            .is_some_and(|w| w <= SCHEME_II_RATE_DEG_S * DEG_PER_S * (1.0 + ENVELOPE_SLACK))
-}
-
-/// The best evaluated profile (candidates and refinements) in scheme II's envelope.
+/// The best evaluated profile (candidates and refinements) in scheme II's envelope (time
+/// and rate within 10⁻⁶ of its limits), the first family's on ties.
 pub fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
     let mut best: Option<(&str, &Evaluation)> = None;
     for f in &out.families {
-        let all = f
-            .result
-            .evaluations
-            .iter()
-            .chain(f.result.refinements.iter().map(|r| &r.result.evaluation));
-        for e in all.filter(|e| within_scheme_ii(e)) {
+        if let Some(e) = &f.stats.within {
             let b = bound_arcsec(e);
             if b.is_finite() && best.is_none_or(|(_, x)| b < bound_arcsec(x)) {
                 best = Some((f.name.as_str(), e));
@@ -650,7 +693,7 @@ pub fn text(out: &SweepOutput) -> String {
     }
     let _ = writeln!(s, "\nInfeasible candidates by violated limit");
     for f in &out.families {
-        let counts = infeasible_counts(&f.result);
+        let counts = infeasible_counts(f);
         let _ = writeln!(
             s,
             "  {:<24} {}",
@@ -738,119 +781,8 @@ pub fn reasons(e: &Evaluation) -> String {
     v.join("; ")
 }
 
-/// The first line of every CSV the sweep writes (how an earlier one is recognised).
-pub const CSV_HEADER_START: &str = "family,source,index,";
-
-/// The `--csv` target, checked before the sweep runs.
-fn csv_target(
-    path: Option<&Path>,
-    force: bool,
-) -> anyhow::Result<Option<crate::output::FileTarget>> {
-    path.map(|p| crate::output::FileTarget::new(p, CSV_HEADER_START, force))
-        .transpose()
-}
-
-/// Every evaluated profile (candidates, then refinement results) of every family as CSV.
-pub fn csv_text(out: &SweepOutput) -> String {
-    let mut rows: Vec<(&str, &Evaluation, &str)> = Vec::new();
-    for f in &out.families {
-        rows.extend(
-            f.result
-                .evaluations
-                .iter()
-                .map(|e| (f.name.as_str(), e, "candidate")),
-        );
-        rows.extend(
-            f.result
-                .refinements
-                .iter()
-                .map(|r| (f.name.as_str(), &r.result.evaluation, "refined")),
-        );
-    }
-    csv_of(&rows)
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
-}
-
 /// How a CSV objective column reads its value (field units).
-type ObjectiveColumn = fn(&alignlab_sweep::Objectives) -> Option<f64>;
-
-/// CSV of `(family, evaluation, source)` rows in field units: parameter columns are the
-/// union over the families (empty where a family has no such parameter).
-fn csv_of(rows: &[(&str, &Evaluation, &str)]) -> String {
-    let mut params: Vec<String> = Vec::new();
-    for (_, e, _) in rows {
-        for p in &e.parameters {
-            let (col, _, _) = param_field(&p.name, p.value);
-            if !params.contains(&col) {
-                params.push(col);
-            }
-        }
-    }
-    let objectives: [(&str, ObjectiveColumn); 12] = [
-        ("phi_x_bound_arcsec", |o| o.phi_x_bound.map(|v| v / ARCSEC)),
-        ("phi_y_bound_arcsec", |o| o.phi_y_bound.map(|v| v / ARCSEC)),
-        ("phi_z_bound_arcsec", |o| o.phi_z_bound.map(|v| v / ARCSEC)),
-        ("phi_y_initial_bound_arcsec", |o| {
-            o.phi_y_initial_bound.map(|v| v / ARCSEC)
-        }),
-        ("phi_y_characteristic", |o| o.phi_y_characteristic),
-        ("phi_y_degree_of_observability", |o| {
-            o.phi_y_degree_of_observability
-        }),
-        ("som_rank", |o| o.som_rank.map(|r| r as f64)),
-        ("som_min_singular_value", |o| o.som_min_singular_value),
-        ("som_condition_number", |o| o.som_condition_number),
-        ("d_optimality", |o| o.d_optimality),
-        ("a_optimality", |o| o.a_optimality),
-        ("e_optimality", |o| o.e_optimality),
-    ];
-    let mut s = String::from("family,source,index,");
-    for p in &params {
-        let _ = write!(s, "{p},");
-    }
-    s.push_str("alignment_time_s,max_rate_deg_s,max_acceleration_deg_s2,feasible,reason");
-    for (name, _) in &objectives {
-        let _ = write!(s, ",{name}");
-    }
-    s.push('\n');
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v}"));
-    for (family, e, source) in rows {
-        let _ = write!(
-            s,
-            "{},{source},{},",
-            csv_field(family),
-            e.index.map_or(String::new(), |i| i.to_string())
-        );
-        for col in &params {
-            let v = e.parameters.iter().find_map(|p| {
-                let (c, v, _) = param_field(&p.name, p.value);
-                (&c == col).then_some(v)
-            });
-            let _ = write!(s, "{},", opt(v));
-        }
-        let _ = write!(
-            s,
-            "{},{},{},{},{}",
-            opt(e.alignment_time_s),
-            opt(e.max_rate.map(|v| v / DEG_PER_S)),
-            opt(e.max_acceleration.map(|v| v / DEG_PER_S2)),
-            e.feasible,
-            csv_field(&reasons(e))
-        );
-        for (_, get) in &objectives {
-            let _ = write!(s, ",{}", opt(e.objectives.as_ref().and_then(get)));
-        }
-        s.push('\n');
-    }
-    s
-}
+pub type ObjectiveColumn = fn(&alignlab_sweep::Objectives) -> Option<f64>;
 
 pub use super::WrittenFigure;
 
@@ -994,19 +926,22 @@ pub fn write_figures(
     let mut plot = ScatterPlot::new("alignment time T (s)", "φy bound (″)");
     plot.y_scale = Scale::Log;
     let mut front: Vec<(f64, f64)> = Vec::new();
+    let mut thinned = Vec::new();
     for f in &out.families {
-        let pts: Vec<(f64, f64)> = f
-            .result
-            .evaluations
-            .iter()
-            .filter(|e| e.feasible)
-            .filter_map(|e| Some((e.alignment_time_s?, bound_arcsec(e))))
-            .collect();
-        plot = plot.with_set(f.name.clone(), pts);
-        front.extend(f.result.pareto_front.iter().filter_map(|&i| {
-            let e = f.result.evaluations.get(i)?;
-            Some((e.alignment_time_s?, bound_arcsec(e)))
-        }));
+        plot = plot.with_set(f.name.clone(), f.stats.scatter.clone());
+        if let Some(n) = f.stats.scatter_thinned {
+            thinned.push(format!(
+                "{}: {} of {n} feasible profiles",
+                f.name,
+                f.stats.scatter.len()
+            ));
+        }
+        front.extend(
+            f.result
+                .pareto_evaluations
+                .iter()
+                .filter_map(|e| Some((e.alignment_time_s?, bound_arcsec(e)))),
+        );
     }
     let front = alignlab_report::pareto_front(
         &front,
@@ -1044,9 +979,20 @@ pub fn write_figures(
         }
         plot = plot.with_reference(label, t, b);
     }
+    let mut caption = String::from(
+        "Alignment time against the φy bound (1σ, log scale) of every feasible candidate, with the Pareto front over all families (no profile is both faster and more accurate than a point on it) and the reference profiles marked.",
+    );
+    if !thinned.is_empty() {
+        let _ = write!(
+            caption,
+            " Large families are thinned to one point per cell of a {0} × {0} grid over time and log bound ({1}); the Pareto front is computed over every profile.",
+            super::sweep_stream::SCATTER_CELLS,
+            thinned.join("; ")
+        );
+    }
     figs.push((
         format!("{prefix}-pareto"),
-        "Alignment time against the φy bound (1σ, log scale) of every feasible candidate, with the Pareto front over all families (no profile is both faster and more accurate than a point on it) and the reference profiles marked.".into(),
+        caption,
         Figure::scatter("Alignment time vs φy bound", plot).with_size(1000, 650),
     ));
 

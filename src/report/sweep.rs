@@ -139,7 +139,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         &out.families
             .iter()
             .map(|f| {
-                let counts = infeasible_counts(&f.result);
+                let counts = infeasible_counts(f);
                 format!(
                     "{}: {}",
                     f.name,
