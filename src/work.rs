@@ -333,8 +333,9 @@ fn sweep(s: &SweepScenario) -> Estimate {
         };
         let batch = n.min(STREAM_BATCH as f64);
         let heat = match &d.search {
+            // A cell (16 bytes) and its line of pretty-printed JSON (about 48).
             Search::Grid { ranges } if ranges.iter().filter(|r| r.steps > 1).count() == 2 => {
-                n * 2.0 * F64
+                n * 64.0
             }
             Search::Grid { .. } => 0.0,
             Search::LatinHypercube { .. } => n * dims * F64,
@@ -455,6 +456,36 @@ mod tests {
             assert!(e.check(Limits::default()).is_ok(), "{name}: {e:?}");
             assert!(e.work() > 0.0 && e.memory() > 0.0, "{name}");
         }
+    }
+
+    #[test]
+    fn a_large_sweep_is_estimated_by_what_its_summaries_keep() {
+        let grid = |points: usize| {
+            load(
+                embedded("sweep-ramp.toml"),
+                &[
+                    &format!("sweep.family.0.ranges.initial_rate_deg_s.points={points}"),
+                    &format!("sweep.family.0.ranges.acceleration_deg_s2.points={points}"),
+                ],
+            )
+        };
+        let mb = |a: &Analysis| estimate(a, None).memory() / 1e6;
+        // 10⁶ profiles (measured: 102 MB peak RSS) are estimated under 200 MB, far below the
+        // 10⁵ profiles whose evaluations are kept for the JSON.
+        let (kept, streamed) = (mb(&grid(316)), mb(&grid(1000)));
+        assert!(streamed < 200.0, "{streamed} MB");
+        assert!(kept > streamed, "{kept} MB kept, {streamed} MB streamed");
+        assert!(
+            check(
+                &grid(1000),
+                None,
+                Limits {
+                    max_work: 1e30,
+                    ..Limits::default()
+                }
+            )
+            .is_ok()
+        );
     }
 
     #[test]
