@@ -151,7 +151,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// No progress bar.
-    #[arg(long, short)]
+    #[arg(long, short, global = true)]
     pub quiet: bool,
     /// Override a key of the file (see `alignlab observability --help`). Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
