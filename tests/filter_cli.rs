@@ -42,7 +42,7 @@ fn prints_the_four_schemes_and_the_gyro_axes_premise() {
         "Scheme III ",
         "Scheme IV ",
         "Scheme V ",
-        "Scheme III (gyro-axes truth)",
+        "Scheme III, platform truth (mismatch diagnostic)",
     ] {
         assert!(text.contains(scheme), "{scheme} missing from:\n{text}");
     }
@@ -82,7 +82,16 @@ fn json_has_the_documented_keys_in_si_and_is_deterministic() {
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["II", "III", "IV", "V", "III (gyro-axes truth)"]);
+    assert_eq!(
+        names,
+        [
+            "II",
+            "III",
+            "IV",
+            "V",
+            "III, platform truth (mismatch diagnostic)"
+        ]
+    );
     for s in schemes {
         for key in [
             "states",
@@ -94,7 +103,8 @@ fn json_has_the_documented_keys_in_si_and_is_deterministic() {
             "bound",
             "nees",
             "consider",
-            "degree_of_observability",
+            "variance_reduction",
+            "linear_prediction",
             "paper_error",
             "transport_frame",
         ] {

@@ -95,7 +95,7 @@ pub struct SchemeResult {
     /// The truth premise it ran against.
     pub transport_frame: TransportFrame,
     /// The filter crate's numbers (name, states, single_run_error, mc_rms, mc_mean, mc_std,
-    /// filter_sigma, bound, nees, consider, degree_of_observability).
+    /// filter_sigma, bound, nees, consider, variance_reduction, linear_prediction).
     #[serde(flatten)]
     pub report: SchemeReport,
     /// The paper's Table 3 errors, if the file gives them.

@@ -3,10 +3,12 @@
 
 use crate::cli::FigureArgs;
 use crate::load::BadInput;
+use alignlab_filter::information_analysis;
+use alignlab_filter::nuisance::{NuisanceStudy, nuisance_study};
 use alignlab_model::units::ARCSEC;
 use alignlab_report::{BarChart, Figure, format_sig};
 use alignlab_scenario::{Analysis, SubsetsScenario};
-use alignlab_sweep::{SubsetRow, SubsetTable, drop_up_to, subset_table};
+use alignlab_sweep::{Candidate, SubsetRow, SubsetTable, drop_up_to, subset_table};
 use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -34,9 +36,24 @@ pub struct SubsetsOutput {
     pub rows: Vec<SubsetRowOutput>,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,
+    /// The nuisance study per profile (empty unless the file asks for it).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub nuisance: Vec<NuisanceOutput>,
     /// The table as the sweep crate returns it (the rows above, with arrays).
     #[serde(skip)]
     pub table: SubsetTable,
+}
+
+/// The nuisance study of one profile (SI).
+#[derive(Debug, Serialize)]
+pub struct NuisanceOutput {
+    /// The profile's name.
+    pub profile: String,
+    /// Its alignment end, s.
+    pub duration_s: f64,
+    /// Bounds, correlations and calibration.
+    #[serde(flatten)]
+    pub study: NuisanceStudy,
 }
 
 /// A map over the misalignments φx, φy, φz (`null` where a scheme does not estimate one).
@@ -57,6 +74,8 @@ pub struct SubsetRowOutput {
     pub name: String,
     /// Its frame.
     pub frame: alignlab_filter::SchemeFrame,
+    /// The truth premise it is analysed against.
+    pub premise: alignlab_filter::TransportFrame,
     /// Estimated states, Eq. 18 order.
     pub estimated: Vec<alignlab_model::State>,
     /// Omitted states, Eq. 18 order.
@@ -71,7 +90,9 @@ pub struct SubsetRowOutput {
     pub bound: super::Ordered<Option<f64>>,
     /// The consider terms of the omitted states.
     pub consider: Vec<ConsiderOutput>,
-    /// √(bound² + Σ bias²) of φx, φy, φz, rad.
+    /// Final-time error of φx, φy, φz from the truth departing from the filter model, rad.
+    pub model_mismatch: super::Ordered<Option<f64>>,
+    /// √(bound² + Σ bias² + mismatch²) of φx, φy, φz, rad.
     pub total_rss: super::Ordered<Option<f64>>,
 }
 
@@ -91,6 +112,7 @@ impl SubsetRowOutput {
         Self {
             name: r.name.clone(),
             frame: r.frame,
+            premise: r.premise,
             estimated: r.estimated.clone(),
             omitted: r.omitted.clone(),
             som_rank: r.som_rank,
@@ -106,6 +128,7 @@ impl SubsetRowOutput {
                     bias: misalignment_map(&c.bias),
                 })
                 .collect(),
+            model_mismatch: misalignment_map(&r.model_mismatch),
             total_rss: misalignment_map(&r.total_rss),
         }
     }
@@ -126,13 +149,16 @@ impl SubsetsOutput {
 
 /// Compute the subset table of a resolved subsets analysis.
 pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
-    let mut candidates: Vec<alignlab_filter::Scheme> = scenario
+    let mut candidates: Vec<Candidate> = scenario
         .filter
         .schemes
         .iter()
-        .map(|s| s.scheme.clone())
+        .map(|s| Candidate {
+            scheme: s.scheme.clone(),
+            premise: s.transport_frame,
+        })
         .collect();
-    let named: Vec<String> = candidates.iter().map(|s| s.name.clone()).collect();
+    let named: Vec<String> = candidates.iter().map(|s| s.scheme.name.clone()).collect();
     let generated = drop_up_to(scenario.filter.model.states(), scenario.drop_up_to)
         .map_err(|e| BadInput(format!("subsets.drop_up_to: {e}")))?;
     if let Some(g) = generated.iter().find(|g| named.contains(&g.name)) {
@@ -142,7 +168,7 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         ))
         .into());
     }
-    candidates.extend(generated);
+    candidates.extend(Candidate::each(generated, scenario.filter.transport_frame));
     let table = subset_table(
         &scenario.simulation(),
         &candidates,
@@ -150,6 +176,38 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         scenario.som_segment_s,
     )
     .map_err(|e| BadInput(format!("subsets: {e}")))?;
+    let nuisance = match &scenario.nuisance {
+        None => Vec::new(),
+        Some(n) => n
+            .profiles
+            .iter()
+            .map(|(name, profile)| -> anyhow::Result<NuisanceOutput> {
+                let sim = scenario.simulation_on(profile);
+                let info = information_analysis(
+                    &sim.model,
+                    &sim.truth,
+                    &sim.sample_times(),
+                    sim.noise_sigma,
+                    sim.filter_substeps,
+                )
+                .map_err(|e| BadInput(format!("subsets.nuisance ({name}): {e}")))?;
+                let study = nuisance_study(
+                    &info,
+                    &sim.prior_sigma,
+                    n.target,
+                    &n.known,
+                    &n.inflate,
+                    n.inflate_factor,
+                )
+                .map_err(|e| BadInput(format!("subsets.nuisance ({name}): {e}")))?;
+                Ok(NuisanceOutput {
+                    profile: name.clone(),
+                    duration_s: info.final_time,
+                    study,
+                })
+            })
+            .collect::<anyhow::Result<_>>()?,
+    };
     Ok(SubsetsOutput {
         analysis: "subsets",
         title: scenario.title.clone(),
@@ -160,6 +218,7 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         rows: table.rows.iter().map(SubsetRowOutput::new).collect(),
         units: super::Units::of(&scenario.filter.model),
         scenario: scenario.clone(),
+        nuisance,
         table,
     })
 }
@@ -198,17 +257,19 @@ pub fn arcsec(x: Option<f64>) -> String {
     x.map_or("—".into(), |v| format_sig(v / ARCSEC, 4))
 }
 
-/// The root-sum-square of the consider biases of misalignment `m` (0 φx, 1 φy, 2 φz), rad.
+/// The root-sum-square of the consider biases of misalignment `m` (0 φx, 1 φy, 2 φz) and of
+/// the model-mismatch term, rad.
 #[must_use]
 pub fn consider_rss(r: &SubsetRow, m: usize) -> Option<f64> {
     r.bound[m]?;
     Some(
-        r.consider
+        (r.consider
             .iter()
             .filter_map(|t| t.bias[m])
             .map(|v| v * v)
             .sum::<f64>()
-            .sqrt(),
+            + r.model_mismatch[m].map_or(0.0, |v| v * v))
+        .sqrt(),
     )
 }
 

@@ -801,9 +801,7 @@ fn csv_of(rows: &[(&str, &Evaluation, &str)]) -> String {
             o.phi_y_initial_bound.map(|v| v / ARCSEC)
         }),
         ("phi_y_characteristic", |o| o.phi_y_characteristic),
-        ("phi_y_degree_of_observability", |o| {
-            o.phi_y_degree_of_observability
-        }),
+        ("phi_y_variance_reduction", |o| o.phi_y_variance_reduction),
         ("som_rank", |o| o.som_rank.map(|r| r as f64)),
         ("som_min_singular_value", |o| o.som_min_singular_value),
         ("som_condition_number", |o| o.som_condition_number),

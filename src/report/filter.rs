@@ -16,10 +16,8 @@ use std::path::Path;
 
 /// The paper's convergence time (Sec. 4: "stable convergence after 300 s").
 const CONVERGED_S: f64 = 300.0;
-/// σ(300 s) within this factor of its final value counts as converged at 300 s…
-const CONVERGED_RATIO: f64 = 1.2;
-/// …and within this factor as partly converged.
-const PARTLY_CONVERGED_RATIO: f64 = 1.5;
+/// |k| below this counts as levelled off (σ changing by under 1 % per 10 % more time).
+const FLAT_EXPONENT: f64 = 0.1;
 /// V counts as "no better than II" unless its φy RMS is lower by more than this fraction
 /// (the Monte Carlo RMS of 200 runs is uncertain by about 1/√400 = 5 %).
 const NO_BETTER_MARGIN: f64 = 0.10;
@@ -90,8 +88,10 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
          sampled every {} s with {} °/h (1σ) white noise, {} Monte Carlo runs (seed {}, {}), \
          no process noise unless stated. Errors are final-time estimate − truth; \"single\" is \
          run 0, RMS and mean are over the Monte Carlo, filter σ is the filter's own final 1σ, \
-         bound σ the Cramér-Rao bound linearised at the truth. Table 3 is computed with the truth \
-         premise \"{}\".",
+         bound σ the Cramér-Rao bound linearised at the truth. Each scheme runs against the truth \
+         premise its filter frame is built on (\"{}\" for the platform-frame schemes, the \
+         gyro-axes premise for III); a row marked as a mismatch diagnostic runs a scheme against \
+         the other premise.",
         sc.latitude_deg,
         format_compact(sc.duration_s, 6),
         format_compact(sc.sample_interval_s, 6),
@@ -210,12 +210,25 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     for (spec, r) in sc.schemes.iter().zip(&out.schemes) {
         let _ = writeln!(
             md,
-            "- **{}**: {} states, filter in the {}, truth premise \"{}\"; left out: {}.",
+            "- **{}**: {} states, filter in the {}, truth premise \"{}\"{}; left out: {}.{}",
             spec.scheme.name,
             r.report.states.len(),
             frame_name(spec.scheme.frame),
             premise_name(spec.transport_frame),
-            held_text(spec, sc.model.states())
+            if matched(r) {
+                ""
+            } else {
+                " (not the premise its frame is built on: a mismatch diagnostic)"
+            },
+            held_text(spec, sc.model.states()),
+            if spec.scheme.frame == SchemeFrame::GyroAxes {
+                " Its φ are the misalignments of the gyro-axes frame, φ′ = φ + θ: its φy is the \
+                 azimuth of the gyro triad (the X-gyro input axis), not of the accelerometer-based \
+                 platform frame; the two differ by the installation angles θ, which III does not \
+                 estimate."
+            } else {
+                ""
+            }
         );
     }
     md.push('\n');
@@ -331,6 +344,59 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     let budget_note = budget_paragraph(&result);
     let _ = writeln!(md, "{budget_note}\n");
     c.summary.push(budget_note);
+
+    // The linearised prediction, jointly over the shared data, against the Monte Carlo.
+    let _ = writeln!(
+        md,
+        "## Linearised error prediction against the Monte Carlo\n\n\
+         Every scheme's final error, linearised about the truth, is one affine map of the shared \
+         inputs: the prior-mean error d, the measurement noise (the same samples for every scheme \
+         of one truth premise) and the deterministic parts (left-out states off their truth, the \
+         model mismatch). A scheme that takes values from an earlier scheme (IV from II) inherits \
+         that scheme's map, so its covariance keeps the correlation between II's estimates and \
+         IV's own use of the same data. Predicted mean and RMS with the file's fixed prior mean, \
+         and 1σ with the prior mean drawn per run, beside the two Monte Carlos (φy):\n"
+    );
+    let mut pred = Table::new([
+        "Scheme",
+        "MC mean",
+        "Predicted mean",
+        "MC RMS",
+        "Predicted RMS",
+        "MC RMS, prior drawn",
+        "Predicted RMS, prior drawn",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    for (i, r) in out.schemes.iter().enumerate() {
+        let lp = &r.report.linear_prediction;
+        let st = State::PhiY;
+        let drawn_rms = drawn
+            .as_ref()
+            .and_then(|d| d.output.schemes.get(i))
+            .map_or(f64::NAN, |d| rms(d, st));
+        pred.push_row([
+            label(r),
+            arcsec(display(&r.report.mc_mean, st)),
+            arcsec(display(&lp.mean_fixed_prior, st)),
+            arcsec(rms(r, st)),
+            arcsec(display(&lp.rms_fixed_prior, st)),
+            arcsec(drawn_rms),
+            arcsec(display(&lp.sigma_prior_drawn, st).hypot(display(&lp.deterministic, st))),
+        ])?;
+    }
+    md.push_str(&pred.to_markdown());
+    md.push('\n');
+    let joint_note = joint_paragraph(&result);
+    let _ = writeln!(md, "{joint_note}\n");
+    c.summary.push(joint_note);
 
     // Figures.
     let _ = writeln!(md, "## Figures\n");
@@ -473,24 +539,42 @@ fn premise_paragraph(run: &FilterRun) -> String {
                 .join(", ")
         );
     }
-    let iii: Vec<String> = find(run, |s, _| s.scheme.frame == SchemeFrame::GyroAxes)
-        .iter()
-        .map(|r| {
-            format!(
-                "{}: φy RMS {} (paper {})",
-                label(r),
-                arcsec(rms(r, State::PhiY)),
-                arcsec(display(&r.paper_error, State::PhiY))
+    let iii = find(run, |s, _| s.scheme.frame == SchemeFrame::GyroAxes);
+    let text = |r: &SchemeResult| {
+        format!(
+            "{}: φy RMS {}, bound σ {}, model-mismatch bias {}",
+            label(r),
+            arcsec(rms(r, State::PhiY)),
+            arcsec(display(&r.report.bound, State::PhiY)),
+            arcsec(
+                r.report
+                    .consider
+                    .get("model_mismatch")
+                    .map_or(f64::NAN, |m| display(m, State::PhiY))
             )
-        })
+        )
+    };
+    let primary: Vec<String> = iii.iter().filter(|r| matched(r)).map(|r| text(r)).collect();
+    let diagnostic: Vec<String> = iii
+        .iter()
+        .filter(|r| !matched(r))
+        .map(|r| text(r))
         .collect();
-    if !iii.is_empty() {
+    if !primary.is_empty() {
         let _ = write!(
             s,
-            " Scheme III: {}. Under the platform premise III's frame carries a forcing its \
-             model lacks, and its errors exceed its σ by orders of magnitude; only the gyro-axes \
-             premise gives errors of the paper's order.",
-            iii.join("; ")
+            " Scheme III is run against its own premise (Table 3's III row): {}.",
+            primary.join("; ")
+        );
+    }
+    if !diagnostic.is_empty() {
+        let _ = write!(
+            s,
+            " As a mismatch diagnostic, against the platform-frame truth: {}. There III's frame \
+             carries a forcing its model lacks, and its errors exceed its σ by orders of \
+             magnitude; the diagnostic measures what the premise is worth, it is not a result of \
+             scheme III.",
+            diagnostic.join("; ")
         );
     }
     s
@@ -567,8 +651,9 @@ fn budget_paragraph(run: &FilterRun) -> String {
     let _ = write!(
         s,
         "Scheme IV's φy bound σ is {} but its RMS is {}: the compensation with II's estimates \
-         carries II's errors (Δsx: {}, Δoz: {} of φy error for a 1σ error in each) and Δox, left \
-         out at its true 1′, adds {}. Scheme II itself has φy RMS {}.",
+         carries II's errors (Δsx: {}, Δoz: {} of φy error for a 1σ error in each, if those \
+         errors were independent of IV's data; they are not, see the joint prediction below) and \
+         Δox, left out at its true 1′, adds {}. Scheme II itself has φy RMS {}.",
         arcsec(display(&iv.report.bound, State::PhiY)),
         arcsec(rms(iv, State::PhiY)),
         arcsec(term(iv, "d_sx")),
@@ -595,11 +680,13 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
     let mut out = Vec::new();
     let fig = |n: &str| format!("paper/{n}.png");
     let ii = full_scheme(run);
-    // Convergence after 300 s.
+    // "Convergence" after 300 s: without process noise σ never levels off; what matters is
+    // whether it is still falling, i.e. still limited by the information the run collects.
     if let (Some(ii), Some(h)) = (
         ii,
         ii.and_then(|ii| run.histories.iter().find(|h| h.scheme == ii.report.name)),
     ) && let Some(sig) = h.sigma_of(State::PhiY)
+        && let Some(fit) = power_law_fit(&h.times, sig, CONVERGED_S)
     {
         let k = h
             .times
@@ -607,24 +694,27 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
             .position(|t| *t >= CONVERGED_S - 1e-9)
             .unwrap_or(h.times.len() - 1);
         let end = sig[sig.len() - 1];
-        let ratio = sig[k] / end;
+        let t_end = h.times[h.times.len() - 1];
         out.push(Claim {
             claim: "Stable convergence after 300 s (Sec. 4)".into(),
-            verdict: if ratio <= CONVERGED_RATIO {
+            verdict: if fit.exponent > -FLAT_EXPONENT {
                 Verdict::Holds
-            } else if ratio <= PARTLY_CONVERGED_RATIO {
-                Verdict::Partly
             } else {
                 Verdict::DoesNotHold
             },
             evidence: format!(
-                "scheme {}: the filter's φy σ at {} s is {}, at the end ({} s) {}: {} times the final value (counted as converged within {CONVERGED_RATIO} ×, partly within {PARTLY_CONVERGED_RATIO} ×); φy keeps improving until the revolution ends",
+                "scheme {}: still limited by information, not converged. With no process noise the filter's φy σ keeps falling as long as data come: over the claimed converged part of the run, {}-{} s, σ ∝ t^k with k = {} (least squares on log σ, rms log-residual {}); σ is {} at {} s and {} at {} s ({} ×, the fit gives {} ×). Counted as converged only if |k| < {FLAT_EXPONENT}",
                 ii.report.name,
-                format_compact(h.times[k], 6),
+                format_compact(fit.from_s, 4),
+                format_compact(t_end, 4),
+                format_compact(fit.exponent, 3),
+                format_compact(fit.rms_log_residual, 2),
                 arcsec(sig[k] / ARCSEC),
-                format_compact(h.times[h.times.len() - 1], 6),
+                format_compact(h.times[k], 6),
                 arcsec(end / ARCSEC),
-                format_compact(ratio, 3)
+                format_compact(t_end, 6),
+                format_compact(sig[k] / end, 3),
+                format_compact((h.times[k] / t_end).powf(fit.exponent), 3),
             ),
             decided_by: fig("fig7"),
         });
@@ -653,7 +743,12 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
     // III and IV better than II in azimuth.
     if let Some(ii) = ii {
         let base = rms(ii, State::PhiY);
-        let iii = find(run, |s, _| s.scheme.frame == SchemeFrame::GyroAxes);
+        let iii = find(run, |s, r| {
+            s.scheme.frame == SchemeFrame::GyroAxes && matched(r)
+        });
+        let diagnostic = find(run, |s, r| {
+            s.scheme.frame == SchemeFrame::GyroAxes && !matched(r)
+        });
         if !iii.is_empty() {
             let better = iii.iter().filter(|r| rms(r, State::PhiY) < base).count();
             out.push(Claim {
@@ -667,12 +762,24 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
                     Verdict::DoesNotHold
                 },
                 evidence: format!(
-                    "φy RMS: II {}; {}. Holds only if Eqs. 9-12 hold in the gyro-axes frame.",
+                    "φy RMS: II {}; {} (III's φy is the azimuth of the gyro-axes frame, not of the platform frame). {}",
                     arcsec(base),
                     iii.iter()
                         .map(|r| format!("{} {}", label(r), arcsec(rms(r, State::PhiY))))
                         .collect::<Vec<_>>()
-                        .join(", ")
+                        .join(", "),
+                    if diagnostic.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            "It needs Eqs. 9-12 to hold in the gyro-axes frame: against the platform-frame truth (mismatch diagnostic) {}.",
+                            diagnostic
+                                .iter()
+                                .map(|r| arcsec(rms(r, State::PhiY)))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    }
                 ),
                 decided_by: page.to_owned(),
             });
@@ -683,7 +790,7 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
                 claim: "Scheme IV (compensating Δsx, Δoz with II's estimates) estimates azimuth better than II".into(),
                 verdict: if v < base { Verdict::Holds } else { Verdict::DoesNotHold },
                 evidence: format!(
-                    "φy RMS: IV {} vs II {} (paper 6.86″ vs 25.45″); the compensation adds II's own errors, see the consider budget",
+                    "φy RMS: IV {} vs II {} (paper 6.86″ vs 25.45″); the compensation adds II's own errors (correlated with IV's, the same data), see the joint prediction",
                     arcsec(v),
                     arcsec(base)
                 ),
@@ -874,7 +981,7 @@ fn assumptions(sc: &FilterScenario, stem: &str) -> Vec<Assumption> {
         a(
             "truth premise (frame obeying Eqs. 9-12)",
             format!(
-                "{} for Table 3; scheme III also run with the other premise where the file says so",
+                "each scheme against the premise its frame is built on: {} for the platform-frame schemes, the gyro-axes frame for III; III also against the platform-frame truth as a mismatch diagnostic where the file says so",
                 premise_name(sc.transport_frame)
             ),
         ),
@@ -899,4 +1006,94 @@ fn assumptions(sc: &FilterScenario, stem: &str) -> Vec<Assumption> {
             ),
         ),
     ]
+}
+
+/// A least-squares fit of log σ = k log t + c.
+#[derive(Clone, Copy, Debug)]
+pub struct PowerLawFit {
+    /// The exponent k.
+    pub exponent: f64,
+    /// The first time used, s.
+    pub from_s: f64,
+    /// Root-mean-square residual of log σ.
+    pub rms_log_residual: f64,
+}
+
+/// Fit σ ∝ t^k to the samples with t ≥ `from` (and t, σ > 0).
+pub fn power_law_fit(times: &[f64], sigma: &[f64], from: f64) -> Option<PowerLawFit> {
+    let pts: Vec<(f64, f64)> = times
+        .iter()
+        .zip(sigma)
+        .filter(|(t, s)| **t >= from && **t > 0.0 && **s > 0.0 && s.is_finite())
+        .map(|(t, s)| (t.ln(), s.ln()))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let k = sxy / sxx;
+    let c = my - k * mx;
+    let rss: f64 = pts.iter().map(|p| (p.1 - k * p.0 - c).powi(2)).sum();
+    Some(PowerLawFit {
+        exponent: k,
+        from_s: pts.iter().map(|p| p.0.exp()).fold(f64::INFINITY, f64::min),
+        rms_log_residual: (rss / n).sqrt(),
+    })
+}
+
+/// Scheme IV's budget two ways: consider terms of the compensated states added in quadrature
+/// (as if II's errors were independent of IV's data), and the joint linearised prediction.
+fn joint_paragraph(run: &FilterRun) -> String {
+    let Some(iv) = by_name(run, "IV") else {
+        return "The prediction uses the same linearisation as the bound; no scheme here takes \
+                values from another."
+            .into();
+    };
+    let st = State::PhiY;
+    let bound = display(&iv.report.bound, st);
+    let independent = iv
+        .report
+        .consider
+        .0
+        .iter()
+        .map(|(_, m)| display(m, st))
+        .filter(|v| v.is_finite())
+        .fold(bound * bound, |a, v| a + v * v)
+        .sqrt();
+    let lp = &iv.report.linear_prediction;
+    format!(
+        "Scheme IV: adding the compensated states' consider terms in quadrature, as if II's \
+         estimates were independent of IV's data, gives √(bound² + Σ terms²) = {} for φy. IV \
+         reuses II's data, and II's Δsx, Δoz errors are correlated with the errors IV makes on \
+         the same noise: jointly, the noise alone gives {} (1σ) about a mean of {} (Δox held at 0 \
+         and the fixed prior mean), a predicted RMS of {} against the Monte Carlo's {} (mean {}). \
+         The Monte Carlo RMS of {} runs is uncertain by about {:.0} % (1/√(2N)).",
+        arcsec(independent),
+        arcsec(display(&lp.sigma_noise, st)),
+        arcsec(display(&lp.mean_fixed_prior, st)),
+        arcsec(display(&lp.rms_fixed_prior, st)),
+        arcsec(rms(iv, st)),
+        arcsec(display(&iv.report.mc_mean, st)),
+        iv.report.nees.runs,
+        100.0 / (2.0 * iv.report.nees.runs as f64).sqrt(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::power_law_fit;
+
+    #[test]
+    fn power_law_fit_recovers_the_exponent() {
+        let t: Vec<f64> = (1..=360).map(f64::from).collect();
+        let s: Vec<f64> = t.iter().map(|t| 3.0 * t.powf(-1.5)).collect();
+        let f = power_law_fit(&t, &s, 180.0).unwrap();
+        assert!((f.exponent + 1.5).abs() < 1e-12, "{}", f.exponent);
+        assert!(f.rms_log_residual < 1e-12);
+        assert_eq!(f.from_s, 180.0);
+    }
 }

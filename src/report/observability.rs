@@ -122,38 +122,18 @@ pub fn write(
                 "Full rank. The least observable direction (right singular vector of σ{}):\n",
                 a.singular_values.len()
             );
+            for d in dirs {
+                let _ = writeln!(
+                    md,
+                    "- σ = {}: {}",
+                    sci(d.singular_value),
+                    direction_text(d, "·")
+                );
+            }
+            md.push('\n');
         } else {
-            let _ = writeln!(
-                md,
-                "Unobservable directions (right singular vectors of the singular values ≤ τ): \
-                 combinations of states the measurements cannot tell apart. Together they span \
-                 the unobservable subspace; their singular values are all round-off, so within \
-                 that subspace the individual vectors are not unique (any rotation of them is \
-                 as valid): read the set of states they involve, not each coefficient.\n"
-            );
-        }
-        for d in dirs {
-            let _ = writeln!(
-                md,
-                "- σ = {}: {}",
-                sci(d.singular_value),
-                direction_text(d, "·")
-            );
-        }
-        md.push('\n');
-        if let (false, RotationProfile::Constant { rate }) = (weakest, &case.profile.profile) {
-            let v = rate + scenario.site.vertical_earth_rate();
-            let _ = writeln!(
-                md,
-                "Why: at a constant rate V = ω + Ω sin L = {} rad/s is constant, so Δsx·V in ΔIx \
-                 (Eq. 14), Δoz·V in ΔIz (Eq. 16) and k_y·V in φ̇y (Eq. 12) act exactly like the \
-                 biases kg0x, kg0z and kg0y: each pair enters the linearised data only through \
-                 the combination ±V·(Δsx, Δoz or k_y) + its bias, so in the null vectors each \
-                 bias coefficient is ∓V times its partner's (−V for Δsx and k_y, +V for Δoz, \
-                 which enters Eq. 16 as −Δoz·V). A time-varying rate (scheme II) separates \
-                 them.\n",
-                format_sig(v, 3)
-            );
+            let note = null_space_section(&mut md, scenario, case, res)?;
+            c.summary.push(format!("{}: {note}", case.name));
         }
         if let Some(note) = table2_note(scenario, case, res)? {
             let _ = writeln!(md, "**Difference from the paper.** {note}\n");
@@ -351,4 +331,173 @@ fn table2_note(
         }
     }
     Ok(Some(note))
+}
+
+/// The pairs that the printed model's equations make indistinguishable at a constant rate:
+/// (pivot, partner, sign of V in the partner's coefficient). Eq. 12 has k_y·V + kg0y in φ̇y,
+/// Eq. 14 Δsx·V + kg0x in ΔIx, Eq. 16 −Δoz·V + kg0z in ΔIz, so with v = 1 on the pivot the
+/// data are unchanged by partner = −V (k_y, Δsx) or +V (Δoz).
+const CONSTANT_RATE_PAIRS: [(&str, &str, f64); 3] = [
+    ("d_sx", "kg0_x", -1.0),
+    ("d_oz", "kg0_z", 1.0),
+    ("k_y", "kg0_y", -1.0),
+];
+
+/// The unobservable subspace of a rank-deficient case: its sparse (row echelon) basis, and
+/// at a constant rate the analytic pairs with their coefficients ∓V, each checked against the
+/// explicitly built SOM. Returns a one-line summary.
+fn null_space_section(
+    md: &mut String,
+    scenario: &ObservabilityScenario,
+    case: &alignlab_scenario::observability::ObservabilityCase,
+    res: &CaseResult,
+) -> anyhow::Result<String> {
+    let a = &res.analysis;
+    let _ = writeln!(
+        md,
+        "Unobservable subspace: {} directions (singular values ≤ τ). Their right singular \
+         vectors (in the JSON) are one orthonormal basis of it, but with round-off singular \
+         values any rotation of them is as valid, so they mix unrelated states. The basis below \
+         is the sparse one: the row echelon form of those vectors (largest-entry pivots), with \
+         coefficient 1 on its pivot state and 0 on the other pivots, in SI units (rad, rad/s). \
+         ‖SOM·v‖/(σ₁‖v‖) checks each vector against the SOM.\n",
+        a.unobservable_directions.len()
+    );
+    let mut t = Table::new(["Pivot", "Components of v", "‖SOM·v‖/(σ₁‖v‖)"]).with_align(&[
+        Align::Left,
+        Align::Left,
+        Align::Right,
+    ]);
+    for d in &a.unobservable_basis {
+        let comps: Vec<String> = d
+            .components
+            .iter()
+            .map(|c| {
+                if c.state == d.pivot {
+                    format!("1·{}", c.state)
+                } else {
+                    format!("{}·{}", signed(c.coefficient), c.state)
+                }
+            })
+            .collect();
+        t.push_row([d.pivot.clone(), comps.join(" "), sci(d.relative_residual)])?;
+    }
+    md.push_str(&t.to_markdown());
+    md.push('\n');
+    let mut summary = format!(
+        "rank {}; sparse basis of the unobservable subspace: {}",
+        a.rank,
+        a.unobservable_basis
+            .iter()
+            .map(|d| {
+                d.components
+                    .iter()
+                    .map(|c| c.state.as_str())
+                    .collect::<Vec<_>>()
+                    .join("/")
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let RotationProfile::Constant { rate } = &case.profile.profile else {
+        return Ok(summary);
+    };
+    let v = rate + scenario.site.vertical_earth_rate();
+    // The analytic pairs, when the model carries their states.
+    let names = &a.states;
+    let pos = |n: &str| names.iter().position(|s| s == n);
+    let pairs: Vec<(usize, usize, &str, &str, f64)> = CONSTANT_RATE_PAIRS
+        .iter()
+        .filter_map(|&(p, q, sign)| Some((pos(p)?, pos(q)?, p, q, sign)))
+        .collect();
+    if pairs.is_empty() {
+        return Ok(summary);
+    }
+    let model = scenario.platform(case);
+    let problem = ObservabilityProblem {
+        states: case.state_set,
+        segment_starts: case.segment_starts_s.clone(),
+        linearization_point: scenario.linearization_point.clone(),
+        tolerance: scenario.tolerance,
+    };
+    let som = alignlab_observability::stripped_observability(&model, &problem)?;
+    let sigma1 = a.singular_values.first().copied().unwrap_or(0.0);
+    let residual = |vec: &[f64]| -> f64 {
+        let mut q2 = 0.0;
+        for i in 0..som.nrows() {
+            let r: f64 = (0..som.ncols()).map(|j| som[(i, j)] * vec[j]).sum();
+            q2 += r * r;
+        }
+        let norm = vec.iter().map(|x| x * x).sum::<f64>().sqrt();
+        q2.sqrt() / (sigma1 * norm)
+    };
+    let _ = writeln!(
+        md,
+        "Why: at a constant rate V = ω + Ω sin L = {} rad/s is constant, so Δsx·V in ΔIx \
+         (Eq. 14), Δoz·V in ΔIz (Eq. 16) and k_y·V in φ̇y (Eq. 12) act exactly like the biases \
+         kg0x, kg0z and kg0y: each pair enters the linearised data only through the combination \
+         ±V·(Δsx, Δoz or k_y) + its bias. The analytic null vectors are therefore v = 1 on the \
+         pivot and ∓V on its bias (−V for Δsx and k_y, +V for Δoz, which enters Eq. 16 as \
+         −Δoz·V), one per pair. Against the sparse basis and against the SOM built row by row \
+         (not its R factor):\n",
+        format_sig(v, 5)
+    );
+    let mut check = Table::new([
+        "Pair",
+        "Analytic partner coefficient",
+        "Sparse basis",
+        "Relative difference (sparse − analytic)",
+        "‖SOM·v‖/(σ₁‖v‖), analytic v",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    let mut found = Vec::new();
+    for &(ip, iq, p, q, sign) in &pairs {
+        let want = sign * v;
+        let mut vec = vec![0.0; names.len()];
+        vec[ip] = 1.0;
+        vec[iq] = want;
+        let ours = a
+            .unobservable_basis
+            .iter()
+            .find(|d| d.pivot == p)
+            .and_then(|d| d.components.iter().find(|c| c.state == q))
+            .map(|c| c.coefficient);
+        check.push_row([
+            format!("({p}, {q})"),
+            signed(want),
+            ours.map_or("— (not a basis vector)".into(), signed),
+            ours.map_or("—".into(), |o| sci((o - want) / want)),
+            sci(residual(&vec)),
+        ])?;
+        if ours.is_some() {
+            found.push(format!("({p}, {q}) with {q} = {}·{p}", signed(want)));
+        }
+    }
+    md.push_str(&check.to_markdown());
+    md.push('\n');
+    let _ = writeln!(
+        md,
+        "The data see each pair only through V·pivot + bias; along v they are blind. So a \
+         constant-rate revolution cannot calibrate k_y, Δsx or Δoz (nor tell kg0y, kg0x, kg0z \
+         from them): what a filter knows of each pair comes from the priors (of Δsx, for \
+         instance, about σ(kg0x)/V through the bias's prior; the subsets page shows these σ \
+         growing with the priors). A time-varying rate (scheme II) makes V vary and separates \
+         each pair.\n"
+    );
+    if !found.is_empty() {
+        let _ = write!(summary, "; the analytic pairs {}", found.join(", "));
+    }
+    Ok(summary)
+}
+
+/// Six significant digits with an explicit sign (a true minus).
+fn signed(x: f64) -> String {
+    let s = alignlab_report::format_pretty(x, 6);
+    if x >= 0.0 { format!("+{s}") } else { s }
 }

@@ -25,7 +25,7 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     let f = &scenario.filter;
     let settings = format!(
         "{} candidate subsets: the file's named schemes ({}) and every subset of the 15 states that drops up to {} of the 12 gyro coefficients (held at 0). Profile: {} s of the file's profile, gyro outputs every {} s with {} °/h (1σ) noise, latitude {}°, PWCS segments of {} s from {} s. \
-         Bound: Cramér-Rao 1σ of φx, φy, φz at the end, with Table 3's priors. Consider bias: the final misalignment error an omitted state causes when the filter holds it at its assumed value while its true value is Table 3's assumed truth. Total: √(bound² + Σ bias²). Sorted by the φy total.",
+         Bound: Cramér-Rao 1σ of φx, φy, φz at the end, with Table 3's priors. Consider bias: the final misalignment error an omitted state causes when the filter holds it at its assumed value while its true value is Table 3's assumed truth, and the model mismatch (the truth, simulated under the candidate's premise, against the candidate's filter model at the true parameters), as in Table 3's consider budget. Each named scheme runs against its own truth premise (III against the gyro-axes-frame truth, the premise its frame is built on), the generated subsets against the platform-frame truth. Total: √(bound² + Σ bias²). Sorted by the φy total.",
         out.table.rows.len(),
         out.named.join(", "),
         out.drop_up_to,
@@ -165,6 +165,11 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         c.summary.push(s);
     }
 
+    if !out.nuisance.is_empty() {
+        let note = nuisance_section(&mut md, &out)?;
+        c.summary.push(note);
+    }
+
     // Figures.
     let _ = writeln!(md, "## Figure\n");
     for fig in &figures {
@@ -218,9 +223,11 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
                 Verdict::DoesNotHold
             },
             evidence: format!(
-                "φy total {} (III, #{kiii}) against {} (II, #{kii}); III's omitted Δsx, Δox, Δoz vanish by construction of its frame, so it carries no consider bias.",
+                "φy total {} (III, #{kiii}) against {} (II, #{kii}), III against the truth premise \"{}\"; III's omitted Δsx, Δox, Δoz vanish by construction of its frame, and its consider bias is its model mismatch, {} of φy (Table 3's III row has the same). III's φy is the azimuth of the gyro-axes frame.",
                 sec(Some(tiii)),
-                sec(Some(tii))
+                sec(Some(tii)),
+                crate::cmd::filter::premise_name(riii.premise),
+                sec(riii.model_mismatch[1]),
             ),
             decided_by: page.clone(),
         });
@@ -250,4 +257,223 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     ];
     c.finish_page(md, stem, dir, "")?;
     Ok(c)
+}
+
+/// "What sets the φy bound": per profile, the bound with all states, with nuisance sets known,
+/// with inflated priors, the correlations of φy(T) with each state, and the calibration of
+/// the nuisance states. Returns the summary sentence.
+fn nuisance_section(
+    md: &mut String,
+    out: &crate::cmd::subsets::SubsetsOutput,
+) -> anyhow::Result<String> {
+    use alignlab_model::State;
+    let studies = &out.nuisance;
+    let first = &studies[0].study;
+    let target = first.target;
+    let unit = |s: State| s.kind().display_unit();
+    let sec = |v: f64| {
+        format!(
+            "{}″",
+            alignlab_report::format_pretty(v / unit(target).to_si(), 4)
+        )
+    };
+    let _ = writeln!(
+        md,
+        "## What sets the {} bound\n\nThe same truth, priors, noise and sampling on each \
+         profile, every state estimated. The bound of {t}(T) when some states are known exactly \
+         (left out of the filter at their true value, so without consider bias), and when the \
+         prior σ of some states is inflated: a bound that moves with a prior is set by that \
+         prior, one that moves with knowing a state is set by the correlation of the estimates.\n",
+        target.symbol(),
+        t = target.symbol()
+    );
+    let mut header = vec!["Case".to_owned()];
+    header.extend(
+        studies
+            .iter()
+            .map(|n| format!("{} ({} s)", n.profile, format_sig(n.duration_s, 4))),
+    );
+    let mut t = Table::new(header.clone()).with_align(
+        &std::iter::once(Align::Left)
+            .chain(studies.iter().map(|_| Align::Right))
+            .collect::<Vec<_>>(),
+    );
+    let names = |v: &[State]| v.iter().map(|s| s.symbol()).collect::<Vec<_>>().join(", ");
+    let mut row = vec!["every state estimated".to_owned()];
+    row.extend(studies.iter().map(|n| sec(n.study.bound)));
+    t.push_row(row)?;
+    if let Some(inf) = &first.inflated {
+        let mut row = vec![format!(
+            "prior σ of {} × {}",
+            names(&inf.states),
+            format_sig(inf.factor, 4)
+        )];
+        row.extend(studies.iter().map(|n| {
+            n.study
+                .inflated
+                .as_ref()
+                .map_or("—".into(), |i| sec(i.bound))
+        }));
+        t.push_row(row)?;
+    }
+    for (i, k) in first.known.iter().enumerate() {
+        let mut row = vec![format!("{} known", names(&k.known))];
+        row.extend(
+            studies
+                .iter()
+                .map(|n| n.study.known.get(i).map_or("—".into(), |k| sec(k.bound))),
+        );
+        t.push_row(row)?;
+    }
+    md.push_str(&t.to_markdown());
+    md.push('\n');
+    fn inflated_of(
+        n: &crate::cmd::subsets::NuisanceOutput,
+    ) -> Option<&alignlab_filter::nuisance::InflatedBound> {
+        n.study.inflated.as_ref()
+    }
+    let _ = writeln!(
+        md,
+        "Correlation coefficient of the final {t}(T) error with each state's, and each state's \
+         final 1σ with the priors above and with the inflated priors (field units): a state \
+         whose σ follows another state's prior is known through that prior, not calibrated by \
+         the data.\n",
+        t = target.symbol()
+    );
+    let mut header = vec!["State".to_owned()];
+    for n in studies {
+        header.push(format!("ρ({}, ·), {}", target.symbol(), n.profile));
+    }
+    for n in studies {
+        header.push(format!("σ(T), {}", n.profile));
+        if inflated_of(n).is_some() {
+            header.push(format!("σ(T), {}, priors inflated", n.profile));
+        }
+    }
+    let columns = header.len();
+    let mut c = Table::new(header).with_align(
+        &std::iter::once(Align::Left)
+            .chain(std::iter::repeat_n(Align::Right, columns - 1))
+            .collect::<Vec<_>>(),
+    );
+    let field = |st: State, v: f64| {
+        let u = unit(st);
+        let gap = if u.symbol() == "″" { "" } else { " " };
+        format!(
+            "{}{gap}{}",
+            alignlab_report::format_pretty(v / u.to_si(), 3),
+            u.symbol()
+        )
+    };
+    let lookup = |list: &[(State, f64)], st: State| {
+        list.iter()
+            .find(|(s, _)| *s == st)
+            .map_or(f64::NAN, |(_, v)| *v)
+    };
+    for st in first.sigma.iter().map(|(s, _)| *s) {
+        let mut row = vec![st.symbol().to_owned()];
+        for n in studies {
+            row.push(if st == target {
+                "1".into()
+            } else {
+                format!("{:+.3}", lookup(&n.study.correlation, st)).replace('-', "−")
+            });
+        }
+        for n in studies {
+            row.push(field(st, lookup(&n.study.sigma, st)));
+            if let Some(inf) = inflated_of(n) {
+                row.push(field(st, lookup(&inf.sigma, st)));
+            }
+        }
+        c.push_row(row)?;
+    }
+    md.push_str(&c.to_markdown());
+    md.push('\n');
+    // The sentence: the three most correlated states on the file's profile and what knowing
+    // them does.
+    let mut by_corr: Vec<(State, f64)> = first
+        .correlation
+        .iter()
+        .copied()
+        .filter(|(s, _)| !s.is_misalignment())
+        .collect();
+    by_corr.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+    let top: Vec<String> = by_corr
+        .iter()
+        .take(3)
+        .map(|(s, r)| format!("{} ({})", s.symbol(), format!("{r:+.2}").replace('-', "−")))
+        .collect();
+    let mut note = format!(
+        "On {}, {t}(T) is most correlated with the coefficients {}.",
+        studies[0].profile,
+        top.join(", "),
+        t = target.symbol()
+    );
+    if let Some(all) = first
+        .known
+        .iter()
+        .min_by(|a, b| a.bound.total_cmp(&b.bound))
+    {
+        let _ = write!(
+            note,
+            " Of the known sets, knowing {} exactly helps most: its {t} bound goes from {} to {}",
+            names(&all.known),
+            sec(first.bound),
+            sec(all.bound),
+            t = target.symbol()
+        );
+        for n in &studies[1..] {
+            let _ = write!(
+                note,
+                " ({}: {} with every state estimated)",
+                n.profile,
+                sec(n.study.bound)
+            );
+        }
+        note.push('.');
+    }
+    for n in &studies[1..] {
+        if let Some(inf) = &n.study.inflated {
+            let calib: Vec<String> = inf
+                .states
+                .iter()
+                .map(|&q| {
+                    format!(
+                        "{} {} → {}",
+                        q.symbol(),
+                        field(q, lookup(&n.study.sigma, q)),
+                        field(q, lookup(&inf.sigma, q))
+                    )
+                })
+                .collect();
+            let _ = write!(
+                note,
+                " On {}, inflating the prior σ of {} × {} moves the bound only from {} to {}: the \
+                 priors of its unobservable pairs are not what makes it beat {} — the correlation \
+                 of {t}(T) with the coefficients the ramp excites is ({}'s bound, by contrast, \
+                 rises to {} under the same inflation). {} cannot calibrate the states of those \
+                 pairs: their σ follows the priors (σ(T) {}), because the data see each pair only \
+                 through V·state + bias.",
+                n.profile,
+                names(&inf.states),
+                format_sig(inf.factor, 4),
+                sec(n.study.bound),
+                sec(inf.bound),
+                studies[0].profile,
+                studies[0].profile,
+                first.inflated.as_ref().map_or("—".into(), |i| sec(i.bound)),
+                capitalised(&n.profile),
+                calib.join(", "),
+                t = target.symbol()
+            );
+        }
+    }
+    let _ = writeln!(md, "{note}\n");
+    Ok(note)
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
 }

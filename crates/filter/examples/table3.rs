@@ -37,13 +37,13 @@ fn main() {
         for name in ["phi_x", "phi_y", "phi_z"] {
             let g = |m: &alignlab_filter::StateMap| m.get(name).unwrap_or(f64::NAN) / ARCSEC;
             println!(
-                "  {name}: single {:9.4}″  rms {:9.4}″  mean {:9.4}″  σ {:9.4}″  bound {:9.4}″  DoO {:.4}",
+                "  {name}: single {:9.4}″  rms {:9.4}″  mean {:9.4}″  σ {:9.4}″  bound {:9.4}″  var. red. {:.4}",
                 g(&s.single_run_error),
                 g(&s.mc_rms),
                 g(&s.mc_mean),
                 g(&s.filter_sigma),
                 g(&s.bound),
-                s.degree_of_observability.get(name).unwrap_or(f64::NAN)
+                s.variance_reduction.get(name).unwrap_or(f64::NAN)
             );
         }
         for (c, m) in &s.consider.0 {

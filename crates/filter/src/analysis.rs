@@ -22,7 +22,8 @@ use crate::fixed;
 use crate::frame::{
     FrameResiduals, FrameStates, VirtualFrame, dynamics_mismatch_in, output_mismatch_in,
 };
-use crate::information::{Bound, information_analysis};
+use crate::information::{Bound, InformationAnalysis, information_analysis};
+use crate::joint::{LinearError, linear_error};
 use crate::scenario::FilterSetup;
 use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
 use crate::truth::{Measurements, TruthTrajectory, measure, run_rng, simulate_truth};
@@ -180,8 +181,28 @@ pub struct SchemeReport {
     /// `model_mismatch` (the truth's dynamics and outputs against the filter model's at the
     /// true parameters).
     pub consider: NamedMaps,
-    /// 1 − σ_posterior/σ_prior of X(0).
-    pub degree_of_observability: StateMap,
+    /// Variance reduction against the prior at the final time, $1 - P_{ii}(t_N)/
+    /// (\Psi_N P_0 \Psi_N^T)_{ii}$ ([`crate::InformationAnalysis::variance_reduction`]).
+    pub variance_reduction: StateMap,
+    /// The linearised final error of this scheme with every earlier scheme it takes values
+    /// from on the same data ([`crate::joint`]): its prediction of the Monte Carlo.
+    pub linear_prediction: LinearPrediction,
+}
+
+/// The linearised error prediction of one scheme ([`crate::joint`], Eq. J4), SI.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinearPrediction {
+    /// Mean final error with the file's fixed prior mean.
+    pub mean_fixed_prior: StateMap,
+    /// 1σ over the measurement noise (fixed prior mean).
+    pub sigma_noise: StateMap,
+    /// √(mean² + σ²): the predicted RMS of the fixed-prior Monte Carlo.
+    pub rms_fixed_prior: StateMap,
+    /// 1σ with the prior mean drawn from the prior per run (the same draw for every scheme):
+    /// the predicted RMS of that Monte Carlo, apart from the deterministic part.
+    pub sigma_prior_drawn: StateMap,
+    /// The deterministic part (held states off their truth, model mismatch).
+    pub deterministic: StateMap,
 }
 
 /// How well the virtual gyro-axes frame describes the truth (scheme III).
@@ -435,14 +456,18 @@ where
     Ok((dyn_max.to_vec(), out_max.to_vec()))
 }
 
-/// The covariance analysis of one scheme: bound, consider terms, degree of observability.
+/// The covariance analysis of one scheme: bound, consider terms, the information it was
+/// computed from, the model-mismatch term and the truth in the scheme's frame.
+type CovarianceParts = (Bound, NamedMaps, InformationAnalysis, Vec<f64>, Vec<f64>);
+
+/// The covariance analysis of one scheme: bound, consider terms, variance reduction.
 fn covariance_analysis(
     scenario: &FilterSetup,
     scheme: &Scheme,
     truth: &TruthTrajectory,
     earlier: &[(String, StateSet, Bound)],
     at: &FrameStates,
-) -> Result<(Bound, NamedMaps), FilterError> {
+) -> Result<CovarianceParts, FilterError> {
     let states = scenario.model.states();
     let set = scheme.state_set(states)?;
     let frame = scheme.frame_of(at, &scenario.truth);
@@ -482,6 +507,25 @@ fn covariance_analysis(
         let bias = info.consider_bias(&bound, c, delta)?;
         consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
     }
+    let mm = model_mismatch(&info, &bound, truth, &x1)?;
+    consider.push(("model_mismatch".to_owned(), StateMap::from_set(set, &mm)));
+    Ok((bound, NamedMaps(consider), info, mm, x0))
+}
+
+/// The final-time error of the estimated states of `bound` caused by the truth `truth`
+/// departing from the filter model's nominal trajectory in `info` (both at the true
+/// parameters): the truth's outputs against the nominal outputs, and its final state `x1`
+/// (in the filter's frame) against the nominal final state
+/// ([`InformationAnalysis::residual_bias`]). In the bound's order.
+///
+/// # Errors
+/// As [`InformationAnalysis::residual_bias`].
+pub fn model_mismatch(
+    info: &InformationAnalysis,
+    bound: &Bound,
+    truth: &TruthTrajectory,
+    x1: &[f64],
+) -> Result<Vec<f64>, FilterError> {
     let residuals: Vec<Vec<f64>> = truth
         .outputs
         .iter()
@@ -491,12 +535,10 @@ fn covariance_analysis(
     let offset: Vec<f64> = info
         .nominal_final
         .iter()
-        .zip(&x1)
+        .zip(x1)
         .map(|(a, b)| a - b)
         .collect();
-    let mm = info.residual_bias(&bound, &residuals, &offset)?;
-    consider.push(("model_mismatch".to_owned(), StateMap::from_set(set, &mm)));
-    Ok((bound, NamedMaps(consider)))
+    info.residual_bias(bound, &residuals, &offset)
 }
 
 /// The full study of `schemes` on `scenario`: truth, single run (run 0, recorded), Monte
@@ -532,12 +574,47 @@ pub fn analyze_with_progress(
     let outcomes = monte_carlo_with_progress(scenario, schemes, &truth, mc, done)?;
     let (single, _) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
+    let mut linear: Vec<(String, LinearError)> = Vec::new();
     let mut reports = Vec::with_capacity(schemes.len());
     let n_runs = outcomes.len();
     for (j, s) in schemes.iter().enumerate() {
         let set = s.state_set(states)?;
         let idx = set.indices();
-        let (bound, consider) = covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+        let (bound, consider, info, mm, x0) =
+            covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+        let lin = linear_error(
+            &info,
+            &bound,
+            s,
+            &x0,
+            &scenario.prior_mean,
+            &scenario.prior_sigma,
+            &mm,
+            &linear,
+        )?;
+        let d_fixed: Vec<f64> = scenario
+            .prior_mean
+            .iter()
+            .zip(&x0)
+            .map(|(m, x)| m - x)
+            .collect();
+        let pick =
+            |v: &[f64]| StateMap::from_set(set, &idx.iter().map(|&i| v[i]).collect::<Vec<_>>());
+        let mean_fixed = lin.mean_fixed_prior(&d_fixed);
+        let sigma_noise = lin.sigma_noise(&info);
+        let rms_fixed: Vec<f64> = mean_fixed
+            .iter()
+            .zip(&sigma_noise)
+            .map(|(m, s)| m.hypot(*s))
+            .collect();
+        let prediction = LinearPrediction {
+            mean_fixed_prior: pick(&mean_fixed),
+            sigma_noise: pick(&sigma_noise),
+            rms_fixed_prior: pick(&rms_fixed),
+            sigma_prior_drawn: pick(&lin.sigma_prior_drawn(&info, &scenario.prior_sigma)),
+            deterministic: pick(lin.c.as_slice()),
+        };
+        let variance_reduction = info.variance_reduction(&bound);
         let nf = n_runs as f64;
         let col = |f: &dyn Fn(&RunOutcome, usize) -> f64| -> Vec<f64> {
             idx.iter()
@@ -589,9 +666,11 @@ pub fn analyze_with_progress(
                 states: set.len(),
             },
             consider,
-            degree_of_observability: StateMap::from_set(set, &bound.degree_of_observability()),
+            variance_reduction: StateMap::from_set(set, &variance_reduction),
+            linear_prediction: prediction,
         });
         earlier.push((s.name.clone(), set, bound));
+        linear.push((s.name.clone(), lin));
     }
     let histories = single.iter().map(|r| history(r, &truth, &at)).collect();
     Ok(FilterAnalysis {

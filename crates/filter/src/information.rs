@@ -31,9 +31,16 @@
 //! same way through its residual sequence $r_k$: $\delta\hat X_e(0) = J^{-1}\sum_k
 //! S_{k,e}^TR^{-1}r_k$ ([`InformationAnalysis::residual_bias`]).
 //!
-//! **Degree of observability** of state i: $1 - \sigma_{\text{posterior},i}/\sigma_{\text{prior},i}$
-//! with both σ referring to X(0) ($\sqrt{(J^{-1})_{ii}}$ against the prior σ): 0 when the data
-//! add nothing, → 1 when they determine the state far better than the prior.
+//! **Variance reduction against the prior** of state i at the final time (what is sometimes
+//! called its degree of observability): with the prior propagated to $t_N$ without data,
+//! $P^-_N = \Psi_{N,ee}P_{0,e}\Psi_{N,ee}^T$, and the bound at $t_N$, $P_N$,
+//!
+//! $$ r_i = 1 - \frac{(P_N)_{ii}}{(P^-_N)_{ii}}, $$
+//!
+//! 0 when the data add nothing to the prior, → 1 when they determine the state far better
+//! ([`InformationAnalysis::variance_reduction`]). It refers to $X(t_N)$, the quantity the bound
+//! and the Monte Carlo report (for φy the azimuth at the end, not at the start: φy moves with
+//! the biases and scale factors during the run, so the two differ).
 
 use crate::ekf::scaled_cholesky;
 use crate::error::FilterError;
@@ -74,7 +81,7 @@ pub struct Bound {
     pub initial_covariance: DMatrix<f64>,
     /// $\Psi_{N,ee}J^{-1}\Psi_{N,ee}^T$, the bound at the final time.
     pub final_covariance: DMatrix<f64>,
-    /// The prior 1σ of the estimated states (for the degree of observability).
+    /// The prior 1σ of the estimated states.
     pub prior_sigma: Vec<f64>,
 }
 
@@ -84,14 +91,6 @@ impl Bound {
     pub fn final_sigma(&self) -> Vec<f64> {
         (0..self.final_covariance.nrows())
             .map(|i| self.final_covariance[(i, i)].sqrt())
-            .collect()
-    }
-
-    /// $1 - \sigma_{\text{posterior}}/\sigma_{\text{prior}}$ of each estimated state (X(0)).
-    #[must_use]
-    pub fn degree_of_observability(&self) -> Vec<f64> {
-        (0..self.initial_covariance.nrows())
-            .map(|i| 1.0 - self.initial_covariance[(i, i)].sqrt() / self.prior_sigma[i])
             .collect()
     }
 }
@@ -340,6 +339,26 @@ impl InformationAnalysis {
 }
 
 impl InformationAnalysis {
+    /// The variance reduction against the prior at the final time, $1 - (P_N)_{ii} /
+    /// (\Psi_{N,ee}P_{0,e}\Psi_{N,ee}^T)_{ii}$, of each state of `bound` (module docs), in its
+    /// order.
+    #[must_use]
+    pub fn variance_reduction(&self, bound: &Bound) -> Vec<f64> {
+        let idx = bound.estimated.indices();
+        let n = idx.len();
+        (0..n)
+            .map(|i| {
+                let prior: f64 = (0..n)
+                    .map(|j| {
+                        let p = self.final_transition[(idx[i], idx[j])] * bound.prior_sigma[j];
+                        p * p
+                    })
+                    .sum();
+                1.0 - bound.final_covariance[(i, i)] / prior
+            })
+            .collect()
+    }
+
     fn check_set(&self, key: &'static str, set: StateSet) -> Result<(), FilterError> {
         if set.model_states() == self.states {
             Ok(())

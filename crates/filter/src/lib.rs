@@ -39,15 +39,17 @@ pub mod ekf;
 pub mod error;
 pub mod frame;
 pub mod information;
+pub mod joint;
+pub mod nuisance;
 pub mod scenario;
 pub mod scheme;
 pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
-    FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
-    RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress, chi_square_quantile,
-    monte_carlo, monte_carlo_with_progress, nees_interval,
+    FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction, MonteCarloConfig,
+    NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress,
+    chi_square_quantile, model_mismatch, monte_carlo, monte_carlo_with_progress, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;

@@ -184,7 +184,7 @@ fn assert_maps_close(a: &StateMap, b: &StateMap, what: &str) {
     }
 }
 
-/// The deterministic parts of a report (bounds, consider terms, degree of observability);
+/// The deterministic parts of a report (bounds, consider terms, variance reduction);
 /// the Monte Carlo parts depend on the random stream, which draws one prior offset per state
 /// of the model before the noise, so they differ between models by design.
 fn assert_reports_close(g: &SchemeReport, p: &SchemeReport) {
@@ -192,9 +192,9 @@ fn assert_reports_close(g: &SchemeReport, p: &SchemeReport) {
     assert_eq!(g.states, p.states);
     assert_maps_close(&g.bound, &p.bound, &format!("{} bound", g.name));
     assert_maps_close(
-        &g.degree_of_observability,
-        &p.degree_of_observability,
-        &format!("{} degree_of_observability", g.name),
+        &g.variance_reduction,
+        &p.variance_reduction,
+        &format!("{} variance_reduction", g.name),
     );
     // The printed consider terms, and for each bias state (held at its true value 0) none.
     for (name, map) in &g.consider.0 {

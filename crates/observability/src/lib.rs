@@ -37,6 +37,7 @@
 mod error;
 mod segments;
 mod som;
+pub mod sparse;
 
 pub use error::ObservabilityError;
 pub use segments::segment_starts;
@@ -44,3 +45,4 @@ pub use som::{
     Component, Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, SomWorkspace,
     TolerancePolicy, analyze, analyze_model, stripped_observability, stripped_observability_model,
 };
+pub use sparse::SparseDirection;

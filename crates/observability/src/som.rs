@@ -223,6 +223,11 @@ pub struct ObservabilityAnalysis {
     pub condition_number: f64,
     /// Right singular vectors of the singular values at or below τ.
     pub unobservable_directions: Vec<Direction>,
+    /// The sparse (row echelon) basis of the same unobservable subspace
+    /// ([`crate::sparse`]): one vector per unobservable direction, coefficient 1 on its
+    /// pivot state, 0 on the other pivots.
+    #[serde(default)]
+    pub unobservable_basis: Vec<crate::SparseDirection>,
     /// The right singular vector of the smallest singular value (always reported: the
     /// least observable combination, even at full rank).
     pub weakest_direction: Direction,
@@ -725,6 +730,10 @@ where
     };
     let unobservable_directions = (rank..singular_values.len()).map(direction).collect();
     let weakest_direction = direction(singular_values.len() - 1);
+    let column = |j: usize| -> Vec<f64> { (0..v.nrows()).map(|i| v[(i, j)]).collect() };
+    let all: Vec<Vec<f64>> = (0..singular_values.len()).map(column).collect();
+    let unobservable_basis =
+        crate::sparse::sparse_null_basis(&all[rank..], &names, &singular_values, &all);
     Ok(ObservabilityAnalysis {
         states: names,
         rows,
@@ -737,6 +746,7 @@ where
         rank_gap,
         condition_number,
         unobservable_directions,
+        unobservable_basis,
         weakest_direction,
     })
 }

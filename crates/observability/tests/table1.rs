@@ -222,3 +222,49 @@ proptest! {
         prop_assert!((rank_scaled as i64 - a.rank as i64).abs() <= 1);
     }
 }
+
+/// Scheme I's unobservable subspace in its sparse basis is the three analytic pairs
+/// (Δsx, kg0x), (Δoz, kg0z), (k_y, kg0y) with partner coefficients −V, +V, −V
+/// (V = ω + Ω sin L), each a null vector of the explicitly built SOM.
+#[test]
+fn scheme_i_sparse_null_basis_is_the_three_pairs() {
+    let m = model(RotationProfile::scheme_i());
+    let a = analyze(&m, &paper_problem(&m)).unwrap();
+    assert_eq!(a.rank, 12);
+    let v = 1.0 * DEG + m.site.vertical_earth_rate();
+    let mut pairs: Vec<(String, String, f64)> = a
+        .unobservable_basis
+        .iter()
+        .map(|d| {
+            assert_eq!(d.components.len(), 2, "{d:?}");
+            assert_eq!(d.components[0].state, d.pivot);
+            assert_eq!(d.components[0].coefficient, 1.0);
+            assert!(d.relative_residual < 1e-14, "{d:?}");
+            (
+                d.pivot.clone(),
+                d.components[1].state.clone(),
+                d.components[1].coefficient,
+            )
+        })
+        .collect();
+    pairs.sort_by(|a, b| a.0.cmp(&b.0));
+    let want = [
+        ("d_oz", "kg0_z", v),
+        ("d_sx", "kg0_x", -v),
+        ("k_y", "kg0_y", -v),
+    ];
+    assert_eq!(pairs.len(), 3);
+    let som = stripped_observability(&m, &paper_problem(&m)).unwrap();
+    let states = alignlab_model::printed::STATES;
+    for ((p, q, c), (wp, wq, wc)) in pairs.iter().zip(want) {
+        assert_eq!((p.as_str(), q.as_str()), (wp, wq));
+        assert!((c - wc).abs() <= 1e-10 * wc.abs(), "{p}: {c} vs {wc}");
+        // The analytic vector against the SOM itself.
+        let ip = states.iter().position(|s| s.name() == wp).unwrap();
+        let iq = states.iter().position(|s| s.name() == wq).unwrap();
+        let worst = (0..som.nrows())
+            .map(|i| (som[(i, ip)] + wc * som[(i, iq)]).abs())
+            .fold(0.0_f64, f64::max);
+        assert!(worst <= 1e-15 * a.singular_values[0], "{wp}: {worst}");
+    }
+}

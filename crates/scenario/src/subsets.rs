@@ -20,12 +20,25 @@
 //! ```
 //!
 //! The bound and the consider bias use the stated truth and priors exactly as `[filter]` does
-//! (the omitted states' δc = true − held value), so a file can share them with Table 3.
+//! (the omitted states' δc = true − held value), so a file can share them with Table 3. Each
+//! named candidate runs against its own truth premise (`transport_frame`, default the
+//! section's), which also sets its model-mismatch term; the generated subsets run against the
+//! section's.
+//!
+//! ```toml
+//! [subsets.nuisance]               # what sets the target's bound (optional)
+//! target = "phi_y"                 # default phi_y
+//! profile_name = "scheme II"       # how the file's [profile] is called
+//! compare = [{ name = "scheme I", profile = { kind = "constant", rate_deg_s = 1.0 } }]
+//! known = [["k_y"], ["k_y", "d_sx", "d_oz"]]   # bound with these known exactly
+//! inflate = ["k_y", "kg0_y"]       # bound with these priors × inflate_factor
+//! inflate_factor = 1000.0
+//! ```
 
-use crate::common::RawProfile;
+use crate::common::{RawProfile, ResolvedProfile};
 use crate::sweep::embedded_filter;
 use crate::{FileSource, FilterScenario, RawFile, ScenarioError};
-use alignlab_model::{ModelKind, Site};
+use alignlab_model::{ModelKind, Site, State};
 use serde::{Deserialize, Serialize};
 
 /// `[subsets]` as written.
@@ -42,6 +55,51 @@ pub struct RawSubsets {
     pub top: Option<i64>,
     /// Truth, priors, noise, sampling and the named candidates, as in `[filter]`.
     pub filter: Option<crate::filter::RawFilter>,
+    /// The nuisance study (optional).
+    pub nuisance: Option<RawNuisance>,
+}
+
+/// One profile compared in the nuisance study, as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCompare {
+    /// Its name in tables.
+    pub name: String,
+    /// The profile (its revolutions set the duration).
+    pub profile: RawProfile,
+}
+
+/// `[subsets.nuisance]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNuisance {
+    /// The state whose bound is studied (default `phi_y`).
+    pub target: Option<String>,
+    /// The name of the file's own profile in tables (default "file profile").
+    pub profile_name: Option<String>,
+    /// Further profiles, same truth, priors, noise and sampling.
+    pub compare: Option<Vec<RawCompare>>,
+    /// Sets of states taken as known exactly.
+    pub known: Option<Vec<Vec<String>>>,
+    /// States whose prior σ is inflated.
+    pub inflate: Option<Vec<String>>,
+    /// The factor on their prior σ (default 1000).
+    pub inflate_factor: Option<f64>,
+}
+
+/// A resolved nuisance study.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct NuisanceSettings {
+    /// The target state.
+    pub target: State,
+    /// The profiles: the file's first, then the compared ones, each with its name.
+    pub profiles: Vec<(String, ResolvedProfile)>,
+    /// The known sets.
+    pub known: Vec<Vec<State>>,
+    /// The inflated states.
+    pub inflate: Vec<State>,
+    /// Their factor.
+    pub inflate_factor: f64,
 }
 
 /// A resolved subsets analysis. Everything SI.
@@ -65,6 +123,8 @@ pub struct SubsetsScenario {
     pub som_segment_s: f64,
     /// Rows shown.
     pub top: usize,
+    /// The nuisance study, when the file asks for one.
+    pub nuisance: Option<NuisanceSettings>,
 }
 
 impl SubsetsScenario {
@@ -72,6 +132,16 @@ impl SubsetsScenario {
     #[must_use]
     pub fn simulation(&self) -> alignlab_filter::FilterSetup {
         self.filter.simulation(self.filter.transport_frame)
+    }
+
+    /// The section's scenario on another profile, for its duration (the nuisance study).
+    #[must_use]
+    pub fn simulation_on(&self, profile: &ResolvedProfile) -> alignlab_filter::FilterSetup {
+        let mut sim = self.simulation();
+        sim.model = alignlab_model::PlatformModel::new(self.site, profile.profile.clone())
+            .with_kind(self.filter.model);
+        sim.duration = profile.end_s;
+        sim
     }
 }
 
@@ -95,7 +165,6 @@ pub(crate) fn resolve(
             Ok(())
         }
     };
-    unused("truth_substeps", filter_raw.truth_substeps.is_some())?;
     unused("prior_mean", filter_raw.prior_mean.is_some())?;
     unused("process_noise", filter_raw.process_noise.is_some())?;
     unused("monte_carlo", filter_raw.monte_carlo.is_some())?;
@@ -106,17 +175,15 @@ pub(crate) fn resolve(
             message: "missing: a subsets analysis needs a [profile] (the paper's is kind = \"ramp\", 0.5 °/s + t/360 °/s²)".into(),
         });
     }
-    let filter = embedded_filter(raw, &filter_raw, profile, site, model, files, "subsets")?;
-    if let Some(i) = filter
-        .schemes
-        .iter()
-        .position(|s| s.transport_frame != filter.transport_frame)
-    {
-        return Err(ScenarioError::Schema {
-            key: format!("subsets.filter.scheme.{i}.transport_frame"),
-            message: "the subset table uses one truth premise (set subsets.filter.transport_frame instead)".into(),
-        });
-    }
+    let filter = embedded_filter(
+        raw,
+        &filter_raw,
+        profile.clone(),
+        site,
+        model,
+        files,
+        "subsets",
+    )?;
     let k = section.drop_up_to.unwrap_or(0);
     let drop_up_to = usize::try_from(k)
         .ok()
@@ -155,6 +222,10 @@ pub(crate) fn resolve(
         .ok()
         .filter(|t| (1..=10_000).contains(t))
         .ok_or_else(|| ScenarioError::invalid("subsets.top", "1 to 10000 rows", t))?;
+    let nuisance = match &section.nuisance {
+        None => None,
+        Some(n) => Some(resolve_nuisance(n, &filter, profile.as_ref(), files)?),
+    };
     Ok(SubsetsScenario {
         title: raw
             .title
@@ -168,5 +239,77 @@ pub(crate) fn resolve(
         som_first_s,
         som_segment_s,
         top,
+        nuisance,
+    })
+}
+
+fn resolve_nuisance(
+    n: &RawNuisance,
+    filter: &FilterScenario,
+    profile: Option<&RawProfile>,
+    files: &dyn FileSource,
+) -> Result<NuisanceSettings, ScenarioError> {
+    let states = filter.model.states();
+    let state = |key: String, name: &str| {
+        State::from_name_in(name, states)
+            .map_err(|e| ScenarioError::invalid(key, "a state of the model", e))
+    };
+    let target = state(
+        "subsets.nuisance.target".into(),
+        n.target.as_deref().unwrap_or("phi_y"),
+    )?;
+    let mut profiles = vec![(
+        n.profile_name
+            .clone()
+            .unwrap_or_else(|| "file profile".into()),
+        match profile {
+            Some(p) => p.resolve("profile", files)?,
+            None => filter.profile.clone(),
+        },
+    )];
+    for (i, c) in n.compare.iter().flatten().enumerate() {
+        profiles.push((
+            c.name.clone(),
+            c.profile
+                .resolve(&format!("subsets.nuisance.compare.{i}.profile"), files)?,
+        ));
+    }
+    let mut known = Vec::new();
+    for (i, set) in n.known.iter().flatten().enumerate() {
+        let mut list = Vec::new();
+        for (j, name) in set.iter().enumerate() {
+            let s = state(format!("subsets.nuisance.known.{i}.{j}"), name)?;
+            if s == target {
+                return Err(ScenarioError::invalid(
+                    format!("subsets.nuisance.known.{i}.{j}"),
+                    "a state other than the target",
+                    name,
+                ));
+            }
+            list.push(s);
+        }
+        known.push(list);
+    }
+    let inflate = n
+        .inflate
+        .iter()
+        .flatten()
+        .enumerate()
+        .map(|(i, name)| state(format!("subsets.nuisance.inflate.{i}"), name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let inflate_factor = n.inflate_factor.unwrap_or(1000.0);
+    if !(inflate_factor.is_finite() && inflate_factor > 0.0 && inflate_factor <= 1e6) {
+        return Err(ScenarioError::invalid(
+            "subsets.nuisance.inflate_factor",
+            "a factor > 0 and ≤ 1e6",
+            inflate_factor,
+        ));
+    }
+    Ok(NuisanceSettings {
+        target,
+        profiles,
+        known,
+        inflate,
+        inflate_factor,
     })
 }

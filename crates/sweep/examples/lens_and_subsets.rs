@@ -69,6 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut cands = Scheme::paper(sc.model.states());
     cands.extend(drop_up_to(sc.model.states(), 2)?);
     let t0 = std::time::Instant::now();
+    let cands = alignlab_sweep::Candidate::each(cands, sc.transport_frame);
     let table = subset_table(&sc, &cands, 2.0, 2.0)?;
     println!(
         "\nsubset table ({} rows, {:.2} s), best 12 and the paper's schemes:",

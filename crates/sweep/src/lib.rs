@@ -65,4 +65,4 @@ pub use search::{
     RefineConfig, Refinement, Search, ShardResult, ShardSpec, SweepDefinition, SweepResult,
     evaluate_shard, merge_shards, run_sweep,
 };
-pub use subsets::{ConsiderTerm, SubsetRow, SubsetTable, drop_up_to, subset_table};
+pub use subsets::{Candidate, ConsiderTerm, SubsetRow, SubsetTable, drop_up_to, subset_table};

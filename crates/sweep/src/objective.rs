@@ -35,13 +35,16 @@
 //! | `phi_y_characteristic` | $-\big(\sum_k\sum_i \Sigma_{k,i\varphi_y}^2\big)^{1/2}$, rad/s per rad | − |
 //! | `som_min_singular_value` | $-\sigma_{\min}(Q_s)$ | − |
 //! | `som_condition_number` | $\sigma_{\max}(Q_s)/\sigma_{\min}(Q_s)$ | + |
-//! | `phi_y_degree_of_observability` | $-\big(1 - \sqrt{(\tilde J^{-1})_{\varphi_y\varphi_y}}\big)$ | − |
+//! | `phi_y_variance_reduction` | $-\big(1 - \lVert L^{-1}D\psi_y\rVert^2/\lVert D\psi_y\rVert^2\big)$ | − |
 //! | `d_optimality` | $-\log\det\tilde J = -2\sum\log L_{ii}$ | − |
 //! | `a_optimality` | $\mathrm{tr}\,\tilde J^{-1}$ | + |
 //! | `e_optimality` | $-\lambda_{\min}(\tilde J)$ | − |
 //!
-//! The displayed value is sign × internal (so the characteristic, σ_min, the degree of
-//! observability, log det and λ_min are shown positive, larger being better). D-, A- and
+//! The displayed value is sign × internal (so the characteristic, σ_min, the variance
+//! reduction, log det and λ_min are shown positive, larger being better). The variance
+//! reduction refers to φy at the end of the alignment, like the bound: the posterior variance
+//! $\lVert L^{-1}D\psi_y\rVert^2$ against the prior propagated to $t_N$ without data,
+//! $\psi_y^TP_0\psi_y = \lVert D\psi_y\rVert^2$. D-, A- and
 //! E-optimality use the prior-scaled $\tilde J$ because the states carry different units:
 //! $\log\det\tilde J = \log\det J + \sum\log\sigma_{0,i}^2$ ranks profiles exactly as $\log\det J$
 //! does, while the trace and the smallest eigenvalue of the unscaled J would be dominated by
@@ -162,8 +165,8 @@ pub enum ObjectiveKind {
     SomMinSingularValue,
     /// Condition number of the SOM.
     SomConditionNumber,
-    /// φy's degree of observability, 1 − σ_post/σ_prior of φy(0).
-    PhiYDegreeOfObservability,
+    /// φy's variance reduction against the prior at the end, 1 − σ²_post(T)/σ²_prior(T).
+    PhiYVarianceReduction,
     /// log det of the prior-scaled Fisher information.
     DOptimality,
     /// Trace of the inverse prior-scaled Fisher information.
@@ -189,11 +192,9 @@ impl ObjectiveKind {
             Self::SomConditionNumber => (1.0, "som_condition_number", "1", One, |o| {
                 o.som_condition_number
             }),
-            Self::PhiYDegreeOfObservability => {
-                (-1.0, "phi_y_degree_of_observability", "1", One, |o| {
-                    o.phi_y_degree_of_observability
-                })
-            }
+            Self::PhiYVarianceReduction => (-1.0, "phi_y_variance_reduction", "1", One, |o| {
+                o.phi_y_variance_reduction
+            }),
             Self::DOptimality => (-1.0, "d_optimality", "1", One, |o| o.d_optimality),
             Self::AOptimality => (1.0, "a_optimality", "1", One, |o| o.a_optimality),
             Self::EOptimality => (-1.0, "e_optimality", "1", One, |o| o.e_optimality),
@@ -216,7 +217,7 @@ impl ObjectiveKind {
         Self::PhiYCharacteristic,
         Self::SomMinSingularValue,
         Self::SomConditionNumber,
-        Self::PhiYDegreeOfObservability,
+        Self::PhiYVarianceReduction,
         Self::DOptimality,
         Self::AOptimality,
         Self::EOptimality,
@@ -364,7 +365,7 @@ pub struct Objectives {
     /// φy's output-sensitivity characteristic, (rad/s)/rad.
     pub phi_y_characteristic: Option<f64>,
     /// 1 − σ_post/σ_prior of φy(0).
-    pub phi_y_degree_of_observability: Option<f64>,
+    pub phi_y_variance_reduction: Option<f64>,
     /// log det J̃.
     pub d_optimality: Option<f64>,
     /// tr J̃⁻¹.
@@ -404,7 +405,7 @@ impl Objectives {
             value: |o| o.phi_y_initial_bound,
         },
         ObjectiveKind::PhiYCharacteristic.spec().quantity,
-        ObjectiveKind::PhiYDegreeOfObservability.spec().quantity,
+        ObjectiveKind::PhiYVarianceReduction.spec().quantity,
         Quantity {
             name: "som_rank",
             si_unit: "1",
@@ -876,6 +877,17 @@ impl Evaluator {
         s: &SMatrix<f64, ND, NX>,
         i: usize,
     ) -> Result<Option<f64>, SweepError> {
+        Ok(self.final_bound_and_prior(l, s, i)?.map(|(b, _)| b))
+    }
+
+    /// The final-time bound of misalignment i and its prior σ propagated to the end without
+    /// data, $(\lVert L^{-1}D\psi_i\rVert, \lVert D\psi_i\rVert)$.
+    fn final_bound_and_prior<const NX: usize, const ND: usize>(
+        &self,
+        l: &SMatrix<f64, NX, NX>,
+        s: &SMatrix<f64, ND, NX>,
+        i: usize,
+    ) -> Result<Option<(f64, f64)>, SweepError> {
         let Some(pos) = self.phi_pos[i] else {
             return Ok(None);
         };
@@ -894,7 +906,7 @@ impl Evaluator {
             .ok_or(SweepError::NonFinite {
                 what: "triangular solve",
             })?;
-        Ok(Some(w.norm()))
+        Ok(Some((w.norm(), psi.norm())))
     }
 
     /// Evaluate the objectives of `profile` over an alignment ending at `end_s`.
@@ -943,10 +955,14 @@ impl Evaluator {
             final_time_s: samples as f64 * self.interval_s,
             samples,
             phi_x_bound: self.final_bound(&l, &s, 0)?,
-            phi_y_bound: self.final_bound(&l, &s, PHI_Y)?,
+            phi_y_bound: None,
             phi_z_bound: self.final_bound(&l, &s, 2)?,
             ..Objectives::default()
         };
+        if let Some((post, prior)) = self.final_bound_and_prior(&l, &s, PHI_Y)? {
+            o.phi_y_bound = Some(post);
+            o.phi_y_variance_reduction = Some(1.0 - (post / prior).powi(2));
+        }
         let py = self.phi_pos[PHI_Y].unwrap_or(0);
         let mut e = SVector::<f64, NX>::zeros();
         e[py] = 1.0;
@@ -955,7 +971,6 @@ impl Evaluator {
         })?;
         let rel = w.norm();
         o.phi_y_initial_bound = Some(rel * self.sd[py]);
-        o.phi_y_degree_of_observability = Some(1.0 - rel);
         o.phi_y_characteristic = Some(ws.g[self.phi_y][self.phi_y].sqrt());
         o.d_optimality = Some(2.0 * (0..self.n()).map(|a| l[(a, a)].ln()).sum::<f64>());
         if self.wants(ObjectiveKind::AOptimality) {
@@ -1100,8 +1115,8 @@ mod tests {
                     fs[i]
                 );
             }
-            let dof = b.degree_of_observability()[1];
-            let ours = o.phi_y_degree_of_observability.unwrap();
+            let dof = info.variance_reduction(&b)[1];
+            let ours = o.phi_y_variance_reduction.unwrap();
             assert!((ours - dof).abs() <= 1e-9, "{ours} vs {dof}");
             // log det J̃ from the filter's J^{-1}: J̃^{-1} = D^{-1} J^{-1} D^{-1} (scaled first:
             // J^{-1} itself spans 20 orders of magnitude).
@@ -1444,7 +1459,7 @@ mod tests {
                 "phi_z_bound_arcsec",
                 "phi_y_initial_bound_arcsec",
                 "phi_y_characteristic",
-                "phi_y_degree_of_observability",
+                "phi_y_variance_reduction",
                 "som_rank",
                 "som_min_singular_value",
                 "som_condition_number",

@@ -783,7 +783,7 @@ fn implausible(
             .into_iter()
             .all(non_negative)
             && finite(o.d_optimality)
-            && finite(o.phi_y_degree_of_observability)
+            && finite(o.phi_y_variance_reduction)
             && o.som_rank.is_none_or(|r| r <= max_rank);
         if !ok {
             return Some("objectives that are negative or not finite".into());

@@ -15,9 +15,17 @@
 //!
 //! sorted by the total of φy (smallest first). The paper's schemes II-V are four rows of this
 //! table ([`Scheme::paper`]); [`drop_up_to`] generates all subsets that drop up to k of the
-//! model's coefficients (every state but the misalignments: the printed model's 12). The
-//! model-mismatch term of the filter crate's study (truth dynamics in another frame) is not
-//! part of the table. The table is computed for the scenario's model, whichever it is.
+//! model's coefficients (every state but the misalignments: the printed model's 12). The table
+//! is computed for the scenario's model, whichever it is.
+//!
+//! Each candidate comes with its truth premise ([`Candidate::premise`]: which frame obeys the
+//! model's equations in the truth). The model-mismatch term of the filter crate's study, the
+//! final error caused by the truth departing from the candidate's filter model at the true
+//! parameters ([`alignlab_filter::model_mismatch`]), is a row of the budget like an omitted
+//! state and part of the total, so a candidate agrees with the same scheme of a filter
+//! analysis run against the same premise: a gyro-axes-frame scheme against the gyro-axes
+//! truth has only the second-order residual of its frame, against the platform truth the full
+//! forcing its frame carries.
 //!
 //! A scheme in the gyro-axes frame is analysed about the truth expressed in that frame; a
 //! scheme in the platform frame about the truth itself.
@@ -27,7 +35,8 @@
 use crate::error::SweepError;
 use alignlab_filter::{
     Bound, FilterSetup, FrameStates, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
-    VirtualFrame, information_analysis,
+    TransportFrame, TruthTrajectory, VirtualFrame, information_analysis, model_mismatch,
+    simulate_truth,
 };
 use alignlab_model::{State, StateSet};
 use alignlab_observability::{ObservabilityProblem, analyze, segment_starts};
@@ -45,6 +54,26 @@ pub struct ConsiderTerm {
     pub bias: [Option<f64>; 3],
 }
 
+/// One candidate of the table: a scheme and the truth premise it is analysed against.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Candidate {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Which frame obeys the model's equations in the truth.
+    pub premise: TransportFrame,
+}
+
+impl Candidate {
+    /// Every scheme of `schemes` against the one premise `premise`.
+    #[must_use]
+    pub fn each(schemes: Vec<Scheme>, premise: TransportFrame) -> Vec<Self> {
+        schemes
+            .into_iter()
+            .map(|scheme| Self { scheme, premise })
+            .collect()
+    }
+}
+
 /// One row of the subset table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SubsetRow {
@@ -52,6 +81,8 @@ pub struct SubsetRow {
     pub name: String,
     /// Its frame.
     pub frame: SchemeFrame,
+    /// The truth premise it is analysed against.
+    pub premise: TransportFrame,
     /// Estimated states, in the model's order.
     pub estimated: Vec<State>,
     /// Omitted states, in the model's order.
@@ -66,7 +97,10 @@ pub struct SubsetRow {
     pub bound: [Option<f64>; 3],
     /// The consider terms of the omitted states.
     pub consider: Vec<ConsiderTerm>,
-    /// √(bound² + Σ bias²) of φx, φy, φz, rad.
+    /// Final-time error of φx, φy, φz caused by the truth departing from the filter model
+    /// (premise and integration), rad.
+    pub model_mismatch: [Option<f64>; 3],
+    /// √(bound² + Σ bias² + mismatch²) of φx, φy, φz, rad.
     pub total_rss: [Option<f64>; 3],
 }
 
@@ -157,7 +191,7 @@ pub fn drop_up_to(states: &[State], k: usize) -> Result<Vec<Scheme>, SweepError>
 /// compensation naming a candidate that does not come earlier, bound failures.
 pub fn subset_table(
     scenario: &FilterSetup,
-    candidates: &[Scheme],
+    candidates: &[Candidate],
     som_first_s: f64,
     som_segment_s: f64,
 ) -> Result<SubsetTable, SweepError> {
@@ -170,7 +204,24 @@ pub fn subset_table(
         });
     }
     let states = scenario.model.states();
-    alignlab_filter::scheme::validate_schemes(states, candidates)?;
+    let schemes: Vec<Scheme> = candidates.iter().map(|c| c.scheme.clone()).collect();
+    alignlab_filter::scheme::validate_schemes(states, &schemes)?;
+    // One truth per premise used (the model-mismatch terms).
+    let mut truths: Vec<(TransportFrame, TruthTrajectory)> = Vec::new();
+    for c in candidates {
+        if !truths.iter().any(|(p, _)| *p == c.premise) {
+            let mut sim = scenario.clone();
+            sim.transport_frame = c.premise;
+            truths.push((c.premise, simulate_truth(&sim)?));
+        }
+    }
+    let truth_of = |p: TransportFrame| {
+        truths
+            .iter()
+            .find(|(q, _)| *q == p)
+            .map(|(_, t)| t)
+            .expect("a truth per premise")
+    };
     let times = scenario.sample_times();
     let end = times.last().copied().unwrap_or(0.0);
     let starts = segment_starts(som_first_s, som_segment_s, end)?;
@@ -195,7 +246,7 @@ pub fn subset_table(
         ))
     };
     let platform = info_of(SchemeFrame::Platform)?;
-    let gyro = if candidates.iter().any(|c| c.frame == SchemeFrame::GyroAxes) {
+    let gyro = if schemes.iter().any(|c| c.frame == SchemeFrame::GyroAxes) {
         Some(info_of(SchemeFrame::GyroAxes)?)
     } else {
         None
@@ -205,7 +256,7 @@ pub fn subset_table(
         SchemeFrame::Platform => &platform,
     };
     // Bounds and SOMs do not depend on each other: in parallel, in order.
-    let computed: Vec<(StateSet, Bound, usize, f64, f64)> = candidates
+    let computed: Vec<(StateSet, Bound, usize, f64, f64)> = schemes
         .par_iter()
         .map(|c| -> Result<_, SweepError> {
             let set = c.state_set(states)?;
@@ -224,7 +275,7 @@ pub fn subset_table(
         })
         .collect::<Result<_, _>>()?;
     let mut rows = Vec::with_capacity(candidates.len());
-    for (k, c) in candidates.iter().enumerate() {
+    for (k, (c, cand)) in schemes.iter().zip(candidates).enumerate() {
         let (set, bound, rank, smin, tol) = &computed[k];
         let (info, x0) = pick(c.frame);
         let pos = |s: State| set.iter().position(|e| e == s);
@@ -241,7 +292,7 @@ pub fn subset_table(
                 HeldValue::PriorMean => x0[i] - scenario.prior_mean[i],
                 HeldValue::Value(v) => x0[i] - v,
                 HeldValue::FromScheme(name) => {
-                    let j = candidates[..k]
+                    let j = schemes[..k]
                         .iter()
                         .position(|e| e.name == name)
                         .ok_or_else(|| alignlab_filter::FilterError::MissingEarlierRun {
@@ -260,9 +311,20 @@ pub fn subset_table(
                 bias: MISALIGNMENTS.map(|m| pos(m).map(|p| bias[p])),
             });
         }
+        let truth = truth_of(cand.premise);
+        let x1 = match c.frame {
+            SchemeFrame::Platform => truth.final_state().to_vec(),
+            SchemeFrame::GyroAxes => {
+                let at = FrameStates::of(states)?;
+                VirtualFrame::gyro_axes(&at, &scenario.truth).to_virtual(&at, truth.final_state())
+            }
+        };
+        let mm = model_mismatch(info, bound, truth, &x1)?;
+        let mismatch: [Option<f64>; 3] = MISALIGNMENTS.map(|m| pos(m).map(|p| mm[p]));
         let total_rss = std::array::from_fn(|m| {
             b[m].map(|s| {
                 (s * s
+                    + mismatch[m].map_or(0.0, |v| v * v)
                     + consider
                         .iter()
                         .filter_map(|t| t.bias[m])
@@ -274,6 +336,7 @@ pub fn subset_table(
         rows.push(SubsetRow {
             name: c.name.clone(),
             frame: c.frame,
+            premise: cand.premise,
             estimated: set.iter().collect(),
             omitted: set.complement(),
             som_rank: *rank,
@@ -281,6 +344,7 @@ pub fn subset_table(
             som_tolerance: *tol,
             bound: b,
             consider,
+            model_mismatch: mismatch,
             total_rss,
         });
     }
@@ -322,7 +386,8 @@ mod tests {
     fn paper_schemes_match_the_filter_crates_consider_analysis() {
         let sc = FilterSetup::default();
         let schemes = Scheme::paper(sc.model.states());
-        let table = subset_table(&sc, &schemes, 2.0, 2.0).unwrap();
+        let candidates = Candidate::each(schemes.clone(), sc.transport_frame);
+        let table = subset_table(&sc, &candidates, 2.0, 2.0).unwrap();
         let mc = MonteCarloConfig {
             runs: 1,
             ..MonteCarloConfig::default()
@@ -353,6 +418,16 @@ mod tests {
                 s.consider.0.len(),
                 "all but model_mismatch"
             );
+            let mm = s.consider.get("model_mismatch").unwrap();
+            for (m, name) in ["phi_x", "phi_y", "phi_z"].iter().enumerate() {
+                let theirs = mm.get(name).unwrap();
+                let ours = row.model_mismatch[m].unwrap();
+                assert!(
+                    (ours - theirs).abs() <= 1e-9 * theirs.abs().max(1e-12),
+                    "{} model mismatch {name}: {ours} vs {theirs}",
+                    s.name
+                );
+            }
         }
         // Sorted by the φy total, and II is full rank while V (13 states) is too.
         let totals: Vec<f64> = table.rows.iter().map(|r| r.total_rss[1].unwrap()).collect();
@@ -360,7 +435,56 @@ mod tests {
         let ii = table.rows.iter().find(|r| r.name == "II").unwrap();
         assert_eq!(ii.som_rank, 15);
         assert!(ii.consider.is_empty());
-        assert_eq!(ii.total_rss[1], ii.bound[1]);
+        // II's only other term is its (integration-level) model mismatch.
+        let mm = ii.model_mismatch[1].unwrap();
+        assert_eq!(ii.total_rss[1], Some(ii.bound[1].unwrap().hypot(mm)));
+        assert!(mm.abs() < 1e-4 * ii.bound[1].unwrap());
+    }
+
+    /// Scheme III against its own premise (the gyro-axes truth) carries only its frame's
+    /// second-order residual; against the platform truth the forcing its frame lacks: the
+    /// same numbers as the filter crate's study of each premise.
+    #[test]
+    fn scheme_iii_mismatch_follows_its_premise() {
+        let sc = FilterSetup::default();
+        let iii = Scheme::iii(sc.model.states());
+        let mut cands = Candidate::each(vec![iii.clone()], TransportFrame::GyroAxes);
+        let mut diag = iii.clone();
+        diag.name = "III diag".into();
+        cands.push(Candidate {
+            scheme: diag,
+            premise: TransportFrame::Platform,
+        });
+        let table = subset_table(&sc, &cands, 2.0, 2.0).unwrap();
+        let row = |n: &str| table.rows.iter().find(|r| r.name == n).unwrap();
+        let mc = MonteCarloConfig {
+            runs: 1,
+            ..MonteCarloConfig::default()
+        };
+        for (name, premise) in [
+            ("III", TransportFrame::GyroAxes),
+            ("III diag", TransportFrame::Platform),
+        ] {
+            let mut sim = sc.clone();
+            sim.transport_frame = premise;
+            let report = filter_analyze(&sim, std::slice::from_ref(&iii), &mc)
+                .unwrap()
+                .report;
+            let theirs = report.schemes[0]
+                .consider
+                .get("model_mismatch")
+                .unwrap()
+                .get("phi_y")
+                .unwrap();
+            let ours = row(name).model_mismatch[1].unwrap();
+            assert!(
+                (ours - theirs).abs() <= 1e-9 * theirs.abs(),
+                "{name}: {ours} vs {theirs}"
+            );
+        }
+        let matched = row("III").model_mismatch[1].unwrap().abs();
+        let diag = row("III diag").model_mismatch[1].unwrap().abs();
+        assert!(diag > 1e4 * matched, "{diag} vs {matched}");
     }
 
     /// The table runs for the Gauss-Markov model: its rows carry the model's states, the
@@ -373,8 +497,9 @@ mod tests {
             .with_kind(ModelKind::printed_gauss_markov(600.0).unwrap());
         let sc = FilterSetup::for_model(model);
         let states = sc.model.states();
-        let mut candidates = Scheme::paper(states);
-        candidates.extend(drop_up_to(states, 1).unwrap());
+        let mut schemes = Scheme::paper(states);
+        schemes.extend(drop_up_to(states, 1).unwrap());
+        let candidates = Candidate::each(schemes, sc.transport_frame);
         let table = subset_table(&sc, &candidates, 2.0, 2.0).unwrap();
         assert_eq!(table.rows.len(), candidates.len());
         let ii = table.rows.iter().find(|r| r.name == "II").unwrap();

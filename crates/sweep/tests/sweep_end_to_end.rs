@@ -24,7 +24,7 @@ fn revolutions_sweep() -> SweepDefinition {
         ObjectiveKind::DOptimality,
         ObjectiveKind::AOptimality,
         ObjectiveKind::EOptimality,
-        ObjectiveKind::PhiYDegreeOfObservability,
+        ObjectiveKind::PhiYVarianceReduction,
     ];
     def.refine.starts = 1;
     def.refine.max_iterations = 20;
