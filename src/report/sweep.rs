@@ -236,7 +236,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     }
     if let Some(i) = i_ref {
         verdict_lines.push(format!(
-            "Scheme I (constant 1 °/s, one turn in 360 s) has φy bound {}″ against scheme II's {}″ under the same priors, although its SOM has rank {} to scheme II's {}: rank counts the directions the data observe at all, while the bound also weighs how well they are observed, with the priors bounding the directions the SOM calls unobservable.",
+            "Scheme I (constant 1 °/s, one turn in 360 s) has φy bound {}″ against scheme II's {}″ under the same priors, although its SOM has rank {} to scheme II's {}: rank counts the directions the data observe at all, while the bound weighs how well φy itself is observed. It is not the priors of scheme I's unobservable pairs that make the difference (inflating them barely moves scheme I's bound), but the correlation scheme II's ramp creates between φy(T) and k_y, Δsx, Δoz: the state-subsets page computes both.",
             num(bound_arcsec(&i.evaluation)),
             num(ii_bound),
             som_rank(&i.evaluation).map_or("—".into(), |k| k.to_string()),
@@ -328,7 +328,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             claim: "The variable-rate scheme II is better than the constant-rate scheme I — judged by the φy bound under Table 3's priors".into(),
             verdict: if bii < bi { Verdict::Holds } else { Verdict::DoesNotHold },
             evidence: format!(
-                "φy bound (1σ, 360 s) {}″ for scheme II against {}″ for scheme I: with the priors bounding the unobservable directions, scheme I's constant rate separates φy better.",
+                "φy bound (1σ, 360 s) {}″ for scheme II against {}″ for scheme I: not because priors bound scheme I's unobservable pairs, but because scheme II's ramp correlates φy(T) with k_y, Δsx, Δoz (the state-subsets page shows the bound with those known and with the priors inflated); scheme I in turn cannot calibrate k_y, Δsx, Δoz.",
                 num(bii),
                 num(bi)
             ),
