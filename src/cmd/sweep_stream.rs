@@ -54,10 +54,10 @@ const OBJECTIVES: [(&str, &str, &str, ObjectiveColumn); 12] = [
         |o| o.phi_y_characteristic,
     ),
     (
-        "phi_y_degree_of_observability",
+        "phi_y_variance_reduction",
         "1",
-        "degree of observability of φy: 1 − σ_post/σ_prior",
-        |o| o.phi_y_degree_of_observability,
+        "variance reduction of φy(T) against the prior: 1 − P(T)/P_prior(T)",
+        |o| o.phi_y_variance_reduction,
     ),
     (
         "som_rank",

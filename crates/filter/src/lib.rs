@@ -43,7 +43,9 @@ pub mod ekf;
 pub mod error;
 pub mod frame;
 pub mod information;
+pub mod joint;
 pub mod noise_fit;
+pub mod nuisance;
 pub mod scenario;
 pub mod scheme;
 pub mod series;
@@ -51,9 +53,10 @@ pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
-    FilterAnalysis, FilterReport, FrameSummary, History, MonteCarloConfig, NamedMaps, NeesSummary,
-    RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress, bounds,
-    chi_square_quantile, monte_carlo, monte_carlo_with_progress, nees_interval,
+    FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction, MonteCarloConfig,
+    NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress,
+    bounds, chi_square_quantile, model_mismatch, monte_carlo, monte_carlo_with_progress,
+    nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
