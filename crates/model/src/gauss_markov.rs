@@ -18,7 +18,7 @@
 //! the printed one.
 
 use crate::kinematics::{Kinematics, Site, Turntable};
-use crate::model::{AlignmentModel, Scalar};
+use crate::model::{AlignmentModel, KinematicOps, KinematicScalar, Scalar};
 use crate::printed::{self, current_error, misalignment_rate};
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
@@ -91,17 +91,13 @@ fn printed_part<D: Copy>(x: &[D; N_STATES]) -> [D; P] {
     std::array::from_fn(|i| x[i])
 }
 
-impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for PrintedGaussMarkov<'_> {
-    const STATES: [State; N_STATES] = STATES;
-    const OUTPUTS: [Output; N_OUTPUTS] = OUTPUTS;
-    const DYNAMIC: [usize; N_DYNAMIC] = DYNAMIC;
-    const ACTIVE: [usize; N_ACTIVE] = ACTIVE;
-
-    fn turntable(&self) -> Turntable<'_> {
-        self.turntable
-    }
-
-    fn rates<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
+impl PrintedGaussMarkov<'_> {
+    /// f: the printed rates with b_y added to φy', and the biases' decay (module docs).
+    fn bias_rates<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+        &self,
+        x: &[D; N_STATES],
+        k: &Kinematics<K>,
+    ) -> [D; N_DYNAMIC] {
         let [dphi_x, dphi_y, dphi_z] = misalignment_rate(&printed_part(x), k);
         let (bx, by, bz) = (x[P], x[P + 1], x[P + 2]);
         let decay = -self.inverse_tau;
@@ -114,10 +110,41 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for PrintedGaussMa
             bz * decay,
         ]
     }
+}
+
+/// h: the printed currents with b_x and b_z added.
+fn bias_outputs<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+) -> [D; N_OUTPUTS] {
+    let [d_ix, d_iz] = current_error(&printed_part(x), k);
+    [d_ix + x[P], d_iz + x[P + 2]]
+}
+
+impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for PrintedGaussMarkov<'_> {
+    const STATES: [State; N_STATES] = STATES;
+    const OUTPUTS: [Output; N_OUTPUTS] = OUTPUTS;
+    const DYNAMIC: [usize; N_DYNAMIC] = DYNAMIC;
+    const ACTIVE: [usize; N_ACTIVE] = ACTIVE;
+
+    fn turntable(&self) -> Turntable<'_> {
+        self.turntable
+    }
+
+    fn rates<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
+        self.bias_rates(x, k)
+    }
 
     fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
-        let [d_ix, d_iz] = current_error(&printed_part(x), k);
-        [d_ix + x[P], d_iz + x[P + 2]]
+        bias_outputs(x, k)
+    }
+
+    fn rates_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_DYNAMIC] {
+        self.bias_rates(x, k)
+    }
+
+    fn outputs_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_OUTPUTS] {
+        bias_outputs(x, k)
     }
 
     fn dynamics_jacobian(

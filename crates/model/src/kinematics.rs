@@ -84,19 +84,34 @@ impl Site {
 }
 
 /// The time-dependent quantities of the model at one instant.
+///
+/// The scalar K is f64 everywhere except where derivatives with respect to the rotation
+/// itself are wanted (rotation-profile design differentiates f and h with respect to
+/// s, c and V): there K is a dual number, see [`AlignmentModel::rates_at`](crate::AlignmentModel::rates_at).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Kinematics {
+pub struct Kinematics<K = f64> {
     /// s = sin A_t.
-    pub sin_azimuth: f64,
+    pub sin_azimuth: K,
     /// c = cos A_t.
-    pub cos_azimuth: f64,
+    pub cos_azimuth: K,
     /// W = Ω cos L, rad/s.
-    pub horizontal_earth_rate: f64,
+    pub horizontal_earth_rate: K,
     /// V = ω(t) + Ω sin L: the platform's rate about its vertical axis, rad/s.
-    pub vertical_rate: f64,
+    pub vertical_rate: K,
 }
 
 impl Kinematics {
+    /// The same kinematics with every entry as the scalar D (no derivative parts).
+    #[must_use]
+    pub fn lift<D: crate::model::Scalar>(&self) -> Kinematics<D> {
+        Kinematics {
+            sin_azimuth: D::from(self.sin_azimuth),
+            cos_azimuth: D::from(self.cos_azimuth),
+            horizontal_earth_rate: D::from(self.horizontal_earth_rate),
+            vertical_rate: D::from(self.vertical_rate),
+        }
+    }
+
     /// The kinematics of `profile` at `site` and time `t` (s).
     #[must_use]
     pub fn at(site: &Site, profile: &RotationProfile, t: f64) -> Self {

@@ -38,7 +38,10 @@ pub mod units;
 
 pub use error::ModelError;
 pub use kinematics::{Kinematics, Site, Turntable};
-pub use model::{AlignmentModel, Linearization, ModelInfo, ModelKind, PlatformModel, Scalar};
+pub use model::{
+    AlignmentModel, KinematicOps, KinematicScalar, Linearization, ModelInfo, ModelKind,
+    PlatformModel, Scalar,
+};
 pub use profile::{RateSegment, RotationProfile};
 pub use propagate::{Augmented, Midpoint, Propagator, StepSensitivity, propagate_step, rk4_step};
 pub use state::{Output, State, StateKind, StateSet, StateValues};

@@ -30,10 +30,27 @@ use crate::{ModelError, gauss_markov, printed};
 use nalgebra::SMatrix;
 use num_dual::{DualNum, DualSVec64};
 use serde::{Deserialize, Serialize};
+use std::ops::{Add, Mul, Neg, Sub};
 
 /// The scalar a model is generic over: f64, or a dual number for derivatives.
 pub trait Scalar: DualNum<Primitive = f64> + Copy {}
 impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+
+/// The scalar of a [`Kinematics`]: f64, or the model's scalar D when f and h are
+/// differentiated with respect to the rotation ([`AlignmentModel::rates_at`]).
+pub trait KinematicScalar: Copy + Mul<Output = Self> + Neg<Output = Self> {}
+impl<T: Copy + Mul<Output = T> + Neg<Output = T>> KinematicScalar for T {}
+
+/// The arithmetic between a state scalar and a kinematic scalar K that the model equations
+/// use (every [`Scalar`] has it with K = f64 and with K = itself).
+pub trait KinematicOps<K>:
+    Mul<K, Output = Self> + Add<K, Output = Self> + Sub<K, Output = Self> + Sized
+{
+}
+impl<T, K> KinematicOps<K> for T where
+    T: Mul<K, Output = T> + Add<K, Output = T> + Sub<K, Output = T>
+{
+}
 
 /// f, h and their Jacobians at one point and time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +96,15 @@ pub trait AlignmentModel<const NX: usize, const NY: usize, const ND: usize, cons
 
     /// h(X): the outputs, in the order of [`Self::OUTPUTS`].
     fn outputs<D: Scalar>(&self, x: &[D; NX], k: &Kinematics) -> [D; NY];
+
+    /// f(X) with kinematics of the state's scalar: the same equations as [`Self::rates`]
+    /// (equal to it for kinematics lifted from f64, [`Kinematics::lift`]), so f can be
+    /// differentiated with respect to s = sin A, c = cos A and V, i.e. with respect to the
+    /// rotation profile.
+    fn rates_at<D: Scalar>(&self, x: &[D; NX], k: &Kinematics<D>) -> [D; ND];
+
+    /// h(X) with kinematics of the state's scalar (as [`Self::rates_at`] for [`Self::outputs`]).
+    fn outputs_at<D: Scalar>(&self, x: &[D; NX], k: &Kinematics<D>) -> [D; NY];
 
     /// f, h, ∂f/∂X and ∂h/∂X at `x` by forward-mode automatic differentiation.
     fn linearize(&self, x: &[f64; NX], k: &Kinematics) -> Linearization<NX, NY, ND> {

@@ -40,7 +40,7 @@
 //! cannot drift from f and h.
 
 use crate::kinematics::{Kinematics, Site, Turntable};
-use crate::model::{AlignmentModel, Scalar};
+use crate::model::{AlignmentModel, KinematicOps, KinematicScalar, Scalar};
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
 use crate::tangent;
@@ -93,8 +93,14 @@ pub const FRAME: &str = "platform (p): the equations hold in the platform frame"
 
 /// $f(X)$: the misalignment rates $[\dot\varphi_x, \dot\varphi_y, \dot\varphi_z]$
 /// (Eqs. 9, 12, 10, in the state order of Eq. 18).
+///
+/// The kinematics' scalar K is f64, or D itself when f is differentiated with respect to the
+/// rotation (the same arithmetic either way).
 #[must_use]
-pub fn misalignment_rate<D: Scalar>(x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
+pub fn misalignment_rate<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+) -> [D; N_DYNAMIC] {
     let [
         phi_x,
         phi_y,
@@ -128,8 +134,12 @@ pub fn misalignment_rate<D: Scalar>(x: &[D; N_STATES], k: &Kinematics) -> [D; N_
 }
 
 /// $h(X)$: the X and Z gyro current errors $[\Delta I_x, \Delta I_z]$ as rates (Eqs. 14, 16).
+/// (K as in [`misalignment_rate`].)
 #[must_use]
-pub fn current_error<D: Scalar>(x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
+pub fn current_error<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+) -> [D; N_OUTPUTS] {
     let [
         phi_x,
         phi_y,
@@ -196,6 +206,16 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Printed<'_> {
 
     #[inline]
     fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
+        current_error(x, k)
+    }
+
+    #[inline]
+    fn rates_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_DYNAMIC] {
+        misalignment_rate(x, k)
+    }
+
+    #[inline]
+    fn outputs_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_OUTPUTS] {
         current_error(x, k)
     }
 
