@@ -1,0 +1,53 @@
+//! The design crate's one error type.
+
+use alignlab_filter::FilterError;
+use alignlab_model::ModelError;
+use alignlab_sweep::SweepError;
+
+/// What can be wrong with a design problem or its inputs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// A real-valued input is not finite or outside its domain.
+    #[error("{key} = {found}: expected {expected}")]
+    InvalidValue {
+        /// The input's name as the analysis file spells it.
+        key: String,
+        /// What would have been accepted.
+        expected: String,
+        /// The offending value (SI).
+        found: f64,
+    },
+    /// A count is outside its domain.
+    #[error("{key} = {found}: expected {expected}")]
+    InvalidCount {
+        /// The input's name.
+        key: String,
+        /// What would have been accepted.
+        expected: String,
+        /// The offending count.
+        found: usize,
+    },
+    /// The limits admit no design (e.g. an acceleration limit that cannot reach rest).
+    #[error("{key}: the limits admit no design: {reason}")]
+    Infeasible {
+        /// The limit that cannot be met.
+        key: String,
+        /// Why.
+        reason: String,
+    },
+    /// A computation produced a non-finite or non-positive-definite quantity.
+    #[error("non-finite {what}")]
+    NonFinite {
+        /// What.
+        what: &'static str,
+    },
+    /// From the model crate.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// From the sweep crate (settings, family members, objectives).
+    #[error(transparent)]
+    Sweep(#[from] SweepError),
+    /// From the filter crate (Monte Carlo verification).
+    #[error(transparent)]
+    Filter(#[from] FilterError),
+}

@@ -1,0 +1,323 @@
+//! # alignlab-design
+//!
+//! Free-form optimal rotation profiles: the commanded azimuth rate ω(t) at N knots
+//! ([`knots`], piecewise-linear rate = piecewise-constant acceleration), optimised for the
+//! φy bound at a fixed alignment time T under the turntable's limits ([`limits`]: rate,
+//! acceleration, optional cable wrap, optionally ending at rest) with an exact gradient
+//! ([`objective`]: an adjoint of the RK4 sensitivity integration), by the spectral projected
+//! gradient method ([`optimize`], the choice argued there), from several starts: the best
+//! members of the sweep crate's families under the same limits, schemes I and II, and random
+//! feasible designs. The optimum is then flown in the EKF Monte Carlo ([`verify`]).
+//!
+//! Every profile is also scored by its *yardstick*: the φy bound with the 12 gyro
+//! coefficients known exactly (only the states with dynamics estimated). bound / yardstick is
+//! what calibration costs; best family / optimal what the families leave on the table.
+//!
+//! Works for any model of the model interface (through `with_model!`), white measurement
+//! noise ([`NoiseModel`]; the seam for process noise is documented there).
+//!
+//! Equations (D1)-(D6) are numbered in the module docs. Everything is SI; the library never
+//! prints and never touches files.
+
+pub mod error;
+pub mod knots;
+pub mod limits;
+pub mod objective;
+pub mod optimize;
+pub mod verify;
+
+pub use error::DesignError;
+pub use knots::{KNOT_RANGE, KnotGrid};
+pub use limits::{DesignLimits, FeasibleSet, LimitViolation};
+pub use objective::{DesignObjective, NoiseModel, ValueGradient};
+pub use optimize::{SpgConfig, SpgOutcome, TracePoint, spg};
+pub use verify::{MIN_RUNS, MonteCarloCheck, VerifyConfig, fly};
+
+use alignlab_model::RotationProfile;
+use alignlab_sweep::{Constraints, EvalSettings, ObjectiveKind, SweepDefinition, run_sweep};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// A family searched for the best member under the design's limits (and used as a start):
+/// a sweep of the sweep crate, whose constraints must be the design's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FamilySearch {
+    /// Label.
+    pub name: String,
+    /// The sweep.
+    pub definition: SweepDefinition,
+}
+
+/// Everything that defines a design.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DesignDefinition {
+    /// N knots over [0, T].
+    pub grid: KnotGrid,
+    /// The limits.
+    pub limits: DesignLimits,
+    /// Evaluation settings (model, site, states, nominal, priors, noise, sampling).
+    pub settings: EvalSettings,
+    /// The objective (the φy bound at T).
+    pub objective: ObjectiveKind,
+    /// The optimiser's settings.
+    pub spg: SpgConfig,
+    /// Random feasible starts.
+    pub random_starts: usize,
+    /// Seed of the random starts.
+    pub seed: u64,
+    /// Families whose best members start the optimiser (and are the comparison).
+    pub families: Vec<FamilySearch>,
+    /// The Monte Carlo verification, if any.
+    pub monte_carlo: Option<VerifyConfig>,
+}
+
+/// A start of the optimiser and where it ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StartResult {
+    /// Where the start comes from (`scheme_ii`, `family ramp`, `random 3`, ...).
+    pub source: String,
+    /// The start's knot rates, rad/s (as sampled, before the projection).
+    pub start_knots: Vec<f64>,
+    /// The bound of the projected start, rad.
+    pub start_value: f64,
+    /// The optimiser's outcome (point in scaled knots q/ω_max).
+    pub outcome: SpgOutcome,
+}
+
+/// The best member of one family under the design's limits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FamilyBest {
+    /// The family's name.
+    pub family: String,
+    /// Its parameters (names, SI).
+    pub parameters: Vec<(String, f64)>,
+    /// The profile.
+    pub profile: RotationProfile,
+    /// Its alignment time (≤ T), s.
+    pub alignment_time_s: f64,
+    /// Its φy bound at its alignment time, rad.
+    pub phi_y_bound: f64,
+    /// Its φy bound flown to T, rad (the optimum's horizon).
+    pub phi_y_bound_at_t: f64,
+    /// Its yardstick at T, rad.
+    pub yardstick_at_t: f64,
+    /// Members evaluated and feasible.
+    pub candidates: usize,
+    /// Feasible members.
+    pub feasible: usize,
+}
+
+/// The result of a design.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignResult {
+    /// The knot times, s.
+    pub knot_times_s: Vec<f64>,
+    /// The optimal knot rates, rad/s.
+    pub knots: Vec<f64>,
+    /// The optimal profile.
+    pub profile: RotationProfile,
+    /// Its φy bound at T, rad.
+    pub optimal_phi_y_bound: f64,
+    /// Its yardstick (coefficients known), rad.
+    pub yardstick_phi_y_bound: f64,
+    /// The best family member's bound (the best over the families, at its own alignment
+    /// time ≤ T), rad.
+    pub best_family_phi_y_bound: Option<f64>,
+    /// Each family's best member.
+    pub families: Vec<FamilyBest>,
+    /// Every start, best first.
+    pub starts: Vec<StartResult>,
+    /// The optimum's limits checked exactly (empty: feasible).
+    pub violations: Vec<LimitViolation>,
+    /// The largest |A(t)| of the optimum, rad.
+    pub max_abs_azimuth: f64,
+    /// Known shape of the optimum, if it is one.
+    pub shape: Shape,
+}
+
+/// What the optimum looks like, when it is a shape with a name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// ω at the rate limit everywhere but the acceleration phases (bang-bang at the rate
+    /// limit of one sign).
+    ConstantAtLimit,
+    /// The rate changes sign: a reversal (forward and back).
+    Reversal,
+    /// None of the above.
+    FreeForm,
+}
+
+/// Classify the optimum (module docs of [`Shape`]): at least 80 % of the knots at ±ω_max of
+/// one sign is "constant at the limit"; any sign change of a rate beyond 5 % of ω_max a
+/// reversal.
+#[must_use]
+pub fn classify(q: &[f64], max_rate: f64) -> Shape {
+    let big = |v: f64| v.abs() > 0.05 * max_rate;
+    let pos = q.iter().any(|&v| big(v) && v > 0.0);
+    let neg = q.iter().any(|&v| big(v) && v < 0.0);
+    if pos && neg {
+        return Shape::Reversal;
+    }
+    let at = q
+        .iter()
+        .filter(|v| (v.abs() - max_rate).abs() <= 1e-6 * max_rate)
+        .count();
+    if at as f64 >= 0.8 * q.len() as f64 {
+        Shape::ConstantAtLimit
+    } else {
+        Shape::FreeForm
+    }
+}
+
+impl DesignDefinition {
+    /// The constraints of the sweep's families under the design's limits.
+    #[must_use]
+    pub fn constraints(&self) -> Constraints {
+        Constraints {
+            max_rate: self.limits.max_rate,
+            max_acceleration: self.limits.max_acceleration,
+            max_time_s: self.grid.duration_s,
+        }
+    }
+}
+
+/// A random feasible design: a random walk of accelerations within the limits, projected.
+fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) -> Vec<f64> {
+    let d = grid.spacing();
+    let mut q = Vec::with_capacity(grid.knots);
+    let mut w: f64 = rng.random_range(-1.0..1.0) * limits.max_rate;
+    for _ in 0..grid.knots {
+        q.push(w);
+        let a: f64 = rng.random_range(-1.0..1.0) * limits.max_acceleration;
+        w = (w + a * d).clamp(-limits.max_rate, limits.max_rate);
+    }
+    q
+}
+
+/// Run the design: the family sweeps, the starts, the optimiser from each (in parallel),
+/// the yardstick and the classification of the best.
+///
+/// # Errors
+/// Invalid definitions; objective, sweep or projection errors.
+pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
+    let grid = def.grid;
+    let obj = DesignObjective::new(grid, &def.settings, def.objective)?;
+    let set = FeasibleSet::new(&grid, &def.limits)?;
+    if def.random_starts > 1000 {
+        return Err(DesignError::InvalidCount {
+            key: "design.random_starts".into(),
+            expected: "0 to 1000 random starts".into(),
+            found: def.random_starts,
+        });
+    }
+    // The families' best members under the same limits.
+    let mut families = Vec::new();
+    let mut starts: Vec<(String, Vec<f64>)> = vec![
+        ("scheme_i".into(), grid.sample(&RotationProfile::scheme_i())),
+        (
+            "scheme_ii".into(),
+            grid.sample(&RotationProfile::scheme_ii()),
+        ),
+    ];
+    for (i, fs) in def.families.iter().enumerate() {
+        let sd = &fs.definition;
+        if sd.constraints != def.constraints() {
+            return Err(DesignError::InvalidValue {
+                key: format!("design family {i} ({}) constraints", fs.name),
+                expected: "the design's own limits (rate, acceleration, T)".into(),
+                found: sd.constraints.max_time_s,
+            });
+        }
+        let r = run_sweep(sd, None)?;
+        let Some(best) = r.best else { continue };
+        let params: Vec<f64> = best.evaluation.parameters.iter().map(|p| p.value).collect();
+        let alignlab_sweep::Built::Profile { profile, .. } = sd.family.build(&params)? else {
+            continue;
+        };
+        let bound = best
+            .evaluation
+            .objectives
+            .as_ref()
+            .and_then(|o| o.phi_y_bound)
+            .ok_or(DesignError::NonFinite {
+                what: "family bound",
+            })?;
+        let at_t = obj
+            .evaluate_profile(&profile)?
+            .phi_y_bound
+            .ok_or(DesignError::NonFinite { what: "bound" })?;
+        starts.push((format!("family {}", fs.name), grid.sample(&profile)));
+        families.push(FamilyBest {
+            family: fs.name.clone(),
+            parameters: best
+                .evaluation
+                .parameters
+                .iter()
+                .map(|p| (p.name.clone(), p.value))
+                .collect(),
+            alignment_time_s: best.evaluation.alignment_time_s.unwrap_or(f64::NAN),
+            phi_y_bound: bound,
+            phi_y_bound_at_t: at_t,
+            yardstick_at_t: obj.yardstick(&profile)?,
+            profile,
+            candidates: r.candidates,
+            feasible: r.feasible,
+        });
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(def.seed);
+    for i in 0..def.random_starts {
+        starts.push((
+            format!("random {}", i + 1),
+            random_start(&mut rng, &grid, &def.limits),
+        ));
+    }
+    let wmax = def.limits.max_rate;
+    let value = |p: &[f64]| -> Result<f64, DesignError> {
+        let q: Vec<f64> = p.iter().map(|v| v * wmax).collect();
+        obj.value(&q)
+    };
+    let gradient = |p: &[f64]| -> Result<(f64, Vec<f64>), DesignError> {
+        let q: Vec<f64> = p.iter().map(|v| v * wmax).collect();
+        let vg = obj.value_gradient(&q)?;
+        Ok((vg.value, vg.gradient.iter().map(|g| g * wmax).collect()))
+    };
+    let mut results: Vec<StartResult> = starts
+        .into_par_iter()
+        .map(|(source, q0)| {
+            let p0: Vec<f64> = q0.iter().map(|v| v / wmax).collect();
+            let pp = set.project(&p0)?;
+            let start_value = value(&pp)?;
+            let outcome = spg(&set, &pp, &def.spg, &value, &gradient)?;
+            Ok(StartResult {
+                source,
+                start_knots: q0,
+                start_value,
+                outcome,
+            })
+        })
+        .collect::<Result<_, DesignError>>()?;
+    results.sort_by(|a, b| a.outcome.value.total_cmp(&b.outcome.value));
+    let best = &results[0];
+    let knots: Vec<f64> = best.outcome.point.iter().map(|v| v * wmax).collect();
+    let profile = grid.profile(&knots)?;
+    let optimal = obj.value(&knots)?;
+    Ok(DesignResult {
+        knot_times_s: grid.times(),
+        violations: def.limits.violations(&grid, &knots),
+        max_abs_azimuth: grid.max_abs_azimuth(&knots),
+        shape: classify(&knots, wmax),
+        yardstick_phi_y_bound: obj.yardstick(&profile)?,
+        best_family_phi_y_bound: families
+            .iter()
+            .map(|f| f.phi_y_bound)
+            .min_by(f64::total_cmp),
+        optimal_phi_y_bound: optimal,
+        knots,
+        profile,
+        families,
+        starts: results,
+    })
+}

@@ -1,0 +1,118 @@
+//! Verification in the filter: a profile flown in the EKF Monte Carlo.
+//!
+//! Each run draws the filter's prior mean from $N(X_{\text{true}}(0), P_0)$ and fresh white
+//! noise (the filter crate's [`monte_carlo`] with `randomize_prior`), so the estimator is
+//! consistent by construction and its φy error at T should have the spread of the bound.
+//! With n runs and errors $e_i \sim N(0, \sigma^2)$, $n\,\mathrm{RMS}^2/\sigma^2 \sim
+//! \chi^2_n$: the 95 % interval of the RMS given the bound σ is
+//!
+//! $$ \sigma\sqrt{\chi^2_{n,0.025}/n} \le \mathrm{RMS} \le \sigma\sqrt{\chi^2_{n,0.975}/n}
+//!    \quad (D6) $$
+//!
+//! (Wilson-Hilferty quantiles, [`chi_square_quantile`]). The NEES of every state is
+//! reported with its own interval ([`nees_interval`]).
+
+use crate::error::DesignError;
+use alignlab_filter::{
+    FilterSetup, MonteCarloConfig, Scheme, chi_square_quantile, monte_carlo, nees_interval,
+    simulate_truth,
+};
+use alignlab_model::{PlatformModel, RotationProfile, State};
+use alignlab_sweep::EvalSettings;
+use serde::{Deserialize, Serialize};
+
+/// The fewest runs a verification may have.
+pub const MIN_RUNS: usize = 500;
+
+/// Monte Carlo settings of the verification.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VerifyConfig {
+    /// Runs (≥ [`MIN_RUNS`]).
+    pub runs: usize,
+    /// ChaCha8 seed.
+    pub seed: u64,
+    /// RK4 steps per interval of the truth simulation.
+    pub truth_substeps: usize,
+}
+
+/// The Monte Carlo result of one profile.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MonteCarloCheck {
+    /// Runs.
+    pub runs: usize,
+    /// RMS of the φy error at T over the runs, rad.
+    pub phi_y_rms: f64,
+    /// The bound it is compared with, rad.
+    pub phi_y_bound: f64,
+    /// (D6): the 95 % interval of the RMS if the bound is the true spread, rad.
+    pub rms_interval: (f64, f64),
+    /// Whether the RMS lies in that interval.
+    pub agrees: bool,
+    /// Mean NEES over the runs (all estimated states).
+    pub nees_mean: f64,
+    /// The NEES 95 % interval.
+    pub nees_interval: (f64, f64),
+}
+
+/// Fly `profile` for `duration_s` in the EKF Monte Carlo under `settings` (truth = the
+/// nominal point, every state estimated), against its bound `phi_y_bound`.
+///
+/// # Errors
+/// Fewer than [`MIN_RUNS`] runs; filter errors.
+pub fn fly(
+    settings: &EvalSettings,
+    profile: &RotationProfile,
+    duration_s: f64,
+    phi_y_bound: f64,
+    config: &VerifyConfig,
+) -> Result<MonteCarloCheck, DesignError> {
+    if config.runs < MIN_RUNS {
+        return Err(DesignError::InvalidCount {
+            key: "design.monte_carlo.runs".into(),
+            expected: format!("at least {MIN_RUNS} runs"),
+            found: config.runs,
+        });
+    }
+    let site = alignlab_model::Site::new(settings.latitude)?;
+    let platform = PlatformModel::new(site, profile.clone()).with_kind(settings.model);
+    let mut setup = FilterSetup::for_model(platform);
+    setup.duration = duration_s;
+    setup.sample_interval = settings.sample_interval_s;
+    setup.noise_sigma = settings.noise_sigma;
+    setup.truth.clone_from(&settings.nominal);
+    setup.prior_sigma.clone_from(&settings.prior_sigma);
+    setup.filter_substeps = settings.substeps;
+    setup.truth_substeps = config.truth_substeps;
+    let states = setup.model.states();
+    let mut scheme = Scheme::ii(&settings.estimated);
+    scheme.name = "design".into();
+    let truth = simulate_truth(&setup)?;
+    let mc = MonteCarloConfig {
+        runs: config.runs,
+        seed: config.seed,
+        randomize_prior: true,
+    };
+    let out = monte_carlo(&setup, &[scheme], &truth, &mc)?;
+    let py =
+        alignlab_model::state::position(states, State::PhiY).ok_or(DesignError::InvalidValue {
+            key: "settings.model".into(),
+            expected: "a model with φy".into(),
+            found: f64::NAN,
+        })?;
+    let n = out.len() as f64;
+    let ms = out.iter().map(|r| r[0].error[py].powi(2)).sum::<f64>() / n;
+    let rms = ms.sqrt();
+    const Z975: f64 = 1.959_964;
+    let lo = phi_y_bound * (chi_square_quantile(n, -Z975) / n).sqrt();
+    let hi = phi_y_bound * (chi_square_quantile(n, Z975) / n).sqrt();
+    let nees_mean = out.iter().map(|r| r[0].nees).sum::<f64>() / n;
+    Ok(MonteCarloCheck {
+        runs: config.runs,
+        phi_y_rms: rms,
+        phi_y_bound,
+        rms_interval: (lo, hi),
+        agrees: (lo..=hi).contains(&rms),
+        nees_mean,
+        nees_interval: nees_interval(config.runs, settings.estimated.len()),
+    })
+}

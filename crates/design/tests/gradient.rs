@@ -1,0 +1,104 @@
+//! The adjoint gradient of the φy bound against central finite differences of the bound
+//! itself, for both models of the model interface, and the objective against the sweep
+//! crate's evaluator (the same bound computed another way).
+
+use alignlab_design::{DesignObjective, KnotGrid};
+use alignlab_model::units::DEG_PER_S;
+use alignlab_model::{ModelKind, RotationProfile};
+use alignlab_sweep::{EvalSettings, ObjectiveKind};
+
+fn check(settings: &EvalSettings, grid: KnotGrid, q: &[f64]) {
+    let obj = DesignObjective::new(grid, settings, ObjectiveKind::PhiYBound).unwrap();
+    let vg = obj.value_gradient(q).unwrap();
+    assert!((vg.value - obj.value(q).unwrap()).abs() <= 1e-15 * vg.value);
+    let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    assert!(scale > 0.0);
+    for j in 0..q.len() {
+        // Central differences: truncation ~h², round-off ~ε φ / h; h = 1e-4 ω_max balances.
+        let h = 1e-4 * DEG_PER_S;
+        let mut qp = q.to_vec();
+        qp[j] += h;
+        let mut qm = q.to_vec();
+        qm[j] -= h;
+        let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
+        let err = (vg.gradient[j] - fd).abs();
+        assert!(
+            err <= 1e-5 * scale,
+            "knot {j}: adjoint {:e}, central difference {fd:e} (largest component {scale:e})",
+            vg.gradient[j]
+        );
+    }
+}
+
+fn wavy(grid: &KnotGrid) -> Vec<f64> {
+    (0..grid.knots)
+        .map(|j| DEG_PER_S * (0.6 + 0.5 * (j as f64 * 0.9).sin()))
+        .collect()
+}
+
+#[test]
+fn adjoint_gradient_matches_central_differences_printed() {
+    let grid = KnotGrid::new(12, 120.0).unwrap();
+    check(&EvalSettings::bound_only(), grid, &wavy(&grid));
+}
+
+#[test]
+fn adjoint_gradient_matches_central_differences_with_substeps() {
+    let grid = KnotGrid::new(9, 60.0).unwrap();
+    let mut s = EvalSettings::bound_only();
+    s.substeps = 3;
+    s.sample_interval_s = 2.0;
+    check(&s, grid, &wavy(&grid));
+}
+
+#[test]
+fn adjoint_gradient_matches_central_differences_gauss_markov() {
+    let grid = KnotGrid::new(10, 90.0).unwrap();
+    let mut s = EvalSettings::for_model(ModelKind::printed_gauss_markov(600.0).unwrap());
+    s.compute = vec![ObjectiveKind::PhiYBound];
+    check(&s, grid, &wavy(&grid));
+}
+
+#[test]
+fn objective_equals_the_sweep_evaluator() {
+    let grid = KnotGrid::new(32, 360.0).unwrap();
+    let obj =
+        DesignObjective::new(grid, &EvalSettings::bound_only(), ObjectiveKind::PhiYBound).unwrap();
+    let q = grid.sample(&RotationProfile::scheme_ii());
+    let ours = obj.value(&q).unwrap();
+    let sweep = obj
+        .evaluate_profile(&grid.profile(&q).unwrap())
+        .unwrap()
+        .phi_y_bound
+        .unwrap();
+    // Exact against angle-addition midpoints: round-off amplified by the Cholesky.
+    assert!((ours - sweep).abs() <= 1e-7 * sweep, "{ours} vs {sweep}");
+    // Scheme II sampled at 32 knots is scheme II (a ramp is piecewise linear).
+    let ramp = obj
+        .evaluate_profile(&RotationProfile::scheme_ii())
+        .unwrap()
+        .phi_y_bound
+        .unwrap();
+    assert!((ours - ramp).abs() <= 1e-7 * ramp, "{ours} vs {ramp}");
+}
+
+/// The kinematics-generic f and h the gradient differentiates are the models' f and h.
+#[test]
+fn rates_at_equal_rates_for_lifted_kinematics() {
+    use alignlab_model::gauss_markov::PrintedGaussMarkov;
+    use alignlab_model::printed::Printed;
+    use alignlab_model::{AlignmentModel, Site};
+    let site = Site::new(0.7).unwrap();
+    let profile = RotationProfile::scheme_ii();
+    let p = Printed::new(&site, &profile);
+    let g = PrintedGaussMarkov::new(&site, &profile, 900.0);
+    for t in [0.0, 17.0, 200.0] {
+        let k = p.kinematics(t);
+        let x: [f64; 15] = std::array::from_fn(|i| 1e-4 * (i as f64 + 1.0));
+        assert_eq!(p.rates(&x, &k), p.rates_at(&x, &k.lift::<f64>()));
+        assert_eq!(p.outputs(&x, &k), p.outputs_at(&x, &k.lift::<f64>()));
+        let xg: [f64; 18] = std::array::from_fn(|i| 1e-4 * (i as f64 + 1.0));
+        assert_eq!(g.rates(&xg, &k), g.rates_at(&xg, &k.lift::<f64>()));
+        assert_eq!(g.outputs(&xg, &k), g.outputs_at(&xg, &k.lift::<f64>()));
+    }
+}
