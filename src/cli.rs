@@ -69,6 +69,10 @@ pub enum Command {
     /// Compare candidate state subsets: rank, bound, consider bias of the omitted states.
     #[command(after_help = "Example:\n  alignlab subsets analyses/subsets.toml")]
     Subsets(FigureArgs),
+    /// Design the free-form optimal rotation profile (N knots, exact gradient) under the
+    /// turntable's limits, and fly it in the EKF Monte Carlo.
+    #[command(after_help = "Example:\n  alignlab design analyses/design-360.toml --json")]
+    Design(FigureArgs),
     /// Reproduce the paper: run every analysis and write reports/ (index.md, index.html,
     /// paper/*: tables, figures, JSON).
     #[command(

@@ -21,8 +21,8 @@ use crate::load::BadInput;
 use alignlab_model::ModelKind;
 use alignlab_scenario::sweep::SweepFamily;
 use alignlab_scenario::{
-    Analysis, FilterScenario, ObservabilityScenario, SensitivityScenario, SubsetsScenario,
-    SweepScenario,
+    Analysis, DesignScenario, FilterScenario, ObservabilityScenario, SensitivityScenario,
+    SubsetsScenario, SweepScenario,
 };
 use alignlab_sweep::Search;
 
@@ -179,6 +179,7 @@ pub fn estimate(analysis: &Analysis, runs: Option<usize>) -> Estimate {
         Analysis::Filter(s) => filter(s, runs),
         Analysis::Sweep(s) => sweep(s),
         Analysis::Subsets(s) => subsets(s),
+        Analysis::Design(s) => design(s),
     }
 }
 
@@ -362,6 +363,56 @@ fn sweep(s: &SweepScenario) -> Estimate {
             ),
             runs * 4.0 * n * F64,
             runs * samples * (set.substeps as f64 + 2.0 + 40.0) * n * n * n,
+        );
+    }
+    e
+}
+
+/// A design: its family sweeps, then every start's SPG iterations (each a gradient, about
+/// eight evaluations of the bound, and the line search's evaluations, about two), then the
+/// Monte Carlo of three profiles. The reverse sweep stores four stage Jacobians of
+/// 2·N_D × (2·N_D + 3) per RK4 step, per thread.
+fn design(s: &DesignScenario) -> Estimate {
+    let d = &s.definition;
+    let set = &d.settings;
+    let dims = Dims::of(&set.model);
+    let n = dims.n;
+    let samples = (d.grid.duration_s / set.sample_interval_s).floor() + 1.0;
+    let steps = samples * set.substeps as f64;
+    let per_eval = steps * 4.0 * n * n * n;
+    let starts = (2 + d.families.len() + d.random_starts) as f64;
+    let iterations = d.spg.max_iterations as f64;
+    let mut e = Estimate::default();
+    for (i, f) in d.families.iter().enumerate() {
+        let points = match &f.definition.search {
+            Search::Grid { ranges } => ranges.iter().map(|r| r.steps as f64).product::<f64>(),
+            Search::LatinHypercube { samples, .. } => *samples as f64,
+        };
+        e.push(
+            format!("sweep.family.{i}.points"),
+            format!("{} profiles of family {:?}", short(points), f.name),
+            points * 2048.0,
+            points * per_eval,
+        );
+    }
+    let nd = 6.0_f64.min(n);
+    let store = steps * 4.0 * 2.0 * nd * (2.0 * nd + 3.0) * F64;
+    e.push(
+        format!("design.max_iterations = {}", d.spg.max_iterations),
+        format!(
+            "{} starts × {} iterations × ≈10 evaluations",
+            short(starts),
+            short(iterations)
+        ),
+        store * 2.0,
+        starts * iterations * 10.0 * per_eval,
+    );
+    if let Some(mc) = &d.monte_carlo {
+        e.push(
+            format!("design.monte_carlo_runs = {}", mc.runs),
+            format!("{} runs × 3 profiles", mc.runs),
+            samples * n * F64 * 4.0,
+            3.0 * mc.runs as f64 * steps * (mc.truth_substeps as f64 + 4.0) * n * n * n,
         );
     }
     e

@@ -104,6 +104,7 @@ fn command_of(name: &str) -> &'static str {
         "figs2-6.toml" => "sensitivity",
         "table3.toml" => "filter",
         "subsets.toml" => "subsets",
+        "design-360.toml" | "design-600.toml" => "design",
         _ => "sweep",
     }
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod design;
 pub mod filter;
 pub mod models;
 pub mod observability;
@@ -17,6 +18,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Filter(args) => filter::main(&args, limits),
         Command::Sweep(args) => sweep::main(&args, limits),
         Command::Subsets(args) => subsets::main(&args, limits),
+        Command::Design(args) => design::main(&args, limits),
         Command::Report(args) => {
             let mut sources = crate::report::sources(args.analyses.as_deref())?;
             crate::report::apply_overrides(&mut sources, &args.set)?;

@@ -5,6 +5,7 @@
 //! Deterministic: the same inputs give byte-identical files. No timestamps are written; the
 //! version and a hash of every input file are recorded instead.
 
+mod design;
 mod filter;
 mod observability;
 mod sensitivity;
@@ -40,6 +41,8 @@ const PREFERRED_ORDER: &[&str] = &[
     "subsets",
     "sweep-ramp",
     "sweep-families",
+    "design-360",
+    "design-600",
 ];
 
 /// One analysis file to run.
@@ -369,6 +372,7 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
             Analysis::Filter(s) => filter::write(&src.stem, s, &paper),
             Analysis::Sweep(s) => sweep::write(&src.stem, s, &paper),
             Analysis::Subsets(s) => subsets::write(&src.stem, s, &paper),
+            Analysis::Design(s) => design::write(&src.stem, s, &paper),
         }
         .with_context(|| src.origin.display().to_string())?;
         if !quiet {

@@ -6,7 +6,7 @@
 use alignlab_scenario::{Analysis, NoFiles, Override, load};
 use proptest::prelude::*;
 
-const FILES: [&str; 7] = [
+const FILES: [&str; 9] = [
     include_str!("../../../analyses/table1.toml"),
     include_str!("../../../analyses/table2.toml"),
     include_str!("../../../analyses/figs2-6.toml"),
@@ -14,6 +14,8 @@ const FILES: [&str; 7] = [
     include_str!("../../../analyses/subsets.toml"),
     include_str!("../../../analyses/sweep-ramp.toml"),
     include_str!("../../../analyses/sweep-families.toml"),
+    include_str!("../../../analyses/design-360.toml"),
+    include_str!("../../../analyses/design-600.toml"),
 ];
 
 const VALUES: &[&str] = &[
@@ -100,6 +102,12 @@ fn check_valid(a: &Analysis) -> Result<(), TestCaseError> {
         }
         Analysis::Subsets(s) => {
             prop_assert!(s.som_segment_s > 0.0 && s.filter.duration_s / s.som_segment_s <= 1e7);
+        }
+        Analysis::Design(s) => {
+            let d = &s.definition;
+            prop_assert!((8..=128).contains(&d.grid.knots));
+            prop_assert!(d.grid.duration_s.is_finite() && d.grid.duration_s > 0.0);
+            prop_assert!(d.monte_carlo.is_none_or(|m| m.runs >= 500));
         }
     }
     Ok(())

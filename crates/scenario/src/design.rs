@@ -1,0 +1,207 @@
+//! The `[design]` section of an `analysis = "design"` file: the free-form optimal rotation
+//! profile (the design crate).
+//!
+//! ```toml
+//! analysis = "design"
+//! latitude_deg = 45.0
+//!
+//! [design]
+//! knots = 32                       # N, 8 to 128 (piecewise-linear rate between knots)
+//! max_azimuth_deg = 720            # optional cable wrap |A(t) − A(0)| (default: none)
+//! ends_at_rest = false             # optional ω(T) = 0 (default false)
+//! random_starts = 6                # random feasible starts besides schemes I, II, families
+//! seed = 1
+//! max_iterations = 300             # SPG iterations per start
+//! tolerance = 1e-6                 # projected-gradient norm that ends a start
+//! monte_carlo_runs = 500           # EKF runs flying the optimum (≥ 500; 0: none)
+//! truth_substeps = 10
+//!
+//! [sweep]                          # the families compared with, and the evaluation settings:
+//! # exactly the keys of an analysis = "sweep" file; its constraints are the design's limits
+//! # (max_rate_deg_s, max_acceleration_deg_s2) and its max_time_s is the design's fixed T.
+//! ```
+
+use crate::error::ScenarioError;
+use crate::{FileSource, RawFile};
+use alignlab_design::{
+    DesignDefinition, DesignLimits, FamilySearch, KnotGrid, MIN_RUNS, SpgConfig, VerifyConfig,
+};
+use alignlab_model::units::DEG;
+use alignlab_model::{ModelKind, Site};
+use serde::{Deserialize, Serialize};
+
+/// `[design]` as written.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDesign {
+    /// N (default 32).
+    pub knots: Option<i64>,
+    /// Cable-wrap limit, degrees (default none).
+    pub max_azimuth_deg: Option<f64>,
+    /// ω(T) = 0 (default false).
+    pub ends_at_rest: Option<bool>,
+    /// Random feasible starts (default 6).
+    pub random_starts: Option<i64>,
+    /// Their seed (default 1).
+    pub seed: Option<i64>,
+    /// SPG iterations per start (default 300).
+    pub max_iterations: Option<i64>,
+    /// Projected-gradient tolerance (default 1e-6).
+    pub tolerance: Option<f64>,
+    /// Monte Carlo runs (default 500; 0: no verification).
+    pub monte_carlo_runs: Option<i64>,
+    /// Monte Carlo seed (default 20180104).
+    pub monte_carlo_seed: Option<i64>,
+    /// Truth RK4 steps per interval (default 10).
+    pub truth_substeps: Option<i64>,
+}
+
+/// A resolved design analysis. Everything SI.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignScenario {
+    /// Title of the analysis.
+    pub title: String,
+    /// Free text shown in reports.
+    pub description: Option<String>,
+    /// Latitude as given, degrees.
+    pub latitude_deg: f64,
+    /// The design.
+    pub definition: DesignDefinition,
+}
+
+fn count(
+    key: &str,
+    v: Option<i64>,
+    default: i64,
+    lo: i64,
+    hi: i64,
+) -> Result<usize, ScenarioError> {
+    let v = v.unwrap_or(default);
+    if (lo..=hi).contains(&v) {
+        Ok(usize::try_from(v).unwrap_or(0))
+    } else {
+        Err(ScenarioError::invalid(
+            format!("design.{key}"),
+            format!("{lo} to {hi}"),
+            v,
+        ))
+    }
+}
+
+pub(crate) fn resolve(
+    raw: &RawFile,
+    site: Site,
+    model: ModelKind,
+    files: &dyn FileSource,
+) -> Result<DesignScenario, ScenarioError> {
+    let d = raw.design.clone().unwrap_or_default();
+    if raw.sweep.is_none() {
+        return Err(ScenarioError::Schema {
+            key: "sweep".into(),
+            message: "missing: a design analysis takes its limits, evaluation settings and the \
+                      families it is compared with from a [sweep] section"
+                .into(),
+        });
+    }
+    let as_sweep = RawFile {
+        analysis: "sweep".into(),
+        design: None,
+        ..raw.clone()
+    };
+    let sweep = crate::sweep::resolve(&as_sweep, site, model, files)?;
+    let first = sweep
+        .families
+        .first()
+        .ok_or_else(|| ScenarioError::Schema {
+            key: "sweep.family".into(),
+            message: "a design needs at least one [[sweep.family]] to compare with".into(),
+        })?;
+    let c = first.definition.constraints;
+    let knots = count("knots", d.knots, 32, 8, 128)?;
+    let grid = KnotGrid::new(knots, c.max_time_s)
+        .map_err(|e| ScenarioError::invalid("design.knots", "8 to 128", e))?;
+    let max_azimuth = match d.max_azimuth_deg {
+        None => None,
+        Some(a) if a.is_finite() && a > 0.0 => Some(a * DEG),
+        Some(a) => {
+            return Err(ScenarioError::invalid(
+                "design.max_azimuth_deg",
+                "a finite angle > 0°",
+                a,
+            ));
+        }
+    };
+    let limits = DesignLimits {
+        max_rate: c.max_rate,
+        max_acceleration: c.max_acceleration,
+        max_azimuth,
+        ends_at_rest: d.ends_at_rest.unwrap_or(false),
+    };
+    limits.validate(&grid).map_err(|e| match e {
+        alignlab_design::DesignError::Infeasible { key, reason } => {
+            ScenarioError::invalid(key, reason, d.max_azimuth_deg.unwrap_or(f64::NAN))
+        }
+        other => ScenarioError::invalid("design", "valid limits", other),
+    })?;
+    let tolerance = d.tolerance.unwrap_or(1e-6);
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(ScenarioError::invalid(
+            "design.tolerance",
+            "a finite value > 0",
+            tolerance,
+        ));
+    }
+    let runs = count("monte_carlo_runs", d.monte_carlo_runs, 500, 0, 1_000_000)?;
+    if runs != 0 && runs < MIN_RUNS {
+        return Err(ScenarioError::invalid(
+            "design.monte_carlo_runs",
+            format!("0 (no verification) or at least {MIN_RUNS}"),
+            runs,
+        ));
+    }
+    let seed = |v: Option<i64>, default: i64| u64::try_from(v.unwrap_or(default)).unwrap_or(0);
+    let families: Vec<FamilySearch> = sweep
+        .families
+        .iter()
+        .map(|f| FamilySearch {
+            name: f.name.clone(),
+            definition: f.definition.clone(),
+        })
+        .collect();
+    if let Some(i) = families.iter().position(|f| f.definition.constraints != c) {
+        return Err(ScenarioError::Schema {
+            key: format!("sweep.family.{i}"),
+            message: "every family of a design shares the design's limits".into(),
+        });
+    }
+    Ok(DesignScenario {
+        title: raw
+            .title
+            .clone()
+            .unwrap_or_else(|| "Optimal rotation profile".into()),
+        description: raw.description.clone(),
+        latitude_deg: raw.latitude_deg,
+        definition: DesignDefinition {
+            grid,
+            limits,
+            settings: first.definition.settings.clone(),
+            objective: first.definition.objective,
+            spg: SpgConfig {
+                max_iterations: count("max_iterations", d.max_iterations, 300, 1, 100_000)?,
+                tolerance,
+            },
+            random_starts: count("random_starts", d.random_starts, 6, 0, 1000)?,
+            seed: seed(d.seed, 1),
+            families,
+            monte_carlo: if runs > 0 {
+                Some(VerifyConfig {
+                    runs,
+                    seed: seed(d.monte_carlo_seed, 20_180_104),
+                    truth_substeps: count("truth_substeps", d.truth_substeps, 10, 1, 1000)?,
+                })
+            } else {
+                None
+            },
+        },
+    })
+}
