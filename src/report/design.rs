@@ -194,6 +194,43 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     md.push_str("## Bounds, yardsticks and the Monte Carlo\n\n");
     md.push_str(&t.to_markdown());
     md.push_str("\nThe yardstick is the φy bound of the same profile with the 12 gyro coefficients known exactly (only the states with dynamics estimated). Monte Carlo: each run draws the filter's prior mean from N(truth, P0) and fresh noise; the interval is where the RMS of that many runs falls with 95 % probability if the bound is the true spread.\n\n");
+    for f in &out.monte_carlo {
+        let k = &f.check;
+        let nees_in = (k.nees_interval.0..=k.nees_interval.1).contains(&k.nees_mean);
+        let _ = writeln!(
+            md,
+            "- Monte Carlo of {}: φy RMS {}″ {} its bound's 95 % interval; mean NEES {} {} its interval {} – {}{}",
+            f.name,
+            arcsec(k.phi_y_rms),
+            if k.agrees { "inside" } else { "outside" },
+            format_sig(k.nees_mean, 4),
+            if nees_in { "inside" } else { "outside" },
+            format_sig(k.nees_interval.0, 4),
+            format_sig(k.nees_interval.1, 4),
+            if k.nees_mean > k.nees_interval.1 {
+                " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound."
+            } else {
+                "."
+            }
+        );
+    }
+    if let (Some(opt), Some(fam)) = (
+        out.monte_carlo.iter().find(|f| f.name == "optimal"),
+        out.monte_carlo.iter().find(|f| f.name.starts_with("best ")),
+    ) {
+        let _ = writeln!(
+            md,
+            "\nFlown the same way, the optimum's φy RMS ({}″) {} that of the best family member, {} ({}″).\n",
+            arcsec(opt.check.phi_y_rms),
+            if opt.check.phi_y_rms < fam.check.phi_y_rms {
+                "beats"
+            } else {
+                "does not beat"
+            },
+            fam.name,
+            arcsec(fam.check.phi_y_rms),
+        );
+    }
     c.tables
         .push(("Optimal profile against the references".into(), t));
     let mut st = Table::new([
