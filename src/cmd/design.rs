@@ -65,7 +65,9 @@ pub struct DesignOutput {
     pub references: Vec<Reference>,
     /// The Monte Carlo of the optimum, the best family member and scheme II (if requested).
     pub monte_carlo: Vec<Flight>,
-    /// Elapsed time of the design (optimisation) alone, s.
+    /// Elapsed time of the design (optimisation) alone, s (text output only: the JSON and
+    /// the report stay reproducible).
+    #[serde(skip)]
     pub design_seconds: f64,
 }
 
