@@ -51,7 +51,7 @@
 use crate::kinematics::{Kinematics, Site, Turntable};
 use crate::levelled::azimuth_rate;
 use crate::mechanisation::{cross, gyro_output_errors, ideal_platform_rate};
-use crate::model::{AlignmentModel, Scalar};
+use crate::model::{AlignmentModel, KinematicOps, KinematicScalar, Scalar};
 use crate::printed;
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
@@ -105,10 +105,47 @@ impl<'a> Caged<'a> {
 
     /// (C1): the tilt rates $[\dot\varphi_x, \dot\varphi_z]$.
     #[inline]
-    fn tilt_rate<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; 2] {
-        let omega = k.vertical_rate - self.vertical_earth_rate;
+    fn tilt_rate<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+        &self,
+        x: &[D; N_STATES],
+        k: &Kinematics<K>,
+    ) -> [D; 2] {
+        // ω = V − Ω sin L, written so that V may carry derivatives.
+        let earth = D::from(self.vertical_earth_rate);
         let (phi_x, phi_z, d_sy, d_oy) = (x[0], x[2], x[10], x[13]);
-        [-(phi_z + d_oy) * omega, (phi_x + d_sy) * omega]
+        let (a, b) = (phi_z + d_oy, phi_x + d_sy);
+        [
+            -(a * k.vertical_rate - a * earth),
+            b * k.vertical_rate - b * earth,
+        ]
+    }
+
+    /// f (C1, C2), for kinematics of either scalar.
+    #[inline]
+    fn rates_of<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+        &self,
+        x: &[D; N_STATES],
+        k: &Kinematics<K>,
+    ) -> [D; N_DYNAMIC] {
+        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
+        [dphi_x, azimuth_rate(x, k), dphi_z]
+    }
+
+    /// h (C3, C4), for kinematics of either scalar.
+    #[inline]
+    fn outputs_of<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+        &self,
+        x: &[D; N_STATES],
+        k: &Kinematics<K>,
+    ) -> [D; N_OUTPUTS] {
+        let w = ideal_platform_rate(k);
+        let coupling = cross([x[0], x[1], x[2]], w);
+        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
+        // (M4): geometric term plus the tilt rate the gyros sense.
+        let zero = D::from(0.0);
+        let d_omega = [dphi_x - coupling[0], zero, dphi_z - coupling[2]];
+        let o = gyro_output_errors(x, k, d_omega);
+        [o[0], o[2]]
     }
 }
 
@@ -125,21 +162,21 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Caged<'_> {
 
     #[inline]
     fn rates<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_DYNAMIC] {
-        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
-        // (C1, C2)
-        [dphi_x, azimuth_rate(x, k), dphi_z]
+        self.rates_of(x, k)
     }
 
     #[inline]
     fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
-        let w = ideal_platform_rate(k);
-        let coupling = cross([x[0], x[1], x[2]], w);
-        let [dphi_x, dphi_z] = self.tilt_rate(x, k);
-        // (M4): geometric term plus the tilt rate the gyros sense.
-        let zero = D::from(0.0);
-        let d_omega = [dphi_x - coupling[0], zero, dphi_z - coupling[2]];
-        let o = gyro_output_errors(x, k, d_omega);
-        // (C3, C4)
-        [o[0], o[2]]
+        self.outputs_of(x, k)
+    }
+
+    #[inline]
+    fn rates_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_DYNAMIC] {
+        self.rates_of(x, k)
+    }
+
+    #[inline]
+    fn outputs_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_OUTPUTS] {
+        self.outputs_of(x, k)
     }
 }

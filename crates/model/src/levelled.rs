@@ -50,7 +50,7 @@
 
 use crate::kinematics::{Kinematics, Site, Turntable};
 use crate::mechanisation::{cross, gyro_output_errors, ideal_platform_rate};
-use crate::model::{AlignmentModel, Scalar};
+use crate::model::{AlignmentModel, KinematicOps, KinematicScalar, Scalar};
 use crate::printed;
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
@@ -103,7 +103,10 @@ impl<'a> Levelled<'a> {
 /// $\dot\varphi_y$ (L2), shared with [`crate::caged`]: the azimuth servo loop on the Y gyro.
 #[inline]
 #[must_use]
-pub fn azimuth_rate<D: Scalar>(x: &[D; N_STATES], k: &Kinematics) -> D {
+pub fn azimuth_rate<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+) -> D {
     let w = ideal_platform_rate(k);
     let coupling = cross([x[0], x[1], x[2]], w);
     let zero = D::from(0.0);
@@ -130,14 +133,33 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Levelled<'_> {
 
     #[inline]
     fn outputs<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics) -> [D; N_OUTPUTS] {
-        let w = ideal_platform_rate(k);
-        let coupling = cross([x[0], x[1], x[2]], w);
-        // (M4) with (L1): the horizontal rate error is the geometric term alone; the
-        // vertical one (φ̇y) does not reach the X and Z outputs at first order.
-        let zero = D::from(0.0);
-        let d_omega = [-coupling[0], zero, -coupling[2]];
-        let o = gyro_output_errors(x, k, d_omega);
-        // (L3, L4)
-        [o[0], o[2]]
+        current_errors(x, k)
     }
+
+    #[inline]
+    fn rates_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_DYNAMIC] {
+        [azimuth_rate(x, k)]
+    }
+
+    #[inline]
+    fn outputs_at<D: Scalar>(&self, x: &[D; N_STATES], k: &Kinematics<D>) -> [D; N_OUTPUTS] {
+        current_errors(x, k)
+    }
+}
+
+/// The X and Z current errors (L3, L4), for kinematics of either scalar.
+#[inline]
+fn current_errors<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+) -> [D; N_OUTPUTS] {
+    let w = ideal_platform_rate(k);
+    let coupling = cross([x[0], x[1], x[2]], w);
+    // (M4) with (L1): the horizontal rate error is the geometric term alone; the
+    // vertical one (φ̇y) does not reach the X and Z outputs at first order.
+    let zero = D::from(0.0);
+    let d_omega = [-coupling[0], zero, -coupling[2]];
+    let o = gyro_output_errors(x, k, d_omega);
+    // (L3, L4)
+    [o[0], o[2]]
 }

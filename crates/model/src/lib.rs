@@ -47,7 +47,10 @@ pub mod units;
 
 pub use error::ModelError;
 pub use kinematics::{Kinematics, Site, Turntable};
-pub use model::{AlignmentModel, Linearization, ModelInfo, ModelKind, PlatformModel, Scalar};
+pub use model::{
+    AlignmentModel, KinematicOps, KinematicScalar, Linearization, ModelInfo, ModelKind,
+    PlatformModel, Scalar,
+};
 pub use noise::{BiasInstability, GyroNoise};
 pub use profile::{RateSegment, RotationProfile};
 pub use propagate::{Augmented, Midpoint, Propagator, StepSensitivity, propagate_step, rk4_step};

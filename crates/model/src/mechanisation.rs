@@ -113,17 +113,17 @@
 
 use crate::error::ModelError;
 use crate::kinematics::Kinematics;
-use crate::model::{AlignmentModel, PlatformModel, Scalar};
+use crate::model::{AlignmentModel, KinematicOps, KinematicScalar, PlatformModel, Scalar};
 use crate::propagate::rk4_step;
 use crate::state::{State, position};
 use crate::with_model;
 use serde::Serialize;
 
-/// The inertial rate of the ideal platform frame in c, $\omega_c = (cW, V, sW)$ (M2), as
-/// three f64.
+/// The inertial rate of the ideal platform frame in c, $\omega_c = (cW, V, sW)$ (M2), in the
+/// kinematics' scalar.
 #[inline]
 #[must_use]
-pub fn ideal_platform_rate(k: &Kinematics) -> [f64; 3] {
+pub fn ideal_platform_rate<K: KinematicScalar>(k: &Kinematics<K>) -> [K; 3] {
     [
         k.cos_azimuth * k.horizontal_earth_rate,
         k.vertical_rate,
@@ -138,7 +138,11 @@ pub fn ideal_platform_rate(k: &Kinematics) -> [f64; 3] {
 /// `x` holds the 15 states in the order of Eq. 18.
 #[inline]
 #[must_use]
-pub fn gyro_output_errors<D: Scalar>(x: &[D; 15], k: &Kinematics, d_omega: [D; 3]) -> [D; 3] {
+pub fn gyro_output_errors<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; 15],
+    k: &Kinematics<K>,
+    d_omega: [D; 3],
+) -> [D; 3] {
     let [
         _phi_x,
         _phi_y,
@@ -167,10 +171,10 @@ pub fn gyro_output_errors<D: Scalar>(x: &[D; 15], k: &Kinematics, d_omega: [D; 3
     ]
 }
 
-/// $\varphi\times\omega$ for a scalar φ and an f64 ω.
+/// $\varphi\times\omega$ for a state-scalar φ and a kinematic-scalar ω.
 #[inline]
 #[must_use]
-pub fn cross<D: Scalar>(phi: [D; 3], w: [f64; 3]) -> [D; 3] {
+pub fn cross<D: Scalar + KinematicOps<K>, K: KinematicScalar>(phi: [D; 3], w: [K; 3]) -> [D; 3] {
     [
         phi[1] * w[2] - phi[2] * w[1],
         phi[2] * w[0] - phi[0] * w[2],

@@ -379,6 +379,20 @@ impl AlignmentModel<3, 1, 2, 3> for TiltVariant<'_> {
     fn outputs<D: alignlab_model::Scalar>(&self, x: &[D; 3], _k: &Kinematics) -> [D; 1] {
         [x[0]]
     }
+    fn rates_at<D: alignlab_model::Scalar>(&self, x: &[D; 3], k: &Kinematics<D>) -> [D; 2] {
+        let w = [
+            k.cos_azimuth * k.horizontal_earth_rate,
+            k.vertical_rate,
+            D::from(-self.azimuth) * k.sin_azimuth * k.horizontal_earth_rate,
+        ];
+        [
+            (x[2] * w[1] - x[1] * w[2]) * self.coupling,
+            (x[1] * w[0] - x[0] * w[1]) * self.coupling,
+        ]
+    }
+    fn outputs_at<D: alignlab_model::Scalar>(&self, x: &[D; 3], _k: &Kinematics<D>) -> [D; 1] {
+        [x[0]]
+    }
 }
 
 /// Finding 3: the ramp's rotation and the tilt's precession have the same sense under the
