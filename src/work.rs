@@ -20,10 +20,11 @@
 use crate::cmd::sweep_stream::SCATTER_KEEP;
 use crate::load::BadInput;
 use alignlab_model::ModelKind;
+use alignlab_scenario::conclusions::FilterCell;
 use alignlab_scenario::sweep::SweepFamily;
 use alignlab_scenario::{
-    Analysis, FilterScenario, ObservabilityScenario, SensitivityScenario, SubsetsScenario,
-    SweepScenario,
+    Analysis, ConclusionsScenario, FilterScenario, ObservabilityScenario, SensitivityScenario,
+    SubsetsScenario, SweepScenario,
 };
 use alignlab_sweep::{EVALUATIONS_KEPT_UP_TO, STREAM_BATCH, Search};
 
@@ -180,6 +181,7 @@ pub fn estimate(analysis: &Analysis, runs: Option<usize>) -> Estimate {
         Analysis::Filter(s) => filter(s, runs),
         Analysis::Sweep(s) => sweep(s),
         Analysis::Subsets(s) => subsets(s),
+        Analysis::Conclusions(s) => conclusions(s),
     }
 }
 
@@ -288,6 +290,32 @@ fn filter_parts(
         runs_f * schemes_f * 4.0 * n * F64,
         mc,
     );
+    e
+}
+
+/// Every model's SOMs and every model × reading's bounds (no Monte Carlo).
+fn conclusions(s: &ConclusionsScenario) -> Estimate {
+    let mut e = Estimate::default();
+    for o in &s.observability {
+        e.parts.extend(observability(o).parts);
+    }
+    for row in &s.filter {
+        for cell in row {
+            match cell {
+                FilterCell::Run(f) => {
+                    let p = filter_parts(
+                        f,
+                        0,
+                        "conclusions.filter_file",
+                        f.schemes.len(),
+                        f.groups().len(),
+                    );
+                    e.parts.extend(p.parts.into_iter().take(1));
+                }
+                FilterCell::NotAvailable(_) => {}
+            }
+        }
+    }
     e
 }
 

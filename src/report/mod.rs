@@ -5,6 +5,7 @@
 //! Deterministic: the same inputs give byte-identical files. No timestamps are written; the
 //! version and a hash of every input file are recorded instead.
 
+mod conclusions;
 mod filter;
 mod mechanisation;
 mod observability;
@@ -372,6 +373,7 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
             Analysis::Filter(s) => filter::write(&src.stem, s, &paper),
             Analysis::Sweep(s) => sweep::write(&src.stem, s, &paper),
             Analysis::Subsets(s) => subsets::write(&src.stem, s, &paper),
+            Analysis::Conclusions(s) => conclusions::write(&src.stem, s, &paper),
         }
         .with_context(|| src.origin.display().to_string())?;
         if !quiet {

@@ -35,6 +35,7 @@
 //! angles, ppm for scale-factor errors, °/h for biases.
 
 mod common;
+pub mod conclusions;
 mod error;
 pub mod filter;
 pub mod observability;
@@ -47,6 +48,7 @@ pub use common::{
     FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_model,
     resolve_site, resolve_state_values, resolve_states,
 };
+pub use conclusions::ConclusionsScenario;
 pub use error::ScenarioError;
 pub use filter::FilterScenario;
 pub use observability::{ObservabilityCase, ObservabilityScenario};
@@ -58,7 +60,14 @@ pub use sweep::SweepScenario;
 use serde::Deserialize;
 
 /// The analysis kinds, by the value of the top-level `analysis` key.
-pub const ANALYSIS_KINDS: &[&str] = &["observability", "sensitivity", "filter", "sweep", "subsets"];
+pub const ANALYSIS_KINDS: &[&str] = &[
+    "observability",
+    "sensitivity",
+    "filter",
+    "sweep",
+    "subsets",
+    "conclusions",
+];
 
 /// An analysis file as written (after overrides), before validation.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -93,6 +102,8 @@ pub struct RawFile {
     pub sweep: Option<sweep::RawSweep>,
     /// State-subset comparison settings.
     pub subsets: Option<subsets::RawSubsets>,
+    /// "Which conclusions survive" settings.
+    pub conclusions: Option<conclusions::RawConclusions>,
 }
 
 /// A resolved analysis of any kind (boxed: the scenarios differ much in size).
@@ -108,6 +119,8 @@ pub enum Analysis {
     Sweep(Box<SweepScenario>),
     /// State-subset comparison.
     Subsets(Box<SubsetsScenario>),
+    /// The headline results under every model and noise reading.
+    Conclusions(Box<ConclusionsScenario>),
 }
 
 impl Analysis {
@@ -120,6 +133,7 @@ impl Analysis {
             Self::Filter(_) => "filter",
             Self::Sweep(_) => "sweep",
             Self::Subsets(_) => "subsets",
+            Self::Conclusions(_) => "conclusions",
         }
     }
 }
@@ -171,6 +185,7 @@ pub fn load(
         ("filter", raw.filter.is_some()),
         ("sweep", raw.sweep.is_some()),
         ("subsets", raw.subsets.is_some()),
+        ("conclusions", raw.conclusions.is_some()),
     ];
     for (section, present) in sections {
         if present && section != raw.analysis && ANALYSIS_KINDS.contains(&raw.analysis.as_str()) {
@@ -200,6 +215,9 @@ pub fn load(
         )?))),
         "subsets" => Ok(Analysis::Subsets(Box::new(subsets::resolve(
             &raw, site, model, files,
+        )?))),
+        "conclusions" => Ok(Analysis::Conclusions(Box::new(conclusions::resolve(
+            &raw, files,
         )?))),
         other => Err(ScenarioError::invalid(
             "analysis",

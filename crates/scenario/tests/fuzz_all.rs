@@ -101,6 +101,9 @@ fn check_valid(a: &Analysis) -> Result<(), TestCaseError> {
         Analysis::Subsets(s) => {
             prop_assert!(s.som_segment_s > 0.0 && s.filter.duration_s / s.som_segment_s <= 1e7);
         }
+        Analysis::Conclusions(s) => {
+            prop_assert_eq!(s.observability.len(), s.models.len());
+        }
     }
     Ok(())
 }
