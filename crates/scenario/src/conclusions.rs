@@ -208,7 +208,12 @@ pub(crate) fn resolve(
     let mut filter = Vec::new();
     for model in &c.models {
         let set_model = format!("model = {model:?}");
-        match named(obs_key, &c.observability_file, files, &[set_model.clone()])? {
+        match named(
+            obs_key,
+            &c.observability_file,
+            files,
+            std::slice::from_ref(&set_model),
+        )? {
             Analysis::Observability(s) => observability.push(*s),
             other => {
                 return Err(ScenarioError::invalid(
