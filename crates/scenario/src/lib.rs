@@ -35,6 +35,7 @@
 //! angles, ppm for scale-factor errors, °/h for biases.
 
 mod common;
+pub mod conclusions;
 pub mod design;
 mod error;
 pub mod filter;
@@ -48,6 +49,7 @@ pub use common::{
     FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_model,
     resolve_site, resolve_state_values, resolve_states,
 };
+pub use conclusions::ConclusionsScenario;
 pub use design::DesignScenario;
 pub use error::ScenarioError;
 pub use filter::FilterScenario;
@@ -67,6 +69,7 @@ pub const ANALYSIS_KINDS: &[&str] = &[
     "sweep",
     "subsets",
     "design",
+    "conclusions",
 ];
 
 /// An analysis file as written (after overrides), before validation.
@@ -104,6 +107,8 @@ pub struct RawFile {
     pub subsets: Option<subsets::RawSubsets>,
     /// Free-form profile design settings.
     pub design: Option<design::RawDesign>,
+    /// "Which conclusions survive" settings.
+    pub conclusions: Option<conclusions::RawConclusions>,
 }
 
 /// A resolved analysis of any kind (boxed: the scenarios differ much in size).
@@ -121,6 +126,8 @@ pub enum Analysis {
     Subsets(Box<SubsetsScenario>),
     /// Free-form optimal rotation profile.
     Design(Box<DesignScenario>),
+    /// The headline results under every model and noise reading.
+    Conclusions(Box<ConclusionsScenario>),
 }
 
 impl Analysis {
@@ -134,6 +141,7 @@ impl Analysis {
             Self::Sweep(_) => "sweep",
             Self::Subsets(_) => "subsets",
             Self::Design(_) => "design",
+            Self::Conclusions(_) => "conclusions",
         }
     }
 }
@@ -186,6 +194,7 @@ pub fn load(
         ("sweep", raw.sweep.is_some()),
         ("subsets", raw.subsets.is_some()),
         ("design", raw.design.is_some()),
+        ("conclusions", raw.conclusions.is_some()),
     ];
     for (section, present) in sections {
         // A design takes its limits, settings and families from a [sweep] section.
@@ -224,6 +233,9 @@ pub fn load(
         )?))),
         "design" => Ok(Analysis::Design(Box::new(design::resolve(
             &raw, site, model, files,
+        )?))),
+        "conclusions" => Ok(Analysis::Conclusions(Box::new(conclusions::resolve(
+            &raw, files,
         )?))),
         other => Err(ScenarioError::invalid(
             "analysis",

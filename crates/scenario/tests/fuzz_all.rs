@@ -109,6 +109,9 @@ fn check_valid(a: &Analysis) -> Result<(), TestCaseError> {
             prop_assert!(d.grid.duration_s.is_finite() && d.grid.duration_s > 0.0);
             prop_assert!(d.monte_carlo.is_none_or(|m| m.runs >= 500));
         }
+        Analysis::Conclusions(s) => {
+            prop_assert_eq!(s.observability.len(), s.models.len());
+        }
     }
     Ok(())
 }
