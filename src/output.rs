@@ -96,15 +96,22 @@ fn remove_any(p: &Path) {
 /// On Ctrl-C (SIGINT, SIGTERM): remove every staging folder and file, say so, exit 130.
 pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
-        // A second pass catches a folder the main thread re-created meanwhile.
-        for _ in 0..2 {
+        note("alignlab: interrupted; no output written");
+        // The main thread keeps writing until the process ends and may re-create a staging
+        // folder (a page's `create_dir_all`) after it was removed: remove them in several
+        // passes spread over 0.2 s, the last one immediately before the exit.
+        let remove_all = || {
             if let Ok(list) = STAGING.lock() {
                 for p in list.iter() {
                     remove_any(p);
                 }
             }
+        };
+        for _ in 0..10 {
+            remove_all();
+            std::thread::sleep(std::time::Duration::from_millis(20));
         }
-        note("alignlab: interrupted; no output written");
+        remove_all();
         std::process::exit(130);
     });
 }
