@@ -165,7 +165,21 @@ where
         let full = self.full(z);
         let f = self.model.rates(&full, k);
         let ja = self.model.active_tangent(&full, k);
-        let mut s = ja.fixed_columns::<ND>(0) * z.s;
+        // S' = ∂f/∂X_D · S, written out rather than as a matrix product: the product is
+        // ND × ND by ND × NA (3 × 3 by 3 × 7 for the printed model), and left to nalgebra's
+        // `Mul` its inlining came and went with unrelated changes elsewhere in the crate
+        // (a 30 % swing of the sensitivity run). The sum runs over k in order, as `Mul`'s
+        // does, so the values are the same to the bit.
+        let mut s = SMatrix::<f64, ND, NA>::zeros();
+        for c in 0..NA {
+            for r in 0..ND {
+                let mut acc = ja[(r, 0)] * z.s[(0, c)];
+                for q in 1..ND {
+                    acc += ja[(r, q)] * z.s[(q, c)];
+                }
+                s[(r, c)] = acc;
+            }
+        }
         // The constant columns get the direct forcing ∂f/∂X_C.
         for c in ND..NA {
             for r in 0..ND {
