@@ -22,9 +22,7 @@
 
 use crate::error::FilterError;
 use crate::fixed;
-use crate::frame::{
-    FrameResiduals, FrameStates, VirtualFrame, dynamics_mismatch_in, output_mismatch_in,
-};
+use crate::frame::{FrameResiduals, FrameStates, VirtualFrame, mismatch_in};
 use crate::information::{Bound, InformationAnalysis, information_analysis};
 use crate::joint::{LinearError, linear_error};
 use crate::scenario::FilterSetup;
@@ -487,8 +485,7 @@ where
     let mut out_max = [0.0f64; NY];
     for (x, &t) in truth.states.iter().zip(&truth.times) {
         let x: [f64; NX] = fixed("truth state", x)?;
-        let d = dynamics_mismatch_in(model, at, &x, frame, t);
-        let o = output_mismatch_in(model, at, &x, frame, t);
+        let (d, o) = mismatch_in(model, at, &x, frame, t);
         for i in 0..ND {
             dyn_max[i] = dyn_max[i].max(d[i].abs());
         }

@@ -68,6 +68,7 @@
 
 use crate::error::FilterError;
 use crate::fixed;
+use alignlab_model::mechanisation::RELABELLING;
 use alignlab_model::state::name_list;
 use alignlab_model::{AlignmentModel, PlatformModel, State, with_model};
 use nalgebra::{Rotation3, Vector3};
@@ -208,19 +209,10 @@ impl VirtualFrame {
     }
 
     fn turn(&self, at: &FrameStates, y: &mut [f64], sign: f64) {
-        let [tx, ty, tz] = self.theta.map(|t| sign * t);
-        let [px, py, pz] = at.phi;
-        let [sx, sy, sz] = at.ds;
-        let [ox, oy, oz] = at.dor;
-        y[px] += tx;
-        y[py] += ty;
-        y[pz] += tz;
-        y[sx] -= tz;
-        y[ox] -= ty;
-        y[oy] -= tz;
-        y[sy] -= tx;
-        y[sz] -= ty;
-        y[oz] -= tx;
+        for (s, axis, s_sign) in RELABELLING {
+            let i = at.position(s).expect("one of the nine frame states");
+            y[i] += sign * s_sign * self.theta[axis];
+        }
     }
 
     /// The misalignments alone turned into this frame: φ' = φ + θ.
@@ -308,54 +300,27 @@ impl FrameResiduals {
     }
 }
 
-/// $f(x', t) - f(x, t)$ for a model with fixed sizes (one entry per dynamic state).
-pub(crate) fn dynamics_mismatch_in<
-    M,
-    const NX: usize,
-    const NY: usize,
-    const ND: usize,
-    const NA: usize,
->(
+/// $f(x', t) - f(x, t)$ (one entry per dynamic state) and $h(x', t) - h(x, t)$ (one entry
+/// per output) for a model with fixed sizes, with the kinematics of `t` computed once.
+pub(crate) fn mismatch_in<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     m: &M,
     at: &FrameStates,
     x: &[f64; NX],
     frame: &VirtualFrame,
     t: f64,
-) -> [f64; ND]
+) -> ([f64; ND], [f64; NY])
 where
     M: AlignmentModel<NX, NY, ND, NA>,
 {
     let mut xv = *x;
     frame.to_virtual_in_place(at, &mut xv);
     let k = m.kinematics(t);
-    let a = m.rates(&xv, &k);
-    let b = m.rates(x, &k);
-    std::array::from_fn(|i| a[i] - b[i])
-}
-
-/// $h(x', t) - h(x, t)$ for a model with fixed sizes (one entry per output).
-pub(crate) fn output_mismatch_in<
-    M,
-    const NX: usize,
-    const NY: usize,
-    const ND: usize,
-    const NA: usize,
->(
-    m: &M,
-    at: &FrameStates,
-    x: &[f64; NX],
-    frame: &VirtualFrame,
-    t: f64,
-) -> [f64; NY]
-where
-    M: AlignmentModel<NX, NY, ND, NA>,
-{
-    let mut xv = *x;
-    frame.to_virtual_in_place(at, &mut xv);
-    let k = m.kinematics(t);
-    let a = m.outputs(&xv, &k);
-    let b = m.outputs(x, &k);
-    std::array::from_fn(|i| a[i] - b[i])
+    let (fv, f) = (m.rates(&xv, &k), m.rates(x, &k));
+    let (hv, h) = (m.outputs(&xv, &k), m.outputs(x, &k));
+    (
+        std::array::from_fn(|i| fv[i] - f[i]),
+        std::array::from_fn(|i| hv[i] - h[i]),
+    )
 }
 
 /// $f(x', t) - f(x, t)$: the dynamics mismatch of the model written in `frame` (module docs),
@@ -374,7 +339,7 @@ pub fn dynamics_mismatch(
     let at = FrameStates::of(model.states())?;
     with_model!(model, |m| {
         let x = fixed("state", x)?;
-        Ok(dynamics_mismatch_in(&m, &at, &x, frame, t).to_vec())
+        Ok(mismatch_in(&m, &at, &x, frame, t).0.to_vec())
     })
 }
 
@@ -392,6 +357,6 @@ pub fn output_mismatch(
     let at = FrameStates::of(model.states())?;
     with_model!(model, |m| {
         let x = fixed("state", x)?;
-        Ok(output_mismatch_in(&m, &at, &x, frame, t).to_vec())
+        Ok(mismatch_in(&m, &at, &x, frame, t).1.to_vec())
     })
 }

@@ -183,7 +183,8 @@ pub fn cross<D: Scalar + KinematicOps<K>, K: KinematicScalar>(phi: [D; 3], w: [K
 }
 
 /// The nine states (M9) touches and how each moves with θ: (state, component of θ, sign).
-const RELABELLING: [(State, usize, f64); 9] = [
+/// The one statement of the map; the filter's virtual frames turn states with it too.
+pub const RELABELLING: [(State, usize, f64); 9] = [
     (State::PhiX, 0, 1.0),
     (State::PhiY, 1, 1.0),
     (State::PhiZ, 2, 1.0),
