@@ -781,9 +781,6 @@ pub fn reasons(e: &Evaluation) -> String {
     v.join("; ")
 }
 
-/// How a CSV objective column reads its value (field units).
-pub type ObjectiveColumn = fn(&alignlab_sweep::Objectives) -> Option<f64>;
-
 pub use super::WrittenFigure;
 
 /// Field-unit axis label of a family parameter.

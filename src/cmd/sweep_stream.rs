@@ -4,13 +4,11 @@
 //! scatter). Nothing here holds more than the summaries, so a sweep of 10⁶ profiles needs
 //! the memory of its summaries, not of its evaluations.
 
-use super::sweep::{
-    ObjectiveColumn, SCHEME_II_RATE_DEG_S, SCHEME_II_TIME_S, bound_arcsec, param_field, reasons,
-};
+use super::sweep::{SCHEME_II_RATE_DEG_S, SCHEME_II_TIME_S, bound_arcsec, param_field, reasons};
 use crate::csv::{field, number};
 use crate::load::BadInput;
-use alignlab_model::units::{ARCSEC, DEG_PER_S, DEG_PER_S2};
-use alignlab_sweep::{Evaluation, SweepDefinition};
+use alignlab_model::units::{DEG_PER_S, DEG_PER_S2};
+use alignlab_sweep::{Evaluation, Objectives, SweepDefinition};
 use std::collections::{BTreeMap, HashSet};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -20,79 +18,6 @@ use std::path::{Path, PathBuf};
 pub const EVALUATIONS_CSV: &str = "sweep_evaluations.csv";
 /// Its data dictionary: one row per column of [`EVALUATIONS_CSV`].
 pub const COLUMNS_CSV: &str = "sweep_columns.csv";
-
-/// The objective columns, in field units.
-const OBJECTIVES: [(&str, &str, &str, ObjectiveColumn); 12] = [
-    (
-        "phi_x_bound_arcsec",
-        "arcsec",
-        "final 1σ Cramér-Rao bound of φx",
-        |o| o.phi_x_bound.map(|v| v / ARCSEC),
-    ),
-    (
-        "phi_y_bound_arcsec",
-        "arcsec",
-        "final 1σ Cramér-Rao bound of φy (azimuth)",
-        |o| o.phi_y_bound.map(|v| v / ARCSEC),
-    ),
-    (
-        "phi_z_bound_arcsec",
-        "arcsec",
-        "final 1σ Cramér-Rao bound of φz",
-        |o| o.phi_z_bound.map(|v| v / ARCSEC),
-    ),
-    (
-        "phi_y_initial_bound_arcsec",
-        "arcsec",
-        "the prior's φy 1σ",
-        |o| o.phi_y_initial_bound.map(|v| v / ARCSEC),
-    ),
-    (
-        "phi_y_characteristic",
-        "(rad/s)/rad",
-        "output-sensitivity characteristic of φy, (rad/s)/rad (SI)",
-        |o| o.phi_y_characteristic,
-    ),
-    (
-        "phi_y_variance_reduction",
-        "1",
-        "variance reduction of φy(T) against the prior: 1 − P(T)/P_prior(T)",
-        |o| o.phi_y_variance_reduction,
-    ),
-    (
-        "som_rank",
-        "1",
-        "rank of the stripped observability matrix",
-        |o| o.som_rank.map(|r| r as f64),
-    ),
-    (
-        "som_min_singular_value",
-        "1",
-        "smallest singular value of the SOM",
-        |o| o.som_min_singular_value,
-    ),
-    (
-        "som_condition_number",
-        "1",
-        "condition number of the SOM (empty when infinite)",
-        |o| o.som_condition_number,
-    ),
-    (
-        "d_optimality",
-        "1",
-        "log det J̃, J̃ the prior-scaled Fisher information (larger is better)",
-        |o| o.d_optimality,
-    ),
-    (
-        "a_optimality",
-        "1",
-        "tr J̃⁻¹ (smaller is better)",
-        |o| o.a_optimality,
-    ),
-    ("e_optimality", "1", "λ_min(J̃) (larger is better)", |o| {
-        o.e_optimality
-    }),
-];
 
 /// The parameter columns of the families (union in file order; a family leaves the others
 /// empty).
@@ -162,11 +87,11 @@ pub fn dictionary(params: &[String]) -> Vec<(String, String, String)> {
             "the violated limits and evaluation errors (empty when feasible)",
         ),
     ]);
-    for (c, u, m, _) in &OBJECTIVES {
+    for q in &Objectives::COLUMNS {
         d.push(row(
-            c,
-            u,
-            &format!("{m}; empty when infeasible or not computed"),
+            &q.column(),
+            q.column_unit(),
+            &format!("{}; empty when infeasible or not computed", q.meaning),
         ));
     }
     d
@@ -200,8 +125,8 @@ impl CsvStream {
             let _ = write!(h, "{p},");
         }
         h.push_str("alignment_time_s,max_rate_deg_s,max_acceleration_deg_s2,feasible,reason");
-        for (name, _, _, _) in &OBJECTIVES {
-            let _ = write!(h, ",{name}");
+        for q in &Objectives::COLUMNS {
+            let _ = write!(h, ",{}", q.column());
         }
         h.push('\n');
         s.write(&h)?;
@@ -245,9 +170,9 @@ impl CsvStream {
         s.push(',');
         opt(&mut s, e.max_acceleration.map(|v| v / DEG_PER_S2));
         let _ = write!(s, ",{},{}", e.feasible, field(&reasons(e)));
-        for (_, _, _, get) in &OBJECTIVES {
+        for q in &Objectives::COLUMNS {
             s.push(',');
-            opt(&mut s, e.objectives.as_ref().and_then(get));
+            opt(&mut s, e.objectives.as_ref().and_then(|o| q.field_value(o)));
         }
         s.push('\n');
         let r = self.write(&s);

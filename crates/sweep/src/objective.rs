@@ -118,6 +118,8 @@ pub struct Quantity {
     pub field_unit: DisplayUnit,
     /// Reads the value (SI) from [`Objectives`].
     pub value: Reader,
+    /// What the value is, in a phrase (the CSV data dictionary's "meaning").
+    pub meaning: &'static str,
 }
 
 impl Quantity {
@@ -133,6 +135,21 @@ impl Quantity {
             | DisplayUnit::DegPerHour
             | DisplayUnit::DegPerSecond
             | DisplayUnit::Ppm => format!("{}_{}", self.name, self.field_unit.ascii()),
+        }
+    }
+
+    /// The unit of [`Quantity::column`]'s values, in ASCII: the field unit, or the SI unit
+    /// where the field unit is [`DisplayUnit::One`] (`arcsec`, `(rad/s)/rad`, `1`).
+    #[must_use]
+    pub fn column_unit(&self) -> &'static str {
+        match self.field_unit {
+            DisplayUnit::One => self.si_unit,
+            DisplayUnit::Arcsec
+            | DisplayUnit::Arcmin
+            | DisplayUnit::Deg
+            | DisplayUnit::DegPerHour
+            | DisplayUnit::DegPerSecond
+            | DisplayUnit::Ppm => self.field_unit.ascii(),
         }
     }
 
@@ -181,24 +198,73 @@ impl ObjectiveKind {
     #[must_use]
     pub const fn spec(self) -> ObjectiveSpec {
         use DisplayUnit::{Arcsec, One};
-        let (sign, name, si_unit, field_unit, value): (f64, _, _, _, Reader) = match self {
-            Self::PhiYBound => (1.0, "phi_y_bound", "rad", Arcsec, |o| o.phi_y_bound),
-            Self::PhiYCharacteristic => (-1.0, "phi_y_characteristic", "(rad/s)/rad", One, |o| {
-                o.phi_y_characteristic
-            }),
-            Self::SomMinSingularValue => (-1.0, "som_min_singular_value", "1", One, |o| {
-                o.som_min_singular_value
-            }),
-            Self::SomConditionNumber => (1.0, "som_condition_number", "1", One, |o| {
-                o.som_condition_number
-            }),
-            Self::PhiYVarianceReduction => (-1.0, "phi_y_variance_reduction", "1", One, |o| {
-                o.phi_y_variance_reduction
-            }),
-            Self::DOptimality => (-1.0, "d_optimality", "1", One, |o| o.d_optimality),
-            Self::AOptimality => (1.0, "a_optimality", "1", One, |o| o.a_optimality),
-            Self::EOptimality => (-1.0, "e_optimality", "1", One, |o| o.e_optimality),
-        };
+        let (sign, name, si_unit, field_unit, value, meaning): (f64, _, _, _, Reader, _) =
+            match self {
+                Self::PhiYBound => (
+                    1.0,
+                    "phi_y_bound",
+                    "rad",
+                    Arcsec,
+                    |o| o.phi_y_bound,
+                    "final 1σ Cramér-Rao bound of φy (azimuth)",
+                ),
+                Self::PhiYCharacteristic => (
+                    -1.0,
+                    "phi_y_characteristic",
+                    "(rad/s)/rad",
+                    One,
+                    |o| o.phi_y_characteristic,
+                    "output-sensitivity characteristic of φy, (rad/s)/rad (SI)",
+                ),
+                Self::SomMinSingularValue => (
+                    -1.0,
+                    "som_min_singular_value",
+                    "1",
+                    One,
+                    |o| o.som_min_singular_value,
+                    "smallest singular value of the SOM",
+                ),
+                Self::SomConditionNumber => (
+                    1.0,
+                    "som_condition_number",
+                    "1",
+                    One,
+                    |o| o.som_condition_number,
+                    "condition number of the SOM (empty when infinite)",
+                ),
+                Self::PhiYVarianceReduction => (
+                    -1.0,
+                    "phi_y_variance_reduction",
+                    "1",
+                    One,
+                    |o| o.phi_y_variance_reduction,
+                    "variance reduction of φy(T) against the prior: 1 − P(T)/P_prior(T)",
+                ),
+                Self::DOptimality => (
+                    -1.0,
+                    "d_optimality",
+                    "1",
+                    One,
+                    |o| o.d_optimality,
+                    "log det J̃, J̃ the prior-scaled Fisher information (larger is better)",
+                ),
+                Self::AOptimality => (
+                    1.0,
+                    "a_optimality",
+                    "1",
+                    One,
+                    |o| o.a_optimality,
+                    "tr J̃⁻¹ (smaller is better)",
+                ),
+                Self::EOptimality => (
+                    -1.0,
+                    "e_optimality",
+                    "1",
+                    One,
+                    |o| o.e_optimality,
+                    "λ_min(J̃) (larger is better)",
+                ),
+            };
         ObjectiveSpec {
             kind: self,
             sign,
@@ -207,6 +273,7 @@ impl ObjectiveKind {
                 si_unit,
                 field_unit,
                 value,
+                meaning,
             },
         }
     }
@@ -390,6 +457,7 @@ impl Objectives {
             si_unit: "rad",
             field_unit: DisplayUnit::Arcsec,
             value: |o| o.phi_x_bound,
+            meaning: "final 1σ Cramér-Rao bound of φx",
         },
         ObjectiveKind::PhiYBound.spec().quantity,
         Quantity {
@@ -397,12 +465,14 @@ impl Objectives {
             si_unit: "rad",
             field_unit: DisplayUnit::Arcsec,
             value: |o| o.phi_z_bound,
+            meaning: "final 1σ Cramér-Rao bound of φz",
         },
         Quantity {
             name: "phi_y_initial_bound",
             si_unit: "rad",
             field_unit: DisplayUnit::Arcsec,
             value: |o| o.phi_y_initial_bound,
+            meaning: "the prior's φy 1σ",
         },
         ObjectiveKind::PhiYCharacteristic.spec().quantity,
         ObjectiveKind::PhiYVarianceReduction.spec().quantity,
@@ -412,6 +482,7 @@ impl Objectives {
             field_unit: DisplayUnit::One,
             #[allow(clippy::cast_precision_loss)]
             value: |o| o.som_rank.map(|r| r as f64),
+            meaning: "rank of the stripped observability matrix",
         },
         ObjectiveKind::SomMinSingularValue.spec().quantity,
         ObjectiveKind::SomConditionNumber.spec().quantity,
