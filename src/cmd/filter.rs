@@ -9,7 +9,7 @@ use alignlab_filter::{
 };
 use alignlab_model::State;
 use alignlab_report::{
-    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig,
+    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, SharedY, format_rel_diff, format_sig,
 };
 use alignlab_scenario::{Analysis, FilterScenario};
 use anyhow::Context as _;
@@ -759,11 +759,11 @@ pub fn write_figures_prefixed(
         figs.push((
             "fig8".into(),
             format!(
-                "Fig. 8: scheme {name}, estimates of the installation angles Δsx and Δoz (one run, ±3σ band, true value dash-dotted; bottom: t ≥ {ZOOM_FROM_S} s)"
+                "Fig. 8: scheme {name}, estimates of the installation angles Δsx and Δoz (one run, ±3σ band, true value dash-dotted; bottom: t ≥ {ZOOM_FROM_S} s; the panels of a row share their y axis)"
             ),
             Figure::line(
                 format!("Fig. 8 — scheme {name}: Δsx and Δoz estimates"),
-                LineChart::grid(panels, 2),
+                LineChart::grid(panels, 2).with_shared_y(SharedY::Rows),
             )
             .with_size(1100, 720),
         ));
@@ -807,12 +807,12 @@ pub fn write_figures_prefixed(
         figs.push((
             "fig10".into(),
             format!(
-                "Fig. 10: misalignment estimation errors of one run with the filter's 3σ (log scale), one row per scheme: {}. The errors are of the gyro-axes frame's misalignments φ′ = φ + θ.",
+                "Fig. 10: misalignment estimation errors of one run with the filter's 3σ (log scale), one row per scheme: {}. The errors are of the gyro-axes frame's misalignments φ′ = φ + θ; the panels of a column share their y axis.",
                 names.join("; ")
             ),
             Figure::line(
                 "Fig. 10 — gyro-axes frame schemes: misalignment estimation errors",
-                LineChart::grid(panels, 3),
+                LineChart::grid(panels, 3).with_shared_y(SharedY::Columns),
             )
             .with_size(1200, 120 + 330 * rows.max(1)),
         ));

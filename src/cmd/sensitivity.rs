@@ -5,7 +5,7 @@ use crate::fmt::sci;
 use crate::load::BadInput;
 use alignlab_model::State;
 use alignlab_model::units::DEG_PER_H;
-use alignlab_report::{BarChart, Figure, LineChart, Panel, Series};
+use alignlab_report::{BarChart, Figure, LineChart, Panel, Series, SharedY};
 use alignlab_scenario::{Analysis, SensitivityScenario};
 use alignlab_sensitivity::{SensitivityProblem, SensitivityResult};
 use anyhow::Context;
@@ -244,8 +244,9 @@ pub fn sensitivity_figure(
 ) -> (Figure, Vec<&'static str>) {
     let times = r.result.series.times_s();
     let unit = field_unit(states[0]);
-    let mut panels = Vec::new();
     let mut zero_outputs = Vec::new();
+    // The curves of every output with a non-zero curve, and their non-zero peaks.
+    let mut outputs = Vec::new();
     for &o in r.result.series.output_names() {
         let out_name = o.symbol();
         let curves: Vec<(State, Vec<f64>)> = states
@@ -268,12 +269,21 @@ pub fn sensitivity_figure(
             .collect();
         if peaks.is_empty() {
             zero_outputs.push(out_name);
-            continue;
+        } else {
+            outputs.push((out_name, curves, peaks));
         }
+    }
+    // The output panels share one y range (a parameter's effect on ΔIx and on ΔIz compares
+    // by eye), so they share the axis scale too: logarithmic when the curves of any panel
+    // span more than LOG_AXIS_SPAN.
+    let log = outputs.iter().any(|(_, _, peaks)| {
         let (lo, hi) = peaks
             .iter()
             .fold((f64::INFINITY, 0.0_f64), |(l, h), p| (l.min(*p), h.max(*p)));
-        let log = peaks.len() > 1 && hi / lo > LOG_AXIS_SPAN;
+        peaks.len() > 1 && hi / lo > LOG_AXIS_SPAN
+    });
+    let mut panels = Vec::new();
+    for (out_name, curves, _) in outputs {
         // The renderer writes |…| into the label itself when a log axis shows magnitudes.
         let mut panel =
             Panel::new("t (s)", format!("∂{out_name}/∂a ({unit})")).with_title(out_name);
@@ -306,7 +316,11 @@ pub fn sensitivity_figure(
         (2, 1200)
     };
     (
-        Figure::line(title, LineChart::grid(panels, cols)).with_size(width, 560),
+        Figure::line(
+            title,
+            LineChart::grid(panels, cols).with_shared_y(SharedY::All),
+        )
+        .with_size(width, 560),
         zero_outputs,
     )
 }

@@ -120,8 +120,10 @@ pub fn write(
     let _ = writeln!(
         md,
         "Each figure shows {} against time, in °/h of gyro current (as \
-         rate) per display unit of the parameter; a panel whose curves differ by more than \
-         a factor 30 uses a log axis of the magnitude (dips there are zero crossings). A \
+         rate) per display unit of the parameter. The panels of a figure share one y axis, \
+         so a parameter's effect on each output compares by eye; when the curves of a panel \
+         differ by more than a factor 30 the axis is the log of the magnitude (dips there \
+         are zero crossings). A \
          curve marked ≡ 0 is a structural zero: the parameter does not enter that output.\n",
         and_list(&partials)
     );

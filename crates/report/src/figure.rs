@@ -112,6 +112,26 @@ pub struct LineChart {
     pub panels: Vec<Panel>,
     /// Number of panel columns in the grid (at least 1).
     pub columns: usize,
+    /// Which panels share one y range (default: none, each panel fits its own data).
+    #[serde(default)]
+    pub shared_y: SharedY,
+}
+
+/// Which panels of a [`LineChart`] share one y range, so that their curves compare by eye.
+/// Panels share only with panels of the same y scale (linear or log); a panel without data
+/// takes no part.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SharedY {
+    /// Every panel fits its own data.
+    #[default]
+    None,
+    /// All panels share one range.
+    All,
+    /// The panels of each grid row share one range.
+    Rows,
+    /// The panels of each grid column share one range.
+    Columns,
 }
 
 impl LineChart {
@@ -120,12 +140,24 @@ impl LineChart {
         Self {
             panels: vec![panel],
             columns: 1,
+            shared_y: SharedY::None,
         }
     }
 
     /// A grid of panels with `columns` columns; the number of rows follows.
     pub fn grid(panels: Vec<Panel>, columns: usize) -> Self {
-        Self { panels, columns }
+        Self {
+            panels,
+            columns,
+            shared_y: SharedY::None,
+        }
+    }
+
+    /// Let the panels of `groups` share one y range.
+    #[must_use]
+    pub fn with_shared_y(mut self, groups: SharedY) -> Self {
+        self.shared_y = groups;
+        self
     }
 }
 

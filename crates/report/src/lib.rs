@@ -41,7 +41,7 @@ pub use error::ReportError;
 pub use figure::{
     BarChart, BarGroup, BestCell, DEFAULT_HEIGHT, DEFAULT_WIDTH, Envelope, EnvelopeStyle, Figure,
     FigureKind, Goal, HeatMap, HeatMark, LineChart, LineStyle, Panel, ReferenceLine,
-    ReferencePoint, Rgb, Scale, ScatterPlot, ScatterSet, Series, pareto_front,
+    ReferencePoint, Rgb, Scale, ScatterPlot, ScatterSet, Series, SharedY, pareto_front,
 };
 pub use font::{DEJAVU_SANS, FONT_FAMILY};
 pub use html::{Block, FigureRef, HtmlPage, Section};

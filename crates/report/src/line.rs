@@ -8,7 +8,7 @@ use crate::axes::{
     draw_legend, draw_marker, legend_size, palette, stroke,
 };
 use crate::canvas::{Canvas, HAlign, Paint, Rect, VAlign, clip_polygon, clip_polyline};
-use crate::figure::{EnvelopeStyle, LineChart, LineStyle, Panel, Rgb, Scale, Series};
+use crate::figure::{EnvelopeStyle, LineChart, LineStyle, Panel, Rgb, Scale, Series, SharedY};
 use crate::ticks::{axis_label, extent, to_plot};
 
 const REF_PAINT: Paint = Paint::solid(Rgb(70, 70, 70));
@@ -129,6 +129,38 @@ struct PanelPlan<'a> {
     empty: bool,
 }
 
+/// Widen the y extents of the panels that share a range ([`SharedY`]) to their union: a
+/// group is a grid row, a grid column or the whole chart, and within it only panels with
+/// data and of the same y scale share (a log and a linear extent are not comparable).
+fn share_y_extents(plans: &mut [PanelPlan<'_>], shared: SharedY, columns: usize) {
+    let group_of = |i: usize| match shared {
+        SharedY::None => None,
+        SharedY::All => Some(0),
+        SharedY::Rows => Some(i / columns),
+        SharedY::Columns => Some(i % columns),
+    };
+    let mut unions: Vec<(usize, Scale, (f64, f64))> = Vec::new();
+    for (i, p) in plans.iter().enumerate() {
+        let Some(g) = group_of(i).filter(|_| !p.empty) else {
+            continue;
+        };
+        let scale = p.panel.y_scale;
+        match unions.iter_mut().find(|(h, s, _)| *h == g && *s == scale) {
+            Some((_, _, e)) => *e = (e.0.min(p.y_extent.0), e.1.max(p.y_extent.1)),
+            None => unions.push((g, scale, p.y_extent)),
+        }
+    }
+    for (i, p) in plans.iter_mut().enumerate() {
+        let Some(g) = group_of(i).filter(|_| !p.empty) else {
+            continue;
+        };
+        let scale = p.panel.y_scale;
+        if let Some((_, _, e)) = unions.iter().find(|(h, s, _)| *h == g && *s == scale) {
+            p.y_extent = *e;
+        }
+    }
+}
+
 /// The cell of a panel without finite data: a light frame, the panel's title and "no data".
 fn draw_no_data<DB: DrawingBackend>(
     c: &Canvas<DB>,
@@ -208,6 +240,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
             empty,
         });
     }
+    share_y_extents(&mut plans, chart.shared_y, chart.columns);
     let with_data: Vec<&PanelPlan> = plans.iter().filter(|p| !p.empty).collect();
     let shared = !multi || with_data.windows(2).all(|w| w[0].legend == w[1].legend);
     let columns = chart.columns.min(plans.len());
@@ -427,4 +460,52 @@ fn band_runs(a: &axes::Axes, pts: &[(f64, f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     }
     flush(&mut upper, &mut lower, &mut out);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(panel: &Panel) -> PanelPlan<'_> {
+        let e = panel_extent(panel).expect("data");
+        PanelPlan {
+            panel,
+            x_extent: e.x,
+            y_extent: e.y,
+            y_label: panel.y_label.clone(),
+            legend: Vec::new(),
+            empty: false,
+        }
+    }
+
+    fn panel(lo: f64, hi: f64) -> Panel {
+        Panel::new("t", "y").with_series(Series::new("s", vec![(0.0, lo), (1.0, hi)]))
+    }
+
+    #[test]
+    fn shared_groups_take_the_union_of_their_extents() {
+        // A 2 × 2 grid: [0, 1] [−2, 0.5] / [3, 4] [0.1, 10] (last one on a log axis).
+        let panels = [
+            panel(0.0, 1.0),
+            panel(-2.0, 0.5),
+            panel(3.0, 4.0),
+            panel(0.1, 10.0).log_y(),
+        ];
+        let extents = |shared: SharedY| {
+            let mut plans: Vec<PanelPlan> = panels.iter().map(plan).collect();
+            share_y_extents(&mut plans, shared, 2);
+            plans.iter().map(|p| p.y_extent).collect::<Vec<_>>()
+        };
+        let own = extents(SharedY::None);
+        assert_eq!(own[0], (0.0, 1.0));
+        assert_eq!(own[1], (-2.0, 0.5));
+        assert_eq!(own[3], (-1.0, 1.0), "log panels hold log10 extents");
+        let all = extents(SharedY::All);
+        assert_eq!(&all[..3], &[(-2.0, 4.0); 3]);
+        assert_eq!(all[3], (-1.0, 1.0), "a log panel does not share with linear ones");
+        let rows = extents(SharedY::Rows);
+        assert_eq!(rows, [(-2.0, 1.0), (-2.0, 1.0), (3.0, 4.0), (-1.0, 1.0)]);
+        let columns = extents(SharedY::Columns);
+        assert_eq!(columns, [(0.0, 4.0), (-2.0, 0.5), (0.0, 4.0), (-1.0, 1.0)]);
+    }
 }
