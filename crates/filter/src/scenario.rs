@@ -13,7 +13,7 @@
 
 use crate::error::FilterError;
 use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
-use alignlab_model::{GyroNoise, ModelKind, PlatformModel, RotationProfile, Site, State};
+use alignlab_model::{GyroNoise, PlatformModel, RotationProfile, Site, State};
 use serde::{Deserialize, Serialize};
 
 /// Which frame obeys the printed horizontal transport equations (Eqs. 9, 10) in the *truth*.
@@ -376,12 +376,7 @@ impl FilterConfig {
     /// [`FilterError::Model`] for an invalid profile or model parameter.
     pub fn validate(&self) -> Result<(), FilterError> {
         self.model.profile.clone().validated()?;
-        if let ModelKind::PrintedGaussMarkov {
-            bias_correlation_time_s,
-        } = self.model.kind
-        {
-            ModelKind::printed_gauss_markov(bias_correlation_time_s)?;
-        }
+        self.model.kind.validated()?;
         check_positive("duration", self.duration)?;
         check_positive("sample_interval", self.sample_interval)?;
         self.check_noise()?;
@@ -433,13 +428,12 @@ impl FilterConfig {
                     });
                 }
             }
-            let model_tau = match self.model.kind {
-                ModelKind::PrintedGaussMarkov {
-                    bias_correlation_time_s,
-                } => bias_correlation_time_s,
-                // Models without bias states were refused above.
-                ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => f64::NAN,
-            };
+            // Models without bias states were refused above.
+            let model_tau = self
+                .model
+                .kind
+                .bias_correlation_time_s()
+                .unwrap_or(f64::NAN);
             if model_tau != b.correlation_time() {
                 return Err(FilterError::InvalidValue {
                     key: "bias_correlation_time_s".into(),

@@ -17,7 +17,8 @@
 //!   scalar, Jacobians by automatic differentiation or closed form), the runtime
 //!   [`ModelKind`] and [`PlatformModel`], and [`with_model!`].
 //! - [`printed`]: the paper's equations as printed (Eqs. 9, 10, 12, 14, 16), the default.
-//! - [`gauss_markov`]: the printed model with Gauss-Markov bias-instability states.
+//! - [`gauss_markov`]: Gauss-Markov bias-instability states over any base model (printed,
+//!   levelled, caged): the bias b adds to kg0 wherever the base model has it.
 //! - [`noise`]: gyro noise as a data sheet states it (ARW, bias instability, RRW).
 //! - [`mechanisation`]: the set-up's mechanisation derived from first principles (frames,
 //!   gyros, loops, the relabelling symmetry), shared by the consistent models:

@@ -162,6 +162,18 @@ pub enum ModelKind {
     /// A consistent mechanisation: the horizontal gimbals caged to the base, the tilt
     /// rotating with the turntable ([`crate::caged`]).
     Caged,
+    /// The levelled mechanisation with a first-order Gauss-Markov bias-instability state per
+    /// gyro ([`crate::gauss_markov`]).
+    LevelledGaussMarkov {
+        /// Correlation time τ of the three bias processes, s.
+        bias_correlation_time_s: f64,
+    },
+    /// The caged mechanisation with a first-order Gauss-Markov bias-instability state per
+    /// gyro ([`crate::gauss_markov`]).
+    CagedGaussMarkov {
+        /// Correlation time τ of the three bias processes, s.
+        bias_correlation_time_s: f64,
+    },
 }
 
 /// What `alignlab models` lists of a model.
@@ -192,7 +204,14 @@ pub const GAUSS_MARKOV_TAU_RANGE_S: (f64, f64) = (1.0, 1e16);
 
 impl ModelKind {
     /// The names of every model, in a fixed order.
-    pub const NAMES: [&'static str; 4] = ["printed", "printed_gauss_markov", "levelled", "caged"];
+    pub const NAMES: [&'static str; 6] = [
+        "printed",
+        "printed_gauss_markov",
+        "levelled",
+        "caged",
+        "levelled_gauss_markov",
+        "caged_gauss_markov",
+    ];
 
     /// The model called `name`, with its parameters at their defaults.
     ///
@@ -206,6 +225,12 @@ impl ModelKind {
             }),
             "levelled" => Ok(Self::Levelled),
             "caged" => Ok(Self::Caged),
+            "levelled_gauss_markov" => Ok(Self::LevelledGaussMarkov {
+                bias_correlation_time_s: DEFAULT_BIAS_CORRELATION_TIME_S,
+            }),
+            "caged_gauss_markov" => Ok(Self::CagedGaussMarkov {
+                bias_correlation_time_s: DEFAULT_BIAS_CORRELATION_TIME_S,
+            }),
             _ => Err(ModelError::UnknownModel {
                 name: name.to_owned(),
                 expected: Self::NAMES.join(" "),
@@ -219,6 +244,16 @@ impl ModelKind {
     /// A correlation time outside [`GAUSS_MARKOV_TAU_RANGE_S`] (not finite, or so short that
     /// the bias decay −b/τ is stiff against the integration steps and overflows).
     pub fn printed_gauss_markov(tau_s: f64) -> Result<Self, ModelError> {
+        Self::Printed.with_bias_states(tau_s)
+    }
+
+    /// This model with Gauss-Markov bias states of correlation time `tau_s` (a model that
+    /// has them: the same model with `tau_s`).
+    ///
+    /// # Errors
+    /// A correlation time outside [`GAUSS_MARKOV_TAU_RANGE_S`] (not finite, or so short that
+    /// the bias decay −b/τ is stiff against the integration steps and overflows).
+    pub fn with_bias_states(self, tau_s: f64) -> Result<Self, ModelError> {
         let (lo, hi) = GAUSS_MARKOV_TAU_RANGE_S;
         if !(tau_s.is_finite() && (lo..=hi).contains(&tau_s)) {
             return Err(ModelError::InvalidParameter {
@@ -227,9 +262,58 @@ impl ModelKind {
                 expected: "a correlation time from 1 s to 1e16 s",
             });
         }
-        Ok(Self::PrintedGaussMarkov {
-            bias_correlation_time_s: tau_s,
+        let bias_correlation_time_s = tau_s;
+        Ok(match self.base() {
+            Self::Levelled => Self::LevelledGaussMarkov {
+                bias_correlation_time_s,
+            },
+            Self::Caged => Self::CagedGaussMarkov {
+                bias_correlation_time_s,
+            },
+            _ => Self::PrintedGaussMarkov {
+                bias_correlation_time_s,
+            },
         })
+    }
+
+    /// The model without bias-instability states: itself, or the base of a Gauss-Markov
+    /// model.
+    #[must_use]
+    pub fn base(self) -> Self {
+        match self {
+            Self::Printed | Self::PrintedGaussMarkov { .. } => Self::Printed,
+            Self::Levelled | Self::LevelledGaussMarkov { .. } => Self::Levelled,
+            Self::Caged | Self::CagedGaussMarkov { .. } => Self::Caged,
+        }
+    }
+
+    /// The correlation time of the model's bias-instability states, s (`None`: it has none).
+    #[must_use]
+    pub fn bias_correlation_time_s(&self) -> Option<f64> {
+        match *self {
+            Self::PrintedGaussMarkov {
+                bias_correlation_time_s,
+            }
+            | Self::LevelledGaussMarkov {
+                bias_correlation_time_s,
+            }
+            | Self::CagedGaussMarkov {
+                bias_correlation_time_s,
+            } => Some(bias_correlation_time_s),
+            Self::Printed | Self::Levelled | Self::Caged => None,
+        }
+    }
+
+    /// Whether the model's parameters are valid (a bias correlation time in
+    /// [`GAUSS_MARKOV_TAU_RANGE_S`] for a model with bias states).
+    ///
+    /// # Errors
+    /// As [`Self::with_bias_states`].
+    pub fn validated(self) -> Result<Self, ModelError> {
+        match self.bias_correlation_time_s() {
+            Some(tau) => self.with_bias_states(tau),
+            None => Ok(self),
+        }
     }
 
     /// Every model, with default parameters.
@@ -255,6 +339,8 @@ impl ModelKind {
             Self::PrintedGaussMarkov { .. } => Self::NAMES[1],
             Self::Levelled => Self::NAMES[2],
             Self::Caged => Self::NAMES[3],
+            Self::LevelledGaussMarkov { .. } => Self::NAMES[4],
+            Self::CagedGaussMarkov { .. } => Self::NAMES[5],
         }
     }
 
@@ -263,9 +349,11 @@ impl ModelKind {
     pub fn states(&self) -> &'static [State] {
         match self {
             Self::Printed => &printed::STATES,
-            Self::PrintedGaussMarkov { .. } => &gauss_markov::STATES,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::on_printed::STATES,
             Self::Levelled => &levelled::STATES,
             Self::Caged => &caged::STATES,
+            Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::STATES,
+            Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::STATES,
         }
     }
 
@@ -274,9 +362,11 @@ impl ModelKind {
     pub fn outputs(&self) -> &'static [Output] {
         match self {
             Self::Printed => &printed::OUTPUTS,
-            Self::PrintedGaussMarkov { .. } => &gauss_markov::OUTPUTS,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::on_printed::OUTPUTS,
             Self::Levelled => &levelled::OUTPUTS,
             Self::Caged => &caged::OUTPUTS,
+            Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::OUTPUTS,
+            Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::OUTPUTS,
         }
     }
 
@@ -285,9 +375,11 @@ impl ModelKind {
     pub fn dynamic_positions(&self) -> &'static [usize] {
         match self {
             Self::Printed => &printed::DYNAMIC,
-            Self::PrintedGaussMarkov { .. } => &gauss_markov::DYNAMIC,
+            Self::PrintedGaussMarkov { .. } => &gauss_markov::on_printed::DYNAMIC,
             Self::Levelled => &levelled::DYNAMIC,
             Self::Caged => &caged::DYNAMIC,
+            Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::DYNAMIC,
+            Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::DYNAMIC,
         }
     }
 
@@ -303,9 +395,20 @@ impl ModelKind {
     pub fn info(&self) -> ModelInfo {
         let (description, frame) = match self {
             Self::Printed => (printed::DESCRIPTION, printed::FRAME),
-            Self::PrintedGaussMarkov { .. } => (gauss_markov::DESCRIPTION, gauss_markov::FRAME),
+            Self::PrintedGaussMarkov { .. } => (
+                gauss_markov::on_printed::DESCRIPTION,
+                gauss_markov::on_printed::FRAME,
+            ),
             Self::Levelled => (levelled::DESCRIPTION, levelled::FRAME),
             Self::Caged => (caged::DESCRIPTION, caged::FRAME),
+            Self::LevelledGaussMarkov { .. } => (
+                gauss_markov::on_levelled::DESCRIPTION,
+                gauss_markov::on_levelled::FRAME,
+            ),
+            Self::CagedGaussMarkov { .. } => (
+                gauss_markov::on_caged::DESCRIPTION,
+                gauss_markov::on_caged::FRAME,
+            ),
         };
         let states = self.states();
         ModelInfo {
@@ -424,6 +527,26 @@ macro_rules! with_model {
             }
             $crate::ModelKind::Caged => {
                 let $m = $crate::caged::Caged::new(&platform.site, &platform.profile);
+                $body
+            }
+            $crate::ModelKind::LevelledGaussMarkov {
+                bias_correlation_time_s,
+            } => {
+                let $m = $crate::gauss_markov::LevelledGaussMarkov::new(
+                    &platform.site,
+                    &platform.profile,
+                    bias_correlation_time_s,
+                );
+                $body
+            }
+            $crate::ModelKind::CagedGaussMarkov {
+                bias_correlation_time_s,
+            } => {
+                let $m = $crate::gauss_markov::CagedGaussMarkov::new(
+                    &platform.site,
+                    &platform.profile,
+                    bias_correlation_time_s,
+                );
                 $body
             }
         }

@@ -13,7 +13,7 @@
 //! bound of a long run, which is why a σ without its Δt does not state the noise.
 //!
 //! **Bias instability** σ_b (°/h) with correlation time τ (s): a first-order Gauss-Markov
-//! bias per gyro (the states $b_x, b_y, b_z$ of [`crate::gauss_markov`]),
+//! bias per gyro (the states $b_x, b_y, b_z$ of [`crate::gauss_markov`], over any base model),
 //!
 //! $$ \dot b = -\frac{b}{\tau} + w, \qquad E[w(t)w(s)] = \frac{2\sigma_b^2}{\tau}\,
 //!    \delta(t - s), \qquad (N2) $$
@@ -335,7 +335,7 @@ mod tests {
             .unwrap()
             .with_rate_random_walk(1e-3 * DEG_PER_H_PER_RT_H)
             .unwrap();
-        let states = crate::gauss_markov::STATES;
+        let states = crate::gauss_markov::on_printed::STATES;
         let q = n.discrete_process_noise(&states, 1.0);
         for (s, v) in states.iter().zip(&q) {
             let expected = match s {

@@ -119,6 +119,36 @@ proptest! {
         prop_assert!(worst >= 1e-3 * norm * w, "printed: {worst:e} for |θ| {norm:e}");
     }
 
+    /// The Gauss-Markov instances of the consistent models keep the symmetry (the biases are
+    /// properties of the gyros, unchanged by (M9)); the printed one keeps its failure.
+    #[test]
+    fn gauss_markov_instances_keep_the_relabelling_result(
+        x in state_strategy(),
+        b in proptest::array::uniform3(-1.0f64..1.0),
+        theta in theta_strategy(),
+        sp in site_profile_strategy(),
+        tau in 60.0f64..7200.0,
+    ) {
+        let norm = theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        prop_assume!(norm > ARCSEC);
+        let xg: Vec<f64> = x.iter().copied().chain(b.iter().map(|v| v * 0.01 * DEG_PER_H)).collect();
+        let p = PlatformModel::new(sp.0, sp.1);
+        for base in [ModelKind::Levelled, ModelKind::Caged] {
+            let m = p.clone().with_kind(base.with_bias_states(tau).unwrap());
+            prop_assert_eq!(m.states().len(), 18);
+            let c = relabelling_check(&m, &xg, theta, 120.0, 0.5).unwrap();
+            for (d, s) in c.max_current_difference.iter().zip(&c.max_current) {
+                prop_assert!(*d <= 1e-12 * (s + 1e-4), "{}: {d:e} (scale {s:e})", c.model);
+            }
+            prop_assert!(c.max_misalignment_drift <= 1e-14, "{}", c.max_misalignment_drift);
+        }
+        let m = p.with_kind(ModelKind::printed_gauss_markov(tau).unwrap());
+        let c = relabelling_check(&m, &xg, theta, 120.0, 0.5).unwrap();
+        let worst = c.max_current_difference.iter().fold(0.0f64, |a, v| a.max(*v));
+        let w = sp.0.horizontal_earth_rate();
+        prop_assert!(worst >= 1e-3 * norm * w, "printed_gauss_markov: {worst:e} for |θ| {norm:e}");
+    }
+
     /// The linear models' automatic Jacobians equal finite differences (exact for a linear
     /// f and h up to round-off).
     #[test]

@@ -499,25 +499,22 @@ pub fn resolve_model(
             key: "model".into(),
             message: e.to_string(),
         })?;
-    match (kind, bias_correlation_time_s) {
+    match (kind.bias_correlation_time_s(), bias_correlation_time_s) {
         (_, None) => Ok(kind),
-        (ModelKind::PrintedGaussMarkov { .. }, Some(tau)) => ModelKind::printed_gauss_markov(tau)
-            .map_err(|_| {
-                ScenarioError::invalid(
-                    "bias_correlation_time_s",
-                    "a correlation time from 1 s to 1e16 s",
-                    tau,
-                )
-            }),
-        (ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged, Some(_)) => {
-            Err(ScenarioError::Schema {
-                key: "bias_correlation_time_s".into(),
-                message: format!(
-                    "not used by model = {:?} (it has no bias-instability states)",
-                    kind.name()
-                ),
-            })
-        }
+        (Some(_), Some(tau)) => kind.with_bias_states(tau).map_err(|_| {
+            ScenarioError::invalid(
+                "bias_correlation_time_s",
+                "a correlation time from 1 s to 1e16 s",
+                tau,
+            )
+        }),
+        (None, Some(_)) => Err(ScenarioError::Schema {
+            key: "bias_correlation_time_s".into(),
+            message: format!(
+                "not used by model = {:?} (it has no bias-instability states)",
+                kind.name()
+            ),
+        }),
     }
 }
 

@@ -630,20 +630,16 @@ fn resolve_noise(
     };
     let mut noise = white;
     if let Some(b) = raw.bias_instability_deg_h {
-        let tau = match model {
-            ModelKind::PrintedGaussMarkov {
-                bias_correlation_time_s,
-            } => bias_correlation_time_s,
-            ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => {
-                return Err(ScenarioError::Schema {
-                    key: "filter.noise.bias_instability_deg_h".into(),
-                    message: format!(
-                        "needs a model with bias-instability states (model = \"printed_gauss_markov\", \
-                         correlation time bias_correlation_time_s); this file's model is {:?}",
-                        model.name()
-                    ),
-                });
-            }
+        let Some(tau) = model.bias_correlation_time_s() else {
+            return Err(ScenarioError::Schema {
+                key: "filter.noise.bias_instability_deg_h".into(),
+                message: format!(
+                    "needs a model with bias-instability states (model = \"{}_gauss_markov\", \
+                     correlation time bias_correlation_time_s); this file's model is {:?}",
+                    model.base().name(),
+                    model.name()
+                ),
+            });
         };
         noise = noise
             .with_bias_instability(b * DEG_PER_H, tau)

@@ -601,19 +601,15 @@ impl Evaluator {
     /// values, a non-positive prior σ of an estimated state, noise or interval, zero or more
     /// than 1000 substeps, bad segment settings.
     pub fn new(settings: &EvalSettings) -> Result<Self, SweepError> {
-        match settings.model {
-            ModelKind::Printed | ModelKind::Levelled | ModelKind::Caged => {}
-            ModelKind::PrintedGaussMarkov {
-                bias_correlation_time_s,
-            } => {
-                ModelKind::printed_gauss_markov(bias_correlation_time_s).map_err(|_| {
-                    SweepError::InvalidValue {
-                        key: "settings.model.bias_correlation_time_s".into(),
-                        expected: "a finite correlation time > 0 s".into(),
-                        found: bias_correlation_time_s,
-                    }
+        if let Some(bias_correlation_time_s) = settings.model.bias_correlation_time_s() {
+            settings
+                .model
+                .validated()
+                .map_err(|_| SweepError::InvalidValue {
+                    key: "settings.model.bias_correlation_time_s".into(),
+                    expected: "a finite correlation time > 0 s".into(),
+                    found: bias_correlation_time_s,
                 })?;
-            }
         }
         let states = settings.model.states();
         if states.len() > MAX_STATES {
