@@ -26,7 +26,7 @@ use crate::frame::{
     FrameResiduals, FrameStates, VirtualFrame, dynamics_mismatch_in, output_mismatch_in,
 };
 use crate::information::{Bound, InformationAnalysis, information_analysis};
-use crate::joint::{LinearError, linear_error};
+use crate::joint::{JointScheme, LinearError, linear_error, process_noise_errors};
 use crate::scenario::FilterSetup;
 use crate::scheme::{HeldValue, Scheme, SchemeRun, run_schemes, validate_schemes};
 use crate::truth::{
@@ -576,6 +576,18 @@ pub fn model_mismatch(
     truth: &TruthTrajectory,
     x1: &[f64],
 ) -> Result<Vec<f64>, FilterError> {
+    let (residuals, offset) = mismatch_inputs(info, truth, x1);
+    info.residual_bias(bound, &residuals, &offset)
+}
+
+/// The truth's outputs against the nominal outputs of `info`, and the nominal final state
+/// against the truth's final state `x1` (in the filter's frame): what the model mismatch is
+/// made of.
+fn mismatch_inputs(
+    info: &InformationAnalysis,
+    truth: &TruthTrajectory,
+    x1: &[f64],
+) -> (Vec<Vec<f64>>, Vec<f64>) {
     let residuals: Vec<Vec<f64>> = truth
         .outputs
         .iter()
@@ -588,7 +600,65 @@ pub fn model_mismatch(
         .zip(x1)
         .map(|(a, b)| a - b)
         .collect();
-    info.residual_bias(bound, &residuals, &offset)
+    (residuals, offset)
+}
+
+/// What the joint prediction under process noise needs of one scheme (module
+/// [`crate::joint`], J5-J6).
+struct JointParts {
+    info: InformationAnalysis,
+    bound: Bound,
+    x0: Vec<f64>,
+    residuals: Vec<Vec<f64>>,
+    final_offset: Vec<f64>,
+}
+
+/// The prior-mean error d = prior mean − truth (the scheme's frame).
+fn prior_error(scenario: &FilterSetup, x0: &[f64]) -> Vec<f64> {
+    scenario
+        .prior_mean
+        .iter()
+        .zip(x0)
+        .map(|(m, x)| m - x)
+        .collect()
+}
+
+/// The prediction of one scheme from per-state vectors over all the model's states.
+fn prediction_of(
+    set: StateSet,
+    mean_fixed: &[f64],
+    sigma_noise: &[f64],
+    sigma_prior_drawn: &[f64],
+    deterministic: &[f64],
+) -> LinearPrediction {
+    let idx = set.indices();
+    let pick = |v: &[f64]| StateMap::from_set(set, &idx.iter().map(|&i| v[i]).collect::<Vec<_>>());
+    let rms_fixed: Vec<f64> = mean_fixed
+        .iter()
+        .zip(sigma_noise)
+        .map(|(m, s)| m.hypot(*s))
+        .collect();
+    LinearPrediction {
+        mean_fixed_prior: pick(mean_fixed),
+        sigma_noise: pick(sigma_noise),
+        rms_fixed_prior: pick(&rms_fixed),
+        sigma_prior_drawn: pick(sigma_prior_drawn),
+        deterministic: pick(deterministic),
+    }
+}
+
+impl LinearPrediction {
+    /// A prediction with no states (replaced once every scheme's part is known).
+    fn empty() -> Self {
+        let m = || StateMap(Vec::new());
+        Self {
+            mean_fixed_prior: m(),
+            sigma_noise: m(),
+            rms_fixed_prior: m(),
+            sigma_prior_drawn: m(),
+            deterministic: m(),
+        }
+    }
 }
 
 /// The covariance analysis of `schemes` alone, without simulation: each scheme's bound
@@ -647,44 +717,39 @@ pub fn analyze_with_progress(
     let (single, single_truth) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut linear: Vec<(String, LinearError)> = Vec::new();
+    let mut parts: Vec<JointParts> = Vec::new();
     let mut reports = Vec::with_capacity(schemes.len());
     let n_runs = outcomes.len();
+    let process_noise = scenario.has_process_noise();
     for (j, s) in schemes.iter().enumerate() {
         let set = s.state_set(states)?;
         let idx = set.indices();
         let (bound, consider, info, mm, x0) =
             covariance_analysis(scenario, s, &truth, &earlier, &at)?;
-        let lin = linear_error(
-            &info,
-            &bound,
-            s,
-            &x0,
-            &scenario.prior_mean,
-            &scenario.prior_sigma,
-            &mm,
-            &linear,
-        )?;
-        let d_fixed: Vec<f64> = scenario
-            .prior_mean
-            .iter()
-            .zip(&x0)
-            .map(|(m, x)| m - x)
-            .collect();
-        let pick =
-            |v: &[f64]| StateMap::from_set(set, &idx.iter().map(|&i| v[i]).collect::<Vec<_>>());
-        let mean_fixed = lin.mean_fixed_prior(&d_fixed);
-        let sigma_noise = lin.sigma_noise(&info);
-        let rms_fixed: Vec<f64> = mean_fixed
-            .iter()
-            .zip(&sigma_noise)
-            .map(|(m, s)| m.hypot(*s))
-            .collect();
-        let prediction = LinearPrediction {
-            mean_fixed_prior: pick(&mean_fixed),
-            sigma_noise: pick(&sigma_noise),
-            rms_fixed_prior: pick(&rms_fixed),
-            sigma_prior_drawn: pick(&lin.sigma_prior_drawn(&info, &scenario.prior_sigma)),
-            deterministic: pick(lin.c.as_slice()),
+        let prediction = if process_noise {
+            // Filled in below, jointly over every scheme (J5, J6).
+            LinearPrediction::empty()
+        } else {
+            let lin = linear_error(
+                &info,
+                &bound,
+                s,
+                &x0,
+                &scenario.prior_mean,
+                &scenario.prior_sigma,
+                &mm,
+                &linear,
+            )?;
+            let d_fixed = prior_error(scenario, &x0);
+            let p = prediction_of(
+                set,
+                &lin.mean_fixed_prior(&d_fixed),
+                &lin.sigma_noise(&info),
+                &lin.sigma_prior_drawn(&info, &scenario.prior_sigma),
+                lin.c.as_slice(),
+            );
+            linear.push((s.name.clone(), lin));
+            p
         };
         let variance_reduction = info.variance_reduction(&bound);
         let nf = n_runs as f64;
@@ -741,8 +806,52 @@ pub fn analyze_with_progress(
             variance_reduction: StateMap::from_set(set, &variance_reduction),
             linear_prediction: prediction,
         });
+        if process_noise {
+            let x1 = s
+                .frame_of(&at, &scenario.truth)
+                .to_virtual(&at, truth.final_state());
+            let (residuals, final_offset) = mismatch_inputs(&info, &truth, &x1);
+            parts.push(JointParts {
+                info,
+                bound: bound.clone(),
+                x0,
+                residuals,
+                final_offset,
+            });
+        }
         earlier.push((s.name.clone(), set, bound));
-        linear.push((s.name.clone(), lin));
+    }
+    if process_noise {
+        let joint: Vec<JointScheme<'_>> = parts
+            .iter()
+            .zip(schemes)
+            .map(|(p, s)| JointScheme {
+                scheme: s,
+                info: &p.info,
+                bound: &p.bound,
+                x0: &p.x0,
+                residuals: &p.residuals,
+                final_offset: &p.final_offset,
+            })
+            .collect();
+        let errors =
+            process_noise_errors(&joint, &scenario.prior_mean, &scenario.prior_sigma, &|dt| {
+                scenario.process_noise_over(dt)
+            })?;
+        for ((r, e), (s, p)) in reports
+            .iter_mut()
+            .zip(&errors)
+            .zip(schemes.iter().zip(&parts))
+        {
+            let set = s.state_set(states)?;
+            r.linear_prediction = prediction_of(
+                set,
+                &e.mean_fixed_prior(&prior_error(scenario, &p.x0)),
+                &e.sigma_noise(),
+                &e.sigma_prior_drawn(&scenario.prior_sigma),
+                e.c.as_slice(),
+            );
+        }
     }
     let run0_truth = single_truth.as_ref().unwrap_or(&truth);
     let histories = single.iter().map(|r| history(r, run0_truth, &at)).collect();

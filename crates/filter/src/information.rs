@@ -304,7 +304,31 @@ impl InformationAnalysis {
         prior_sigma: &[f64],
         process_noise: &dyn Fn(f64) -> Vec<f64>,
     ) -> Result<DMatrix<f64>, FilterError> {
-        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |_| {})
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |_, _| {})
+    }
+
+    /// The Kalman gain $K_k$ of the recursion of [`Self::posterior`] at every sample
+    /// ($N_X \times N_Y$, model order; rows of the held states zero, as the filter holds
+    /// them): the linear filter the bound describes, for the joint error prediction
+    /// ([`crate::joint`]).
+    ///
+    /// # Errors
+    /// As [`Self::posterior`].
+    pub fn kalman_gains(
+        &self,
+        estimated: StateSet,
+        prior_sigma: &[f64],
+        process_noise: &dyn Fn(f64) -> Vec<f64>,
+    ) -> Result<Vec<DMatrix<f64>>, FilterError> {
+        let mut gains = Vec::with_capacity(self.sample_times.len());
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |_, k| {
+            let mut k = k.clone();
+            for i in (0..k.nrows()).filter(|&i| !estimated.contains_position(i)) {
+                k.row_mut(i).fill(0.0);
+            }
+            gains.push(k);
+        })?;
+        Ok(gains)
     }
 
     /// The 1σ posterior of each state of `estimated` at t₀ = 0 (the prior σ) and after every
@@ -328,7 +352,7 @@ impl InformationAnalysis {
                 v
             })
             .collect();
-        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |p| {
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |p, _| {
             for (row, &i) in out.iter_mut().zip(&idx) {
                 row.push(p[(i, i)].max(0.0).sqrt());
             }
@@ -337,13 +361,13 @@ impl InformationAnalysis {
     }
 
     /// The Riccati recursion of [`Self::posterior`], handing the full covariance after each
-    /// sample's update to `after_update`.
+    /// sample's update and that sample's gain to `after_update`.
     fn posterior_recursion(
         &self,
         estimated: StateSet,
         prior_sigma: &[f64],
         process_noise: &dyn Fn(f64) -> Vec<f64>,
-        after_update: &mut dyn FnMut(&DMatrix<f64>),
+        after_update: &mut dyn FnMut(&DMatrix<f64>, &DMatrix<f64>),
     ) -> Result<DMatrix<f64>, FilterError> {
         self.check_set("estimated", estimated)?;
         check_length("prior_sigma", prior_sigma, self.states)?;
@@ -415,7 +439,7 @@ impl InformationAnalysis {
             let p2 = &p1 - p1h * k.transpose();
             p = p2 + (&k * k.transpose()) * r;
             p = 0.5 * (&p + p.transpose());
-            after_update(&p);
+            after_update(&p, &k);
             t_prev = t;
         }
         let idx = estimated.indices();

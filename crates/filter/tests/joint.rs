@@ -131,3 +131,219 @@ fn nuisance_study_separates_priors_from_correlations() {
         .unwrap();
     assert_eq!(n2.bound, b.final_sigma()[1]);
 }
+
+mod process_noise {
+    use alignlab_filter::joint::{JointScheme, linear_error, process_noise_errors};
+    use alignlab_filter::{
+        FilterConfig, FilterSetup, MonteCarloConfig, Scheme, analyze, information_analysis,
+        simulate_truth,
+    };
+    use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H};
+    use alignlab_model::{GyroNoise, ModelKind, PlatformModel, RotationProfile, Site, State};
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs().max(1e-300)
+    }
+
+    /// Schemes II and IV of the paper (IV holds Δsx, Δoz at II's estimates).
+    fn ii_iv(states: &[State]) -> Vec<Scheme> {
+        Scheme::paper(states)
+            .into_iter()
+            .filter(|s| s.name == "II" || s.name == "IV")
+            .collect()
+    }
+
+    /// With Q = 0 the filter recursion (J5, J6) is the batch map (J1-J4): the same σ and
+    /// mean for II and for IV, which takes II's estimates on the same data (1e-5 relative:
+    /// the covariance-form recursion loses digits as the prior 1° falls to arcseconds).
+    #[test]
+    fn filter_recursion_without_process_noise_is_the_batch_map() {
+        let sc = FilterSetup::default();
+        let states = sc.model.states();
+        let n = states.len();
+        let truth = simulate_truth(&sc).unwrap();
+        let times = &truth.times[1..];
+        let info = information_analysis(
+            &sc.model,
+            &sc.truth,
+            times,
+            sc.noise_sigma(),
+            sc.filter_substeps,
+        )
+        .unwrap();
+        let schemes = ii_iv(states);
+        let bounds: Vec<_> = schemes
+            .iter()
+            .map(|s| {
+                info.bound(s.state_set(states).unwrap(), &sc.prior_sigma)
+                    .unwrap()
+            })
+            .collect();
+        let mut earlier = Vec::new();
+        for (s, b) in schemes.iter().zip(&bounds) {
+            let mm = vec![0.0; b.estimated.len()];
+            let l = linear_error(
+                &info,
+                b,
+                s,
+                &sc.truth,
+                &sc.prior_mean,
+                &sc.prior_sigma,
+                &mm,
+                &earlier,
+            )
+            .unwrap();
+            earlier.push((s.name.clone(), l));
+        }
+        let residuals = vec![vec![0.0; 2]; times.len()];
+        let offset = vec![0.0; n];
+        let joint: Vec<JointScheme<'_>> = schemes
+            .iter()
+            .zip(&bounds)
+            .map(|(s, b)| JointScheme {
+                scheme: s,
+                info: &info,
+                bound: b,
+                x0: &sc.truth,
+                residuals: &residuals,
+                final_offset: &offset,
+            })
+            .collect();
+        let e = process_noise_errors(&joint, &sc.prior_mean, &sc.prior_sigma, &|_| vec![0.0; n])
+            .unwrap();
+        let d: Vec<f64> = sc
+            .prior_mean
+            .iter()
+            .zip(&sc.truth)
+            .map(|(m, x)| m - x)
+            .collect();
+        for ((name, l), p) in earlier.iter().zip(&e) {
+            let (a1, a2) = (l.sigma_noise(&info), p.sigma_noise());
+            let (b1, b2) = (
+                l.sigma_prior_drawn(&info, &sc.prior_sigma),
+                p.sigma_prior_drawn(&sc.prior_sigma),
+            );
+            let (m1, m2) = (l.mean_fixed_prior(&d), p.mean_fixed_prior(&d));
+            for st in [
+                State::PhiX,
+                State::PhiY,
+                State::PhiZ,
+                State::KY,
+                State::Kg0X,
+            ] {
+                let i = st as usize;
+                assert!(
+                    rel(a2[i], a1[i]) < 1e-5,
+                    "{name} {st:?} σ noise {} vs {}",
+                    a2[i],
+                    a1[i]
+                );
+                assert!(
+                    rel(b2[i], b1[i]) < 1e-5,
+                    "{name} {st:?} σ drawn {} vs {}",
+                    b2[i],
+                    b1[i]
+                );
+                assert!(
+                    (m2[i] - m1[i]).abs() < 1e-5 * a1[i],
+                    "{name} {st:?} mean {} vs {}",
+                    m2[i],
+                    m1[i]
+                );
+            }
+        }
+    }
+
+    /// Bias instability strong enough to matter over one revolution: 0.05 °/h, τ = 5 min,
+    /// white noise 0.002 °/h at 1 Hz, the bias states' prior at their stationary 1σ.
+    fn strong_bias_instability() -> FilterSetup {
+        let tau = 300.0;
+        let sigma_b = 0.05 * DEG_PER_H;
+        let model =
+            PlatformModel::new(Site::new(45.0 * DEG).unwrap(), RotationProfile::scheme_ii())
+                .with_kind(ModelKind::printed_gauss_markov(tau).unwrap());
+        let mut c = FilterConfig::for_model(model);
+        c.noise = GyroNoise::from_sigma_at_interval(0.002 * DEG_PER_H, 1.0)
+            .unwrap()
+            .with_bias_instability(sigma_b, tau)
+            .unwrap();
+        for s in [State::BX, State::BY, State::BZ] {
+            let i = c.position(s).unwrap();
+            c.prior_sigma[i] = sigma_b;
+        }
+        c.build().unwrap()
+    }
+
+    /// Under process noise the full-state scheme's prediction with the prior drawn is its
+    /// Riccati posterior (the filter's own covariance when its Q is the truth's), and
+    /// scheme IV's joint prediction matches its Monte Carlo (fixed prior mean, 200 runs:
+    /// RMS to about 5 %, so 15 % is three standard errors) where the prediction that ignores
+    /// the process noise (J4 on the Fisher information) does not.
+    #[test]
+    fn joint_prediction_under_bias_instability_matches_the_monte_carlo() {
+        let sc = strong_bias_instability();
+        let states = sc.model.states();
+        let schemes = ii_iv(states);
+        let r = analyze(&sc, &schemes, &MonteCarloConfig::default())
+            .unwrap()
+            .report;
+        let (ii, iv) = (&r.schemes[0], &r.schemes[1]);
+        for name in ["phi_x", "phi_y", "phi_z", "k_y", "b_y"] {
+            let b = ii.bound.get(name).unwrap();
+            let p = ii.linear_prediction.sigma_prior_drawn.get(name).unwrap();
+            assert!(rel(p, b) < 1e-5, "II {name}: {p} vs posterior {b}");
+        }
+        let mc = iv.mc_rms.get("phi_y").unwrap();
+        let predicted = iv.linear_prediction.rms_fixed_prior.get("phi_y").unwrap();
+        assert!(
+            rel(predicted, mc) < 0.15,
+            "IV joint {} vs MC {}",
+            predicted / ARCSEC,
+            mc / ARCSEC
+        );
+        // The same budget without the process noise: J4 on the Fisher information.
+        let truth = simulate_truth(&sc).unwrap();
+        let info = information_analysis(
+            &sc.model,
+            &sc.truth,
+            &truth.times[1..],
+            sc.noise_sigma(),
+            sc.filter_substeps,
+        )
+        .unwrap();
+        let mut earlier = Vec::new();
+        let mut j4 = 0.0;
+        for s in &schemes {
+            let b = info
+                .bound(s.state_set(states).unwrap(), &sc.prior_sigma)
+                .unwrap();
+            let mm = vec![0.0; b.estimated.len()];
+            let l = linear_error(
+                &info,
+                &b,
+                s,
+                &sc.truth,
+                &sc.prior_mean,
+                &sc.prior_sigma,
+                &mm,
+                &earlier,
+            )
+            .unwrap();
+            let d: Vec<f64> = sc
+                .prior_mean
+                .iter()
+                .zip(&sc.truth)
+                .map(|(m, x)| m - x)
+                .collect();
+            let i = State::PhiY as usize;
+            j4 = l.mean_fixed_prior(&d)[i].hypot(l.sigma_noise(&info)[i]);
+            earlier.push((s.name.clone(), l));
+        }
+        assert!(
+            rel(j4, mc) > 0.2,
+            "ignoring the process noise would also fit: J4 {} vs MC {}",
+            j4 / ARCSEC,
+            mc / ARCSEC
+        );
+    }
+}
