@@ -20,7 +20,6 @@
 use crate::cmd::sweep_stream::SCATTER_KEEP;
 use crate::load::BadInput;
 use alignlab_model::ModelKind;
-use alignlab_scenario::conclusions::FilterCell;
 use alignlab_scenario::sweep::SweepFamily;
 use alignlab_scenario::{
     Analysis, ConclusionsScenario, DesignScenario, FilterScenario, ObservabilityScenario,
@@ -301,21 +300,22 @@ fn conclusions(s: &ConclusionsScenario) -> Estimate {
         e.parts.extend(observability(o).parts);
     }
     for row in &s.filter {
-        for cell in row {
-            match cell {
-                FilterCell::Run(f) => {
-                    let p = filter_parts(
-                        f,
-                        0,
-                        "conclusions.filter_file",
-                        f.schemes.len(),
-                        f.groups().len(),
-                    );
-                    e.parts.extend(p.parts.into_iter().take(1));
-                }
-                FilterCell::NotAvailable(_) => {}
-            }
+        for f in row {
+            let p = filter_parts(
+                f,
+                0,
+                "conclusions.filter_file",
+                f.schemes.len(),
+                f.groups().len(),
+            );
+            e.parts.extend(p.parts.into_iter().take(1));
         }
+    }
+    for x in &s.sensitivity {
+        e.parts.extend(sensitivity(x).parts);
+    }
+    for x in &s.sweep {
+        e.parts.extend(sweep(x).parts);
     }
     e
 }

@@ -7,14 +7,27 @@ use std::fs;
 
 const ANALYSES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/analyses");
 
+/// The conclusions file and what it names. The sensitivity and sweep files go to a
+/// sub-folder (the report runs only the folder's own files), and the sweep's search is cut to
+/// two grid values per parameter, four samples and no refinement, and the joint check to 20
+/// Monte Carlo runs, to keep the debug test fast.
 fn copy_inputs(dir: &std::path::Path) {
-    for f in [
-        "conclusions.toml",
-        "mechanisation.toml",
-        "table3-paper-noise.toml",
-    ] {
+    for f in ["mechanisation.toml", "table3-paper-noise.toml"] {
         fs::copy(format!("{ANALYSES}/{f}"), dir.join(f)).unwrap();
     }
+    fs::create_dir_all(dir.join("named")).unwrap();
+    for f in ["figs2-6.toml", "sweep-families.toml"] {
+        fs::copy(format!("{ANALYSES}/{f}"), dir.join("named").join(f)).unwrap();
+    }
+    let text = fs::read_to_string(format!("{ANALYSES}/conclusions.toml"))
+        .unwrap()
+        .replace("\"figs2-6.toml\"", "\"named/figs2-6.toml\"")
+        .replace("\"sweep-families.toml\"", "\"named/sweep-families.toml\"")
+        .replace("sweep_grid_points = 6", "sweep_grid_points = 2")
+        .replace("sweep_samples = 40", "sweep_samples = 4")
+        .replace("sweep_refine_starts = 1", "sweep_refine_starts = 0")
+        .replace("joint_check_runs = 100", "joint_check_runs = 20");
+    fs::write(dir.join("conclusions.toml"), text).unwrap();
 }
 
 fn json(path: std::path::PathBuf) -> serde_json::Value {
@@ -68,14 +81,30 @@ fn conclusions_agree_with_the_single_analyses() {
             assert_eq!(r[1], rank[1], "{model} {}", case["case"]);
         }
     }
-    // Bias instability for the consistent models is reported, not skipped.
-    let na: Vec<_> = c["bounds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|b| !b["not_available"].is_null())
-        .collect();
-    assert_eq!(na.len(), 4, "levelled and caged × (c), (d)");
+    // Bias instability runs every model as its Gauss-Markov instance.
+    let bounds = c["bounds"].as_array().unwrap();
+    assert_eq!(bounds.len(), 12, "3 models × 4 readings");
+    for b in bounds {
+        let model = b["model"].as_str().unwrap();
+        let expected = if b["reading"].as_str().unwrap().contains("BI") {
+            format!("{model}_gauss_markov")
+        } else {
+            model.to_owned()
+        };
+        assert_eq!(b["filter_model"], expected.as_str());
+        assert_eq!(b["phi_y_bound"].as_array().unwrap().len(), 5, "{model}");
+    }
+    // The sensitivity ranking and the best profile of each of the 7 families, per model.
+    let sens = c["sensitivity"].as_array().unwrap();
+    assert_eq!(sens.len(), 3);
+    assert_eq!(sens[0]["coefficient_ranking"].as_array().unwrap().len(), 12);
+    let best = c["best_profiles"].as_array().unwrap();
+    assert_eq!(best.len(), 21);
+    // The ramp family (scheme II's) has feasible profiles on any grid of its ranges.
+    for b in best.iter().filter(|b| b["family"] == best[0]["family"]) {
+        assert!(!b["best"].is_null(), "{}", b["model"]);
+    }
+    assert_eq!(c["sweep_budget"]["grid_points"], 2);
     assert!(
         fs::read_to_string(out.join("index.md"))
             .unwrap()

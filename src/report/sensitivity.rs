@@ -16,10 +16,10 @@ use std::path::Path;
 /// compared only within a kind (the paper's Figs. 2-6 group them that way); the paper's
 /// high and low groups are separated by factors of 14 to 500 in our numbers, so 10 splits
 /// them without touching either.
-const HIGH_FACTOR: f64 = 10.0;
+pub(crate) const HIGH_FACTOR: f64 = 10.0;
 /// A state is "very weakly sensitive" when its raw characteristic is at least this factor
 /// below the largest of its kind.
-const LOW_FACTOR: f64 = 100.0;
+pub(crate) const LOW_FACTOR: f64 = 100.0;
 
 pub fn write(
     stem: &str,

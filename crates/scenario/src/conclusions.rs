@@ -7,6 +7,14 @@
 //! [conclusions]
 //! observability_file = "mechanisation.toml" # schemes I and II (its cases), for the SOM rank
 //! filter_file = "table3-paper-noise.toml"   # Table 3's set-up, for the φy bounds
+//! sensitivity_file = "figs2-6.toml"         # optional: the sensitivity ranking (Figs. 2-6)
+//! sweep_file = "sweep-families.toml"        # optional: the best profile of each family
+//! sweep_grid_points = 6                     # at most this many grid values per parameter
+//! sweep_samples = 40                        # at most this many Latin-hypercube samples
+//! sweep_refine_starts = 1                   # Nelder-Mead starts (0: none)
+//! sweep_refine_iterations = 60              # Nelder-Mead iterations per start
+//! joint_check_reading = "(c) …"            # optional: a Monte Carlo of the schemes that
+//! joint_check_runs = 100                    # take values from another, under the first model
 //! models = ["printed", "levelled", "caged"]
 //! [[conclusions.noise]]
 //! name = "(a) paper-implied density"
@@ -17,12 +25,22 @@
 //! Each named file is resolved as written, with `model = …` (and, for a filter file, the
 //! reading's `[filter.noise]`) put in by overrides, so every other assumption is the named
 //! file's; a filter file's `[filter.noise_fit]` is taken out (the reading is the density).
-//! A reading with bias instability needs the model's bias states: for `printed` it
-//! runs `printed_gauss_markov` (printed + b_x, b_y, b_z with the reading's τ); the other
-//! models have no bias states and the combination is recorded as not available, with why.
+//! A reading with bias instability needs the model's bias states: each model runs as its
+//! Gauss-Markov instance (`printed_gauss_markov`, `levelled_gauss_markov`,
+//! `caged_gauss_markov`: the model + b_x, b_y, b_z with the reading's τ).
+//!
+//! The sensitivity ranking and the sweep do not depend on the noise reading (the sensitivity
+//! is noise-free; the sweep scores profiles at its own file's noise), so they run once per
+//! model. The sweep runs the named file's families on a coarser grid: each grid range keeps
+//! its ends with at most `sweep_grid_points` values, a Latin hypercube at most
+//! `sweep_samples` samples, and the refinement the stated starts and iterations, so that the
+//! page costs seconds, not the minutes of the full sweep (a coarser search can only miss a
+//! better profile, never report a better bound than the profile it names has).
 
 use crate::{Analysis, FileSource, Override, ScenarioError, filter::FilterScenario};
-use crate::{ObservabilityScenario, RawFile};
+use crate::{ObservabilityScenario, RawFile, SensitivityScenario, SweepScenario};
+use alignlab_model::ModelKind;
+use alignlab_sweep::{Search, SweepDefinition};
 use serde::{Deserialize, Serialize};
 
 /// `[conclusions]` as written.
@@ -35,6 +53,23 @@ pub struct RawConclusions {
     pub filter_file: String,
     /// The error models compared (names as `alignlab models` lists them).
     pub models: Vec<String>,
+    /// Sensitivity analysis file (the ranking of Figs. 2-6), optional.
+    pub sensitivity_file: Option<String>,
+    /// Sweep analysis file (the best profile per family), optional.
+    pub sweep_file: Option<String>,
+    /// At most this many grid values per swept parameter (default 6).
+    pub sweep_grid_points: Option<i64>,
+    /// At most this many Latin-hypercube samples per family (default 40).
+    pub sweep_samples: Option<i64>,
+    /// Nelder-Mead starts per family (default 1; 0: no refinement).
+    pub sweep_refine_starts: Option<i64>,
+    /// Nelder-Mead iterations per start (default 60).
+    pub sweep_refine_iterations: Option<i64>,
+    /// The reading (by name) under which the joint error prediction of the compensating
+    /// schemes is checked against a Monte Carlo (first model), optional.
+    pub joint_check_reading: Option<String>,
+    /// Monte Carlo runs of that check (default 100).
+    pub joint_check_runs: Option<i64>,
     /// The noise readings.
     #[serde(default)]
     pub noise: Vec<RawReading>,
@@ -65,14 +100,38 @@ pub struct NoiseReading {
     pub bias_instability: Option<(f64, f64)>,
 }
 
-/// One model × reading cell: the resolved filter analysis, or why the combination does not
-/// exist.
-#[derive(Clone, Debug, PartialEq)]
-pub enum FilterCell {
-    /// The resolved filter analysis of this model and reading.
-    Run(Box<FilterScenario>),
-    /// The combination is not available, and why.
-    NotAvailable(String),
+/// How much of the named sweep file's search the page runs (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SweepBudget {
+    /// At most this many grid values per swept parameter.
+    pub grid_points: usize,
+    /// At most this many Latin-hypercube samples per family.
+    pub samples: usize,
+    /// Nelder-Mead starts per family (0: none).
+    pub refine_starts: usize,
+    /// Nelder-Mead iterations per start.
+    pub refine_iterations: usize,
+}
+
+impl SweepBudget {
+    /// `def` searched within this budget: grid ranges thinned to at most `grid_points`
+    /// values (ends kept), Latin hypercubes to at most `samples`, the refinement's starts and
+    /// iterations set.
+    #[must_use]
+    pub fn apply(&self, def: &SweepDefinition) -> SweepDefinition {
+        let mut d = def.clone();
+        match &mut d.search {
+            Search::Grid { ranges } => {
+                for r in ranges {
+                    r.steps = r.steps.min(self.grid_points);
+                }
+            }
+            Search::LatinHypercube { samples, .. } => *samples = (*samples).min(self.samples),
+        }
+        d.refine.starts = self.refine_starts;
+        d.refine.max_iterations = self.refine_iterations;
+        d
+    }
 }
 
 /// A resolved conclusions analysis.
@@ -92,8 +151,22 @@ pub struct ConclusionsScenario {
     pub readings: Vec<NoiseReading>,
     /// Per model: the observability analysis (schemes I, II) under it.
     pub observability: Vec<ObservabilityScenario>,
-    /// Per model, per reading: the filter analysis.
-    pub filter: Vec<Vec<FilterCell>>,
+    /// Per model, per reading: the filter analysis (the model's Gauss-Markov instance for a
+    /// reading with bias instability).
+    pub filter: Vec<Vec<FilterScenario>>,
+    /// As written.
+    pub sensitivity_file: Option<String>,
+    /// Per model: the sensitivity analysis under it (when a file is named).
+    pub sensitivity: Vec<SensitivityScenario>,
+    /// As written.
+    pub sweep_file: Option<String>,
+    /// Per model: the sweep under it, each family within [`Self::sweep_budget`] (when a file
+    /// is named).
+    pub sweep: Vec<SweepScenario>,
+    /// The search budget of the sweep.
+    pub sweep_budget: SweepBudget,
+    /// (reading index, Monte Carlo runs) of the joint-prediction check, if asked for.
+    pub joint_check: Option<(usize, usize)>,
 }
 
 fn named(
@@ -223,25 +296,24 @@ pub(crate) fn resolve(
                 ));
             }
         }
+        let kind = ModelKind::from_name(model).map_err(|e| ScenarioError::Schema {
+            key: "conclusions.models".into(),
+            message: e.to_string(),
+        })?;
         let mut row = Vec::new();
         for r in &readings {
             let mut sets = vec![format!("filter.noise.arw_deg_rt_h = {:e}", r.arw_deg_rt_h)];
             match r.bias_instability {
                 None => sets.push(set_model.clone()),
                 Some((b, tau)) => {
-                    if model != "printed" {
-                        row.push(FilterCell::NotAvailable(format!(
-                            "not available: the model {model} has no bias states"
-                        )));
-                        continue;
-                    }
-                    sets.push("model = \"printed_gauss_markov\"".to_owned());
+                    // The model's Gauss-Markov instance; τ is checked when the file loads.
+                    sets.push(format!("model = \"{}_gauss_markov\"", kind.base().name()));
                     sets.push(format!("bias_correlation_time_s = {tau:e}"));
                     sets.push(format!("filter.noise.bias_instability_deg_h = {b:e}"));
                 }
             }
             match named(fil_key, &c.filter_file, files, &sets)? {
-                Analysis::Filter(s) => row.push(FilterCell::Run(s)),
+                Analysis::Filter(s) => row.push(*s),
                 other => {
                     return Err(ScenarioError::invalid(
                         fil_key,
@@ -252,6 +324,110 @@ pub(crate) fn resolve(
             }
         }
         filter.push(row);
+    }
+    let mut sensitivity = Vec::new();
+    if let Some(path) = &c.sensitivity_file {
+        let key = "conclusions.sensitivity_file";
+        for model in &c.models {
+            match named(key, path, files, &[format!("model = {model:?}")])? {
+                Analysis::Sensitivity(s) => sensitivity.push(*s),
+                other => {
+                    return Err(ScenarioError::invalid(
+                        key,
+                        "an analysis = \"sensitivity\" file",
+                        format!("analysis = {:?}", other.kind()),
+                    ));
+                }
+            }
+        }
+    }
+    let count = |key: &str, v: Option<i64>, default: usize, min: i64| {
+        let Some(n) = v else { return Ok(default) };
+        usize::try_from(n)
+            .ok()
+            .filter(|_| (min..=100_000).contains(&n))
+            .ok_or_else(|| {
+                ScenarioError::invalid(
+                    format!("conclusions.{key}"),
+                    format!("a whole number from {min} to 100000"),
+                    n,
+                )
+            })
+    };
+    let sweep_budget = SweepBudget {
+        grid_points: count("sweep_grid_points", c.sweep_grid_points, 6, 1)?,
+        samples: count("sweep_samples", c.sweep_samples, 40, 1)?,
+        refine_starts: count("sweep_refine_starts", c.sweep_refine_starts, 1, 0)?,
+        refine_iterations: count("sweep_refine_iterations", c.sweep_refine_iterations, 60, 1)?,
+    };
+    let joint_check = match &c.joint_check_reading {
+        None => {
+            if c.joint_check_runs.is_some() {
+                return Err(ScenarioError::Schema {
+                    key: "conclusions.joint_check_runs".into(),
+                    message: "given without conclusions.joint_check_reading".into(),
+                });
+            }
+            None
+        }
+        Some(name) => {
+            let i = readings
+                .iter()
+                .position(|r| &r.name == name)
+                .ok_or_else(|| {
+                    ScenarioError::invalid(
+                        "conclusions.joint_check_reading",
+                        format!(
+                            "the name of a reading ({})",
+                            readings
+                                .iter()
+                                .map(|r| format!("{:?}", r.name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                        format!("{name:?}"),
+                    )
+                })?;
+            Some((i, count("joint_check_runs", c.joint_check_runs, 100, 2)?))
+        }
+    };
+    let mut sweep = Vec::new();
+    if let Some(path) = &c.sweep_file {
+        let key = "conclusions.sweep_file";
+        for model in &c.models {
+            match named(key, path, files, &[format!("model = {model:?}")])? {
+                Analysis::Sweep(mut s) => {
+                    for f in &mut s.families {
+                        f.definition = sweep_budget.apply(&f.definition);
+                    }
+                    sweep.push(*s);
+                }
+                other => {
+                    return Err(ScenarioError::invalid(
+                        key,
+                        "an analysis = \"sweep\" file",
+                        format!("analysis = {:?}", other.kind()),
+                    ));
+                }
+            }
+        }
+    } else {
+        for (key, given) in [
+            ("sweep_grid_points", c.sweep_grid_points.is_some()),
+            ("sweep_samples", c.sweep_samples.is_some()),
+            ("sweep_refine_starts", c.sweep_refine_starts.is_some()),
+            (
+                "sweep_refine_iterations",
+                c.sweep_refine_iterations.is_some(),
+            ),
+        ] {
+            if given {
+                return Err(ScenarioError::Schema {
+                    key: format!("conclusions.{key}"),
+                    message: "given without conclusions.sweep_file".into(),
+                });
+            }
+        }
     }
     if let Some(o) = observability.first() {
         let lat = o.site.latitude().to_degrees();
@@ -275,5 +451,11 @@ pub(crate) fn resolve(
         readings,
         observability,
         filter,
+        sensitivity_file: c.sensitivity_file.clone(),
+        sensitivity,
+        sweep_file: c.sweep_file.clone(),
+        sweep,
+        sweep_budget,
+        joint_check,
     })
 }
