@@ -193,14 +193,6 @@ impl FeasibleSet {
         })
     }
 
-    fn project_box(&self, p: &mut [f64]) {
-        for v in &mut p[..self.n - 1] {
-            *v = v.clamp(-1.0, 1.0);
-        }
-        let l = self.last_bound;
-        p[self.n - 1] = p[self.n - 1].clamp(-l, l);
-    }
-
     /// Whether the scaled knots satisfy every set to `tol`.
     fn contains(&self, p: &[f64], tol: f64) -> bool {
         p[..self.n - 1].iter().all(|v| v.abs() <= 1.0 + tol)
@@ -219,49 +211,88 @@ impl FeasibleSet {
     /// [`DesignError::Infeasible`] when the sweeps do not converge to a point of the set
     /// (the limits admit no design, e.g. ends at rest with too small an acceleration).
     pub fn project(&self, p: &[f64]) -> Result<Vec<f64>, DesignError> {
+        let mut x = Vec::new();
+        self.project_into(p, &mut x, &mut ProjectionWorkspace::default())?;
+        Ok(x)
+    }
+
+    /// [`FeasibleSet::project`] into `x`, with the buffers of `ws` (no allocation once they
+    /// have grown to the set's size).
+    ///
+    /// Dykstra keeps one increment per set; the increment of a set is zero outside the
+    /// coordinates its projection moves, so the rate-difference slab of knots (j, j + 1)
+    /// keeps two numbers, the box and the cable-wrap slabs N each (the same arithmetic as
+    /// full-length increments, bit for bit).
+    ///
+    /// # Errors
+    /// As [`FeasibleSet::project`].
+    pub fn project_into(
+        &self,
+        p: &[f64],
+        x: &mut Vec<f64>,
+        ws: &mut ProjectionWorkspace,
+    ) -> Result<(), DesignError> {
         let n = self.n;
-        let sets = 1 + (n - 1) + self.wrap.len();
-        let mut x = p.to_vec();
-        let mut incr = vec![vec![0.0; n]; sets];
-        let mut w = vec![0.0; n];
+        x.clear();
+        x.extend_from_slice(p);
+        // Increments: the box (n), the n − 1 slabs (2 each), the cable-wrap slabs (n each).
+        let len = n + 2 * (n - 1) + n * self.wrap.len();
+        ws.incr.clear();
+        ws.incr.resize(len, 0.0);
+        ws.w.clear();
+        ws.w.resize(n, 0.0);
+        let (boxed, rest) = ws.incr.split_at_mut(n);
+        let (slabs, wraps) = rest.split_at_mut(2 * (n - 1));
+        let w = &mut ws.w;
         for _ in 0..MAX_SWEEPS {
             let mut moved = 0.0f64;
-            for (s, inc) in incr.iter_mut().enumerate() {
-                for i in 0..n {
-                    w[i] = x[i] + inc[i];
-                }
-                let prev = x.clone();
-                x.copy_from_slice(&w);
-                if s == 0 {
-                    self.project_box(&mut x);
-                } else if s < n {
-                    // |x_{j+1} − x_j| ≤ δ.
-                    let j = s - 1;
-                    let diff = x[j + 1] - x[j];
-                    let excess = diff.abs() - self.delta;
-                    if excess > 0.0 {
-                        let shift = 0.5 * excess * diff.signum();
-                        x[j] += shift;
-                        x[j + 1] -= shift;
-                    }
+            // The box.
+            for (i, (xi, inc)) in x.iter_mut().zip(boxed.iter_mut()).enumerate() {
+                let wi = *xi + *inc;
+                let l = if i + 1 == n { self.last_bound } else { 1.0 };
+                let projected = wi.clamp(-l, l);
+                *inc = wi - projected;
+                moved = moved.max((projected - *xi).abs());
+                *xi = projected;
+            }
+            // |x_{j+1} − x_j| ≤ δ.
+            for (j, inc) in slabs.chunks_exact_mut(2).enumerate() {
+                let (w0, w1) = (x[j] + inc[0], x[j + 1] + inc[1]);
+                let diff = w1 - w0;
+                let excess = diff.abs() - self.delta;
+                let (n0, n1) = if excess > 0.0 {
+                    let shift = 0.5 * excess * diff.signum();
+                    (w0 + shift, w1 - shift)
                 } else {
-                    let a = &self.wrap[s - n];
-                    let ax = dot(a, &x);
-                    let excess = ax.abs() - self.wrap_bound;
-                    if excess > 0.0 {
-                        let k = excess * ax.signum() / dot(a, a);
-                        for (xi, ai) in x.iter_mut().zip(a) {
-                            *xi -= k * ai;
-                        }
-                    }
+                    (w0, w1)
+                };
+                inc[0] = w0 - n0;
+                inc[1] = w1 - n1;
+                moved = moved.max((n0 - x[j]).abs()).max((n1 - x[j + 1]).abs());
+                x[j] = n0;
+                x[j + 1] = n1;
+            }
+            // |a_m^T x| ≤ A'_max / ω_max.
+            for (a, inc) in self.wrap.iter().zip(wraps.chunks_exact_mut(n)) {
+                for ((wi, xi), ii) in w.iter_mut().zip(x.iter()).zip(inc.iter()) {
+                    *wi = xi + ii;
                 }
-                for i in 0..n {
-                    inc[i] = w[i] - x[i];
-                    moved = moved.max((x[i] - prev[i]).abs());
+                let aw = dot(a, w);
+                let excess = aw.abs() - self.wrap_bound;
+                let k = if excess > 0.0 {
+                    excess * aw.signum() / dot(a, a)
+                } else {
+                    0.0
+                };
+                for (((xi, ii), wi), ai) in x.iter_mut().zip(inc.iter_mut()).zip(w.iter()).zip(a) {
+                    let projected = wi - k * ai;
+                    *ii = wi - projected;
+                    moved = moved.max((projected - *xi).abs());
+                    *xi = projected;
                 }
             }
-            if moved <= 1e-14 && self.contains(&x, 1e-12) {
-                return Ok(x);
+            if moved <= 1e-14 && self.contains(x, 1e-12) {
+                return Ok(());
             }
         }
         Err(DesignError::Infeasible {
@@ -272,6 +303,14 @@ impl FeasibleSet {
             ),
         })
     }
+}
+
+/// The buffers of [`FeasibleSet::project_into`], reused from one projection to the next
+/// (the optimiser projects two or three times per iteration).
+#[derive(Clone, Debug, Default)]
+pub struct ProjectionWorkspace {
+    incr: Vec<f64>,
+    w: Vec<f64>,
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -321,6 +360,23 @@ mod tests {
                 .collect();
             let y = set.project(&y).unwrap();
             assert!(dist(&y) >= best - 1e-9, "{} < {best}", dist(&y));
+        }
+    }
+
+    /// One workspace reused across projections of different points gives the projections
+    /// of fresh ones, bit for bit (no state leaks from one projection into the next).
+    #[test]
+    fn a_reused_workspace_projects_as_a_fresh_one() {
+        let grid = KnotGrid::new(12, 110.0).unwrap();
+        let set = FeasibleSet::new(&grid, &limits()).unwrap();
+        let mut ws = ProjectionWorkspace::default();
+        let mut x = Vec::new();
+        for k in 0..6 {
+            let p: Vec<f64> = (0..12)
+                .map(|j| 1.5 * ((j as f64) * 0.7 + f64::from(k)).sin())
+                .collect();
+            set.project_into(&p, &mut x, &mut ws).unwrap();
+            assert_eq!(x, set.project(&p).unwrap(), "point {k}");
         }
     }
 

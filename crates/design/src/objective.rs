@@ -38,11 +38,24 @@
 //!
 //! $J_i$ and $K_i$ come from one evaluation of the model's generic f and h
 //! ([`AlignmentModel::rates_at`]) in hyper-dual numbers: the first derivative part carries
-//! the direction $[y; v_C]$ (so its value is $f_X[y; v_C]$), the second the $2N_D + 3$ inputs
-//! $(x, y, s, c, V)$; the mixed part is $\partial(f_X[y;v_C])/\partial(x, y, \kappa)$. Finally
-//! $\partial Q/\partial A = c\,\partial Q/\partial s - s\,\partial Q/\partial c$,
+//! the direction $[y; v_C]$ (so its value is $f_X[y; v_C]$), the second the $N_D + 2$ inputs
+//! $(x, A, V)$, with $s = \sin A$ and $c = \cos A$ seeded as functions of A
+//! ($\partial s/\partial A = c$, $\partial c/\partial A = -s$: the chain rule
+//! $\partial Q/\partial A = c\,\partial Q/\partial s - s\,\partial Q/\partial c$ done inside
+//! the numbers); the mixed part is $\partial(f_X[y;v_C])/\partial(x, A, V)$. The columns of
+//! $y$ need no derivative part of their own, because F is linear in y:
+//! $\partial(f_X[y; v_C])/\partial y = \partial f/\partial x$ (the first $N_D$ columns of the
+//! second part) and $\partial f/\partial y = 0$. Finally
 //! $\partial Q/\partial\omega = \partial Q/\partial V$, through (D1) to the knots, and
 //! $\partial\varphi/\partial q = (\partial Q/\partial q)/(2\varphi)$.
+//!
+//! # Kinematics
+//! As in the sweep crate's evaluator, the sine and cosine of the azimuth are computed once
+//! per RK4 step (at its end, exactly); the midpoint's come from the step's start by angle
+//! addition ([`Midpoint::AngleAddition`], equal to `sin_cos` to round-off). The forward and
+//! the reverse sweep use the same kinematics, bit for bit, so the gradient is that of the
+//! value computed; [`DesignObjective::with_midpoint`] selects the exact midpoints instead
+//! (the tests pin the two to each other).
 //!
 //! Cost: one objective evaluation, one forward sweep of the $2N_D$ system in hyper-duals
 //! (storing the stage Jacobians) and one reverse sweep — independent of the number of knots.
@@ -51,7 +64,7 @@ use crate::error::DesignError;
 use crate::knots::{KnotGradient, KnotGrid};
 use alignlab_model::{
     AlignmentModel, Augmented, Kinematics, Midpoint, PlatformModel, Propagator, State, StateSet,
-    with_model,
+    Turntable, with_model,
 };
 use alignlab_sweep::{EvalSettings, Evaluator, ObjectiveKind, Objectives, Workspace};
 use nalgebra::{Const, SMatrix, SVector, U1};
@@ -96,6 +109,8 @@ pub struct DesignObjective {
     nominal: Vec<f64>,
     noise: NoiseModel,
     samples: usize,
+    /// How the midpoint kinematics of an RK4 step are computed (module docs).
+    midpoint: Midpoint,
 }
 
 /// A value and its gradient.
@@ -166,7 +181,16 @@ impl DesignObjective {
             idx,
             sd,
             samples,
+            midpoint: Midpoint::AngleAddition,
         })
+    }
+
+    /// The same objective with the midpoint kinematics of every RK4 step computed by
+    /// `midpoint` (default [`Midpoint::AngleAddition`], module docs).
+    #[must_use]
+    pub fn with_midpoint(mut self, midpoint: Midpoint) -> Self {
+        self.midpoint = midpoint;
+        self
     }
 
     /// The knot grid.
@@ -246,7 +270,7 @@ impl DesignObjective {
     /// A knot list that does not fit the grid; a non-finite integration.
     pub fn value(&self, q: &[f64]) -> Result<f64, DesignError> {
         let platform = self.platform(q)?;
-        with_model!(&platform, |m| self.forward(&m).map(|f| f.value))
+        with_model!(&platform, |m| self.forward(&m, None).map(|f| f.value))
     }
 
     /// φy bound at T and its gradient with respect to the knot rates (module docs).
@@ -265,12 +289,15 @@ impl DesignObjective {
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let fwd = self.forward(model)?;
-        // The hyper-dual width: (x, y, s, c, V); two sizes cover the models there are.
-        let gradient = if 2 * ND + 3 <= 9 {
-            self.reverse::<M, NX, NY, ND, NA, 9>(model, &fwd)?
-        } else if 2 * ND + 3 <= 15 {
-            self.reverse::<M, NX, NY, ND, NA, 15>(model, &fwd)?
+        let mut kinematics = Vec::with_capacity(self.samples * self.settings.substeps);
+        let fwd = self.forward(model, Some(&mut kinematics))?;
+        // The hyper-dual width: (x, A, V); three sizes cover the models there are.
+        let gradient = if ND + 2 <= 4 {
+            self.reverse::<M, NX, NY, ND, NA, 4>(model, &fwd, &kinematics)?
+        } else if ND + 2 <= 6 {
+            self.reverse::<M, NX, NY, ND, NA, 6>(model, &fwd, &kinematics)?
+        } else if ND + 2 <= 8 {
+            self.reverse::<M, NX, NY, ND, NA, 8>(model, &fwd, &kinematics)?
         } else {
             return Err(DesignError::InvalidCount {
                 key: "settings.model".into(),
@@ -286,10 +313,24 @@ impl DesignObjective {
         })
     }
 
-    /// The sweep over the samples of the augmented system: G, S_N, the bound, and v.
+    /// The kinematics at the midpoint of the step from `t0` (kinematics `k0`) to `t0 + h`,
+    /// as the propagator computes them (so the reverse sweep sees the forward's numbers bit
+    /// for bit).
+    #[inline]
+    fn midpoint(&self, tt: &Turntable<'_>, k0: &Kinematics, t0: f64, h: f64) -> Kinematics {
+        match self.midpoint {
+            Midpoint::Exact => tt.at(t0 + 0.5 * h),
+            Midpoint::AngleAddition => tt.near(k0, tt.profile().azimuth(t0), t0 + 0.5 * h),
+        }
+    }
+
+    /// The sweep over the samples of the augmented system: G, S_N, the bound, and v. With
+    /// `kinematics`, the midpoint and end kinematics of every RK4 step are kept there for the
+    /// reverse sweep (which then computes none of its own).
     fn forward<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
         &self,
         model: &M,
+        mut kinematics: Option<&mut Vec<[Kinematics; 2]>>,
     ) -> Result<Forward<NX>, DesignError>
     where
         M: AlignmentModel<NX, NY, ND, NA>,
@@ -299,7 +340,7 @@ impl DesignObjective {
             .as_slice()
             .try_into()
             .map_err(|_| DesignError::NonFinite { what: "nominal" })?;
-        let p = Propagator::new(model, &nominal, Midpoint::Exact);
+        let p = Propagator::new(model, &nominal, self.midpoint);
         let mut z: Augmented<ND, NA> = p.initial();
         let tt = model.turntable();
         let mut kin = tt.at(0.0);
@@ -309,7 +350,14 @@ impl DesignObjective {
             let (t_prev, t_next) = ((k - 1) as f64 * dt, k as f64 * dt);
             for j in 0..m {
                 let (t0, t1) = step_times(t_prev, t_next, j, m);
-                kin = p.step(&mut z, &kin, t0, t1);
+                let h = t1 - t0;
+                let km = self.midpoint(&tt, &kin, t0, h);
+                let k1 = tt.at(t1);
+                rk4_step(&p, &mut z, [&kin, &km, &k1], h);
+                if let Some(store) = kinematics.as_deref_mut() {
+                    store.push([km, k1]);
+                }
+                kin = k1;
             }
             let jac = model.output_jacobian(&p.full(&z), &kin);
             let sigma = p.output_sensitivity(&jac, &z);
@@ -353,6 +401,7 @@ impl DesignObjective {
         &self,
         model: &M,
         fwd: &Forward<NX>,
+        kinematics: &[[Kinematics; 2]],
     ) -> Result<Vec<f64>, DesignError>
     where
         M: AlignmentModel<NX, NY, ND, NA>,
@@ -360,15 +409,12 @@ impl DesignObjective {
         let tt = model.turntable();
         let (dt, m) = (self.settings.sample_interval_s, self.settings.substeps);
         let w = self.noise.weight();
-        let lift = Lift::<NX, ND, P> {
-            nominal: fwd.nominal,
-            v: fwd.v,
-        };
+        let mut lift = Lift::<NX, ND, P>::new::<M, NY, NA>(&fwd.nominal, &fwd.v);
         // Forward sweep of z = (x, y) with the stage Jacobians.
         let mut x: SVector<f64, ND> = SVector::from_fn(|i, _| fwd.nominal[M::DYNAMIC[i]]);
         let mut y: SVector<f64, ND> = SVector::from_fn(|i, _| fwd.v[M::DYNAMIC[i]]);
         let mut steps: Vec<StepRecord<ND, P>> = Vec::with_capacity(self.samples * m);
-        let mut outputs: Vec<SVector<f64, P>> = Vec::with_capacity(self.samples);
+        let mut outputs: Vec<OutputTerm<ND>> = Vec::with_capacity(self.samples);
         let mut k1 = tt.at(0.0);
         for k in 1..=self.samples {
             let (t_prev, t_next) = ((k - 1) as f64 * dt, k as f64 * dt);
@@ -376,33 +422,35 @@ impl DesignObjective {
                 let (t0, t1) = step_times(t_prev, t_next, j, m);
                 let h = t1 - t0;
                 let k0 = k1;
-                let km = tt.at(t0 + 0.5 * h);
-                k1 = tt.at(t1);
-                let s1 = lift.stage(model, &x, &y, &k0);
-                let s2 = lift.stage(
+                let [km, kend] = kinematics[(k - 1) * m + j];
+                k1 = kend;
+                let s1 = lift.stage::<M, NY, NA>(model, &x, &y, &k0);
+                let s2 = lift.stage::<M, NY, NA>(
                     model,
                     &(x + s1.fx * (0.5 * h)),
                     &(y + s1.fy * (0.5 * h)),
                     &km,
                 );
-                let s3 = lift.stage(
+                let s3 = lift.stage::<M, NY, NA>(
                     model,
                     &(x + s2.fx * (0.5 * h)),
                     &(y + s2.fy * (0.5 * h)),
                     &km,
                 );
-                let s4 = lift.stage(model, &(x + s3.fx * h), &(y + s3.fy * h), &k1);
+                let s4 = lift.stage::<M, NY, NA>(model, &(x + s3.fx * h), &(y + s3.fy * h), &k1);
                 x += (s1.fx + (s2.fx + s3.fx) * 2.0 + s4.fx) * (h / 6.0);
                 y += (s1.fy + (s2.fy + s3.fy) * 2.0 + s4.fy) * (h / 6.0);
                 steps.push(StepRecord {
                     t0,
                     h,
-                    kin: [k0, km, k1],
                     jac: [s1.jac, s2.jac, s3.jac, s4.jac],
                 });
             }
             // −2w (Σ_k v)^T ∂(Σ_k v)/∂(x, y, κ).
-            outputs.push(lift.output(model, &x, &y, &k1) * (-2.0 * w));
+            outputs.push(
+                lift.output::<M, NY, NA>(model, &x, &y, &k1)
+                    .scaled(-2.0 * w),
+            );
         }
         if !x.iter().chain(y.iter()).all(|v| v.is_finite()) {
             return Err(DesignError::NonFinite {
@@ -415,18 +463,12 @@ impl DesignObjective {
         let mut ly = SVector::<f64, ND>::zeros();
         ly[row] = 2.0;
         let mut kg = KnotGradient::new(self.grid);
-        let mut add_kin = |t: f64, kin: &Kinematics, g: &SVector<f64, P>| {
-            let (gs, gc, gv) = (g[2 * ND], g[2 * ND + 1], g[2 * ND + 2]);
-            let ga = gs * kin.cos_azimuth - gc * kin.sin_azimuth;
-            kg.add(t, ga, gv);
-        };
+        let mut add_kin = |t: f64, g: &[f64; 2]| kg.add(t, g[0], g[1]);
         for k in (1..=self.samples).rev() {
             let c = &outputs[k - 1];
-            for i in 0..ND {
-                lx[i] += c[i];
-                ly[i] += c[ND + i];
-            }
-            add_kin(k as f64 * dt, &steps[k * m - 1].kin[2], c);
+            lx += c.x;
+            ly += c.y;
+            add_kin(k as f64 * dt, &c.kin);
             for rec in steps[(k - 1) * m..k * m].iter().rev() {
                 let h = rec.h;
                 let mut a: [(SVector<f64, ND>, SVector<f64, ND>); 4] = [
@@ -436,19 +478,21 @@ impl DesignObjective {
                     (lx * (h / 6.0), ly * (h / 6.0)),
                 ];
                 let coef = [0.0, 0.5 * h, 0.5 * h, h];
-                let times = [rec.t0, rec.t0 + 0.5 * h, rec.t0 + 0.5 * h, rec.t0 + h];
-                let kins = [rec.kin[0], rec.kin[1], rec.kin[1], rec.kin[2]];
+                // Stages 2 and 3 share the midpoint: their κ terms are added once.
+                let mut mid = [0.0; 2];
                 for i in (0..4).rev() {
-                    let (jx, jy) = &rec.jac[i];
-                    let b: SVector<f64, P> = jx.transpose() * a[i].0 + jy.transpose() * a[i].1;
-                    add_kin(times[i], &kins[i], &b);
-                    let bx = SVector::<f64, ND>::from_fn(|r, _| b[r]);
-                    let by = SVector::<f64, ND>::from_fn(|r, _| b[ND + r]);
-                    lx += bx;
-                    ly += by;
+                    let b = transpose_product(&rec.jac[i], &a[i].0, &a[i].1);
+                    match i {
+                        3 => add_kin(rec.t0 + h, &b.kin),
+                        2 => mid = b.kin,
+                        1 => add_kin(rec.t0 + 0.5 * h, &[mid[0] + b.kin[0], mid[1] + b.kin[1]]),
+                        _ => add_kin(rec.t0, &b.kin),
+                    }
+                    lx += b.x;
+                    ly += b.y;
                     if i > 0 {
-                        a[i - 1].0 += bx * coef[i];
-                        a[i - 1].1 += by * coef[i];
+                        a[i - 1].0 += b.x * coef[i];
+                        a[i - 1].1 += b.y * coef[i];
                     }
                 }
             }
@@ -466,28 +510,131 @@ struct Forward<const NX: usize> {
     nominal: [f64; NX],
 }
 
-/// One RK4 step of the reverse sweep: its start, length, kinematics at (t0, mid, t1) and
-/// the four stage Jacobians (rows of x', rows of y'; columns x, y, s, c, V).
+/// One RK4 step of the reverse sweep: its start, length and the four stage Jacobians
+/// (module docs: ∂f/∂(x, κ) and ∂(f_X[y; v_C])/∂(x, κ), rows the dynamic states, columns
+/// x, s, c, V); its kinematics are the forward sweep's.
 struct StepRecord<const ND: usize, const P: usize> {
     t0: f64,
     h: f64,
-    kin: [Kinematics; 3],
-    jac: [(SMatrix<f64, ND, P>, SMatrix<f64, ND, P>); 4],
+    jac: [StageJacobian<ND, P>; 4],
+}
+
+/// One classic RK4 step of the augmented system (Eqs. 23, 26) with the kinematics at its
+/// start, midpoint and end given: the arithmetic of the model crate's
+/// [`Propagator::step`], so that the kinematics can be kept for the reverse sweep.
+#[inline]
+fn rk4_step<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    p: &Propagator<'_, M, NX, NY, ND, NA>,
+    z: &mut Augmented<ND, NA>,
+    [k0, km, k1]: [&Kinematics; 3],
+    h: f64,
+) where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let model = p.model();
+    let derivative = |z: &Augmented<ND, NA>, k: &Kinematics| -> Augmented<ND, NA> {
+        let full = p.full(z);
+        let f = model.rates(&full, k);
+        let ja = model.active_tangent(&full, k);
+        let mut s = ja.fixed_columns::<ND>(0) * z.s;
+        // The constant columns get the direct forcing ∂f/∂X_C.
+        for c in ND..NA {
+            for r in 0..ND {
+                s[(r, c)] += ja[(r, c)];
+            }
+        }
+        Augmented {
+            x: SVector::from(f),
+            s,
+        }
+    };
+    let axpy = |d: &Augmented<ND, NA>, a: f64| Augmented {
+        x: z.x + d.x * a,
+        s: z.s + d.s * a,
+    };
+    let d1 = derivative(z, k0);
+    let d2 = derivative(&axpy(&d1, 0.5 * h), km);
+    let d3 = derivative(&axpy(&d2, 0.5 * h), km);
+    let d4 = derivative(&axpy(&d3, h), k1);
+    let w = h / 6.0;
+    z.x += (d1.x + (d2.x + d3.x) * 2.0 + d4.x) * w;
+    z.s += (d1.s + (d2.s + d3.s) * 2.0 + d4.s) * w;
+}
+
+/// ∂F/∂(x, κ) of one stage, F = (f, f_X[y; v_C]): `f` the rows of f, `fy` those of
+/// f_X[y; v_C]. F's Jacobian with respect to y is not stored: ∂(f_X[y; v_C])/∂y is
+/// ∂f/∂x, the first ND columns of `f`, and ∂f/∂y = 0.
+#[derive(Clone, Copy)]
+struct StageJacobian<const ND: usize, const P: usize> {
+    f: SMatrix<f64, ND, P>,
+    fy: SMatrix<f64, ND, P>,
+}
+
+/// A row vector over (x, y, A, V): what the reverse sweep adds up.
+#[derive(Clone, Copy, Debug)]
+struct Cotangent<const ND: usize> {
+    x: SVector<f64, ND>,
+    y: SVector<f64, ND>,
+    /// ∂/∂A and ∂/∂V.
+    kin: [f64; 2],
+}
+
+impl<const ND: usize> Cotangent<ND> {
+    fn scaled(mut self, k: f64) -> Self {
+        self.x *= k;
+        self.y *= k;
+        for v in &mut self.kin {
+            *v *= k;
+        }
+        self
+    }
+}
+
+type OutputTerm<const ND: usize> = Cotangent<ND>;
+
+/// $b = J^T a$ of one stage (D4) from its stored Jacobian, with $a = (a_x, a_y)$:
+/// $b_x = f_x^T a_x + (f_y)_x^T a_y$, $b_y = f_x^T a_y$, $b_\kappa = f_\kappa^T a_x +
+/// (f_y)_\kappa^T a_y$.
+#[inline]
+fn transpose_product<const ND: usize, const P: usize>(
+    j: &StageJacobian<ND, P>,
+    ax: &SVector<f64, ND>,
+    ay: &SVector<f64, ND>,
+) -> Cotangent<ND> {
+    let mut b = Cotangent {
+        x: SVector::zeros(),
+        y: SVector::zeros(),
+        kin: [0.0; 2],
+    };
+    for r in 0..ND {
+        let (u, v) = (ax[r], ay[r]);
+        for c in 0..ND {
+            let (fc, gc) = (j.f[(r, c)], j.fy[(r, c)]);
+            b.x[c] += fc * u + gc * v;
+            b.y[c] += fc * v;
+        }
+        for (i, bk) in b.kin.iter_mut().enumerate() {
+            *bk += j.f[(r, ND + i)] * u + j.fy[(r, ND + i)] * v;
+        }
+    }
+    b
 }
 
 /// One stage: F = (f, f_X[y; v_C]) and its Jacobian.
 struct Stage<const ND: usize, const P: usize> {
     fx: SVector<f64, ND>,
     fy: SVector<f64, ND>,
-    jac: (SMatrix<f64, ND, P>, SMatrix<f64, ND, P>),
+    jac: StageJacobian<ND, P>,
 }
 
 type Hd<const P: usize> = HyperDualSVec64<1, P>;
 
-/// Lifts (x, y, κ) into hyper-dual numbers (module docs).
+/// Lifts (x, y, κ) into hyper-dual numbers (module docs): the first derivative part is the
+/// direction [y; v_C], the second the ND + 2 inputs (x, A, V).
 struct Lift<const NX: usize, const ND: usize, const P: usize> {
-    nominal: [f64; NX],
-    v: [f64; NX],
+    /// The full state, the constants lifted once (nominal value, direction v_C); only the
+    /// dynamic entries are written at each stage.
+    state: [Hd<P>; NX],
 }
 
 fn unit<const P: usize>(i: usize) -> Derivative<f64, U1, Const<P>> {
@@ -497,50 +644,68 @@ fn unit<const P: usize>(i: usize) -> Derivative<f64, U1, Const<P>> {
 }
 
 impl<const NX: usize, const ND: usize, const P: usize> Lift<NX, ND, P> {
-    fn state<M, const NY: usize, const NA: usize>(
-        &self,
-        x: &SVector<f64, ND>,
-        y: &SVector<f64, ND>,
-    ) -> [Hd<P>; NX]
+    fn new<M, const NY: usize, const NA: usize>(nominal: &[f64; NX], v: &[f64; NX]) -> Self
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let mut out: [Hd<P>; NX] = std::array::from_fn(|c| {
-            let mut d = Hd::<P>::from_re(self.nominal[c]);
-            if self.v[c] != 0.0 {
-                d.eps1 = Derivative::some(SMatrix::<f64, 1, 1>::new(self.v[c]));
+        debug_assert!(ND + 2 <= P);
+        let mut state: [Hd<P>; NX] = std::array::from_fn(|c| {
+            let mut d = Hd::<P>::from_re(nominal[c]);
+            if v[c] != 0.0 {
+                d.eps1 = Derivative::some(SMatrix::<f64, 1, 1>::new(v[c]));
             }
             d
         });
         for (i, &p) in M::DYNAMIC.iter().enumerate() {
-            out[p] = Hd::<P>::new(
-                x[i],
-                Derivative::some(SMatrix::<f64, 1, 1>::new(y[i])),
+            state[p] = Hd::<P>::new(
+                nominal[p],
+                Derivative::some(SMatrix::<f64, 1, 1>::new(v[p])),
                 unit::<P>(i),
-                {
-                    let mut m = SMatrix::<f64, 1, P>::zeros();
-                    m[ND + i] = 1.0;
-                    Derivative::some(m)
-                },
+                Derivative::none(),
             );
         }
-        out
+        Self { state }
     }
 
-    fn kinematics(&self, k: &Kinematics) -> Kinematics<Hd<P>> {
-        let var = |re: f64, i: usize| {
-            Hd::<P>::new(re, Derivative::none(), unit::<P>(i), Derivative::none())
+    /// The dynamic entries set to (x, y): value x_i, direction y_i, input i.
+    #[inline]
+    fn set<M, const NY: usize, const NA: usize>(
+        &mut self,
+        x: &SVector<f64, ND>,
+        y: &SVector<f64, ND>,
+    ) where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        for (i, &p) in M::DYNAMIC.iter().enumerate() {
+            let d = &mut self.state[p];
+            d.re = x[i];
+            d.eps1 = Derivative::some(SMatrix::<f64, 1, 1>::new(y[i]));
+        }
+    }
+
+    /// s = sin A, c = cos A and V as functions of the inputs A (ds/dA = c, dc/dA = −s) and
+    /// V.
+    fn kinematics(k: &Kinematics) -> Kinematics<Hd<P>> {
+        let var = |re: f64, d: f64, i: usize| {
+            let mut m = SMatrix::<f64, 1, P>::zeros();
+            m[i] = d;
+            Hd::<P>::new(
+                re,
+                Derivative::none(),
+                Derivative::some(m),
+                Derivative::none(),
+            )
         };
         Kinematics {
-            sin_azimuth: var(k.sin_azimuth, 2 * ND),
-            cos_azimuth: var(k.cos_azimuth, 2 * ND + 1),
+            sin_azimuth: var(k.sin_azimuth, k.cos_azimuth, ND),
+            cos_azimuth: var(k.cos_azimuth, -k.sin_azimuth, ND),
             horizontal_earth_rate: Hd::<P>::from_re(k.horizontal_earth_rate),
-            vertical_rate: var(k.vertical_rate, 2 * ND + 2),
+            vertical_rate: var(k.vertical_rate, 1.0, ND + 1),
         }
     }
 
     fn stage<M, const NY: usize, const NA: usize>(
-        &self,
+        &mut self,
         model: &M,
         x: &SVector<f64, ND>,
         y: &SVector<f64, ND>,
@@ -549,41 +714,55 @@ impl<const NX: usize, const ND: usize, const P: usize> Lift<NX, ND, P> {
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let f = model.rates_at(&self.state::<M, NY, NA>(x, y), &self.kinematics(k));
-        let mut jx = SMatrix::<f64, ND, P>::zeros();
+        self.set::<M, NY, NA>(x, y);
+        let f = model.rates_at(&self.state, &Self::kinematics(k));
+        let mut jf = SMatrix::<f64, ND, P>::zeros();
         let mut jy = SMatrix::<f64, ND, P>::zeros();
         let mut fx = SVector::<f64, ND>::zeros();
         let mut fy = SVector::<f64, ND>::zeros();
         for (i, d) in f.iter().enumerate() {
             fx[i] = d.re;
             fy[i] = d.eps1.unwrap_generic(Const::<1>, U1)[0];
-            jx.set_row(i, &d.eps2.unwrap_generic(U1, Const::<P>));
+            jf.set_row(i, &d.eps2.unwrap_generic(U1, Const::<P>));
             jy.set_row(i, &d.eps1eps2.unwrap_generic(Const::<1>, Const::<P>));
         }
         Stage {
             fx,
             fy,
-            jac: (jx, jy),
+            jac: StageJacobian { f: jf, fy: jy },
         }
     }
 
-    /// $\sum_o (\Sigma v)_o\,\partial(\Sigma v)_o/\partial(x, y, \kappa)$ at one sample.
+    /// $\sum_o (\Sigma v)_o\,\partial(\Sigma v)_o/\partial(x, y, \kappa)$ at one sample, with
+    /// $\partial(\Sigma v)_o/\partial y = \partial h_o/\partial x$.
     fn output<M, const NY: usize, const NA: usize>(
-        &self,
+        &mut self,
         model: &M,
         x: &SVector<f64, ND>,
         y: &SVector<f64, ND>,
         k: &Kinematics,
-    ) -> SVector<f64, P>
+    ) -> Cotangent<ND>
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let h = model.outputs_at(&self.state::<M, NY, NA>(x, y), &self.kinematics(k));
-        let mut c = SVector::<f64, P>::zeros();
+        self.set::<M, NY, NA>(x, y);
+        let h = model.outputs_at(&self.state, &Self::kinematics(k));
+        let mut c: Cotangent<ND> = Cotangent {
+            x: SVector::zeros(),
+            y: SVector::zeros(),
+            kin: [0.0; 2],
+        };
         for d in &h {
             let val = d.eps1.unwrap_generic(Const::<1>, U1)[0];
-            let row = d.eps1eps2.unwrap_generic(Const::<1>, Const::<P>);
-            c += row.transpose() * val;
+            let e2 = d.eps2.unwrap_generic(U1, Const::<P>);
+            let e12 = d.eps1eps2.unwrap_generic(Const::<1>, Const::<P>);
+            for (i, (cx, cy)) in c.x.iter_mut().zip(c.y.iter_mut()).enumerate() {
+                *cx += val * e12[i];
+                *cy += val * e2[i];
+            }
+            for (i, ck) in c.kin.iter_mut().enumerate() {
+                *ck += val * e12[ND + i];
+            }
         }
         c
     }

@@ -20,7 +20,7 @@
 //! The objective is scaled by its value at the start, so the tolerances are relative.
 
 use crate::error::DesignError;
-use crate::limits::FeasibleSet;
+use crate::limits::{FeasibleSet, ProjectionWorkspace};
 use serde::{Deserialize, Serialize};
 
 /// Settings of one optimisation.
@@ -95,20 +95,32 @@ pub fn spg(
     const MEMORY: usize = 10;
     const GAMMA: f64 = 1e-4;
     let (lmin, lmax) = (1e-10, 1e10);
+    // One projection workspace and buffer for the whole run (no allocation per projection).
+    let mut ws = ProjectionWorkspace::default();
+    let mut proj = Vec::with_capacity(p0.len());
+    let mut buf = Vec::with_capacity(p0.len());
     let mut p = set.project(p0)?;
     let (f0, g0) = gradient(&p)?;
     let scale = if f0 > 0.0 { 1.0 / f0 } else { 1.0 };
     let mut f = f0 * scale;
     let mut g: Vec<f64> = g0.iter().map(|v| v * scale).collect();
     let (mut evaluations, mut gradients) = (1usize, 1usize);
-    let pg_norm = |p: &[f64], g: &[f64]| -> Result<f64, DesignError> {
-        let y: Vec<f64> = p.iter().zip(g).map(|(a, b)| a - b).collect();
-        let q = set.project(&y)?;
-        Ok(q.iter()
+    // ‖P(p − g) − p‖∞.
+    let pg_norm = |p: &[f64],
+                   g: &[f64],
+                   buf: &mut Vec<f64>,
+                   proj: &mut Vec<f64>,
+                   ws: &mut ProjectionWorkspace|
+     -> Result<f64, DesignError> {
+        buf.clear();
+        buf.extend(p.iter().zip(g).map(|(a, b)| a - b));
+        set.project_into(buf, proj, ws)?;
+        Ok(proj
+            .iter()
             .zip(p)
             .fold(0.0f64, |m, (a, b)| m.max((a - b).abs())))
     };
-    let mut pg = pg_norm(&p, &g)?;
+    let mut pg = pg_norm(&p, &g, &mut buf, &mut proj, &mut ws)?;
     let mut lambda = (1.0 / pg.max(1e-300)).clamp(lmin, lmax);
     let mut history = vec![f];
     let mut trace = vec![TracePoint {
@@ -120,13 +132,10 @@ pub fn spg(
     let mut iterations = 0;
     while iterations < config.max_iterations && pg > config.tolerance {
         iterations += 1;
-        let trial: Vec<f64> = p.iter().zip(&g).map(|(a, b)| a - lambda * b).collect();
-        let d: Vec<f64> = set
-            .project(&trial)?
-            .iter()
-            .zip(&p)
-            .map(|(a, b)| a - b)
-            .collect();
+        buf.clear();
+        buf.extend(p.iter().zip(&g).map(|(a, b)| a - lambda * b));
+        set.project_into(&buf, &mut proj, &mut ws)?;
+        let d: Vec<f64> = proj.iter().zip(&p).map(|(a, b)| a - b).collect();
         let gtd: f64 = g.iter().zip(&d).map(|(a, b)| a * b).sum();
         let fmax = history.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let mut alpha = 1.0;
@@ -165,7 +174,7 @@ pub fn spg(
         if history.len() > MEMORY {
             history.remove(0);
         }
-        pg = pg_norm(&p, &g)?;
+        pg = pg_norm(&p, &g, &mut buf, &mut proj, &mut ws)?;
         trace.push(TracePoint {
             iteration: iterations,
             value: fv,

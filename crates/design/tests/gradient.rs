@@ -71,7 +71,8 @@ fn objective_equals_the_sweep_evaluator() {
         .unwrap()
         .phi_y_bound
         .unwrap();
-    // Exact against angle-addition midpoints: round-off amplified by the Cholesky.
+    // The same kinematics, G summed in another order (the sweep's symmetric update):
+    // round-off amplified by the Cholesky.
     assert!((ours - sweep).abs() <= 1e-7 * sweep, "{ours} vs {sweep}");
     // Scheme II sampled at 32 knots is scheme II (a ramp is piecewise linear).
     let ramp = obj
@@ -114,6 +115,41 @@ fn rates_at_equal_rates_for_lifted_kinematics() {
         let (hc, ha) = (c.outputs(&x, &k), c.outputs_at(&x, &k.lift::<f64>()));
         for (a, b) in hc.iter().zip(&ha) {
             assert!((a - b).abs() <= 1e-15 * a.abs().max(1e-300), "{a} vs {b}");
+        }
+    }
+}
+
+/// The angle-addition midpoints the objective and its adjoint use (one `sin_cos` per RK4
+/// step) give the bound and its gradient of the exact midpoints (`sin_cos` at every
+/// midpoint) to round-off, on a smooth profile and on a bang-bang one whose rate kinks fall
+/// inside RK4 steps.
+#[test]
+fn angle_addition_midpoints_equal_the_exact_ones() {
+    use alignlab_model::Midpoint;
+    let grid = KnotGrid::new(32, 360.0).unwrap();
+    let fast =
+        DesignObjective::new(grid, &EvalSettings::bound_only(), ObjectiveKind::PhiYBound).unwrap();
+    let exact = fast.clone().with_midpoint(Midpoint::Exact);
+    let bang: Vec<f64> = (0..grid.knots)
+        .map(|j| 1.5 * DEG_PER_S * if (j / 4) % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    for q in [
+        wavy(&grid),
+        grid.sample(&RotationProfile::scheme_ii()),
+        bang,
+    ] {
+        let (a, b) = (
+            fast.value_gradient(&q).unwrap(),
+            exact.value_gradient(&q).unwrap(),
+        );
+        let rel = (a.value - b.value).abs() / b.value;
+        assert!(rel <= 1e-12, "value: {} vs {} ({rel:e})", a.value, b.value);
+        let scale = b.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+        for (j, (ga, gb)) in a.gradient.iter().zip(&b.gradient).enumerate() {
+            assert!(
+                (ga - gb).abs() <= 1e-10 * scale,
+                "knot {j}: {ga:e} vs {gb:e} (largest {scale:e})"
+            );
         }
     }
 }
