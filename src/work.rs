@@ -446,8 +446,8 @@ fn sweep(s: &SweepScenario) -> Estimate {
 
 /// A design: its family sweeps, then every start's SPG iterations (each a gradient, about
 /// eight evaluations of the bound, and the line search's evaluations, about two), then the
-/// Monte Carlo of three profiles. The reverse sweep stores four stage Jacobians of
-/// 2·N_D × (2·N_D + 3) per RK4 step, per thread.
+/// Monte Carlo of three profiles, and the consistency study's flights of the optimum. The
+/// reverse sweep stores four stage Jacobians of 2·N_D × (N_D + 3) per RK4 step, per thread.
 fn design(s: &DesignScenario) -> Estimate {
     let d = &s.definition;
     let set = &d.settings;
@@ -472,7 +472,7 @@ fn design(s: &DesignScenario) -> Estimate {
         );
     }
     let nd = 6.0_f64.min(n);
-    let store = steps * 4.0 * 2.0 * nd * (2.0 * nd + 3.0) * F64;
+    let store = steps * 4.0 * 2.0 * nd * (nd + 3.0) * F64;
     e.push(
         format!("design.max_iterations = {}", d.spg.max_iterations),
         format!(
@@ -490,6 +490,16 @@ fn design(s: &DesignScenario) -> Estimate {
             samples * n * F64 * 4.0,
             3.0 * mc.runs as f64 * steps * (mc.truth_substeps as f64 + 4.0) * n * n * n,
         );
+        if let Some(study) = &s.consistency {
+            // The repeated flight, the smaller prior's and the filter-stepped truth's.
+            let runs = (study.runs + 2 * mc.runs) as f64;
+            e.push(
+                format!("design.consistency_runs = {}", study.runs),
+                format!("{} runs of the optimum's consistency study", short(runs)),
+                samples * n * F64 * 4.0,
+                runs * steps * (mc.truth_substeps as f64 + 4.0) * n * n * n,
+            );
+        }
     }
     e
 }

@@ -2,15 +2,17 @@
 //! against schemes I and II and the best member of each family, verified in the EKF.
 
 use crate::cli::FigureArgs;
+use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
-use alignlab_design::{DesignResult, MonteCarloCheck, fly, run_design};
+use alignlab_design::{DesignResult, MonteCarloCheck, VerifyConfig, fly, run_design};
 use alignlab_model::RotationProfile;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S};
-use alignlab_report::format_sig;
+use alignlab_report::{Figure, LineChart, LineStyle, Panel, Series, format_sig};
 use alignlab_scenario::{Analysis, DesignScenario};
 use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// A reference profile scored under the design's settings.
 #[derive(Debug, Serialize)]
@@ -40,6 +42,23 @@ pub struct Flight {
     pub check: MonteCarloCheck,
 }
 
+/// One flight of the optimum in the EKF consistency study: the verification flight with
+/// one thing changed.
+#[derive(Debug, Serialize)]
+pub struct StudyFlight {
+    /// What was changed (`as verified`, `2000 runs`, `prior σ × 0.1`, `truth stepped as the
+    /// filter`).
+    pub case: String,
+    /// The explanation of a NEES excess that the change tests.
+    pub tests: String,
+    /// The prior σ scale of this flight (1: the file's priors).
+    pub prior_scale: f64,
+    /// RK4 steps per interval of the truth simulation in this flight.
+    pub truth_substeps: usize,
+    /// The result (its bound computed under this flight's priors).
+    pub check: MonteCarloCheck,
+}
+
 /// The JSON document of `alignlab design --json` (SI units).
 #[derive(Debug, Serialize)]
 pub struct DesignOutput {
@@ -65,6 +84,9 @@ pub struct DesignOutput {
     pub references: Vec<Reference>,
     /// The Monte Carlo of the optimum, the best family member and scheme II (if requested).
     pub monte_carlo: Vec<Flight>,
+    /// The EKF consistency study of the optimum (if requested): the optimum flown again with
+    /// more runs, a smaller prior, and the truth integrated with the filter's own step.
+    pub consistency: Vec<StudyFlight>,
     /// Elapsed time of the design (optimisation) alone, s (text output only: the JSON and
     /// the report stay reproducible).
     #[serde(skip)]
@@ -165,7 +187,14 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             });
         }
     }
+    let consistency = match (&s.consistency, &def.monte_carlo, monte_carlo.first()) {
+        (Some(study), Some(cfg), Some(first)) => {
+            study_flights(s, &result.knots, &references[0], first, cfg, study)?
+        }
+        _ => Vec::new(),
+    };
     Ok(DesignOutput {
+        consistency,
         analysis: "design",
         title: s.title.clone(),
         scenario: s.clone(),
@@ -179,6 +208,95 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
         monte_carlo,
         design_seconds,
     })
+}
+
+/// The consistency study (module docs of the design crate's `verify`): the verification
+/// flight of the optimum `first`, then the optimum flown with more runs, with every prior σ
+/// scaled down, and with the truth integrated by the filter's own RK4 step.
+fn study_flights(
+    s: &DesignScenario,
+    knots: &[f64],
+    optimal: &Reference,
+    first: &Flight,
+    cfg: &VerifyConfig,
+    study: &alignlab_design::ConsistencyConfig,
+) -> anyhow::Result<Vec<StudyFlight>> {
+    let def = &s.definition;
+    let fail = |what: &str, e: alignlab_design::DesignError| {
+        BadInput(format!("design: consistency study ({what}): {e}"))
+    };
+    let mut out = vec![StudyFlight {
+        case: "as verified".into(),
+        tests: "—".into(),
+        prior_scale: 1.0,
+        truth_substeps: cfg.truth_substeps,
+        check: first.check.clone(),
+    }];
+    let more = VerifyConfig {
+        runs: study.runs,
+        ..*cfg
+    };
+    out.push(StudyFlight {
+        case: format!("{} runs", study.runs),
+        tests: "Monte Carlo noise: an excess that is noise shrinks into the narrower interval"
+            .into(),
+        prior_scale: 1.0,
+        truth_substeps: cfg.truth_substeps,
+        check: fly(
+            &def.settings,
+            &optimal.profile,
+            optimal.duration_s,
+            optimal.phi_y_bound,
+            &more,
+        )
+        .map_err(|e| fail("more runs", e))?,
+    });
+    let mut small = def.settings.clone();
+    for v in &mut small.prior_sigma {
+        *v *= study.prior_scale;
+    }
+    let small_bound = alignlab_design::DesignObjective::new(def.grid, &small, def.objective)
+        .and_then(|o| o.value(knots))
+        .map_err(|e| fail("smaller prior", e))?;
+    out.push(StudyFlight {
+        case: format!("prior σ × {}", format_sig(study.prior_scale, 3)),
+        tests: "linearisation: the EKF linearises about its estimate, the bound about the \
+                truth; the gap shrinks with the initial errors"
+            .into(),
+        prior_scale: study.prior_scale,
+        truth_substeps: cfg.truth_substeps,
+        check: fly(
+            &small,
+            &optimal.profile,
+            optimal.duration_s,
+            small_bound,
+            cfg,
+        )
+        .map_err(|e| fail("smaller prior", e))?,
+    });
+    let stepped = VerifyConfig {
+        truth_substeps: def.settings.substeps,
+        ..*cfg
+    };
+    out.push(StudyFlight {
+        case: "truth stepped as the filter".into(),
+        tests: format!(
+            "discretisation: the filter integrates with {} RK4 step(s) per sample, the truth \
+             with {}; with the same step the filter's model is exact",
+            def.settings.substeps, cfg.truth_substeps
+        ),
+        prior_scale: 1.0,
+        truth_substeps: def.settings.substeps,
+        check: fly(
+            &def.settings,
+            &optimal.profile,
+            optimal.duration_s,
+            optimal.phi_y_bound,
+            &stepped,
+        )
+        .map_err(|e| fail("truth stepped as the filter", e))?,
+    });
+    Ok(out)
 }
 
 /// The yardstick of `profile` over `end_s`.
@@ -297,6 +415,28 @@ pub fn text(out: &DesignOutput) -> String {
             format_sig(c.nees_interval.1, 4),
         );
     }
+    if !out.consistency.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nEKF consistency study of the optimum\ncase                          runs  bound (″)  RMS (″)  mean (″)    NEES (interval)          states above their interval"
+        );
+        for f in &out.consistency {
+            let c = &f.check;
+            let _ = writeln!(
+                s,
+                "{:<28} {:>5} {:>10} {:>8} {:>9} {:>8} ({} – {})  {}",
+                f.case,
+                c.runs,
+                arcsec(c.phi_y_bound),
+                arcsec(c.phi_y_rms),
+                arcsec(c.phi_y_mean),
+                format_sig(c.nees_mean, 4),
+                format_sig(c.nees_interval.0, 4),
+                format_sig(c.nees_interval.1, 4),
+                states_above(c),
+            );
+        }
+    }
     let knots: Vec<String> = d
         .knots
         .iter()
@@ -307,6 +447,248 @@ pub fn text(out: &DesignOutput) -> String {
     s
 }
 
+/// The states whose mean normalised error $e_i^2/P_{ii}$ lies above its 95 % interval,
+/// largest first, with the value (`phi_x 9.1, d_oz 2.3`); `none` if there are none.
+#[must_use]
+pub fn states_above(c: &MonteCarloCheck) -> String {
+    let mut above: Vec<&alignlab_design::StateNees> = c
+        .state_nees
+        .iter()
+        .filter(|s| s.mean > c.state_nees_interval.1)
+        .collect();
+    above.sort_by(|a, b| b.mean.total_cmp(&a.mean));
+    if above.is_empty() {
+        return "none".into();
+    }
+    above
+        .iter()
+        .map(|s| format!("{} {}", s.state, format_sig(s.mean, 3)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The sample times of a profile's ω(t) and A(t) in the figure and the CSV: 601 equally
+/// spaced times over its duration.
+fn profile_times(duration_s: f64) -> Vec<f64> {
+    let n = 600;
+    (0..=n)
+        .map(|k| duration_s * f64::from(k) / f64::from(n))
+        .collect()
+}
+
+/// The figure of the report page and of `--out DIR`: ω(t), A(t) and the φy bound σ(t) of the
+/// optimum (solid) and the references (dashed), as `{stem}-profiles` (PNG and SVG).
+///
+/// # Errors
+/// The folder or a file cannot be written.
+pub fn write_figures(
+    out: &DesignOutput,
+    dir: &Path,
+    stem: &str,
+) -> anyhow::Result<Vec<super::WrittenFigure>> {
+    let mut rate = Panel::new("t (s)", "ω (°/s)").with_title("commanded rate ω(t)");
+    let mut azimuth = Panel::new("t (s)", "A (°)").with_title("azimuth A(t)");
+    let mut bound = Panel::new("t (s)", "φy bound (″)")
+        .with_title("φy bound σ(t) from the samples up to t")
+        .log_y();
+    for (i, r) in out.references.iter().enumerate() {
+        let ts = profile_times(r.duration_s);
+        let label = format!("{} ({}″)", r.name, arcsec(r.phi_y_bound));
+        let style = if i == 0 {
+            LineStyle::Solid
+        } else {
+            LineStyle::Dashed
+        };
+        rate = rate.with_series(
+            Series::new(
+                &label,
+                ts.iter()
+                    .map(|&t| (t, r.profile.rate(t) / DEG_PER_S))
+                    .collect(),
+            )
+            .with_style(style),
+        );
+        azimuth = azimuth.with_series(
+            Series::new(
+                &label,
+                ts.iter()
+                    .map(|&t| (t, r.profile.azimuth(t) / DEG))
+                    .collect(),
+            )
+            .with_style(style),
+        );
+        bound = bound.with_series(
+            Series::new(
+                &label,
+                r.curve.iter().map(|(t, b)| (*t, b / ARCSEC)).collect(),
+            )
+            .with_style(style),
+        );
+    }
+    super::render_figures(
+        vec![(
+            format!("{stem}-profiles"),
+            "The optimal profile (solid) beside schemes I, II and the best member of each family (dashed): ω(t), A(t) and the φy bound (1σ, log scale) from the samples up to t; the legend gives the final bound.".into(),
+            Figure::line("Optimal rotation profile", LineChart::grid(vec![rate, azimuth, bound], 3))
+                .with_size(1800, 600),
+        )],
+        dir,
+    )
+}
+
+/// The CSV files of `alignlab design --csv DIR` (field units; docs/data.md).
+#[must_use]
+pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
+    let mut profiles = Csv::new(
+        "design_profiles.csv",
+        &["t_s", "profile", "rate_deg_s", "azimuth_deg"],
+    );
+    let mut bound = Csv::new(
+        "design_bound.csv",
+        &["t_s", "profile", "phi_y_sigma_arcsec"],
+    );
+    let mut summary = Csv::new(
+        "design_summary.csv",
+        &[
+            "profile",
+            "duration_s",
+            "phi_y_bound_arcsec",
+            "yardstick_arcsec",
+            "within_limits",
+        ],
+    );
+    for r in &out.references {
+        for t in profile_times(r.duration_s) {
+            profiles.row(&[
+                Cell::Num(t),
+                Cell::Text(&r.name),
+                Cell::Num(r.profile.rate(t) / DEG_PER_S),
+                Cell::Num(r.profile.azimuth(t) / DEG),
+            ]);
+        }
+        for (t, b) in &r.curve {
+            bound.row(&[Cell::Num(*t), Cell::Text(&r.name), Cell::Num(b / ARCSEC)]);
+        }
+        summary.row(&[
+            Cell::Text(&r.name),
+            Cell::Num(r.duration_s),
+            Cell::Num(r.phi_y_bound / ARCSEC),
+            Cell::Num(r.yardstick_phi_y_bound / ARCSEC),
+            Cell::Bool(r.within_limits),
+        ]);
+    }
+    let mut knots = Csv::new("design_knots.csv", &["knot", "t_s", "rate_deg_s"]);
+    for (j, (t, q)) in out.knot_times_s.iter().zip(&out.knots).enumerate() {
+        knots.row(&[Cell::Int(j), Cell::Num(*t), Cell::Num(q / DEG_PER_S)]);
+    }
+    let mut trace = Csv::new(
+        "design_trace.csv",
+        &[
+            "start",
+            "iteration",
+            "objective_arcsec",
+            "projected_gradient_norm",
+        ],
+    );
+    for st in &out.design.starts {
+        for p in &st.outcome.trace {
+            trace.row(&[
+                Cell::Text(&st.source),
+                Cell::Int(p.iteration),
+                Cell::Num(p.value / ARCSEC),
+                Cell::Num(p.projected_gradient),
+            ]);
+        }
+    }
+    let mut mc = Csv::new(
+        "design_monte_carlo.csv",
+        &[
+            "profile",
+            "case",
+            "runs",
+            "prior_scale",
+            "truth_substeps",
+            "phi_y_bound_arcsec",
+            "phi_y_rms_arcsec",
+            "rms_low_arcsec",
+            "rms_high_arcsec",
+            "agrees",
+            "phi_y_mean_arcsec",
+            "phi_y_filter_sigma_arcsec",
+            "nees",
+            "nees_low",
+            "nees_high",
+        ],
+    );
+    let mut states = Csv::new(
+        "design_nees_states.csv",
+        &[
+            "profile",
+            "case",
+            "state",
+            "normalised_error",
+            "interval_low",
+            "interval_high",
+        ],
+    );
+    let truth_substeps = out
+        .scenario
+        .definition
+        .monte_carlo
+        .map_or(0, |c| c.truth_substeps);
+    let flights = out
+        .monte_carlo
+        .iter()
+        .map(|f| {
+            (
+                f.name.as_str(),
+                "as verified",
+                1.0,
+                truth_substeps,
+                &f.check,
+            )
+        })
+        .chain(out.consistency.iter().skip(1).map(|f| {
+            (
+                "optimal",
+                f.case.as_str(),
+                f.prior_scale,
+                f.truth_substeps,
+                &f.check,
+            )
+        }));
+    for (profile, case, scale, steps, c) in flights {
+        mc.row(&[
+            Cell::Text(profile),
+            Cell::Text(case),
+            Cell::Int(c.runs),
+            Cell::Num(scale),
+            Cell::Int(steps),
+            Cell::Num(c.phi_y_bound / ARCSEC),
+            Cell::Num(c.phi_y_rms / ARCSEC),
+            Cell::Num(c.rms_interval.0 / ARCSEC),
+            Cell::Num(c.rms_interval.1 / ARCSEC),
+            Cell::Bool(c.agrees),
+            Cell::Num(c.phi_y_mean / ARCSEC),
+            Cell::Num(c.phi_y_filter_sigma / ARCSEC),
+            Cell::Num(c.nees_mean),
+            Cell::Num(c.nees_interval.0),
+            Cell::Num(c.nees_interval.1),
+        ]);
+        for st in &c.state_nees {
+            states.row(&[
+                Cell::Text(profile),
+                Cell::Text(case),
+                Cell::Text(&st.state),
+                Cell::Num(st.mean),
+                Cell::Num(c.state_nees_interval.0),
+                Cell::Num(c.state_nees_interval.1),
+            ]);
+        }
+    }
+    vec![profiles, bound, knots, trace, summary, mc, states]
+}
+
 /// `alignlab design FILE [--json] [--set K=V]…`
 pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
@@ -315,15 +697,28 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     let Analysis::Design(scenario) = analysis else {
         return Err(super::wrong_kind(file, "design", analysis.kind()));
     };
-    if args.out.is_some() || args.analysis.csv.is_some() {
-        return Err(BadInput(
-            "design: --out and --csv are not available for designs yet; use --json (the report \
-             page shows the figures)"
-                .into(),
-        )
-        .into());
-    }
+    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
+    let csv = super::staged_csv(
+        args.analysis.csv.as_deref(),
+        args.out.as_deref(),
+        args.analysis.force,
+    )?;
     let out = run(&scenario)?;
+    let quiet = args.analysis.quiet;
+    let csv_written = match &csv {
+        Some(c) => c.write(&csv_files(&out), staged.as_ref())?,
+        None => Vec::new(),
+    };
+    if let (Some(dir), Some(staged)) = (&args.out, staged) {
+        let written = write_figures(&out, staged.path(), "design")?;
+        staged.commit()?;
+        if !quiet {
+            super::wrote(dir, written.into_iter().map(|f| f.stem));
+        }
+    }
+    if let Some(c) = csv {
+        c.commit(&csv_written, quiet)?;
+    }
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
     } else {

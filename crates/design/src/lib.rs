@@ -28,10 +28,10 @@ pub mod verify;
 
 pub use error::DesignError;
 pub use knots::{KNOT_RANGE, KnotGrid};
-pub use limits::{DesignLimits, FeasibleSet, LimitViolation};
+pub use limits::{DesignLimits, FeasibleSet, LimitViolation, ProjectionWorkspace};
 pub use objective::{DesignObjective, NoiseModel, ValueGradient};
 pub use optimize::{SpgConfig, SpgOutcome, TracePoint, spg};
-pub use verify::{MIN_RUNS, MonteCarloCheck, VerifyConfig, fly};
+pub use verify::{ConsistencyConfig, MIN_RUNS, MonteCarloCheck, StateNees, VerifyConfig, fly};
 
 use alignlab_model::RotationProfile;
 use alignlab_sweep::{Constraints, EvalSettings, ObjectiveKind, SweepDefinition, run_sweep};

@@ -9,8 +9,11 @@
 //! $$ \sigma\sqrt{\chi^2_{n,0.025}/n} \le \mathrm{RMS} \le \sigma\sqrt{\chi^2_{n,0.975}/n}
 //!    \quad (D6) $$
 //!
-//! (Wilson-Hilferty quantiles, [`chi_square_quantile`]). The NEES of every state is
-//! reported with its own interval ([`nees_interval`]).
+//! (Wilson-Hilferty quantiles, [`chi_square_quantile`]). The NEES of the estimated states
+//! is reported with its own interval ([`nees_interval`]), and so is every state's own
+//! normalised error $\overline{e_i^2/P_{ii}}$ (one degree of freedom per run: its 95 %
+//! interval is $\chi^2_{n,0.025}/n$ to $\chi^2_{n,0.975}/n$), which tells *which* states
+//! carry an excess of the NEES.
 
 use crate::error::DesignError;
 use alignlab_filter::{
@@ -52,6 +55,23 @@ pub struct MonteCarloCheck {
     pub nees_mean: f64,
     /// The NEES 95 % interval.
     pub nees_interval: (f64, f64),
+    /// Mean φy error at T over the runs, rad (a linearisation bias shows here).
+    pub phi_y_mean: f64,
+    /// The filter's own φy σ at T, RMS over the runs, rad.
+    pub phi_y_filter_sigma: f64,
+    /// Each estimated state's mean normalised error $e_i^2/P_{ii}$ at T (model order).
+    pub state_nees: Vec<StateNees>,
+    /// The 95 % interval of one state's mean normalised error over this many runs.
+    pub state_nees_interval: (f64, f64),
+}
+
+/// One state's mean normalised error at T over the Monte Carlo runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StateNees {
+    /// The state's name.
+    pub state: String,
+    /// Mean over the runs of $e_i^2/P_{ii}$ (1 for a consistent filter).
+    pub mean: f64,
 }
 
 /// Fly `profile` for `duration_s` in the EKF Monte Carlo under `settings` (truth = the
@@ -111,6 +131,19 @@ pub fn fly(
     let lo = phi_y_bound * (chi_square_quantile(n, -Z975) / n).sqrt();
     let hi = phi_y_bound * (chi_square_quantile(n, Z975) / n).sqrt();
     let nees_mean = out.iter().map(|r| r[0].nees).sum::<f64>() / n;
+    let state_nees = settings
+        .estimated
+        .iter()
+        .filter_map(|&st| alignlab_model::state::position(states, st).map(|i| (st, i)))
+        .map(|(st, i)| StateNees {
+            state: st.name().to_owned(),
+            mean: out
+                .iter()
+                .map(|r| r[0].error[i].powi(2) / r[0].variance[i])
+                .sum::<f64>()
+                / n,
+        })
+        .collect();
     Ok(MonteCarloCheck {
         runs: config.runs,
         phi_y_rms: rms,
@@ -119,5 +152,21 @@ pub fn fly(
         agrees: (lo..=hi).contains(&rms),
         nees_mean,
         nees_interval: nees_interval(config.runs, settings.estimated.len()),
+        phi_y_mean: out.iter().map(|r| r[0].error[py]).sum::<f64>() / n,
+        phi_y_filter_sigma: (out.iter().map(|r| r[0].variance[py]).sum::<f64>() / n).sqrt(),
+        state_nees,
+        state_nees_interval: nees_interval(config.runs, 1),
     })
+}
+
+/// The study of the EKF's consistency on the optimum: the optimum flown again with one
+/// thing changed at a time, each testing one explanation of a NEES outside its interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConsistencyConfig {
+    /// Every prior σ (and so every initial error) multiplied by this (< 1): if the NEES
+    /// excess is the EKF's linearisation about its own estimate, it shrinks with the prior.
+    pub prior_scale: f64,
+    /// Runs of the repeated flight (more than the verification's): an excess that is Monte
+    /// Carlo noise shrinks into the narrower interval.
+    pub runs: usize,
 }

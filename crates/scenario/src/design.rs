@@ -15,6 +15,8 @@
 //! tolerance = 1e-6                 # projected-gradient norm that ends a start
 //! monte_carlo_runs = 500           # EKF runs flying the optimum (≥ 500; 0: none)
 //! truth_substeps = 10
+//! consistency_runs = 2000          # the optimum's NEES study (default 0: none)
+//! consistency_prior_scale = 0.1    # its flight with every prior σ scaled by this
 //!
 //! [sweep]                          # the families compared with, and the evaluation settings:
 //! # exactly the keys of an analysis = "sweep" file; its constraints are the design's limits
@@ -24,7 +26,8 @@
 use crate::error::ScenarioError;
 use crate::{FileSource, RawFile};
 use alignlab_design::{
-    DesignDefinition, DesignLimits, FamilySearch, KnotGrid, MIN_RUNS, SpgConfig, VerifyConfig,
+    ConsistencyConfig, DesignDefinition, DesignLimits, FamilySearch, KnotGrid, MIN_RUNS, SpgConfig,
+    VerifyConfig,
 };
 use alignlab_model::units::DEG;
 use alignlab_model::{ModelKind, Site};
@@ -54,6 +57,10 @@ pub struct RawDesign {
     pub monte_carlo_seed: Option<i64>,
     /// Truth RK4 steps per interval (default 10).
     pub truth_substeps: Option<i64>,
+    /// Runs of the NEES study's repeated flight (default 0: no study).
+    pub consistency_runs: Option<i64>,
+    /// The NEES study's prior scale (default 0.1).
+    pub consistency_prior_scale: Option<f64>,
 }
 
 /// A resolved design analysis. Everything SI.
@@ -67,6 +74,8 @@ pub struct DesignScenario {
     pub latitude_deg: f64,
     /// The design.
     pub definition: DesignDefinition,
+    /// The EKF consistency study of the optimum, if any.
+    pub consistency: Option<ConsistencyConfig>,
 }
 
 fn count(
@@ -174,7 +183,38 @@ pub(crate) fn resolve(
             message: "every family of a design shares the design's limits".into(),
         });
     }
+    let study_runs = count("consistency_runs", d.consistency_runs, 0, 0, 1_000_000)?;
+    let prior_scale = d.consistency_prior_scale.unwrap_or(0.1);
+    if !(prior_scale.is_finite() && prior_scale > 0.0 && prior_scale <= 1.0) {
+        return Err(ScenarioError::invalid(
+            "design.consistency_prior_scale",
+            "a factor in (0, 1]",
+            prior_scale,
+        ));
+    }
+    let consistency = match (study_runs, runs) {
+        (0, _) => None,
+        (_, 0) => {
+            return Err(ScenarioError::invalid(
+                "design.consistency_runs",
+                "0 when there is no Monte Carlo (design.monte_carlo_runs = 0)",
+                study_runs,
+            ));
+        }
+        (n, _) if n < MIN_RUNS => {
+            return Err(ScenarioError::invalid(
+                "design.consistency_runs",
+                format!("0 (no study) or at least {MIN_RUNS}"),
+                n,
+            ));
+        }
+        (n, _) => Some(ConsistencyConfig {
+            prior_scale,
+            runs: n,
+        }),
+    };
     Ok(DesignScenario {
+        consistency,
         title: raw
             .title
             .clone()

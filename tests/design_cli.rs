@@ -1,0 +1,385 @@
+//! End-to-end tests of `alignlab design`: `--csv DIR` (files, columns, values equal to the
+//! JSON document's in field units), `--out DIR` (the report page's figure), and the folder
+//! rules (a folder of the user's refused without `--force`, kept with it; our own output
+//! replaced as a whole; nothing written by a refused or failed run).
+
+mod common;
+use common::{alignlab, stderr, stdout, temp_dir};
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// A design small enough for a debug build: 8 knots over 60 s, one family, one random
+/// start, five iterations, the minimum Monte Carlo and the consistency study.
+const SMALL: &str = r#"
+analysis = "design"
+title = "Small design"
+latitude_deg = 45.0
+
+[design]
+knots = 8
+random_starts = 1
+seed = 1
+max_iterations = 5
+monte_carlo_runs = 500
+truth_substeps = 2
+consistency_runs = 500
+consistency_prior_scale = 0.1
+
+[sweep]
+objective = "phi_y_bound"
+objectives = ["phi_y_bound"]
+refine = false
+
+[sweep.constraints]
+max_rate_deg_s = 1.5
+max_acceleration_deg_s2 = 1.0
+max_time_s = 60.0
+
+[sweep.filter]
+sample_interval_s = 1.0
+noise_sigma_deg_h = 0.01
+filter_substeps = 1
+
+[sweep.filter.truth]
+phi_x = 120.0
+phi_y = 300.0
+phi_z = -180.0
+k_x = 50.0
+k_y = 80.0
+k_z = -60.0
+kg0_x = 0.02
+kg0_y = -0.03
+kg0_z = 0.04
+d_sx = 60.0
+d_sy = 60.0
+d_sz = -60.0
+d_ox = 60.0
+d_oy = 60.0
+d_oz = -60.0
+
+[sweep.filter.prior_sigma]
+phi_x = 600.0
+phi_y = 3600.0
+phi_z = 600.0
+k_x = 200.0
+k_y = 200.0
+k_z = 200.0
+kg0_x = 0.1
+kg0_y = 0.1
+kg0_z = 0.1
+d_sx = 300.0
+d_sy = 300.0
+d_sz = 300.0
+d_ox = 300.0
+d_oy = 300.0
+d_oz = 300.0
+
+[[sweep.family]]
+kind = "revolutions"
+ranges.rate_deg_s = { min = 1.0, max = 1.5, points = 2 }
+ranges.revolutions = { min = 0.1, max = 0.2, points = 2 }
+"#;
+
+const ARCSEC_PER_RAD: f64 = 206_264.806_247_096_36;
+const DEG_PER_RAD: f64 = 57.295_779_513_082_32;
+
+fn small_file(dir: &Path) -> PathBuf {
+    let p = dir.join("small-design.toml");
+    std::fs::write(&p, SMALL).unwrap();
+    p
+}
+
+/// A CSV file as (header, rows); no field of these files holds a comma.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let split = |l: &str| l.split(',').map(str::to_owned).collect::<Vec<_>>();
+    let header = split(lines.next().expect("header row"));
+    let rows: Vec<Vec<String>> = lines.map(split).collect();
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{}: row {r:?}", path.display());
+    }
+    (header, rows)
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap_or_else(|_| panic!("not a number: {s:?}"))
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// Every file below `dir`, relative, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().to_string_lossy().into_owned());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The staging folders alignlab left next to `target`.
+fn leftovers(target: &Path) -> Vec<String> {
+    let name = target.file_name().unwrap().to_string_lossy().into_owned();
+    std::fs::read_dir(target.parent().unwrap())
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&format!(".{name}.alignlab-")))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn csv_and_out_carry_the_json_in_field_units() {
+    let dir = temp_dir("design-csv");
+    let file = small_file(&dir);
+    let (csv, figs) = (dir.join("csv"), dir.join("figs"));
+    let o = alignlab(&[
+        "design",
+        file.to_str().unwrap(),
+        "--json",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        figs.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "-q: {}", stderr(&o));
+    let doc: Value = serde_json::from_str(&stdout(&o)).expect("one JSON document");
+
+    // --out: the figure the report page draws.
+    for f in ["design-profiles.png", "design-profiles.svg"] {
+        assert!(figs.join(f).is_file(), "{f}: {:?}", files(&figs));
+    }
+
+    let refs = doc["references"].as_array().unwrap();
+    let names: Vec<&str> = refs.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names[0], "optimal");
+    assert!(names.contains(&"scheme II"), "{names:?}");
+
+    // Knots: one row per knot, in °/s.
+    let (h, rows) = read_csv(&csv.join("design_knots.csv"));
+    assert_eq!(h, ["knot", "t_s", "rate_deg_s"]);
+    let knots = doc["knots"].as_array().unwrap();
+    let times = doc["knot_times_s"].as_array().unwrap();
+    assert_eq!(rows.len(), 8);
+    for (j, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], j.to_string());
+        assert!(close(num(&r[1]), times[j].as_f64().unwrap()));
+        assert!(close(num(&r[2]), knots[j].as_f64().unwrap() * DEG_PER_RAD));
+    }
+
+    // Profiles: t_s first, 601 times per profile, the optimum's rate at the knots.
+    let (h, rows) = read_csv(&csv.join("design_profiles.csv"));
+    assert_eq!(h, ["t_s", "profile", "rate_deg_s", "azimuth_deg"]);
+    assert_eq!(rows.len(), 601 * refs.len());
+    let opt: Vec<&Vec<String>> = rows.iter().filter(|r| r[1] == "optimal").collect();
+    assert_eq!(num(&opt[0][0]), 0.0);
+    assert_eq!(num(&opt[0][3]), 0.0, "A(0) = 0");
+    assert!(close(
+        num(&opt[0][2]),
+        knots[0].as_f64().unwrap() * DEG_PER_RAD
+    ));
+    assert!(close(num(&opt[600][0]), 60.0));
+
+    // φy σ(t): every point of every reference's curve, in ″.
+    let (h, rows) = read_csv(&csv.join("design_bound.csv"));
+    assert_eq!(h, ["t_s", "profile", "phi_y_sigma_arcsec"]);
+    let mut k = 0;
+    for r in refs {
+        for p in r["curve"].as_array().unwrap() {
+            let row = &rows[k];
+            assert_eq!(row[1], r["name"].as_str().unwrap());
+            assert!(close(num(&row[0]), p[0].as_f64().unwrap()));
+            assert!(close(num(&row[2]), p[1].as_f64().unwrap() * ARCSEC_PER_RAD));
+            k += 1;
+        }
+    }
+    assert_eq!(k, rows.len());
+
+    // The optimiser's trace: every iteration of every start.
+    let (h, rows) = read_csv(&csv.join("design_trace.csv"));
+    assert_eq!(
+        h,
+        [
+            "start",
+            "iteration",
+            "objective_arcsec",
+            "projected_gradient_norm"
+        ]
+    );
+    let starts = doc["design"]["starts"].as_array().unwrap();
+    let traced: usize = starts
+        .iter()
+        .map(|s| s["outcome"]["trace"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(rows.len(), traced);
+    let best = &starts[0];
+    let last = rows
+        .iter()
+        .rfind(|r| r[0] == best["source"].as_str().unwrap())
+        .unwrap();
+    assert!(close(
+        num(&last[2]),
+        best["outcome"]["value"].as_f64().unwrap() * ARCSEC_PER_RAD
+    ));
+
+    // The summary and the Monte Carlo: every reference, every flight (verification and
+    // the consistency study), with the NEES of every estimated state.
+    let (_, rows) = read_csv(&csv.join("design_summary.csv"));
+    assert_eq!(rows.len(), refs.len());
+    assert!(close(
+        num(&rows[0][2]),
+        doc["optimal_phi_y_bound"].as_f64().unwrap() * ARCSEC_PER_RAD
+    ));
+    let (h, rows) = read_csv(&csv.join("design_monte_carlo.csv"));
+    assert_eq!(&h[..3], ["profile", "case", "runs"]);
+    let flights = doc["monte_carlo"].as_array().unwrap();
+    let study = doc["consistency"].as_array().unwrap();
+    assert_eq!(
+        study.len(),
+        4,
+        "as verified, more runs, smaller prior, stepped truth"
+    );
+    assert_eq!(rows.len(), flights.len() + study.len() - 1);
+    let col = |name: &str| h.iter().position(|c| c == name).unwrap();
+    let opt = &flights[0]["check"];
+    assert_eq!(rows[0][0], "optimal");
+    assert!(close(
+        num(&rows[0][col("phi_y_rms_arcsec")]),
+        opt["phi_y_rms"].as_f64().unwrap() * ARCSEC_PER_RAD
+    ));
+    assert!(close(
+        num(&rows[0][col("nees")]),
+        opt["nees_mean"].as_f64().unwrap()
+    ));
+    let small = rows
+        .iter()
+        .find(|r| r[col("case")].starts_with("prior σ × 0.1"))
+        .expect("the smaller prior's flight");
+    assert_eq!(num(&small[col("prior_scale")]), 0.1);
+    assert!(
+        num(&small[col("phi_y_bound_arcsec")]) < num(&rows[0][col("phi_y_bound_arcsec")]),
+        "a tighter prior tightens the bound"
+    );
+    let (h, rows) = read_csv(&csv.join("design_nees_states.csv"));
+    assert_eq!(
+        h,
+        [
+            "profile",
+            "case",
+            "state",
+            "normalised_error",
+            "interval_low",
+            "interval_high"
+        ]
+    );
+    assert_eq!(rows.len(), 15 * (flights.len() + study.len() - 1));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn design_folders_follow_the_force_rules() {
+    let dir = temp_dir("design-force");
+    let file = small_file(&dir);
+    let file_s = file.to_str().unwrap().to_owned();
+    let csv = dir.join("csv");
+    std::fs::create_dir_all(&csv).unwrap();
+    std::fs::write(csv.join("notes.txt"), "mine").unwrap();
+    std::fs::write(csv.join("design_knots.csv"), "my own data").unwrap();
+    let csv_s = csv.to_str().unwrap().to_owned();
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "design",
+            &file_s,
+            "--set",
+            "design.monte_carlo_runs=0",
+            "--set",
+            "design.consistency_runs=0",
+            "-q",
+        ];
+        a.extend_from_slice(extra);
+        alignlab(&a)
+    };
+    let one_line = |o: &std::process::Output, needle: &str| {
+        let err = stderr(o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+        assert!(err.contains(needle), "names {needle:?}: {err}");
+    };
+    // A folder of the user's: refused before any work, untouched, no staging left behind.
+    let o = run(&["--csv", &csv_s]);
+    one_line(&o, "--force");
+    one_line(&o, "--csv");
+    assert_eq!(files(&csv), ["design_knots.csv", "notes.txt"]);
+    assert_eq!(
+        std::fs::read_to_string(csv.join("design_knots.csv")).unwrap(),
+        "my own data"
+    );
+    assert!(leftovers(&csv).is_empty(), "{:?}", leftovers(&csv));
+    // With --force: namesakes replaced, every other file kept.
+    let o = run(&["--csv", &csv_s, "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(csv.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let knots = std::fs::read_to_string(csv.join("design_knots.csv")).unwrap();
+    assert!(knots.starts_with("knot,t_s,rate_deg_s\n"), "{knots:.60}");
+    assert!(csv.join("design_trace.csv").is_file());
+    assert!(leftovers(&csv).is_empty(), "{:?}", leftovers(&csv));
+
+    // --out into a folder of the user's: refused, and no CSV folder written either.
+    let figs = dir.join("figs");
+    std::fs::create_dir_all(&figs).unwrap();
+    std::fs::write(figs.join("design-profiles.png"), "my own picture").unwrap();
+    let fresh = dir.join("fresh");
+    let o = run(&[
+        "--out",
+        figs.to_str().unwrap(),
+        "--csv",
+        fresh.to_str().unwrap(),
+    ]);
+    one_line(&o, "--force");
+    assert!(!fresh.exists(), "no CSV folder for a refused run");
+    assert_eq!(
+        std::fs::read_to_string(figs.join("design-profiles.png")).unwrap(),
+        "my own picture"
+    );
+
+    // A fresh folder, written twice: our own output is replaced as a whole.
+    let o = run(&["--csv", fresh.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(fresh.join("stale.csv"), "from an older run").unwrap();
+    let o = run(&["--csv", fresh.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!fresh.join("stale.csv").exists(), "{:?}", files(&fresh));
+    assert!(fresh.join("design_knots.csv").is_file());
+    // Without a Monte Carlo the Monte Carlo files hold their header only.
+    let (_, rows) = read_csv(&fresh.join("design_monte_carlo.csv"));
+    assert!(rows.is_empty());
+    // A run that fails (a bad override, found before any work) leaves it as it was.
+    let before = files(&fresh);
+    let o = run(&["--csv", fresh.to_str().unwrap(), "--set", "design.knots=3"]);
+    one_line(&o, "design.knots");
+    assert_eq!(files(&fresh), before);
+    assert!(leftovers(&fresh).is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
