@@ -1,12 +1,13 @@
 //! The report page of a design analysis: the optimal ω(t) and A(t) against schemes I, II and
-//! the best member of each family, φy σ(t) of each, and the table of bound, yardstick,
-//! Monte Carlo RMS and NEES.
+//! the best member of each family, φy σ(t) of each, the table of bound, yardstick,
+//! Monte Carlo RMS and NEES, and the EKF consistency study of the optimum (the optimum flown
+//! again with one thing changed at a time, read off its own numbers).
 
 use super::{Assumption, Contribution};
-use crate::cmd::design::{DesignOutput, run};
+use crate::cmd::design::{DesignOutput, StudyFlight, run, states_above};
 use alignlab_design::Shape;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H, DEG_PER_S};
-use alignlab_report::{Align, Figure, LineChart, LineStyle, Panel, Series, Table, format_sig};
+use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::DesignScenario;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -15,68 +16,10 @@ fn arcsec(x: f64) -> String {
     format_sig(x / ARCSEC, 4)
 }
 
-fn figure(
-    out: &DesignOutput,
-    dir: &Path,
-    stem: &str,
-) -> anyhow::Result<Vec<crate::cmd::WrittenFigure>> {
-    let mut rate = Panel::new("t (s)", "ω (°/s)").with_title("commanded rate ω(t)");
-    let mut azimuth = Panel::new("t (s)", "A (°)").with_title("azimuth A(t)");
-    let mut bound = Panel::new("t (s)", "φy bound (″)")
-        .with_title("φy bound σ(t) from the samples up to t")
-        .log_y();
-    for (i, r) in out.references.iter().enumerate() {
-        let n = 600;
-        let ts: Vec<f64> = (0..=n)
-            .map(|k| r.duration_s * f64::from(k) / f64::from(n))
-            .collect();
-        let label = format!("{} ({}″)", r.name, arcsec(r.phi_y_bound));
-        let style = if i == 0 {
-            LineStyle::Solid
-        } else {
-            LineStyle::Dashed
-        };
-        rate = rate.with_series(
-            Series::new(
-                &label,
-                ts.iter()
-                    .map(|&t| (t, r.profile.rate(t) / DEG_PER_S))
-                    .collect(),
-            )
-            .with_style(style),
-        );
-        azimuth = azimuth.with_series(
-            Series::new(
-                &label,
-                ts.iter()
-                    .map(|&t| (t, r.profile.azimuth(t) / DEG))
-                    .collect(),
-            )
-            .with_style(style),
-        );
-        bound = bound.with_series(
-            Series::new(
-                &label,
-                r.curve.iter().map(|(t, b)| (*t, b / ARCSEC)).collect(),
-            )
-            .with_style(style),
-        );
-    }
-    crate::cmd::render_figures(
-        vec![(
-            format!("{stem}-profiles"),
-            "The optimal profile (solid) beside schemes I, II and the best member of each family (dashed): ω(t), A(t) and the φy bound (1σ, log scale) from the samples up to t; the legend gives the final bound.".into(),
-            Figure::line("Optimal rotation profile", LineChart::grid(vec![rate, azimuth, bound], 3))
-                .with_size(1800, 600),
-        )],
-        dir,
-    )
-}
-
 pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Result<Contribution> {
     let out = run(scenario)?;
     super::write_json(dir, stem, &out)?;
-    let figs = figure(&out, dir, stem)?;
+    let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone());
     let def = &scenario.definition;
@@ -208,7 +151,7 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
             format_sig(k.nees_interval.0, 4),
             format_sig(k.nees_interval.1, 4),
             if k.nees_mean > k.nees_interval.1 {
-                " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound."
+                " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound (the consistency study below finds why)."
             } else {
                 "."
             }
@@ -233,6 +176,12 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     }
     c.tables
         .push(("Optimal profile against the references".into(), t));
+    if !out.consistency.is_empty() {
+        let (text, table) = consistency_section(&out)?;
+        md.push_str(&text);
+        c.tables
+            .push(("EKF consistency study of the optimum".into(), table));
+    }
     let mut st = Table::new([
         "Start",
         "Start bound (″)",
@@ -278,4 +227,158 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     });
     c.finish_page(md, stem, dir, "")?;
     Ok(c)
+}
+
+fn nees_text(k: &alignlab_design::MonteCarloCheck) -> String {
+    format!(
+        "{} ({} – {})",
+        format_sig(k.nees_mean, 4),
+        format_sig(k.nees_interval.0, 4),
+        format_sig(k.nees_interval.1, 4)
+    )
+}
+
+fn nees_inside(k: &alignlab_design::MonteCarloCheck) -> bool {
+    (k.nees_interval.0..=k.nees_interval.1).contains(&k.nees_mean)
+}
+
+/// The consistency study of the optimum: the table and what its numbers say, each
+/// explanation read off its own flight (nothing here is fixed in advance).
+fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
+    let flights: &[StudyFlight] = &out.consistency;
+    let mut t = Table::new([
+        "Flight of the optimum",
+        "Runs",
+        "φy bound (″)",
+        "φy RMS (″)",
+        "φy mean error (″)",
+        "Filter φy σ (″)",
+        "NEES (interval)",
+        "States with e²/P above its interval",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+    ]);
+    for f in flights {
+        let k = &f.check;
+        t.push_row([
+            f.case.clone(),
+            k.runs.to_string(),
+            arcsec(k.phi_y_bound),
+            format!(
+                "{} ({})",
+                arcsec(k.phi_y_rms),
+                if k.agrees { "agrees" } else { "outside" }
+            ),
+            arcsec(k.phi_y_mean),
+            arcsec(k.phi_y_filter_sigma),
+            nees_text(k),
+            states_above(k),
+        ])?;
+    }
+    let mut md = String::from("## The EKF's consistency on the optimum\n\n");
+    let first = &flights[0].check;
+    let _ = writeln!(
+        md,
+        "Flown as verified, the optimum's mean NEES is {}, {} its 95 % interval, while its φy RMS {} the bound. To find out why, the optimum is flown again with one thing changed at a time (the filter itself is never changed); the states listed are those whose own normalised error e²/P at T (mean over the runs; 1 for a consistent filter, 95 % interval {} – {} for {} runs) lies above its interval.\n",
+        nees_text(first),
+        if nees_inside(first) {
+            "inside"
+        } else {
+            "outside"
+        },
+        if first.agrees {
+            "agrees with"
+        } else {
+            "does not agree with"
+        },
+        format_sig(first.state_nees_interval.0, 3),
+        format_sig(first.state_nees_interval.1, 3),
+        first.runs,
+    );
+    md.push_str(&t.to_markdown());
+    md.push('\n');
+    for f in &flights[1..] {
+        let k = &f.check;
+        let verdict = if nees_inside(k) {
+            "inside its interval: this explanation accounts for the excess"
+        } else if k.nees_mean < first.nees_mean {
+            "still outside its interval, though smaller: this explanation accounts for part of the excess at most"
+        } else {
+            "still outside its interval: this explanation does not account for the excess"
+        };
+        let _ = writeln!(
+            md,
+            "- **{}** (tests {}): NEES {}, {verdict}; states above their interval: {}.",
+            f.case,
+            f.tests,
+            nees_text(k),
+            states_above(k),
+        );
+    }
+    let phi_y = |k: &alignlab_design::MonteCarloCheck| {
+        k.state_nees
+            .iter()
+            .find(|s| s.state == "phi_y")
+            .map_or("—".into(), |s| format_sig(s.mean, 3))
+    };
+    let fixes: Vec<&str> = flights[1..]
+        .iter()
+        .filter(|f| nees_inside(&f.check))
+        .map(|f| f.case.as_str())
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nIn the verification flight the excess is carried by {} (φy's own e²/P: {}, interval {} – {}). {}\n",
+        states_above(first),
+        phi_y(first),
+        format_sig(first.state_nees_interval.0, 3),
+        format_sig(first.state_nees_interval.1, 3),
+        if nees_inside(first) {
+            "The filter is consistent on the optimum as flown.".to_owned()
+        } else if fixes.is_empty() {
+            "None of the changes brings the NEES into its interval.".to_owned()
+        } else {
+            format!(
+                "The NEES returns into its interval with: {}.",
+                fixes.join("; ")
+            )
+        }
+    );
+    let stepped = flights[1..]
+        .iter()
+        .find(|f| f.truth_substeps != flights[0].truth_substeps);
+    if let Some(st) = stepped.filter(|st| nees_inside(&st.check) && !nees_inside(first)) {
+        let filter_steps = out.scenario.definition.settings.substeps;
+        let others: Vec<String> = out
+            .monte_carlo
+            .iter()
+            .skip(1)
+            .filter(|f| nees_inside(&f.check))
+            .map(|f| f.name.clone())
+            .collect();
+        let _ = writeln!(
+            md,
+            "So the excess is the filter's discretisation error, not its linearisation nor Monte Carlo noise: the filter, like the bound, integrates the misalignments with {filter_steps} RK4 step(s) per sample (`sweep.filter.filter_substeps`), the truth with {}. The optimum's acceleration is piecewise constant and jumps at its knots (by up to 2 α_max between the limits), inside integration steps, where one RK4 step is least accurate; the model error this leaves biases φy by {}″ on average ({}″ with the truth stepped as the filter) and makes the EKF over-confident in the states above. The bound is computed with the filter's own step and cannot see this error.{} Integrating the design objective with more steps per sample, or placing the knots on the sample times, would remove it; both change the objective, so they are left as knobs of the analysis file and the filter is not changed.\n",
+            flights[0].truth_substeps,
+            arcsec(first.phi_y_mean),
+            arcsec(st.check.phi_y_mean),
+            if others.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " The references flown the same way ({}) have their NEES inside its interval.",
+                    others.join(", ")
+                )
+            },
+        );
+    }
+    Ok((md, t))
 }
