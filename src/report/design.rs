@@ -307,12 +307,17 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
     md.push('\n');
     for f in &flights[1..] {
         let k = &f.check;
+        // The excess over the interval's centre (the number of states), against the
+        // verification flight's: a change that leaves most of it explains little.
+        let excess = |c: &alignlab_design::MonteCarloCheck| {
+            c.nees_mean - 0.5 * (c.nees_interval.0 + c.nees_interval.1)
+        };
         let verdict = if nees_inside(k) {
             "inside its interval: this explanation accounts for the excess"
-        } else if k.nees_mean < first.nees_mean {
-            "still outside its interval, though smaller: this explanation accounts for part of the excess at most"
+        } else if excess(k) < 0.5 * excess(first) {
+            "still outside its interval, though the excess is less than half: this explanation accounts for part of it"
         } else {
-            "still outside its interval: this explanation does not account for the excess"
+            "still outside its interval with most of the excess: this explanation does not account for it"
         };
         let _ = writeln!(
             md,
