@@ -341,7 +341,7 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
         .collect();
     let _ = writeln!(
         md,
-        "\nIn the verification flight the excess is carried by {} (φy's own e²/P: {}, interval {} – {}). {}\n",
+        "\nIn the verification flight the states above their interval are: {} (φy's own e²/P: {}, interval {} – {}). {}\n",
         states_above(first),
         phi_y(first),
         format_sig(first.state_nees_interval.0, 3),
@@ -371,8 +371,13 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
             .collect();
         let _ = writeln!(
             md,
-            "So the excess is the filter's discretisation error, not its linearisation nor Monte Carlo noise: the filter, like the bound, integrates the misalignments with {filter_steps} RK4 step(s) per sample (`sweep.filter.filter_substeps`), the truth with {}. The optimum's acceleration is piecewise constant and jumps at its knots (by up to 2 α_max between the limits), inside integration steps, where one RK4 step is least accurate; the model error this leaves biases φy by {}″ on average ({}″ with the truth stepped as the filter) and makes the EKF over-confident in the states above. The bound is computed with the filter's own step and cannot see this error.{} Integrating the design objective with more steps per sample, or placing the knots on the sample times, would remove it; both change the objective, so they are left as knobs of the analysis file and the filter is not changed.\n",
+            "So the excess is the filter's discretisation error, not its linearisation nor Monte Carlo noise: the filter, like the bound, integrates the misalignments with {filter_steps} RK4 step(s) per sample (`sweep.filter.filter_substeps`), the truth with {}. The optimum's acceleration is piecewise constant and jumps at its knots (by up to 2 α_max between the limits), inside integration steps, where one RK4 step is least accurate; the model error this leaves makes the EKF over-confident ({}; φy mean error {}″ as verified, {}″ with the truth stepped as the filter). The bound is computed with the filter's own step and cannot see this error.{} Integrating the design objective with more steps per sample, or placing the knots on the sample times, would remove it; both change the objective, so they are left as knobs of the analysis file and the filter is not changed.\n",
             flights[0].truth_substeps,
+            if states_above(first) == "none" {
+                "no single state's e²/P is above its interval: the excess lies in the correlations between states".to_owned()
+            } else {
+                format!("most in {}", states_above(first))
+            },
             arcsec(first.phi_y_mean),
             arcsec(st.check.phi_y_mean),
             if others.is_empty() {
