@@ -178,7 +178,16 @@ pub const MARKER: &str = ".alignlab-output";
 
 const MARKER_TEXT: &str = "This folder was written by alignlab; the next run with the same --out replaces it as a whole.\n";
 
+/// The file that marks a folder alignlab wrote into with `--force` beside files it did not
+/// write: such a folder is never again taken for alignlab's own (and replaced as a whole).
+pub const MIXED_MARKER: &str = ".alignlab-mixed";
+
+const MIXED_TEXT: &str = "alignlab wrote into this folder with --force beside files it did not write; it is never replaced as a whole, and later runs need --force again.\n";
+
 fn is_ours(dir: &Path, kind: Kind) -> bool {
+    if dir.join(MIXED_MARKER).exists() {
+        return false;
+    }
     match kind {
         Kind::Report => {
             std::fs::read_to_string(dir.join("index.md")).is_ok_and(|t| t.starts_with("# alignlab"))
@@ -205,6 +214,7 @@ pub struct Staged {
     target: PathBuf,
     tmp: PathBuf,
     mode: Mode,
+    kind: Kind,
     done: bool,
 }
 
@@ -250,6 +260,7 @@ impl Staged {
             target: target.to_path_buf(),
             tmp,
             mode,
+            kind,
             done: false,
         };
         std::fs::create_dir_all(&staged.tmp)
@@ -318,7 +329,18 @@ impl Staged {
                 .into());
             }
         }
+        // Written into a folder that is not ours, the output must not make the folder look
+        // like ours (the next run without --force would replace it whole, the user's files
+        // with it): the marker stays out, and the folder is marked as mixed.
+        let into_foreign = self.mode == Mode::Overwrite && self.kind != Kind::Files;
+        if into_foreign {
+            std::fs::write(self.target.join(MIXED_MARKER), MIXED_TEXT)
+                .with_context(|| format!("cannot write {}", self.target.display()))?;
+        }
         for f in &files {
+            if into_foreign && f == Path::new(MARKER) {
+                continue;
+            }
             let to = self.target.join(f);
             if let Some(parent) = to.parent() {
                 std::fs::create_dir_all(parent)
@@ -406,7 +428,49 @@ pub fn list_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
 
 #[cfg(test)]
 mod tests {
-    use super::escape;
+    use super::{Kind, MARKER, MIXED_MARKER, Staged, escape};
+
+    #[test]
+    fn forcing_into_a_users_folder_never_makes_it_ours() {
+        for kind in [Kind::Figures, Kind::Report] {
+            let root = std::env::temp_dir().join(format!(
+                "alignlab-output-test-{}-{kind:?}",
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&root);
+            let target = root.join("out");
+            std::fs::create_dir_all(&target).unwrap();
+            std::fs::write(target.join("mine.txt"), "the user's").unwrap();
+            assert!(
+                Staged::new(&target, kind, false).is_err(),
+                "{kind:?}: refused"
+            );
+            let staged = Staged::new(&target, kind, true).unwrap();
+            std::fs::write(staged.path().join("index.md"), "# alignlab report\n").unwrap();
+            staged.commit().unwrap();
+            assert!(
+                target.join("mine.txt").is_file(),
+                "{kind:?}: user file kept"
+            );
+            assert!(
+                !target.join(MARKER).exists(),
+                "{kind:?}: no ownership marker"
+            );
+            assert!(
+                target.join(MIXED_MARKER).is_file(),
+                "{kind:?}: marked as mixed"
+            );
+            // The next run without --force is refused again; with --force it keeps the file.
+            assert!(
+                Staged::new(&target, kind, false).is_err(),
+                "{kind:?}: still foreign"
+            );
+            let staged = Staged::new(&target, kind, true).unwrap();
+            staged.commit().unwrap();
+            assert!(target.join("mine.txt").is_file(), "{kind:?}: kept again");
+            let _ = std::fs::remove_dir_all(&root);
+        }
+    }
 
     #[test]
     fn control_characters_are_escaped() {
