@@ -1,20 +1,70 @@
-//! Number formatting for tables on stdout and in reports.
+//! Number formatting for tables on stdout and in reports: human-facing text, so the minus
+//! sign is U+2212 ([`alignlab_report::human_minus`]). CSV files ([`crate::csv`]) and JSON
+//! documents write numbers exactly, with ASCII `-`.
 
-/// Scientific notation with four significant digits (`1.338e1`), `0` for zero.
+use alignlab_report::{format_g, format_rel_diff, format_sci, human_minus};
+
+/// Significant digits of the numbers in the tables printed on standard output.
+pub const TEXT_DIGITS: usize = 4;
+
+/// A number of a table on standard output: `%g` style to [`TEXT_DIGITS`] significant
+/// digits (`13.38`, `360`, `0.0001234`, `1.234e−5`; see [`alignlab_report::format_g`]).
+pub fn g(v: f64) -> String {
+    format_g(v, TEXT_DIGITS)
+}
+
+/// [`g`], or "—" when `v` is not finite (a value that does not exist: a state a scheme does
+/// not estimate, a profile without a bound).
+pub fn g_or_dash(v: f64) -> String {
+    if v.is_finite() { g(v) } else { "—".into() }
+}
+
+/// Scientific notation with four significant digits (`1.338e1`, `2.1e−16`), `0` for zero,
+/// `∞` for an infinite value (the report's tables of singular values).
 pub fn sci(v: f64) -> String {
     if v == 0.0 {
         "0".into()
-    } else if v.is_infinite() {
-        "∞".into()
     } else {
-        format!("{v:.3e}")
+        format_sci(v, TEXT_DIGITS)
     }
 }
 
-/// The relative difference of ours against the paper's, as a signed percentage.
+/// `v` with an explicit sign and `decimals` decimals (`+0.822`, `−0.570`): coefficients and
+/// correlations.
+pub fn signed(v: f64, decimals: usize) -> String {
+    human_minus(&format!("{v:+.decimals$}"))
+}
+
+/// `v` with `decimals` decimals (`1.23`, `−0.45`).
+pub fn fixed(v: f64, decimals: usize) -> String {
+    human_minus(&format!("{v:.decimals$}"))
+}
+
+/// The relative difference of ours against the paper's, as a signed percentage (`+1.2 %`,
+/// `−0.3 %`), "—" when the paper's value is zero.
 pub fn rel_diff(ours: f64, paper: f64) -> String {
     if paper == 0.0 {
         return "—".into();
     }
-    format!("{:+.1} %", 100.0 * (ours / paper - 1.0))
+    format_rel_diff(ours, paper, 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_numbers_are_g_style_with_the_minus_sign() {
+        assert_eq!(g(13.384_9), "13.38");
+        assert_eq!(g(-0.000_012_34), "\u{2212}1.234e\u{2212}5");
+        assert_eq!(g_or_dash(f64::NAN), "—");
+        assert_eq!(sci(13.38), "1.338e1");
+        assert_eq!(sci(-2.1e-16), "\u{2212}2.100e\u{2212}16");
+        assert_eq!(sci(f64::INFINITY), "∞");
+        assert_eq!(rel_diff(98.8, 100.0), "\u{2212}1.2 %");
+        assert_eq!(rel_diff(1.0, 0.0), "—");
+        assert_eq!(signed(-0.57, 3), "\u{2212}0.570");
+        assert_eq!(signed(0.822, 3), "+0.822");
+        assert_eq!(fixed(-1.234, 2), "\u{2212}1.23");
+    }
 }

@@ -547,7 +547,7 @@ fn noise_fit_section(
             name.clone(),
             arcsec(paper),
             arcsec(fit.bounds_at_fit[k] / ARCSEC),
-            format!("{:.2}", f.standardised[k]),
+            crate::fmt::fixed(f.standardised[k], 2),
             arcsec(ours),
             format_rel_diff(ours, paper, 1),
             if within { "yes" } else { "no" }.to_owned(),
@@ -1033,12 +1033,12 @@ fn claims(run: &FilterRun, page: &str) -> Vec<Claim> {
                 Verdict::DoesNotHold
             },
             evidence: format!(
-                "IV's MC RMS of kx, ky, kz: {} (largest {:.2e}). kx and kz enter the outputs (Eqs. 14, 16) multiplied by the earth-rate component W = Ω cos L ≈ 10.6 °/h, so an error of 5e-10 is a 5e-9 °/h signal against 0.01 °/h noise per sample: no 360-s run can resolve it",
+                "IV's MC RMS of kx, ky, kz: {} (largest {}). kx and kz enter the outputs (Eqs. 14, 16) multiplied by the earth-rate component W = Ω cos L ≈ 10.6 °/h, so an error of 5×10⁻¹⁰ is a 5×10⁻⁹ °/h signal against 0.01 °/h noise per sample: no 360-s run can resolve it",
                 ks.iter()
-                    .map(|&st| format!("{:.2e}", iv.report.mc_rms.get(st.name()).unwrap_or(f64::NAN)))
+                    .map(|&st| alignlab_report::format_sci(iv.report.mc_rms.get(st.name()).unwrap_or(f64::NAN), 3))
                     .collect::<Vec<_>>()
                     .join(", "),
-                worst
+                alignlab_report::format_sci(worst, 3)
             ),
             decided_by: fig("fig11"),
         });

@@ -110,9 +110,9 @@ pub fn write(
         if let Some((i, rel)) = worst {
             let _ = writeln!(
                 md,
-                "Worst relative difference among the counted singular values: σ{} {:+.1} %.\n",
+                "Worst relative difference among the counted singular values: σ{} {} %.\n",
                 i + 1,
-                100.0 * rel
+                crate::fmt::signed(100.0 * rel, 1)
             );
         }
         let (dirs, weakest) = shown_directions(a);
@@ -145,7 +145,7 @@ pub fn write(
             a.rank.to_string(),
             res.paper_rank.map_or("—".into(), |r| r.to_string()),
             worst.map_or("—".into(), |(i, r)| {
-                format!("σ{}: {:+.1} %", i + 1, 100.0 * r)
+                format!("σ{}: {} %", i + 1, crate::fmt::signed(100.0 * r, 1))
             }),
             sci(*a.singular_values.last().unwrap_or(&0.0)),
         ])?;

@@ -376,7 +376,7 @@ fn nuisance_section(
             row.push(if st == target {
                 "1".into()
             } else {
-                format!("{:+.3}", lookup(&n.study.correlation, st)).replace('-', "−")
+                crate::fmt::signed(lookup(&n.study.correlation, st), 3)
             });
         }
         for n in studies {
@@ -401,7 +401,7 @@ fn nuisance_section(
     let top: Vec<String> = by_corr
         .iter()
         .take(3)
-        .map(|(s, r)| format!("{} ({})", s.symbol(), format!("{r:+.2}").replace('-', "−")))
+        .map(|(s, r)| format!("{} ({})", s.symbol(), crate::fmt::signed(*r, 2)))
         .collect();
     let mut note = format!(
         "On {}, {t}(T) is most correlated with the coefficients {}.",

@@ -272,7 +272,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             lt.push_row([
                 cr.objective.name().to_owned(),
                 cr.spearman
-                    .map_or("— (not computed)".into(), |v| format!("{v:+.3}")),
+                    .map_or("— (not computed)".into(), |v| crate::fmt::signed(v, 3)),
             ])?;
         }
         md.push_str(&lt.to_markdown());
@@ -291,11 +291,12 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
                 .find(|c| c.objective == ObjectiveKind::PhiYBound)
                 .and_then(|c| c.spearman);
             let s = format!(
-                "Lens study ({} profiles × {} runs): the best predictor of the filter's φy error is {} (ρ = {rho:+.3}); the φy bound has ρ = {}.",
+                "Lens study ({} profiles × {} runs): the best predictor of the filter's φy error is {} (ρ = {}); the φy bound has ρ = {}.",
                 l.report.profiles.len(),
                 l.report.config.runs,
                 k.name(),
-                bound_rho.map_or("—".into(), |v| format!("{v:+.3}"))
+                crate::fmt::signed(rho, 3),
+                bound_rho.map_or("—".into(), |v| crate::fmt::signed(v, 3))
             );
             let _ = writeln!(md, "{s}\n");
             c.summary.push(s);

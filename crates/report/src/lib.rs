@@ -48,8 +48,8 @@ pub use html::{Block, FigureRef, HtmlPage, Section};
 pub use markdown::{TopLinks, html_link_target, markdown_to_html};
 pub use render::{MAX_SIDE, render, render_png, render_rgb, render_svg, render_svg_string};
 pub use table::{
-    Align, Table, escape_html, format_compact, format_pretty, format_rel_diff, format_sci,
-    format_sig,
+    Align, MINUS_SIGN, Table, escape_html, format_compact, format_g, format_pretty,
+    format_rel_diff, format_sci, format_sig, human_minus,
 };
 
 /// Writes `contents` to `path`, creating parent directories; errors name the path.

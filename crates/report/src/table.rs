@@ -220,13 +220,34 @@ pub fn escape_html(s: &str) -> String {
     out
 }
 
+/// The minus sign of text a person reads: U+2212 MINUS SIGN (as wide as the plus sign, and
+/// a line never breaks after it, unlike after the ASCII hyphen-minus).
+pub const MINUS_SIGN: char = '\u{2212}';
+
+/// `number`, as Rust's formatting writes it (`-1.5`, `2.9e-13`), with every ASCII
+/// hyphen-minus made the minus sign [`MINUS_SIGN`].
+///
+/// This is the one place where human-facing text gets its minus sign: every formatter of
+/// tables on standard output, of the report's Markdown and HTML and of figure labels calls
+/// it. CSV files and JSON documents never pass through it and keep the ASCII `-` that every
+/// parser reads.
+///
+/// ```
+/// use alignlab_report::human_minus;
+/// assert_eq!(human_minus("-2.9e-13"), "\u{2212}2.9e\u{2212}13");
+/// assert_eq!(human_minus("+0.5"), "+0.5");
+/// ```
+pub fn human_minus(number: &str) -> String {
+    number.replace('-', "\u{2212}")
+}
+
 fn non_finite(x: f64) -> Option<String> {
     if x.is_nan() {
         Some("NaN".into())
     } else if x == f64::INFINITY {
         Some("∞".into())
     } else if x == f64::NEG_INFINITY {
-        Some("−∞".into())
+        Some(human_minus("-∞"))
     } else {
         None
     }
@@ -256,16 +277,17 @@ fn fixed_or_sci(x: f64, sig: usize, pretty: bool) -> String {
     } else {
         format!("{mantissa}e{e}")
     };
-    if pretty { s.replace('-', "−") } else { s }
+    human_minus(&s)
 }
 
-/// `x` to `sig` significant digits: fixed notation for 10⁻³ ≤ |x| < 10⁶, otherwise
-/// scientific `1.23e-9`. ASCII only (suits CSV and JSON consumers).
+/// `x` to `sig` significant digits for tables a person reads: fixed notation for
+/// 10⁻³ ≤ |x| < 10⁶, otherwise scientific `1.23e−9`; the minus sign U+2212
+/// ([`human_minus`]). (CSV and JSON do not use it: they write numbers exactly, ASCII.)
 ///
 /// ```
 /// use alignlab_report::format_sig;
 /// assert_eq!(format_sig(25.454_8, 4), "25.45");
-/// assert_eq!(format_sig(1.8e-8, 2), "1.8e-8");
+/// assert_eq!(format_sig(1.8e-8, 2), "1.8e\u{2212}8");
 /// assert_eq!(format_sig(9.999_6, 4), "10.00");
 /// ```
 pub fn format_sig(x: f64, sig: usize) -> String {
@@ -306,13 +328,60 @@ pub fn format_compact(x: f64, sig: usize) -> String {
     }
 }
 
-/// `x` in scientific notation with `sig` significant digits, e.g. `1.80e-8`.
+/// `x` in scientific notation with `sig` significant digits, e.g. `1.80e−8` (the minus
+/// sign U+2212).
 pub fn format_sci(x: f64, sig: usize) -> String {
     if let Some(s) = non_finite(x) {
         return s;
     }
     let (m, e) = sci_parts(x, sig);
-    format!("{m}e{e}")
+    human_minus(&format!("{m}e{e}"))
+}
+
+/// `x` to `sig` significant digits in the style of C's `%g`, for the tables printed on
+/// standard output. With $e$ the decimal exponent of `x` rounded to `sig` digits
+/// ($x \approx m \cdot 10^{e}$, $1 \le |m| < 10$), the number is written
+///
+/// $$ \text{fixed } (\text{sig} - 1 - e \text{ decimals}) \text{ if } -4 \le e < \text{sig},
+///    \qquad m\text{e}e \text{ otherwise,} $$
+///
+/// then trailing zeros after the decimal point are dropped (and the point with them), so
+/// the shorter of the two forms is shown, as `%g` does. The minus sign is U+2212
+/// ([`human_minus`]), also in the exponent, which has no `+` and no padding (`1.234e5`,
+/// `1.234e−5`). Zero is `0`; NaN and ±∞ are `NaN`, `∞`, `−∞`.
+///
+/// ```
+/// use alignlab_report::format_g;
+/// assert_eq!(format_g(13.3849, 4), "13.38");
+/// assert_eq!(format_g(360.0, 4), "360");
+/// assert_eq!(format_g(0.000_123_4, 4), "0.0001234");
+/// assert_eq!(format_g(0.000_012_34, 4), "1.234e\u{2212}5");
+/// assert_eq!(format_g(123_456.0, 4), "1.235e5");
+/// assert_eq!(format_g(-0.5, 4), "\u{2212}0.5");
+/// ```
+pub fn format_g(x: f64, sig: usize) -> String {
+    if let Some(s) = non_finite(x) {
+        return s;
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let sig = sig.max(1);
+    let (mantissa, e) = sci_parts(x, sig);
+    let trim = |s: &str| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s.to_owned()
+        }
+    };
+    let s = if (-4..sig as i32).contains(&e) {
+        let decimals = (sig as i32 - 1 - e).max(0) as usize;
+        trim(&format!("{x:.decimals$}"))
+    } else {
+        format!("{}e{e}", trim(&mantissa))
+    };
+    human_minus(&s)
 }
 
 /// Relative difference of `value` from `reference` in per cent with `decimals` decimals
@@ -336,7 +405,7 @@ pub fn format_rel_diff(value: f64, reference: f64, decimals: usize) -> String {
     } else if pct > 0.0 {
         format!("+{s} %")
     } else {
-        format!("−{s} %")
+        human_minus(&format!("-{s} %"))
     }
 }
 
@@ -401,13 +470,82 @@ mod tests {
     fn significant_digits() {
         assert_eq!(format_sig(0.245_2, 4), "0.2452");
         assert_eq!(format_sig(360.0, 3), "360");
-        assert_eq!(format_sig(-1.234_5e-9, 3), "-1.23e-9");
-        assert_eq!(format_sig(7.292_115e-5, 4), "7.292e-5");
+        assert_eq!(format_sig(-1.234_5e-9, 3), "−1.23e−9");
+        assert_eq!(format_sig(7.292_115e-5, 4), "7.292e−5");
         assert_eq!(format_sig(123_456_789.0, 3), "1.23e8");
         assert_eq!(format_sig(f64::NAN, 3), "NaN");
         assert_eq!(format_sig(0.0, 3), "0");
-        assert_eq!(format_sci(1.8e-8, 3), "1.80e-8");
+        assert_eq!(format_sci(1.8e-8, 3), "1.80e−8");
         assert_eq!(format_pretty(1.8e-8, 2), "1.8×10⁻⁸");
+    }
+
+    #[test]
+    fn g_style_switches_to_scientific_below_1e_minus_4_and_from_the_precision_on() {
+        // Fixed from e = −4 up to e = sig − 1, trailing zeros dropped.
+        assert_eq!(format_g(0.000_123_4, 4), "0.0001234");
+        assert_eq!(format_g(0.000_099_99, 4), "9.999e−5");
+        assert_eq!(format_g(1234.0, 4), "1234");
+        assert_eq!(format_g(12_345.6, 4), "1.235e4");
+        assert_eq!(format_g(25.0, 4), "25");
+        assert_eq!(format_g(25.454_8, 4), "25.45");
+        assert_eq!(format_g(0.1, 4), "0.1");
+        assert_eq!(format_g(1e6, 4), "1e6");
+        assert_eq!(format_g(2.9e-13, 2), "2.9e−13");
+        // The exponent is that of the rounded value: 9.9996 is 10.00 to four digits.
+        assert_eq!(format_g(9.999_6, 4), "10");
+        assert_eq!(format_g(9999.6, 4), "1e4");
+        assert_eq!(format_g(-7.292_115e-5, 4), "−7.292e−5");
+        assert_eq!(format_g(-0.0, 4), "0");
+        assert_eq!(format_g(3.0, 0), "3");
+        assert_eq!(format_g(f64::NAN, 4), "NaN");
+        assert_eq!(format_g(f64::INFINITY, 4), "∞");
+        assert_eq!(format_g(f64::NEG_INFINITY, 4), "−∞");
+    }
+
+    #[test]
+    fn g_style_reads_back_to_its_precision_without_trailing_zeros() {
+        for &x in &[
+            1.0,
+            -1.5,
+            0.001,
+            0.000_1,
+            0.000_012_345,
+            123.456,
+            99_999.0,
+            1.23e-9,
+            6.02e23,
+            -4.4e-7,
+        ] {
+            let g = format_g(x, 4);
+            let ascii = g.replace(MINUS_SIGN, "-");
+            let back: f64 = ascii.parse().unwrap_or_else(|e| panic!("{g}: {e}"));
+            assert!((back - x).abs() <= 5e-4 * x.abs(), "{x} → {g}");
+            let mantissa = g.split('e').next().unwrap_or(&g);
+            assert!(
+                !(mantissa.contains('.') && mantissa.ends_with('0')),
+                "{g}: trailing zero"
+            );
+        }
+    }
+
+    #[test]
+    fn every_human_formatter_writes_the_minus_sign_and_no_hyphen() {
+        for x in [-1.234_5e-9, -0.5, -13.38, -2.0e7, f64::NEG_INFINITY] {
+            for s in [
+                format_sig(x, 4),
+                format_pretty(x, 4),
+                format_compact(x, 4),
+                format_sci(x, 4),
+                format_g(x, 4),
+                format_rel_diff(x, 1.0, 1),
+            ] {
+                assert!(!s.contains('-'), "{x}: {s}");
+                assert!(s.contains(MINUS_SIGN) || s == "n/a", "{x}: {s}");
+            }
+        }
+        // Exponents of small positive numbers too.
+        assert_eq!(format_sig(1.5e-9, 2), "1.5e−9");
+        assert_eq!(human_minus("-1e-3"), "−1e−3");
     }
 
     #[test]

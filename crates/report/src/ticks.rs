@@ -1,6 +1,7 @@
 //! Axis ranges, tick placement and tick-label formatting.
 
 use crate::figure::Scale;
+use crate::table::human_minus;
 
 /// A resolved axis: its range in plot space (log10 of the data for a log axis), major
 /// ticks with labels and minor tick positions.
@@ -297,7 +298,7 @@ pub(crate) fn format_linear_ticks(ticks: &[f64], step: f64) -> Vec<String> {
                 } else {
                     format!(
                         "{}×10{}",
-                        minus(&format!("{:.*}", d, t / scale)),
+                        human_minus(&format!("{:.*}", d, t / scale)),
                         superscript(e)
                     )
                 }
@@ -307,7 +308,7 @@ pub(crate) fn format_linear_ticks(ticks: &[f64], step: f64) -> Vec<String> {
         let d = decimals_for(step);
         ticks
             .iter()
-            .map(|&t| minus(&format!("{:.*}", d, t)))
+            .map(|&t| human_minus(&format!("{:.*}", d, t)))
             .collect()
     }
 }
@@ -315,11 +316,6 @@ pub(crate) fn format_linear_ticks(ticks: &[f64], step: f64) -> Vec<String> {
 /// `10ⁿ` with a superscript exponent.
 pub(crate) fn pow10_label(k: i64) -> String {
     format!("10{}", superscript(k as i32))
-}
-
-/// Replaces an ASCII hyphen-minus by the typographic minus sign U+2212.
-pub(crate) fn minus(s: &str) -> String {
-    s.replace('-', "\u{2212}")
 }
 
 /// An integer written with Unicode superscript digits.
