@@ -98,6 +98,16 @@ pub enum Command {
     /// Print the man page (roff) on stdout.
     #[command(after_help = "Example:\n  alignlab man > alignlab.1 && man ./alignlab.1")]
     Man,
+    /// Print the JSON Schema of a command's --json document (committed as
+    /// docs/schema/DOCUMENT.json; see docs/json.md). For developers: hidden from the help.
+    #[command(
+        hide = true,
+        after_help = "Example:\n  alignlab schema filter > docs/schema/filter.json"
+    )]
+    Schema {
+        /// The document.
+        document: crate::schema::Document,
+    },
 }
 
 /// `alignlab models`.

@@ -14,6 +14,7 @@ mod fmt;
 mod load;
 mod output;
 mod report;
+mod schema;
 mod work;
 
 use std::process::ExitCode;

@@ -13,7 +13,7 @@ use serde::Serialize;
 use std::fmt::Write as _;
 
 /// A reference profile scored under the design's settings.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct Reference {
     /// Name (`scheme_i`, `scheme_ii`, `best family (ramp)`, …).
     pub name: String,
@@ -32,7 +32,7 @@ pub struct Reference {
 }
 
 /// The Monte Carlo of one profile.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct Flight {
     /// The profile's name.
     pub name: String,
@@ -41,7 +41,7 @@ pub struct Flight {
 }
 
 /// The JSON document of `alignlab design --json` (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct DesignOutput {
     /// Always "design".
     pub analysis: &'static str,

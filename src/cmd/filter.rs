@@ -8,17 +8,16 @@ use alignlab_filter::{
     StateMap, StateSeries, TransportFrame, analyze_with_progress,
 };
 use alignlab_model::State;
-use alignlab_report::{
-    Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff, format_sig,
-};
+use alignlab_report::{Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, format_rel_diff};
 use alignlab_scenario::{Analysis, FilterScenario};
 use anyhow::Context as _;
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// The JSON document of `alignlab filter --json` (SI units, maps from state name).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct FilterOutput {
     /// Always "filter".
     pub analysis: &'static str,
@@ -46,9 +45,10 @@ pub struct FilterOutput {
 }
 
 /// The fitted white-noise density and what it was fitted to (SI).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct NoiseFitOutput {
     /// The fitted state.
+    #[schemars(with = "State")]
     pub state: &'static str,
     /// The schemes fitted, in the fit's order.
     pub schemes: Vec<String>,
@@ -63,7 +63,7 @@ pub struct NoiseFitOutput {
 }
 
 /// Run 0 of one scheme, step by step (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct HistoryOutput {
     /// The scheme's name.
     pub scheme: String,
@@ -74,7 +74,7 @@ pub struct HistoryOutput {
 }
 
 /// One value per estimated state and time, for one scheme (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SeriesOutput {
     /// The scheme's name.
     pub scheme: String,
@@ -101,7 +101,7 @@ impl SeriesOutput {
 }
 
 /// One state's series of one run.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct StateHistory {
     /// The filter's estimate.
     pub estimate: Vec<f64>,
@@ -144,7 +144,7 @@ impl HistoryOutput {
 }
 
 /// One scheme's result.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SchemeResult {
     /// The truth premise it ran against.
     pub transport_frame: TransportFrame,
@@ -157,7 +157,7 @@ pub struct SchemeResult {
 }
 
 /// The gyro-axes frame diagnostics of one truth premise.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct PremiseFrame {
     /// The truth premise.
     pub transport_frame: TransportFrame,
@@ -477,13 +477,9 @@ pub fn display(map: &StateMap, state: State) -> f64 {
         .map_or(f64::NAN, |v| v / state.kind().display_unit().to_si())
 }
 
-/// `x` to four significant digits, "—" when not finite.
+/// `x` `%g` style to four significant digits, "—" when not finite.
 pub fn num(x: f64) -> String {
-    if x.is_finite() {
-        format_sig(x, 4)
-    } else {
-        "—".into()
-    }
+    crate::fmt::g_or_dash(x)
 }
 
 /// What the scheme holds its left-out states at, in words.
@@ -524,7 +520,7 @@ pub fn text(r: &FilterOutput) -> String {
     let _ = writeln!(
         out,
         "latitude {}°, {} s at Δt = {} s, noise {} °/h (1σ), {} Monte Carlo runs (seed {}{}), truth premise: {}",
-        s.latitude_deg,
+        num(s.latitude_deg),
         num(s.duration_s),
         num(s.sample_interval_s),
         num(s.noise_sigma / alignlab_model::units::DEG_PER_H),

@@ -10,6 +10,7 @@ pub mod sweep;
 pub mod sweep_stream;
 
 use crate::cli::{Cli, Command};
+use schemars::JsonSchema;
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     let limits = cli.limits.limits();
@@ -50,12 +51,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             clap_complete::generate(shell, &mut cmd, "alignlab", &mut buf);
             crate::output::stdout(&String::from_utf8(buf)?)
         }
+        Command::Schema { document } => crate::output::stdout(&crate::schema::text(document)),
         Command::Man => {
             use clap::CommandFactory;
             let mut buf = Vec::new();
             clap_mangen::Man::new(Cli::command()).render(&mut buf)?;
             for sub in Cli::command().get_subcommands() {
-                if sub.get_name() == "help" {
+                if sub.get_name() == "help" || sub.is_hide_set() {
                     continue;
                 }
                 clap_mangen::Man::new(sub.clone().version(env!("CARGO_PKG_VERSION")))
@@ -211,7 +213,7 @@ pub fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::
 pub struct Units(pub &'static [alignlab_model::State]);
 
 /// One entry of [`Units`].
-#[derive(Debug, serde::Serialize)]
+#[derive(Debug, serde::Serialize, JsonSchema)]
 pub struct UnitEntry {
     /// The unit of the values in the document.
     pub si: &'static str,
@@ -284,9 +286,44 @@ impl serde::Serialize for Units {
     }
 }
 
+/// Every state of every model, and `time`, `output` and `rate` (always present).
+impl schemars::JsonSchema for Units {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Units".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let entry = generator.subschema_for::<UnitEntry>();
+        let state = generator.subschema_for::<alignlab_model::State>();
+        schemars::json_schema!({
+            "description": "For each state of the model and for `time`, `output` (ΔIx, ΔIz) and `rate`: the SI unit of the values in the document, the field unit of tables and CSV files, and the factor between them (field value = SI value × per_si).",
+            "type": "object",
+            "properties": { "time": entry, "output": entry, "rate": entry },
+            "required": ["time", "output", "rate"],
+            "propertyNames": { "anyOf": [state, { "enum": ["time", "output", "rate"] }] },
+            "additionalProperties": entry,
+        })
+    }
+}
+
 /// A JSON object whose keys keep the given order (state maps in Eq. 18 order).
 #[derive(Debug, Clone)]
 pub struct Ordered<V>(pub Vec<(String, V)>);
+
+/// Every [`Ordered`] of a document is keyed by state names.
+impl<V: schemars::JsonSchema> schemars::JsonSchema for Ordered<V> {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        format!("StateMap_of_{}", V::schema_name()).into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        alignlab_model::schema::state_map_of::<V>(generator)
+    }
+}
 
 impl<V: serde::Serialize> serde::Serialize for Ordered<V> {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {

@@ -1,18 +1,19 @@
 //! `alignlab observability`: Tables 1 and 2.
 
 use crate::cli::AnalysisArgs;
-use crate::fmt::{rel_diff, sci};
+use crate::fmt::{g, rel_diff};
 use alignlab_model::StateSet;
 use alignlab_observability::{
     Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
 };
 use alignlab_scenario::{Analysis, ObservabilityScenario};
 use anyhow::Context as _;
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
 
 /// The JSON document of `alignlab observability --json`.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct ObservabilityReport {
     /// Always "observability".
     pub analysis: &'static str,
@@ -25,7 +26,7 @@ pub struct ObservabilityReport {
 }
 
 /// One case's result.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct CaseResult {
     /// Case name.
     pub name: String,
@@ -128,14 +129,14 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
 }
 
 /// "σi / σi+1 = upper / lower = ratio".
-pub fn gap_text(g: &Gap) -> String {
+pub fn gap_text(gap: &Gap) -> String {
     format!(
         "σ{} / σ{} = {} / {} = {}",
-        g.after,
-        g.after + 1,
-        sci(g.upper),
-        sci(g.lower),
-        sci(g.ratio)
+        gap.after,
+        gap.after + 1,
+        g(gap.upper),
+        g(gap.lower),
+        g(gap.ratio)
     )
 }
 
@@ -154,7 +155,7 @@ pub fn direction_text(d: &Direction, mul: &str) -> String {
         .components
         .iter()
         .filter(|c| c.coefficient.abs() >= 1e-3)
-        .map(|c| format!("{:+.3}{mul}{}", c.coefficient, c.state))
+        .map(|c| format!("{}{mul}{}", crate::fmt::signed(c.coefficient, 3), c.state))
         .collect();
     terms.join(" ")
 }
@@ -173,8 +174,8 @@ pub fn shown_directions(a: &ObservabilityAnalysis) -> (Vec<&Direction>, bool) {
 pub fn tolerance_text(p: TolerancePolicy) -> String {
     match p {
         TolerancePolicy::Default => "σ₁·max(m, n)·ε".into(),
-        TolerancePolicy::Relative { ratio } => format!("σ₁·{}", sci(ratio)),
-        TolerancePolicy::Absolute { value } => format!("{} (absolute)", sci(value)),
+        TolerancePolicy::Relative { ratio } => format!("σ₁·{}", g(ratio)),
+        TolerancePolicy::Absolute { value } => format!("{} (absolute)", g(value)),
     }
 }
 
@@ -186,7 +187,7 @@ pub fn text(r: &ObservabilityReport) -> String {
     let _ = writeln!(
         out,
         "latitude {}°, linearised at {}, rank tolerance {}",
-        s.latitude_deg,
+        g(s.latitude_deg),
         if s.linearization_point.as_slice().iter().all(|v| *v == 0.0) {
             "X = 0".to_owned()
         } else {
@@ -204,8 +205,8 @@ pub fn text(r: &ObservabilityReport) -> String {
             case.name,
             a.cols,
             starts.len(),
-            starts[0],
-            starts[starts.len() - 1],
+            g(starts[0]),
+            g(starts[starts.len() - 1]),
             a.rows,
             a.cols
         );
@@ -220,7 +221,7 @@ pub fn text(r: &ObservabilityReport) -> String {
             out,
             "  rank {}{paper_rank}, tolerance τ = {}",
             a.rank,
-            sci(a.tolerance)
+            g(a.tolerance)
         );
         let _ = writeln!(
             out,
@@ -228,7 +229,7 @@ pub fn text(r: &ObservabilityReport) -> String {
             if a.rank < a.cols || !a.condition_number.is_finite() {
                 "∞ (rank-deficient)".to_owned()
             } else {
-                sci(a.condition_number)
+                g(a.condition_number)
             }
         );
         if let Some(g) = &a.rank_gap {
@@ -251,8 +252,8 @@ pub fn text(r: &ObservabilityReport) -> String {
                 .copied();
             let (p, d) = match paper {
                 // Below τ both values are round-off: a difference means nothing.
-                Some(p) if *sv <= a.tolerance => (sci(p), "round-off".to_owned()),
-                Some(p) => (sci(p), rel_diff(*sv, p)),
+                Some(p) if *sv <= a.tolerance => (g(p), "round-off".to_owned()),
+                Some(p) => (g(p), rel_diff(*sv, p)),
                 None => ("—".into(), String::new()),
             };
             let counted = if *sv > a.tolerance { "yes" } else { "no" };
@@ -261,12 +262,12 @@ pub fn text(r: &ObservabilityReport) -> String {
                     out,
                     "  {:>2}   {:<11}  {:<11}  {:<11}  {counted}",
                     i + 1,
-                    sci(*sv),
+                    g(*sv),
                     p,
                     d
                 );
             } else {
-                let _ = writeln!(out, "  {:>2}   {:<11}  {counted}", i + 1, sci(*sv));
+                let _ = writeln!(out, "  {:>2}   {:<11}  {counted}", i + 1, g(*sv));
             }
         }
         let (dirs, weakest) = shown_directions(a);
@@ -282,7 +283,7 @@ pub fn text(r: &ObservabilityReport) -> String {
             let _ = writeln!(
                 out,
                 "    σ = {}: {}",
-                sci(d.singular_value),
+                g(d.singular_value),
                 direction_text(d, " ")
             );
         }

@@ -1,7 +1,7 @@
 //! `alignlab sensitivity`: the output-sensitivity ranking (Eqs. 22-26) and Figs. 2-6.
 
 use crate::cli::FigureArgs;
-use crate::fmt::sci;
+use crate::fmt::g;
 use crate::load::BadInput;
 use alignlab_model::State;
 use alignlab_model::units::DEG_PER_H;
@@ -9,12 +9,13 @@ use alignlab_report::{BarChart, Figure, LineChart, Panel, Series};
 use alignlab_scenario::{Analysis, SensitivityScenario};
 use alignlab_sensitivity::{SensitivityProblem, SensitivityResult};
 use anyhow::Context;
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The JSON document of `alignlab sensitivity --json` (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SensitivityReport {
     /// Always "sensitivity".
     pub analysis: &'static str,
@@ -118,11 +119,11 @@ pub fn text(r: &SensitivityReport) -> String {
     let _ = writeln!(
         out,
         "latitude {}°, {} outputs every {} s from {} to {} s, nominal point {}, norm {}",
-        s.latitude_deg,
+        g(s.latitude_deg),
         res.series.len(),
-        i.sample_interval_s,
-        i.window_start_s,
-        i.window_end_s,
+        g(i.sample_interval_s),
+        g(i.window_start_s),
+        g(i.window_end_s),
         if s.nominal.as_slice().iter().all(|v| *v == 0.0) {
             "X₀ = 0"
         } else {
@@ -134,9 +135,9 @@ pub fn text(r: &SensitivityReport) -> String {
         out,
         "integration: {} step {} s ({} per output interval); halved-step check: max relative change of Σ {} (at {}, {})",
         i.method,
-        i.step_s,
+        g(i.step_s),
         i.substeps,
-        sci(i.convergence.max_relative_change),
+        g(i.convergence.max_relative_change),
         i.convergence.worst_state,
         i.convergence.worst_output,
     );
@@ -161,16 +162,13 @@ pub fn text(r: &SensitivityReport) -> String {
             " {:>2}  {:<14}  {:<10}  {:<15}  {:<13}  {:<10}  {:<16}  {:>7}  {} {}",
             k + 1,
             label(*st),
-            sci(c.raw),
+            g(c.raw),
             si_unit(*st),
-            sci(c.raw * field_factor(*st)),
+            g(c.raw * field_factor(*st)),
             field_unit(*st),
-            sci(c.scaled / DEG_PER_H),
+            g(c.scaled / DEG_PER_H),
             scaled_rank(*st),
-            alignlab_report::format_compact(
-                unit.from_si(res.prior_sigma_of(*st).unwrap_or(f64::NAN)),
-                4
-            ),
+            g(unit.from_si(res.prior_sigma_of(*st).unwrap_or(f64::NAN))),
             unit.symbol()
         );
     }

@@ -6,16 +6,17 @@ use crate::load::BadInput;
 use alignlab_filter::information_analysis;
 use alignlab_filter::nuisance::{NuisanceStudy, nuisance_study};
 use alignlab_model::units::ARCSEC;
-use alignlab_report::{BarChart, Figure, format_sig};
+use alignlab_report::{BarChart, Figure};
 use alignlab_scenario::{Analysis, SubsetsScenario};
 use alignlab_sweep::{Candidate, SubsetRow, SubsetTable, drop_up_to, subset_table};
 use anyhow::Context as _;
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// The JSON document of `alignlab subsets --json` (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SubsetsOutput {
     /// Always "subsets".
     pub analysis: &'static str,
@@ -45,7 +46,7 @@ pub struct SubsetsOutput {
 }
 
 /// The nuisance study of one profile (SI).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct NuisanceOutput {
     /// The profile's name.
     pub profile: String,
@@ -68,7 +69,7 @@ fn misalignment_map(v: &[Option<f64>; 3]) -> super::Ordered<Option<f64>> {
 }
 
 /// One row of the subset table in the JSON document (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SubsetRowOutput {
     /// The candidate's name.
     pub name: String,
@@ -97,7 +98,7 @@ pub struct SubsetRowOutput {
 }
 
 /// The error one omitted state causes.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct ConsiderOutput {
     /// The omitted state.
     pub state: alignlab_model::State,
@@ -262,9 +263,9 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     }
 }
 
-/// `x` (rad) in ″ to four significant digits, "—" when absent.
+/// `x` (rad) in ″, `%g` style to four significant digits, "—" when absent.
 pub fn arcsec(x: Option<f64>) -> String {
-    x.map_or("—".into(), |v| format_sig(v / ARCSEC, 4))
+    x.map_or("—".into(), |v| crate::fmt::g(v / ARCSEC))
 }
 
 /// The root-sum-square of the consider biases of misalignment `m` (0 φx, 1 φy, 2 φz) and of
@@ -315,7 +316,7 @@ pub fn text(out: &SubsetsOutput) -> String {
         out.table.rows.len(),
         out.named.len(),
         out.drop_up_to,
-        format_sig(out.table.duration_s, 4),
+        crate::fmt::g(out.table.duration_s),
         out.top
     );
     let _ = writeln!(
@@ -342,7 +343,7 @@ pub fn text(out: &SubsetsOutput) -> String {
             label(out, r),
             r.estimated.len(),
             r.som_rank,
-            format_sig(r.som_min_singular_value, 4),
+            crate::fmt::g(r.som_min_singular_value),
             arcsec(r.bound[0]),
             arcsec(r.bound[1]),
             arcsec(r.bound[2]),

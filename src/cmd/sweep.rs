@@ -6,7 +6,6 @@ use crate::load::BadInput;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{
     BestCell, Figure, HeatMap, HeatMark, LineChart, LineStyle, Panel, Scale, ScatterPlot, Series,
-    format_sig,
 };
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
 use alignlab_scenario::{Analysis, SweepScenario};
@@ -16,6 +15,7 @@ use alignlab_sweep::{
 };
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::IsTerminal as _;
@@ -24,7 +24,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// One family's sweep in the output.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct FamilyOutput {
     /// The family's label.
     pub name: String,
@@ -38,7 +38,7 @@ pub struct FamilyOutput {
 }
 
 /// The best profile over all families.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct BestProfile {
     /// The family it belongs to.
     pub family: String,
@@ -48,13 +48,14 @@ pub struct BestProfile {
 }
 
 /// The JSON document of `alignlab sweep --json` (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct SweepOutput {
     /// Always "sweep".
     pub analysis: &'static str,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units; for a merge, as the shards echo it).
+    #[schemars(with = "SweepScenario")]
     pub scenario: serde_json::Value,
     /// The best feasible profile over all families (smallest objective; file order on ties).
     pub best: Option<BestProfile>,
@@ -74,7 +75,7 @@ pub struct SweepOutput {
 }
 
 /// The lens study of one family.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, JsonSchema)]
 pub struct LensOutput {
     /// The family subsampled.
     pub family: String,
@@ -542,13 +543,9 @@ pub fn params_text(e: &Evaluation) -> String {
         .join(", ")
 }
 
-/// Four significant digits, "—" when not finite.
+/// A number of the tables: `%g` style to four significant digits, "—" when not finite.
 pub fn num(x: f64) -> String {
-    if x.is_finite() {
-        format_sig(x, 4)
-    } else {
-        "—".into()
-    }
+    crate::fmt::g_or_dash(x)
 }
 
 /// The φy bound of an evaluation, ″.
@@ -765,7 +762,7 @@ pub fn text(out: &SweepOutput) -> String {
                 s,
                 "  {:<32} {}",
                 c.objective.name(),
-                c.spearman.map_or("—".into(), |v| format!("{v:+.3}"))
+                c.spearman.map_or("—".into(), |v| crate::fmt::signed(v, 3))
             );
         }
     }

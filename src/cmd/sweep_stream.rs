@@ -933,40 +933,41 @@ pub fn merge_family(
     Ok((acc, stats))
 }
 
+/// The JSON document of `alignlab sweep --shard I/N` (SI units): what `merge` needs to
+/// finish the sweep exactly as one unsharded run does.
+#[derive(Debug, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct ShardFile {
+    /// Always "sweep_shard".
+    pub analysis: String,
+    /// The analysis title.
+    pub title: String,
+    /// The resolved scenario (SI units), echoed by the merged result.
+    #[serde(default)]
+    #[schemars(with = "SweepScenario")]
+    pub scenario: serde_json::Value,
+    /// Which shard.
+    pub shard: ShardSpec,
+    /// The lens study to run after the merge.
+    pub lens: Option<LensSpec>,
+    /// Each family's definition and this shard's evaluations.
+    pub families: Vec<ShardFamily>,
+}
+
+/// One family of a shard file.
+#[derive(Debug, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct ShardFamily {
+    /// The family's label.
+    pub name: String,
+    /// The whole sweep's definition.
+    pub definition: SweepDefinition,
+    /// This shard's evaluations.
+    pub shard: alignlab_sweep::ShardResult,
+}
+
 #[cfg(test)]
 mod shard_tests {
     use super::*;
     use alignlab_sweep::ShardResult;
-
-    /// The JSON document of `alignlab sweep --shard I/N` (SI units): what `merge` needs to
-    /// finish the sweep exactly as one unsharded run does.
-    #[derive(Debug, Serialize, Deserialize)]
-    pub struct ShardFile {
-        /// Always "sweep_shard".
-        pub analysis: String,
-        /// The analysis title.
-        pub title: String,
-        /// The resolved scenario (SI units), echoed by the merged result.
-        #[serde(default)]
-        pub scenario: serde_json::Value,
-        /// Which shard.
-        pub shard: ShardSpec,
-        /// The lens study to run after the merge.
-        pub lens: Option<LensSpec>,
-        /// Each family's definition and this shard's evaluations.
-        pub families: Vec<ShardFamily>,
-    }
-
-    /// One family of a shard file.
-    #[derive(Debug, Serialize, Deserialize)]
-    pub struct ShardFamily {
-        /// The family's label.
-        pub name: String,
-        /// The whole sweep's definition.
-        pub definition: SweepDefinition,
-        /// This shard's evaluations.
-        pub shard: ShardResult,
-    }
 
     fn scenario() -> SweepScenario {
         let text = crate::report::embedded("sweep-ramp.toml").expect("embedded");

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 pub const KNOT_RANGE: (usize, usize) = (8, 128);
 
 /// N equally spaced knots over [0, T].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct KnotGrid {
     /// N.
     pub knots: usize,

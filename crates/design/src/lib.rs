@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize};
 
 /// A family searched for the best member under the design's limits (and used as a start):
 /// a sweep of the sweep crate, whose constraints must be the design's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FamilySearch {
     /// Label.
     pub name: String,
@@ -51,7 +51,7 @@ pub struct FamilySearch {
 }
 
 /// Everything that defines a design.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DesignDefinition {
     /// N knots over [0, T].
     pub grid: KnotGrid,
@@ -74,7 +74,7 @@ pub struct DesignDefinition {
 }
 
 /// A start of the optimiser and where it ended.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StartResult {
     /// Where the start comes from (`scheme_ii`, `family ramp`, `random 3`, ...).
     pub source: String,
@@ -87,7 +87,7 @@ pub struct StartResult {
 }
 
 /// The best member of one family under the design's limits.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FamilyBest {
     /// The family's name.
     pub family: String,
@@ -110,7 +110,7 @@ pub struct FamilyBest {
 }
 
 /// The result of a design.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DesignResult {
     /// The knot times, s.
     pub knot_times_s: Vec<f64>,
@@ -138,7 +138,7 @@ pub struct DesignResult {
 }
 
 /// What the optimum looks like, when it is a shape with a name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Shape {
     /// ω at the rate limit everywhere but the acceleration phases (bang-bang at the rate

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 pub const FEASIBILITY_TOLERANCE: f64 = 1e-9;
 
 /// The limits a design must respect. SI.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct DesignLimits {
     /// Largest |ω|, rad/s.
     pub max_rate: f64,
@@ -38,7 +38,7 @@ pub struct DesignLimits {
 }
 
 /// One violated limit of a design.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LimitViolation {
     /// The limit (`max_rate`, `max_acceleration`, `max_azimuth`, `ends_at_rest`).
     pub limit: &'static str,

@@ -24,7 +24,7 @@ use crate::limits::FeasibleSet;
 use serde::{Deserialize, Serialize};
 
 /// Settings of one optimisation.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SpgConfig {
     /// Iteration limit.
     pub max_iterations: usize,
@@ -44,7 +44,7 @@ impl Default for SpgConfig {
 }
 
 /// One iteration of the trace.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TracePoint {
     /// Iteration (0: the start).
     pub iteration: usize,
@@ -57,7 +57,7 @@ pub struct TracePoint {
 }
 
 /// How one optimisation ended.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SpgOutcome {
     /// The final scaled knots.
     pub point: Vec<f64>,

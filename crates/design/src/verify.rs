@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 pub const MIN_RUNS: usize = 500;
 
 /// Monte Carlo settings of the verification.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct VerifyConfig {
     /// Runs (≥ [`MIN_RUNS`]).
     pub runs: usize,
@@ -36,7 +36,7 @@ pub struct VerifyConfig {
 }
 
 /// The Monte Carlo result of one profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MonteCarloCheck {
     /// Runs.
     pub runs: usize,

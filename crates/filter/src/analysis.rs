@@ -35,11 +35,12 @@ use crate::truth::{
 use alignlab_model::{AlignmentModel, State, StateSet, with_model};
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
+use schemars::JsonSchema;
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 
 /// How many runs, from which seed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct MonteCarloConfig {
     /// Number of runs (≥ 1).
     pub runs: usize,
@@ -93,6 +94,20 @@ impl Serialize for StateMap {
     }
 }
 
+impl JsonSchema for StateMap {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "StateMap".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        alignlab_model::schema::state_map_of::<f64>(generator)
+    }
+}
+
 /// A map from a name to a [`StateMap`], serialised in insertion order.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct NamedMaps(pub Vec<(String, StateMap)>);
@@ -115,8 +130,33 @@ impl Serialize for NamedMaps {
     }
 }
 
+/// The key of the consider budget's model-mismatch term (the truth's dynamics and outputs
+/// against the filter model's), beside the keys of the omitted states.
+pub const MODEL_MISMATCH: &str = "model_mismatch";
+
+/// The consider budget: keyed by the omitted (or compensated) states and [`MODEL_MISMATCH`].
+impl JsonSchema for NamedMaps {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "NamedMaps".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let state = generator.subschema_for::<State>();
+        let map = StateMap::json_schema(generator);
+        schemars::json_schema!({
+            "type": "object",
+            "propertyNames": { "anyOf": [state, { "const": MODEL_MISMATCH }] },
+            "additionalProperties": map,
+        })
+    }
+}
+
 /// The average NEES and its 95 % interval.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct NeesSummary {
     /// Average NEES over the runs.
     pub mean: f64,
@@ -159,13 +199,14 @@ pub fn nees_interval(runs: usize, states: usize) -> (f64, f64) {
 }
 
 /// One scheme's results (all values SI, maps in the model's state order).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct SchemeReport {
     /// Scheme name.
     pub name: String,
     /// The frame its filter runs in (`platform` or `gyro_axes`).
     pub frame: crate::scheme::SchemeFrame,
     /// Estimated states.
+    #[schemars(with = "Vec<State>")]
     pub states: Vec<&'static str>,
     /// Final error (estimate − truth) of run 0.
     pub single_run_error: StateMap,
@@ -195,7 +236,7 @@ pub struct SchemeReport {
 }
 
 /// The linearised error prediction of one scheme ([`crate::joint`], Eq. J4), SI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct LinearPrediction {
     /// Mean final error with the file's fixed prior mean.
     pub mean_fixed_prior: StateMap,
@@ -211,7 +252,7 @@ pub struct LinearPrediction {
 }
 
 /// How well the virtual gyro-axes frame describes the truth (scheme III).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct FrameSummary {
     /// θ from p to the gyro-axes frame, rad.
     pub theta: [f64; 3],
@@ -558,7 +599,7 @@ fn covariance_analysis(
         consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
     }
     let mm = model_mismatch(&info, &bound, truth, &x1)?;
-    consider.push(("model_mismatch".to_owned(), StateMap::from_set(set, &mm)));
+    consider.push((MODEL_MISMATCH.to_owned(), StateMap::from_set(set, &mm)));
     Ok((bound, NamedMaps(consider), info, mm, x0))
 }
 

@@ -32,10 +32,11 @@
 //! $2(\ell(\hat N) - \ell(N)) \le \chi^2_{1,0.95} = 3.841$ (Eq. F6; one parameter).
 
 use crate::error::FilterError;
+use schemars::JsonSchema;
 use serde::Serialize;
 
 /// The fitted density and its 95 % interval (SI, rad/√s), with what went in.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct NoiseFit {
     /// The maximum-likelihood density N̂ (Eq. F3), rad/√s.
     pub density: f64,

@@ -20,10 +20,11 @@
 use crate::error::FilterError;
 use crate::information::InformationAnalysis;
 use alignlab_model::{State, StateSet};
+use schemars::JsonSchema;
 use serde::Serialize;
 
 /// The target's bound with a set of states known exactly.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct KnownBound {
     /// The states taken as known.
     pub known: Vec<State>,
@@ -32,7 +33,7 @@ pub struct KnownBound {
 }
 
 /// The target's bound with the prior of some states inflated.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct InflatedBound {
     /// The states whose prior σ is multiplied.
     pub states: Vec<State>,
@@ -45,7 +46,7 @@ pub struct InflatedBound {
 }
 
 /// The nuisance study of one profile (all values SI).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct NuisanceStudy {
     /// The target state.
     pub target: State,

@@ -14,6 +14,7 @@
 use crate::error::FilterError;
 use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
 use alignlab_model::{GyroNoise, ModelKind, PlatformModel, RotationProfile, Site, State};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Which frame obeys the printed horizontal transport equations (Eqs. 9, 10) in the *truth*.
@@ -24,7 +25,7 @@ use serde::{Deserialize, Serialize};
 /// equations: its misalignment φ' = φ + θ gains a forcing $-\omega_c\times\theta$ (first order
 /// in the installation angles). The truth can only obey Eqs. 9-12 in one of the two frames;
 /// the paper does not say which, so this is a stated modelling choice.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum TransportFrame {
     /// Eqs. 9-12 hold in the platform frame p with the physical coefficients (the model crate

@@ -20,10 +20,11 @@ use crate::frame::{FrameStates, VirtualFrame};
 use crate::scenario::FilterSetup;
 use crate::truth::Measurements;
 use alignlab_model::{State, StateSet};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The frame a scheme's filter runs in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SchemeFrame {
     /// The physical platform frame p.
@@ -35,7 +36,7 @@ pub enum SchemeFrame {
 }
 
 /// What a state outside the estimated set is held at.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum HeldValue {
     /// Exactly zero.
@@ -49,7 +50,7 @@ pub enum HeldValue {
 }
 
 /// One held state and its value.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HeldState {
     /// The state.
     pub state: State,
@@ -58,7 +59,7 @@ pub struct HeldState {
 }
 
 /// A filter scheme.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Scheme {
     /// Name (`II`, `III`, ...), unique in a list.
     pub name: String,

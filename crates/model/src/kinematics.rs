@@ -14,10 +14,11 @@
 use crate::error::ModelError;
 use crate::profile::RotationProfile;
 use crate::units::EARTH_RATE;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Where the platform stands: the latitude decides the earth-rate components.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Site {
     latitude: f64,
     earth_rate: f64,

@@ -28,6 +28,7 @@
 //! - [`kinematics`]: site, turntable and the rotation kinematics of a time (one place).
 //! - [`state`]: the named quantities, subsets and value vectors of a model's states.
 //! - [`profile`]: rotation profiles ω(t), A(t) in closed form, revolution times.
+//! - [`schema`]: JSON Schema of the state and output maps every JSON document shares.
 //! - [`units`]: conversions between the field's units and SI (used at the edges only).
 
 pub mod caged;
@@ -41,6 +42,7 @@ pub mod noise;
 pub mod printed;
 pub mod profile;
 pub mod propagate;
+pub mod schema;
 pub mod state;
 pub mod tangent;
 pub mod units;

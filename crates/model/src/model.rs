@@ -29,6 +29,7 @@ use crate::state::{Output, State};
 use crate::{ModelError, caged, gauss_markov, levelled, printed};
 use nalgebra::SMatrix;
 use num_dual::{DualNum, DualSVec64};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -145,7 +146,7 @@ fn jacobian_rows<const NX: usize, const R: usize>(d: &[DualSVec64<NX>; R]) -> SM
 }
 
 /// The models alignlab has, as analysis files name them (`model = "NAME"`).
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "name", rename_all = "snake_case")]
 pub enum ModelKind {
     /// The paper's equations exactly as printed (Eqs. 9, 10, 12, 14, 16). The default.
@@ -165,17 +166,20 @@ pub enum ModelKind {
 }
 
 /// What `alignlab models` lists of a model.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct ModelInfo {
     /// The name used in analysis files.
     pub name: &'static str,
     /// One sentence on what the model is.
     pub description: &'static str,
     /// The states, in the model's order.
+    #[schemars(with = "Vec<crate::State>")]
     pub states: Vec<&'static str>,
     /// The states with dynamics.
+    #[schemars(with = "Vec<crate::State>")]
     pub dynamic_states: Vec<&'static str>,
     /// The outputs.
+    #[schemars(with = "Vec<crate::Output>")]
     pub outputs: Vec<&'static str>,
     /// The frame in which the model's equations hold.
     pub frame: &'static str,
@@ -325,7 +329,7 @@ impl ModelKind {
 
 /// A platform on a stationary base at a site, turned by a rotation profile, described by
 /// one of the models: what every analysis takes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlatformModel {
     /// Where the platform stands.
     pub site: Site,

@@ -39,6 +39,7 @@ use crate::ModelError;
 use crate::model::GAUSS_MARKOV_TAU_RANGE_S;
 use crate::state::State;
 use crate::units::{DEG, DEG_PER_H};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// 1 °/√h in SI, rad/√s.
@@ -55,7 +56,7 @@ pub const BIAS_INSTABILITY_RANGE_DEG_H: (f64, f64) = (1e-12, 1e6);
 pub const RRW_RANGE_DEG_H_RT_H: (f64, f64) = (1e-12, 1e6);
 
 /// A first-order Gauss-Markov bias (Eq. N2): stationary 1σ and correlation time.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct BiasInstability {
     /// Stationary 1σ σ_b, rad/s.
     sigma: f64,
@@ -91,7 +92,7 @@ impl BiasInstability {
 }
 
 /// The noise of each gyro, as a data sheet states it (module docs). All values SI.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct GyroNoise {
     /// Angle random walk N, rad/√s.
     angle_random_walk: f64,

@@ -15,11 +15,12 @@
 //! Past their last sample or segment, piecewise and tabulated profiles hold their last rate.
 
 use crate::error::{ModelError, finite};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 /// One level of a piecewise-constant profile.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct RateSegment {
     /// How long the level is held, s (> 0).
     pub duration_s: f64,
@@ -40,7 +41,7 @@ pub const MAX_SEARCH_STEPS: f64 = 1e7;
 /// [`RotationProfile::ramp`], ...); the variants are public for matching and serialisation.
 /// Deserialisation goes through the same constructors (an invalid profile cannot be built
 /// from JSON either, and the derived fields are rebuilt).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", try_from = "ProfileData")]
 pub enum RotationProfile {
     /// ω(t) = ω0 (scheme I).
@@ -89,8 +90,9 @@ pub enum RotationProfile {
     },
 }
 
-/// A profile as serialised, before validation.
-#[derive(Deserialize)]
+/// A profile as serialised, before validation. (Its schema is the deserialisation
+/// contract of [`RotationProfile`]; the documents use the serialisation one.)
+#[derive(Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum ProfileData {
     Constant {

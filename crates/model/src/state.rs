@@ -14,10 +14,13 @@
 
 use crate::error::ModelError;
 use crate::units::DisplayUnit;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// One named quantity a model can carry (the catalogue of every model's states).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum State {
     /// φx, misalignment about the platform X (north at A = 0) axis.
@@ -59,7 +62,7 @@ pub enum State {
 }
 
 /// What kind of quantity a state is; decides its display unit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum StateKind {
     /// Platform misalignment angle (rad).
@@ -117,7 +120,9 @@ const CATALOGUE: [State; 18] = [
 ];
 
 /// One measured output a model can have.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, JsonSchema,
+)]
 pub enum Output {
     /// ΔIx, the X gyro's torque-current error (as a rate, rad/s).
     #[serde(rename = "dIx")]

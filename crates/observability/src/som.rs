@@ -5,6 +5,7 @@ use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{self, ComputeSvdVectors};
 use faer::{Mat, MatMut, Par};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// How the numerical rank is decided from the singular values σ₁ ≥ σ₂ ≥ … .
@@ -15,7 +16,7 @@ use serde::{Deserialize, Serialize};
 ///   (counted) and 2.94e-13 (not counted).
 /// - `Relative { ratio }`: τ = σ₁ · ratio.
 /// - `Absolute { value }`: τ = value.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum TolerancePolicy {
     /// τ = σ₁ · max(m, n) · ε.
@@ -167,16 +168,17 @@ impl ObservabilityProblem {
 }
 
 /// One state's weight in a direction.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Component {
     /// State name.
+    #[schemars(with = "alignlab_model::State")]
     pub state: String,
     /// Coefficient in the unit right singular vector.
     pub coefficient: f64,
 }
 
 /// A right singular vector with its singular value.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Direction {
     /// σ of this direction.
     pub singular_value: f64,
@@ -186,7 +188,7 @@ pub struct Direction {
 }
 
 /// A gap between consecutive singular values.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Gap {
     /// 1-based index i of the upper value σᵢ (the gap is between σᵢ and σᵢ₊₁).
     pub after: usize,
@@ -199,9 +201,10 @@ pub struct Gap {
 }
 
 /// The result of one observability analysis.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObservabilityAnalysis {
     /// State names, in the column order of the SOM.
+    #[schemars(with = "Vec<alignlab_model::State>")]
     pub states: Vec<String>,
     /// SOM rows (2 n per segment).
     pub rows: usize,

@@ -22,12 +22,14 @@
 //! $\lVert Q_s v\rVert / (\sigma_1\lVert v\rVert)$, from the singular values:
 //! $\lVert Q_s v\rVert^2 = \sum_i \sigma_i^2 (V^T v)_i^2$.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// One vector of the sparse basis.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SparseDirection {
     /// The pivot state (coefficient exactly 1).
+    #[schemars(with = "alignlab_model::State")]
     pub pivot: String,
     /// The components above the round-off of the null vectors (relative to the pivot's 1;
     /// see [`sparse_null_basis`]), pivot first, then by decreasing magnitude.

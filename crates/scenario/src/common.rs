@@ -8,6 +8,7 @@
 use crate::ScenarioError;
 use alignlab_model::units::{DEG, DEG_PER_S, DEG_PER_S2};
 use alignlab_model::{ModelKind, RateSegment, RotationProfile, Site, State, StateSet, StateValues};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -67,7 +68,7 @@ pub struct RawSegment {
 }
 
 /// A validated profile with its duration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct ResolvedProfile {
     /// The profile, SI.
     pub profile: RotationProfile,

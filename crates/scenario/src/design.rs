@@ -28,6 +28,7 @@ use alignlab_design::{
 };
 use alignlab_model::units::DEG;
 use alignlab_model::{ModelKind, Site};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// `[design]` as written.
@@ -57,7 +58,7 @@ pub struct RawDesign {
 }
 
 /// A resolved design analysis. Everything SI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct DesignScenario {
     /// Title of the analysis.
     pub title: String,

@@ -47,6 +47,7 @@ use alignlab_filter::{
 use alignlab_model::noise::{DEG_PER_H_PER_RT_H, DEG_PER_RT_H};
 use alignlab_model::units::DEG_PER_H;
 use alignlab_model::{GyroNoise, ModelKind, PlatformModel, Site, State, StateValues};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -109,7 +110,7 @@ pub struct RawNoiseFit {
 /// A resolved `[filter.noise_fit]`: the white-noise density is fitted (maximum likelihood)
 /// to the printed errors of `state` of these schemes, and the study runs at the fitted
 /// density.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct NoiseFitSpec {
     /// Indices into [`FilterScenario::schemes`].
     pub schemes: Vec<usize>,
@@ -152,7 +153,7 @@ pub struct RawScheme {
 }
 
 /// One resolved scheme.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct FilterScheme {
     /// The scheme (estimated states, frame, held values; SI).
     #[serde(flatten)]
@@ -164,7 +165,7 @@ pub struct FilterScheme {
 }
 
 /// A resolved filter analysis. Everything SI (rad, rad/s, s).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct FilterScenario {
     /// Title of the analysis.
     pub title: String,

@@ -7,6 +7,7 @@ use crate::common::{
 use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_model::{ModelKind, PlatformModel, Site, StateSet, StateValues};
 use alignlab_observability::TolerancePolicy;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -106,7 +107,7 @@ pub struct RawCase {
 pub const DEFAULT_SEGMENT_S: f64 = 2.0;
 
 /// A resolved observability analysis.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct ObservabilityScenario {
     /// Title of the analysis.
     pub title: String,
@@ -136,13 +137,14 @@ impl ObservabilityScenario {
 }
 
 /// One resolved case.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct ObservabilityCase {
     /// Case name.
     pub name: String,
     /// The profile and its duration.
     pub profile: ResolvedProfile,
     /// The states kept, in the model's order.
+    #[schemars(with = "Vec<alignlab_model::State>")]
     pub states: Vec<&'static str>,
     /// The subset itself.
     #[serde(skip)]

@@ -22,6 +22,7 @@ use alignlab_sensitivity::{
     CharacteristicNorm, DEFAULT_SAMPLE_INTERVAL_S, DEFAULT_SUBSTEPS, OutputGrid, OutputWindow,
     SensitivityConfig, SensitivityError, WindowEnd, default_prior_sigma,
 };
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -59,7 +60,7 @@ pub struct RawSensitivity {
 }
 
 /// A resolved output-sensitivity analysis. All SI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct SensitivityScenario {
     /// Title of the analysis.
     pub title: String,
@@ -91,8 +92,10 @@ pub struct SensitivityScenario {
     /// The a-priori 1σ of each state, SI.
     pub prior_sigma: StateValues,
     /// The states the paper calls highly sensitive, in the file's order.
+    #[schemars(with = "Vec<alignlab_model::State>")]
     pub paper_high: Vec<&'static str>,
     /// The states the paper calls very weakly sensitive, in the file's order.
+    #[schemars(with = "Vec<alignlab_model::State>")]
     pub paper_low: Vec<&'static str>,
 }
 

@@ -39,6 +39,7 @@ use crate::common::{RawProfile, ResolvedProfile};
 use crate::sweep::embedded_filter;
 use crate::{FileSource, FilterScenario, RawFile, ScenarioError};
 use alignlab_model::{ModelKind, Site, State};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// `[subsets]` as written.
@@ -88,7 +89,7 @@ pub struct RawNuisance {
 }
 
 /// A resolved nuisance study.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct NuisanceSettings {
     /// The target state.
     pub target: State,
@@ -103,7 +104,7 @@ pub struct NuisanceSettings {
 }
 
 /// A resolved subsets analysis. Everything SI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct SubsetsScenario {
     /// Title of the analysis.
     pub title: String,

@@ -56,6 +56,7 @@ use alignlab_sweep::{
     Constraints, Domain, EvalSettings, Family, LensConfig, ObjectiveKind, ParamRange, ParamSpec,
     RefineConfig, Search, SweepDefinition,
 };
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -126,7 +127,7 @@ pub struct RawLens {
 }
 
 /// A resolved lens study.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LensSpec {
     /// Index of the family (into [`SweepScenario::families`]) whose sweep is subsampled.
     pub family: usize,
@@ -182,7 +183,7 @@ pub struct RawRange {
 }
 
 /// One resolved family sweep.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SweepFamily {
     /// Label.
     pub name: String,
@@ -191,7 +192,7 @@ pub struct SweepFamily {
 }
 
 /// A resolved sweep analysis. Everything SI.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct SweepScenario {
     /// Title of the analysis.
     pub title: String,

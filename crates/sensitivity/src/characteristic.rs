@@ -31,10 +31,11 @@
 
 use alignlab_model::State;
 use nalgebra::DMatrixView;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Which Frobenius norm of a column of Σ over the output times is the characteristic.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CharacteristicNorm {
     /// $C_j = (\sum_k \sum_i \Sigma_{ij}(t_k)^2)^{1/2}$: the Fisher-information norm.

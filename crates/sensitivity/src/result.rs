@@ -23,6 +23,7 @@ use crate::characteristic::{CharacteristicNorm, ColumnSquares};
 use alignlab_model::state::position;
 use alignlab_model::{Output, State};
 use nalgebra::DMatrixView;
+use schemars::JsonSchema;
 use serde::ser::{SerializeMap, SerializeStruct};
 use serde::{Serialize, Serializer};
 
@@ -155,8 +156,10 @@ impl SensitivitySeries {
     }
 }
 
-/// The halved-step check of the integration.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The halved-step check of the integration. (Its `Serialize` is written by hand, with the
+/// state and output as their names: the same strings as their derived forms, which is what
+/// the derived schema says.)
+#[derive(Clone, Copy, Debug, PartialEq, JsonSchema)]
 pub struct ConvergenceCheck {
     /// The step of the reported run, s.
     pub step_s: f64,
@@ -183,7 +186,7 @@ impl Serialize for ConvergenceCheck {
 }
 
 /// How the series was integrated.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct IntegrationReport {
     /// Always "rk4" (classic fixed-step fourth order).
     pub method: &'static str,
@@ -202,7 +205,7 @@ pub struct IntegrationReport {
 }
 
 /// One parameter's characteristic.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, JsonSchema)]
 pub struct ParameterCharacteristic {
     /// $C_j$, in the column's unit (rad/s per unit of the parameter).
     pub raw: f64,
@@ -376,6 +379,58 @@ impl Serialize for SensitivityResult {
         m.serialize_entry("prior_sigma", &StateMap(states, |j| self.prior_sigma[j]))?;
         m.serialize_entry("integration", &self.integration)?;
         m.end()
+    }
+}
+
+/// The schema of the hand-written `Serialize` above: every key always present, maps keyed
+/// by state and output names ([`alignlab_model::schema`]).
+impl JsonSchema for SensitivityResult {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "SensitivityResult".into()
+    }
+
+    fn json_schema(generator: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        use alignlab_model::schema::{output_map_of, state_map, state_map_of};
+        let times = generator.subschema_for::<Vec<f64>>();
+        let curves = output_map_of::<Vec<f64>>(generator);
+        let sensitivity = state_map(generator, curves);
+        let nominal_output = output_map_of::<Vec<f64>>(generator);
+        let characteristic = state_map_of::<ParameterCharacteristic>(generator);
+        let norm = generator.subschema_for::<CharacteristicNorm>();
+        let ranking = generator.subschema_for::<Vec<State>>();
+        let values = state_map_of::<f64>(generator);
+        let integration = generator.subschema_for::<IntegrationReport>();
+        schemars::json_schema!({
+            "type": "object",
+            "properties": {
+                "times_s": times,
+                "output_sensitivity": sensitivity,
+                "nominal_output": nominal_output,
+                "characteristic": characteristic,
+                "characteristic_norm": {
+                    "type": "object",
+                    "properties": { "kind": norm, "formula": { "type": "string" } },
+                    "required": ["kind", "formula"],
+                },
+                "ranking": {
+                    "type": "object",
+                    "properties": {
+                        "raw": ranking,
+                        "scaled": ranking,
+                        "coefficients_raw": ranking,
+                        "coefficients_scaled": ranking,
+                    },
+                    "required": ["raw", "scaled", "coefficients_raw", "coefficients_scaled"],
+                },
+                "nominal": values,
+                "prior_sigma": values,
+                "integration": integration,
+            },
+            "required": [
+                "times_s", "output_sensitivity", "nominal_output", "characteristic",
+                "characteristic_norm", "ranking", "nominal", "prior_sigma", "integration",
+            ],
+        })
     }
 }
 

@@ -13,10 +13,11 @@ use crate::error::{SweepError, check_positive};
 use crate::family::{AlignmentEnd, Built, Family, envelope};
 use alignlab_model::units::{DEG_PER_S, DEG_PER_S2};
 use alignlab_model::{ModelError, RotationProfile};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// The limits a profile must respect. SI.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Constraints {
     /// Largest |ω|, rad/s.
     pub max_rate: f64,
@@ -75,7 +76,7 @@ impl Constraints {
 }
 
 /// One violated limit.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Violation {
     /// Which limit: `max_rate`, `max_acceleration`, `max_time_s`, `revolutions`
     /// (never completes) or `construction` (cannot be realised), `samples` (shorter than one

@@ -33,6 +33,7 @@
 
 use crate::error::{SweepError, check_positive};
 use alignlab_model::RotationProfile;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
@@ -45,7 +46,7 @@ pub const ACCELERATION_DOMAIN: f64 = 1.0;
 pub const TIME_DOMAIN: f64 = 86_400.0;
 
 /// The domain of one parameter: an interval, open or closed at each end.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Domain {
     /// Lower end, SI.
     pub min: f64,
@@ -106,7 +107,7 @@ impl Domain {
 }
 
 /// One named family parameter.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ParamSpec {
     /// The parameter's name (`initial_rate`, `rate_2`, `dwell_s`, ...).
     pub name: String,
@@ -160,7 +161,7 @@ pub enum Built {
 
 /// A family of rotation profiles. Settings that are not searched (revolutions, number of
 /// levels, positions, transition time) are part of the family.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Family {
     /// ω₀ + αt; parameters `initial_rate` (rad/s), `acceleration` (rad/s²).

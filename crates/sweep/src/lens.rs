@@ -22,6 +22,7 @@ use alignlab_filter::{
     FilterConfig, MonteCarloConfig, Scheme, SchemeFrame, monte_carlo, simulate_truth,
 };
 use alignlab_model::{GyroNoise, PlatformModel, Site, State, state};
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Average ranks (1-based) of `v`; ties share the mean of their positions.
@@ -84,7 +85,7 @@ pub fn spearman(a: &[f64], b: &[f64]) -> Result<f64, SweepError> {
 }
 
 /// How the lens study samples and simulates.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LensConfig {
     /// Profiles in the subsample (≥ 3).
     pub profiles: usize,
@@ -106,7 +107,7 @@ impl Default for LensConfig {
 }
 
 /// One simulated profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LensProfile {
     /// Candidate index in the sweep.
     pub index: usize,
@@ -117,7 +118,7 @@ pub struct LensProfile {
 }
 
 /// One objective's rank correlation with the RMS error.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LensCorrelation {
     /// The objective.
     pub objective: ObjectiveKind,
@@ -127,7 +128,7 @@ pub struct LensCorrelation {
 }
 
 /// The lens comparison.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct LensReport {
     /// Settings.
     pub config: LensConfig,

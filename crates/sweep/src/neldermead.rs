@@ -14,7 +14,9 @@
 //! algorithm so the dependency can replace it without changing results' meaning.
 
 /// Why the minimisation stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Termination {
     /// The spread of f over the simplex fell below the tolerance.

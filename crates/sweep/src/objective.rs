@@ -73,6 +73,7 @@ use alignlab_model::{
 use alignlab_observability::{ObservabilityProblem, SomWorkspace, TolerancePolicy, segment_starts};
 use nalgebra::allocator::Allocator;
 use nalgebra::{Cholesky, Const, DefaultAllocator, DimDiff, DimSub, SMatrix, SVector, U1};
+use schemars::JsonSchema;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// The largest number of states a model may have for the Fisher fast path: the information
@@ -330,6 +331,20 @@ impl Serialize for ObjectiveKind {
     }
 }
 
+impl JsonSchema for ObjectiveKind {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ObjectiveKind".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "An objective, by its name.",
+            "type": "string",
+            "enum": ObjectiveKind::NAMES,
+        })
+    }
+}
+
 impl<'de> Deserialize<'de> for ObjectiveKind {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         struct Name;
@@ -348,7 +363,7 @@ impl<'de> Deserialize<'de> for ObjectiveKind {
 }
 
 /// The objectives of one profile (display values, SI). `None` where not requested.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct Objectives {
     /// End of the alignment T (the last sample time), s.
     pub final_time_s: f64,
@@ -430,7 +445,7 @@ impl Objectives {
 /// How profiles are evaluated: model, site, estimated states, linearisation point, priors,
 /// noise, sampling and which objectives to compute. SI; per-state lists in the model's state
 /// order ([`ModelKind::states`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct EvalSettings {
     /// The error model (the printed one unless stated; not written out when printed).
     #[serde(default, skip_serializing_if = "ModelKind::is_printed")]
@@ -564,7 +579,7 @@ where
 }
 
 /// One point of a bound-versus-time curve.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct CurvePoint {
     /// Time, s.
     pub t_s: f64,

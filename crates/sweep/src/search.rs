@@ -50,6 +50,7 @@ use alignlab_model::units::DEG_PER_S;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -57,7 +58,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 pub type Progress<'a> = Option<&'a (dyn Fn(usize, usize) + Sync)>;
 
 /// The range of one parameter, SI.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ParamRange {
     /// The family parameter's name.
     pub name: String,
@@ -98,7 +99,7 @@ impl ParamRange {
 }
 
 /// How candidates are generated.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Search {
     /// The Cartesian grid of the ranges.
@@ -128,7 +129,7 @@ impl Search {
 }
 
 /// Nelder-Mead refinement settings.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct RefineConfig {
     /// How many of the best feasible candidates start a refinement (0: none).
     pub starts: usize,
@@ -153,7 +154,7 @@ impl Default for RefineConfig {
 }
 
 /// Everything that defines a sweep (its fingerprint covers all of it).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SweepDefinition {
     /// The profile family.
     pub family: Family,
@@ -436,7 +437,7 @@ fn grid_value(r: &ParamRange, k: usize) -> f64 {
 }
 
 /// `I/N`: the I-th (1-based) of N shards.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 pub struct ShardSpec {
     /// I, 1-based.
     pub index: usize,
@@ -509,7 +510,7 @@ impl std::fmt::Display for ShardSpec {
 }
 
 /// A parameter value with its name, SI.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct NamedValue {
     /// The parameter's name.
     pub name: String,
@@ -518,7 +519,7 @@ pub struct NamedValue {
 }
 
 /// One evaluated profile.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Evaluation {
     /// Candidate index (for refined and reference profiles: the index they started from,
     /// or `None`).
@@ -672,7 +673,7 @@ fn finish(
 }
 
 /// The evaluations of one shard.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ShardResult {
     /// The sweep definition's fingerprint.
     pub fingerprint: String,
@@ -813,7 +814,7 @@ pub fn evaluate_shard(
 }
 
 /// The objective's description for reports.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectiveInfo {
     /// The objective.
     pub kind: ObjectiveKind,
@@ -824,7 +825,7 @@ pub struct ObjectiveInfo {
 }
 
 /// A profile with its bound-versus-time curve.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ProfileRecord {
     /// Where it comes from: `candidate`, `refined`, or the reference's name.
     pub source: String,
@@ -835,7 +836,7 @@ pub struct ProfileRecord {
 }
 
 /// A refinement run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Refinement {
     /// The candidate it started from.
     pub start_index: usize,
@@ -853,7 +854,7 @@ pub struct Refinement {
 
 /// The primary objective over a two-parameter grid (display values; `None` where
 /// infeasible), `values[iy][ix]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct HeatMap {
     /// The x parameter.
     pub x_name: String,
@@ -870,7 +871,7 @@ pub struct HeatMap {
 }
 
 /// The result of a sweep.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct SweepResult {
     /// The definition's fingerprint.
     pub fingerprint: String,

@@ -1,0 +1,248 @@
+//! The JSON Schema of every command's `--json` document, generated from the Rust types that
+//! serialise it (`schemars`, the serialisation contract, JSON Schema draft 2020-12), and
+//! committed as `docs/schema/NAME.json` (`alignlab schema NAME` prints one; a test fails
+//! when a committed file differs from what the types give).
+//!
+//! The derived schema is then tightened where the types cannot say it themselves:
+//!
+//! - **`analysis`** is a constant per document (`"filter"`, `"sweep"`, …), so a document
+//!   validated against the wrong schema fails at once.
+//! - **Non-finite numbers.** JSON has no NaN or ±∞; `serde_json` writes a non-finite `f64`
+//!   as `null`. So every number of a document is `{"type": ["number", "null"]}`, `null`
+//!   meaning NaN or ±∞ (the condition number of a rank-deficient SOM, the gap to a zero
+//!   singular value). Optional numbers were `number | null` already (`null`: absent).
+//!   Integers (counts, indices, seeds) are never `null`.
+//! - **Closed objects.** Every object whose keys the type lists (a struct, a variant of a
+//!   tagged enum) gets `"additionalProperties": false`: a renamed or added key is drift and
+//!   fails validation, as does a missing required key. Maps keyed by state names (state
+//!   maps) are open to any state name and closed to every other key.
+
+use serde_json::Value;
+
+/// The documents with a schema: the `--json` output of each command (`sweep merge` writes
+/// the `sweep` document; `sweep --shard I/N` writes `sweep_shard`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Document {
+    /// `alignlab observability --json`.
+    #[value(name = "observability")]
+    Observability,
+    /// `alignlab sensitivity --json`.
+    #[value(name = "sensitivity")]
+    Sensitivity,
+    /// `alignlab filter --json`.
+    #[value(name = "filter")]
+    Filter,
+    /// `alignlab sweep --json` and `alignlab sweep merge --json`.
+    #[value(name = "sweep")]
+    Sweep,
+    /// `alignlab sweep --shard I/N --json`.
+    #[value(name = "sweep_shard")]
+    SweepShard,
+    /// `alignlab subsets --json`.
+    #[value(name = "subsets")]
+    Subsets,
+    /// `alignlab design --json`.
+    #[value(name = "design")]
+    Design,
+    /// `alignlab models --json`.
+    #[value(name = "models")]
+    Models,
+}
+
+impl Document {
+    /// Every document, in the order of `docs/json.md`.
+    #[cfg(test)]
+    pub const ALL: [Document; 8] = [
+        Document::Observability,
+        Document::Sensitivity,
+        Document::Filter,
+        Document::Sweep,
+        Document::SweepShard,
+        Document::Subsets,
+        Document::Design,
+        Document::Models,
+    ];
+
+    /// The name: the document's `analysis` value and the stem of `docs/schema/NAME.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Document::Observability => "observability",
+            Document::Sensitivity => "sensitivity",
+            Document::Filter => "filter",
+            Document::Sweep => "sweep",
+            Document::SweepShard => "sweep_shard",
+            Document::Subsets => "subsets",
+            Document::Design => "design",
+            Document::Models => "models",
+        }
+    }
+
+    /// The command that writes the document.
+    pub fn command(self) -> &'static str {
+        match self {
+            Document::Observability => "alignlab observability FILE --json",
+            Document::Sensitivity => "alignlab sensitivity FILE --json",
+            Document::Filter => "alignlab filter FILE --json",
+            Document::Sweep => "alignlab sweep FILE --json, alignlab sweep merge SHARDS --json",
+            Document::SweepShard => "alignlab sweep FILE --shard I/N --json",
+            Document::Subsets => "alignlab subsets FILE --json",
+            Document::Design => "alignlab design FILE --json",
+            Document::Models => "alignlab models --json",
+        }
+    }
+
+    /// Whether the document carries `"analysis": NAME` (every one but the models list).
+    fn has_analysis(self) -> bool {
+        self != Document::Models
+    }
+}
+
+/// The schema of `doc`, tightened (module docs).
+pub fn schema(doc: Document) -> Value {
+    use crate::cmd;
+    let settings = schemars::generate::SchemaSettings::draft2020_12().for_serialize();
+    let generator = settings.into_generator();
+    let root = match doc {
+        Document::Observability => {
+            generator.into_root_schema_for::<cmd::observability::ObservabilityReport>()
+        }
+        Document::Sensitivity => {
+            generator.into_root_schema_for::<cmd::sensitivity::SensitivityReport>()
+        }
+        Document::Filter => generator.into_root_schema_for::<cmd::filter::FilterOutput>(),
+        Document::Sweep => generator.into_root_schema_for::<cmd::sweep::SweepOutput>(),
+        Document::SweepShard => generator.into_root_schema_for::<cmd::sweep_stream::ShardFile>(),
+        Document::Subsets => generator.into_root_schema_for::<cmd::subsets::SubsetsOutput>(),
+        Document::Design => generator.into_root_schema_for::<cmd::design::DesignOutput>(),
+        Document::Models => generator.into_root_schema_for::<Vec<alignlab_model::ModelInfo>>(),
+    };
+    let mut v = root.to_value();
+    nullable_numbers(&mut v);
+    close_objects(&mut v);
+    if let Value::Object(m) = &mut v {
+        m.insert("title".into(), Value::String(doc.command().into()));
+        if doc.has_analysis()
+            && let Some(Value::Object(props)) = m.get_mut("properties")
+        {
+            props.insert(
+                "analysis".into(),
+                serde_json::json!({ "description": "The kind of document.", "const": doc.name() }),
+            );
+        }
+    }
+    v
+}
+
+/// The text of `docs/schema/NAME.json`: the schema pretty-printed, and a newline.
+pub fn text(doc: Document) -> String {
+    let mut s = serde_json::to_string_pretty(&schema(doc))
+        .unwrap_or_else(|e| unreachable!("a JSON value always serialises: {e}"));
+    s.push('\n');
+    s
+}
+
+/// Apply `f` to the schema `v` and to every schema inside it (the members of `properties`
+/// and `$defs`, `items`, `anyOf`, …), never to values that are not schemas (`required`,
+/// `enum`, `const`, a `properties` map itself).
+fn walk(v: &mut Value, f: &dyn Fn(&mut serde_json::Map<String, Value>)) {
+    let Value::Object(m) = v else { return };
+    f(m);
+    for (k, x) in m.iter_mut() {
+        match k.as_str() {
+            "properties" | "$defs" | "patternProperties" | "dependentSchemas" => {
+                if let Value::Object(map) = x {
+                    map.values_mut().for_each(|s| walk(s, f));
+                }
+            }
+            "anyOf" | "allOf" | "oneOf" | "prefixItems" => {
+                if let Value::Array(list) = x {
+                    list.iter_mut().for_each(|s| walk(s, f));
+                }
+            }
+            "items"
+            | "additionalProperties"
+            | "propertyNames"
+            | "not"
+            | "contains"
+            | "if"
+            | "then"
+            | "else"
+            | "unevaluatedProperties"
+            | "unevaluatedItems" => walk(x, f),
+            _ => {}
+        }
+    }
+}
+
+/// `"type": "number"` becomes `"type": ["number", "null"]` everywhere: serde_json writes
+/// NaN and ±∞ as `null`.
+fn nullable_numbers(v: &mut Value) {
+    walk(v, &|m| {
+        if m.get("type").and_then(Value::as_str) == Some("number") {
+            m.insert("type".into(), serde_json::json!(["number", "null"]));
+        }
+    });
+}
+
+/// Every object schema that lists its properties and says nothing of others gets
+/// `"additionalProperties": false` (a struct or a variant serialises exactly its fields).
+fn close_objects(v: &mut Value) {
+    walk(v, &|m| {
+        let open = m.contains_key("additionalProperties")
+            || m.contains_key("unevaluatedProperties")
+            || m.contains_key("patternProperties");
+        if m.contains_key("properties") && !open {
+            m.insert("additionalProperties".into(), Value::Bool(false));
+        }
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_become_nullable_and_listed_objects_closed() {
+        let mut v = serde_json::json!({
+            "type": "object",
+            "properties": {
+                "x": { "type": "number", "format": "double" },
+                "n": { "type": "integer" },
+                "m": { "type": "object", "additionalProperties": { "type": "number" } },
+                "properties": { "type": "string" },
+            },
+            "required": ["x"],
+        });
+        nullable_numbers(&mut v);
+        close_objects(&mut v);
+        assert_eq!(
+            v["properties"]["x"]["type"],
+            serde_json::json!(["number", "null"])
+        );
+        assert_eq!(v["properties"]["n"]["type"], "integer");
+        assert_eq!(v["additionalProperties"], false);
+        // A map stays open to its keys; its values are nullable numbers too.
+        assert_eq!(
+            v["properties"]["m"]["additionalProperties"]["type"],
+            serde_json::json!(["number", "null"])
+        );
+        // A property that happens to be called "properties" is not an object schema.
+        assert!(
+            v["properties"]["properties"]
+                .get("additionalProperties")
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn every_document_names_its_analysis() {
+        for doc in Document::ALL {
+            let s = schema(doc);
+            assert_eq!(s["$schema"], "https://json-schema.org/draft/2020-12/schema");
+            if doc.has_analysis() {
+                assert_eq!(s["properties"]["analysis"]["const"], doc.name(), "{doc:?}");
+                assert_eq!(s["additionalProperties"], false, "{doc:?}");
+            }
+        }
+    }
+}
