@@ -201,7 +201,8 @@ fn sweep_shard_and_merge_outputs_match_their_schemas() {
 fn sweep_with_every_family_and_the_lens_study_matches_its_schema() {
     let mut args = vec!["sweep", "analyses/sweep-families.toml", "--json", "-q"];
     let sets = [
-        "sweep.refine=false",
+        "sweep.refine_starts=1",
+        "sweep.refine_iterations=3",
         "sweep.lens.profiles=4",
         "sweep.lens.runs=2",
         "sweep.family.0.ranges.initial_rate_deg_s.points=3",
@@ -234,7 +235,7 @@ fn design_output_matches_its_schema() {
         "design",
         "analyses/design-360.toml",
         "--set",
-        "design.knots=6",
+        "design.knots=8",
         "--set",
         "design.random_starts=1",
         "--set",
@@ -242,7 +243,9 @@ fn design_output_matches_its_schema() {
         "--set",
         "design.monte_carlo_runs=2",
         "--set",
-        "sweep.refine=false",
+        "sweep.refine_starts=1",
+        "--set",
+        "sweep.refine_iterations=3",
         "--set",
         "sweep.family.0.ranges.initial_rate_deg_s.points=2",
         "--set",
