@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// A reference profile scored under the design's settings.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct Reference {
     /// Name (`scheme_i`, `scheme_ii`, `best family (ramp)`, …).
     pub name: String,
@@ -34,7 +34,7 @@ pub struct Reference {
 }
 
 /// The Monte Carlo of one profile.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct Flight {
     /// The profile's name.
     pub name: String,
@@ -60,7 +60,7 @@ pub struct StudyFlight {
 }
 
 /// The JSON document of `alignlab design --json` (SI units).
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct DesignOutput {
     /// Always "design".
     pub analysis: &'static str,
