@@ -44,7 +44,7 @@ pub struct Flight {
 
 /// One flight of the optimum in the EKF consistency study: the verification flight with
 /// one thing changed.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, schemars::JsonSchema)]
 pub struct StudyFlight {
     /// What was changed (`as verified`, `2000 runs`, `prior σ × 0.1`, `truth stepped as the
     /// filter`).

@@ -66,7 +66,7 @@ pub struct MonteCarloCheck {
 }
 
 /// One state's mean normalised error at T over the Monte Carlo runs.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StateNees {
     /// The state's name.
     pub state: String,
@@ -161,7 +161,7 @@ pub fn fly(
 
 /// The study of the EKF's consistency on the optimum: the optimum flown again with one
 /// thing changed at a time, each testing one explanation of a NEES outside its interval.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ConsistencyConfig {
     /// Every prior σ (and so every initial error) multiplied by this (< 1): if the NEES
     /// excess is the EKF's linearisation about its own estimate, it shrinks with the prior.

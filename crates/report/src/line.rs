@@ -502,7 +502,11 @@ mod tests {
         assert_eq!(own[3], (-1.0, 1.0), "log panels hold log10 extents");
         let all = extents(SharedY::All);
         assert_eq!(&all[..3], &[(-2.0, 4.0); 3]);
-        assert_eq!(all[3], (-1.0, 1.0), "a log panel does not share with linear ones");
+        assert_eq!(
+            all[3],
+            (-1.0, 1.0),
+            "a log panel does not share with linear ones"
+        );
         let rows = extents(SharedY::Rows);
         assert_eq!(rows, [(-2.0, 1.0), (-2.0, 1.0), (3.0, 4.0), (-1.0, 1.0)]);
         let columns = extents(SharedY::Columns);
