@@ -241,7 +241,11 @@ fn design_output_matches_its_schema() {
         "--set",
         "design.max_iterations=3",
         "--set",
-        "design.monte_carlo_runs=2",
+        // The smallest verifying Monte Carlo; the NEES study is left out here (the report's
+        // design documents, validated below, carry it).
+        "design.monte_carlo_runs=500",
+        "--set",
+        "design.consistency_runs=0",
         "--set",
         "sweep.refine_starts=1",
         "--set",
