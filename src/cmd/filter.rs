@@ -196,20 +196,14 @@ pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()
         args.analysis.force,
     )?;
     let result = run_with_progress(&scenario, args.runs, quiet)?;
-    let csv_written = match &csv {
-        Some(c) => c.write(&csv_files(&result), staged.as_ref())?,
-        None => Vec::new(),
-    };
-    if let (Some(dir), Some(staged)) = (&args.out, staged) {
-        let written = write_figures(&result, staged.path())?;
-        staged.commit()?;
-        if !quiet {
-            super::wrote(dir, written.into_iter().map(|f| f.stem));
-        }
-    }
-    if let Some(c) = csv {
-        c.commit(&csv_written, quiet)?;
-    }
+    super::write_outputs(
+        args.out.as_deref(),
+        staged,
+        csv,
+        quiet,
+        || csv_files(&result),
+        |dir| write_figures(&result, dir),
+    )?;
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&result.output)?)
     } else {

@@ -79,6 +79,37 @@ pub fn staged_out(
         .transpose()
 }
 
+/// After the analysis: write the `--csv` files into their staging, the `--out` figures into
+/// theirs, then move both into place (the figures first) and say what was written unless
+/// `quiet`. `csv_files` and `figures` are only called when their folder was asked for.
+///
+/// # Errors
+/// A file that cannot be written or moved into place.
+pub fn write_outputs(
+    out: Option<&std::path::Path>,
+    staged: Option<crate::output::Staged>,
+    csv: Option<CsvTarget>,
+    quiet: bool,
+    csv_files: impl FnOnce() -> Vec<crate::csv::Csv>,
+    figures: impl FnOnce(&std::path::Path) -> anyhow::Result<Vec<WrittenFigure>>,
+) -> anyhow::Result<()> {
+    let csv_written = match &csv {
+        Some(c) => c.write(&csv_files(), staged.as_ref())?,
+        None => Vec::new(),
+    };
+    if let (Some(dir), Some(staged)) = (out, staged) {
+        let written = figures(staged.path())?;
+        staged.commit()?;
+        if !quiet {
+            wrote(dir, written.into_iter().map(|f| f.stem));
+        }
+    }
+    if let Some(c) = csv {
+        c.commit(&csv_written, quiet)?;
+    }
+    Ok(())
+}
+
 /// The folder of `--csv DIR`, checked and staged before any work is done, written after it,
 /// and moved into place together with the `--out` folder: a run that fails or is interrupted
 /// leaves both folders as they were. When DIR is also the `--out` folder, the files go into

@@ -242,20 +242,14 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     )?;
     let out = run(&scenario)?;
     let quiet = args.analysis.quiet;
-    let csv_written = match &csv {
-        Some(c) => c.write(&csv_files(&out), staged.as_ref())?,
-        None => Vec::new(),
-    };
-    if let (Some(dir), Some(staged)) = (&args.out, staged) {
-        let written = write_figures(&out, staged.path(), "subsets")?;
-        staged.commit()?;
-        if !quiet {
-            super::wrote(dir, written.into_iter().map(|f| f.stem));
-        }
-    }
-    if let Some(c) = csv {
-        c.commit(&csv_written, quiet)?;
-    }
+    super::write_outputs(
+        args.out.as_deref(),
+        staged,
+        csv,
+        quiet,
+        || csv_files(&out),
+        |dir| write_figures(&out, dir, "subsets"),
+    )?;
     if args.analysis.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
     } else {
