@@ -74,7 +74,7 @@ impl DesignLimits {
                 return Err(DesignError::Infeasible {
                     key: "design.limits.max_azimuth".into(),
                     reason: format!(
-                        "{a} rad is not above the margin α_max Δ²/32 = {} rad the knot grid \
+                        "{a:e} rad is not above the margin α_max Δ²/32 = {:e} rad the knot grid \
                          needs (more knots or a wider limit)",
                         self.margin(grid)
                     ),
@@ -84,7 +84,9 @@ impl DesignLimits {
         Ok(())
     }
 
-    fn margin(&self, grid: &KnotGrid) -> f64 {
+    /// The smallest cable-wrap limit the knot grid admits, α_max Δ²/32, rad.
+    #[must_use]
+    pub fn margin(&self, grid: &KnotGrid) -> f64 {
         self.max_acceleration * grid.spacing().powi(2) / 32.0
     }
 

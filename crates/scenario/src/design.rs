@@ -148,9 +148,16 @@ pub(crate) fn resolve(
         ends_at_rest: d.ends_at_rest.unwrap_or(false),
     };
     limits.validate(&grid).map_err(|e| match e {
-        alignlab_design::DesignError::Infeasible { key, reason } => {
-            ScenarioError::invalid(key, reason, d.max_azimuth_deg.unwrap_or(f64::NAN))
-        }
+        // The only infeasible limit is the cable wrap: named and stated as the user wrote it.
+        alignlab_design::DesignError::Infeasible { .. } => ScenarioError::invalid(
+            "design.max_azimuth_deg",
+            format!(
+                "a limit above the margin α_max Δ²/32 = {} ° the knot grid needs (more knots \
+                 or a wider limit)",
+                limits.margin(&grid) / DEG
+            ),
+            d.max_azimuth_deg.unwrap_or(f64::NAN),
+        ),
         other => ScenarioError::invalid("design", "valid limits", other),
     })?;
     let tolerance = d.tolerance.unwrap_or(1e-6);
