@@ -7,12 +7,17 @@ use crate::load::BadInput;
 use alignlab_design::{DesignResult, MonteCarloCheck, VerifyConfig, fly, run_design};
 use alignlab_model::RotationProfile;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S};
-use alignlab_report::{Figure, LineChart, LineStyle, Panel, Series, format_sig};
+use alignlab_report::{Figure, LineChart, LineStyle, Panel, Rgb, Series, format_g, format_sig};
 use alignlab_scenario::{Analysis, DesignScenario};
+use alignlab_sweep::ObjectiveKind;
 use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// The name of the white-noise optimum among the references of a design under a driving
+/// noise.
+pub const WHITE_OPTIMUM: &str = "white-noise optimum";
 
 /// A reference profile scored under the design's settings.
 #[derive(Debug, Serialize, schemars::JsonSchema)]
@@ -98,18 +103,9 @@ fn curve(
     profile: &RotationProfile,
     end_s: f64,
 ) -> anyhow::Result<Vec<(f64, f64)>> {
-    let obj = alignlab_design::DesignObjective::new(
-        s.definition.grid,
-        &s.definition.settings,
-        s.definition.objective,
-    )?;
-    let mut ws = alignlab_sweep::Workspace::default();
-    Ok(obj
-        .evaluator()
-        .bound_curve(&mut ws, profile, end_s, 5)?
-        .iter()
-        .map(|p| (p.t_s, p.phi_y_bound))
-        .collect())
+    Ok(s.definition
+        .design_objective()?
+        .bound_curve(profile, end_s, 5)?)
 }
 
 /// Run the design and its verification.
@@ -122,7 +118,7 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
     let result = run_design(def).map_err(|e| BadInput(format!("design: {e}")))?;
     let design_seconds = start.elapsed().as_secs_f64();
     let t = def.grid.duration_s;
-    let obj = alignlab_design::DesignObjective::new(def.grid, &def.settings, def.objective)?;
+    let obj = def.design_objective()?;
     let constraints = def.constraints();
     let mut references = vec![Reference {
         name: "optimal".into(),
@@ -146,13 +142,19 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             f.alignment_time_s,
         ));
     }
+    // Under a driving noise: the optimum designed for white noise alone, scored under the
+    // driving noise (what ignoring the bias instability in the design costs).
+    if def.driving_noise.is_some() {
+        let white = alignlab_design::DesignDefinition {
+            driving_noise: None,
+            monte_carlo: None,
+            ..def.clone()
+        };
+        let w = run_design(&white).map_err(|e| BadInput(format!("design (white noise): {e}")))?;
+        own.push((WHITE_OPTIMUM.into(), w.profile, t));
+    }
     for (name, profile, end) in own {
-        let o = obj.evaluator();
-        let mut ws = alignlab_sweep::Workspace::default();
-        let b = o
-            .evaluate(&mut ws, &profile, end)?
-            .phi_y_bound
-            .context("bound")?;
+        let b = obj.bound_of(&profile, end)?;
         let a = alignlab_sweep::assess_profile(
             profile.clone(),
             alignlab_sweep::AlignmentEnd::Fixed { duration_s: end },
@@ -179,8 +181,15 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             .chain(references.iter().filter(|r| r.name == "scheme II"))
             .collect();
         for r in flights {
-            let check = fly(&def.settings, &r.profile, r.duration_s, r.phi_y_bound, cfg)
-                .map_err(|e| BadInput(format!("design: Monte Carlo of {}: {e}", r.name)))?;
+            let check = fly(
+                &def.settings,
+                &r.profile,
+                r.duration_s,
+                r.phi_y_bound,
+                cfg,
+                def.driving_noise.as_ref(),
+            )
+            .map_err(|e| BadInput(format!("design: Monte Carlo of {}: {e}", r.name)))?;
             monte_carlo.push(Flight {
                 name: r.name.clone(),
                 check,
@@ -248,6 +257,7 @@ fn study_flights(
             optimal.duration_s,
             optimal.phi_y_bound,
             &more,
+            def.driving_noise.as_ref(),
         )
         .map_err(|e| fail("more runs", e))?,
     });
@@ -255,7 +265,8 @@ fn study_flights(
     for v in &mut small.prior_sigma {
         *v *= study.prior_scale;
     }
-    let small_bound = alignlab_design::DesignObjective::new(def.grid, &small, def.objective)
+    let small_bound = def
+        .objective_for(def.grid, &small)
         .and_then(|o| o.value(knots))
         .map_err(|e| fail("smaller prior", e))?;
     out.push(StudyFlight {
@@ -271,6 +282,7 @@ fn study_flights(
             optimal.duration_s,
             small_bound,
             cfg,
+            def.driving_noise.as_ref(),
         )
         .map_err(|e| fail("smaller prior", e))?,
     });
@@ -293,6 +305,7 @@ fn study_flights(
             optimal.duration_s,
             optimal.phi_y_bound,
             &stepped,
+            def.driving_noise.as_ref(),
         )
         .map_err(|e| fail("truth stepped as the filter", e))?,
     });
@@ -302,17 +315,29 @@ fn study_flights(
 /// The yardstick of `profile` over `end_s`.
 fn yardstick_at(s: &DesignScenario, profile: &RotationProfile, end_s: f64) -> anyhow::Result<f64> {
     let grid = alignlab_design::KnotGrid::new(s.definition.grid.knots, end_s)?;
-    let obj = alignlab_design::DesignObjective::new(
-        grid,
-        &s.definition.settings,
-        s.definition.objective,
-    )?;
-    Ok(obj.yardstick(profile)?)
+    Ok(s.definition
+        .objective_for(grid, &s.definition.settings)?
+        .yardstick(profile)?)
 }
 
 /// `x` rad in ″, four significant digits.
 fn arcsec(x: f64) -> String {
     format_sig(x / ARCSEC, 4)
+}
+
+/// `x` rad in ″, %g style with four significant digits (text output).
+fn arcsec_g(x: f64) -> String {
+    format_g(x / ARCSEC, 4)
+}
+
+/// An objective's internal value as the sweep displays it: the φy bound in ″, any other in
+/// its own unit with the display sign.
+fn objective_text(kind: ObjectiveKind, internal: f64) -> String {
+    if kind == ObjectiveKind::PhiYBound {
+        arcsec_g(internal)
+    } else {
+        format_g(kind.spec().sign * internal, 6)
+    }
 }
 
 /// The plain-text summary.
@@ -327,11 +352,11 @@ pub fn text(out: &DesignOutput) -> String {
         out.title,
         def.grid.knots,
         def.grid.duration_s,
-        format_sig(def.limits.max_rate / DEG_PER_S, 4),
-        format_sig(def.limits.max_acceleration / DEG, 4),
+        format_g(def.limits.max_rate / DEG_PER_S, 4),
+        format_g(def.limits.max_acceleration / DEG, 4),
         def.limits.max_azimuth.map_or(String::new(), |a| format!(
             ", |A| ≤ {}°",
-            format_sig(a / DEG, 4)
+            format_g(a / DEG, 4)
         )),
         if def.limits.ends_at_rest {
             ", ends at rest"
@@ -342,9 +367,9 @@ pub fn text(out: &DesignOutput) -> String {
     let _ = writeln!(
         s,
         "optimal φy bound {}″ (yardstick {}″, ratio {}); shape: {:?}; limits {}",
-        arcsec(out.optimal_phi_y_bound),
-        arcsec(out.yardstick_phi_y_bound),
-        format_sig(out.optimal_phi_y_bound / out.yardstick_phi_y_bound, 3),
+        arcsec_g(out.optimal_phi_y_bound),
+        arcsec_g(out.yardstick_phi_y_bound),
+        format_g(out.optimal_phi_y_bound / out.yardstick_phi_y_bound, 3),
         d.shape,
         if d.violations.is_empty() {
             "all met".to_owned()
@@ -356,37 +381,60 @@ pub fn text(out: &DesignOutput) -> String {
         let _ = writeln!(
             s,
             "best family member {}″ (best family / optimal = {})",
-            arcsec(b),
-            format_sig(b / out.optimal_phi_y_bound, 3)
+            arcsec_g(b),
+            format_g(b / out.optimal_phi_y_bound, 3)
         );
     }
+    // Name columns as wide as their longest entry (counted in characters, not bytes).
+    let width = |names: &mut dyn Iterator<Item = &str>, min: usize| {
+        names.map(|n| n.chars().count()).max().unwrap_or(0).max(min)
+    };
+    let wr = width(&mut out.references.iter().map(|r| r.name.as_str()), 7);
     let _ = writeln!(
         s,
-        "\nprofile               T (s)   bound (″)  yardstick (″)  within limits"
+        "\n{:<wr$} {:>7} {:>11} {:>14}  within limits",
+        "profile", "T (s)", "bound (″)", "yardstick (″)"
     );
     for r in &out.references {
         let _ = writeln!(
             s,
-            "{:<20} {:>7} {:>11} {:>14}  {}",
+            "{:<wr$} {:>7} {:>11} {:>14}  {}",
             r.name,
-            format_sig(r.duration_s, 4),
-            arcsec(r.phi_y_bound),
-            arcsec(r.yardstick_phi_y_bound),
+            format_g(r.duration_s, 4),
+            arcsec_g(r.phi_y_bound),
+            arcsec_g(r.yardstick_phi_y_bound),
             if r.within_limits { "yes" } else { "no" }
         );
     }
+    let unit = if d.objective == ObjectiveKind::PhiYBound {
+        "(″)".to_owned()
+    } else {
+        format!("({})", d.objective.name())
+    };
+    if d.objective != ObjectiveKind::PhiYBound {
+        let _ = writeln!(
+            s,
+            "\nobjective {}: optimum {}",
+            d.objective.name(),
+            format_g(d.optimal_objective_value, 6)
+        );
+    }
+    let ws = width(&mut d.starts.iter().map(|st| st.source.as_str()), 5);
+    let (hs, he) = (format!("start {unit}"), format!("end {unit}"));
+    let (wv, we) = (hs.chars().count().max(10), he.chars().count().max(8));
     let _ = writeln!(
         s,
-        "\nstart               start (″)  end (″)  iterations  evaluations  gradients  projected gradient"
+        "\n{:<ws$} {hs:>wv$} {he:>we$}  iterations  evaluations  gradients  projected gradient",
+        "start"
     );
     for st in &d.starts {
         let o = &st.outcome;
         let _ = writeln!(
             s,
-            "{:<18} {:>10} {:>8} {:>11} {:>12} {:>10}  {:.1e}{}",
+            "{:<ws$} {:>wv$} {:>we$} {:>11} {:>12} {:>10}  {:.1e}{}",
             st.source,
-            arcsec(st.start_value),
-            arcsec(o.value),
+            objective_text(d.objective, st.start_value),
+            objective_text(d.objective, o.value),
             o.iterations,
             o.evaluations,
             o.gradients,
@@ -405,14 +453,14 @@ pub fn text(out: &DesignOutput) -> String {
             "Monte Carlo {} ({} runs): φy RMS {}″ against bound {}″ (95 % interval {}″ to {}″: {}), NEES {} (interval {} to {})",
             f.name,
             c.runs,
-            arcsec(c.phi_y_rms),
-            arcsec(c.phi_y_bound),
-            arcsec(c.rms_interval.0),
-            arcsec(c.rms_interval.1),
+            arcsec_g(c.phi_y_rms),
+            arcsec_g(c.phi_y_bound),
+            arcsec_g(c.rms_interval.0),
+            arcsec_g(c.rms_interval.1),
             if c.agrees { "agrees" } else { "DISAGREES" },
-            format_sig(c.nees_mean, 4),
-            format_sig(c.nees_interval.0, 4),
-            format_sig(c.nees_interval.1, 4),
+            format_g(c.nees_mean, 4),
+            format_g(c.nees_interval.0, 4),
+            format_g(c.nees_interval.1, 4),
         );
     }
     if !out.consistency.is_empty() {
@@ -427,21 +475,17 @@ pub fn text(out: &DesignOutput) -> String {
                 "{:<28} {:>5} {:>10} {:>8} {:>9} {:>8} ({} – {})  {}",
                 f.case,
                 c.runs,
-                arcsec(c.phi_y_bound),
-                arcsec(c.phi_y_rms),
-                arcsec(c.phi_y_mean),
-                format_sig(c.nees_mean, 4),
-                format_sig(c.nees_interval.0, 4),
-                format_sig(c.nees_interval.1, 4),
+                arcsec_g(c.phi_y_bound),
+                arcsec_g(c.phi_y_rms),
+                arcsec_g(c.phi_y_mean),
+                format_g(c.nees_mean, 4),
+                format_g(c.nees_interval.0, 4),
+                format_g(c.nees_interval.1, 4),
                 states_above(c),
             );
         }
     }
-    let knots: Vec<String> = d
-        .knots
-        .iter()
-        .map(|v| format_sig(v / DEG_PER_S, 3))
-        .collect();
+    let knots: Vec<String> = d.knots.iter().map(|v| format_g(v / DEG_PER_S, 3)).collect();
     let _ = writeln!(s, "\noptimal knot rates (°/s): {}", knots.join(" "));
     let _ = writeln!(s, "design time {:.2} s", out.design_seconds);
     s
@@ -494,43 +538,55 @@ pub fn write_figures(
     for (i, r) in out.references.iter().enumerate() {
         let ts = profile_times(r.duration_s);
         let label = format!("{} ({}″)", r.name, arcsec(r.phi_y_bound));
-        let style = if i == 0 {
-            LineStyle::Solid
+        // The white-noise optimum (under a driving noise) is the other optimum: dark grey
+        // and solid, so that it is not read as one more family.
+        let (style, colour) = if i == 0 {
+            (LineStyle::Solid, None)
+        } else if r.name == WHITE_OPTIMUM {
+            (LineStyle::Solid, Some(Rgb(64, 64, 64)))
         } else {
-            LineStyle::Dashed
+            (LineStyle::Dashed, None)
         };
-        rate = rate.with_series(
-            Series::new(
-                &label,
-                ts.iter()
-                    .map(|&t| (t, r.profile.rate(t) / DEG_PER_S))
-                    .collect(),
-            )
-            .with_style(style),
-        );
-        azimuth = azimuth.with_series(
-            Series::new(
-                &label,
-                ts.iter()
-                    .map(|&t| (t, r.profile.azimuth(t) / DEG))
-                    .collect(),
-            )
-            .with_style(style),
-        );
-        bound = bound.with_series(
-            Series::new(
-                &label,
-                r.curve.iter().map(|(t, b)| (*t, b / ARCSEC)).collect(),
-            )
-            .with_style(style),
-        );
+        let styled = |s: Series| {
+            let s = s.with_style(style);
+            match colour {
+                Some(c) => s.with_color(c),
+                None => s,
+            }
+        };
+        rate = rate.with_series(styled(Series::new(
+            &label,
+            ts.iter()
+                .map(|&t| (t, r.profile.rate(t) / DEG_PER_S))
+                .collect(),
+        )));
+        azimuth = azimuth.with_series(styled(Series::new(
+            &label,
+            ts.iter()
+                .map(|&t| (t, r.profile.azimuth(t) / DEG))
+                .collect(),
+        )));
+        bound = bound.with_series(styled(Series::new(
+            &label,
+            r.curve.iter().map(|(t, b)| (*t, b / ARCSEC)).collect(),
+        )));
     }
     super::render_figures(
         vec![(
             format!("{stem}-profiles"),
-            "The optimal profile (solid) beside schemes I, II and the best member of each family (dashed): ω(t), A(t) and the φy bound (1σ, log scale) from the samples up to t; the legend gives the final bound.".into(),
-            Figure::line("Optimal rotation profile", LineChart::grid(vec![rate, azimuth, bound], 3))
-                .with_size(1800, 600),
+            format!(
+                "The optimal profile (solid) beside schemes I, II and the best member of each family (dashed){}: ω(t), A(t) and the φy bound (1σ, log scale) from the samples up to t; the legend gives the final bound.",
+                if out.references.iter().any(|r| r.name == WHITE_OPTIMUM) {
+                    " and the optimum designed for white noise alone (grey, solid), all scored under the bias instability"
+                } else {
+                    ""
+                }
+            ),
+            Figure::line(
+                "Optimal rotation profile",
+                LineChart::grid(vec![rate, azimuth, bound], 3),
+            )
+            .with_size(1800, 600),
         )],
         dir,
     )

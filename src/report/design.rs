@@ -9,6 +9,7 @@ use alignlab_design::Shape;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H, DEG_PER_S};
 use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::DesignScenario;
+use alignlab_sweep::ObjectiveKind;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -28,8 +29,25 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     if let Some(desc) = &scenario.description {
         let _ = writeln!(md, "{desc}\n");
     }
+    let objective = match def.driving_noise.and_then(|g| g.bias_instability()) {
+        None => format!(
+            "the Cramér-Rao bound (1σ) of φy at T for the estimated states, white measurement noise {} °/h",
+            format_sig(def.settings.noise_sigma / DEG_PER_H, 4)
+        ),
+        Some(b) => format!(
+            "the posterior σ of φy at T of the Kalman filter linearised about the truth (the Riccati recursion), white measurement noise {} °/h and a Gauss-Markov bias instability of {} °/h (τ = {} s) driving the bias states",
+            format_sig(def.settings.noise_sigma / DEG_PER_H, 4),
+            format_sig(b.sigma() / DEG_PER_H, 4),
+            format_sig(b.correlation_time(), 4)
+        ),
+    };
+    let gradient = if def.driving_noise.is_some() {
+        "an adjoint of the Riccati recursion and of the RK4 linearisation"
+    } else {
+        "an adjoint of the RK4 sensitivity integration"
+    };
     let settings = format!(
-        "Free-form ω(t): {} knots over T = {} s, piecewise-linear rate (piecewise-constant acceleration); limits |ω| ≤ {} °/s, |dω/dt| ≤ {} °/s²{}{}. Objective: the Cramér-Rao bound (1σ) of φy at T for the estimated states, white measurement noise {} °/h, samples every {} s, latitude {}°. Exact gradient by an adjoint of the RK4 sensitivity integration; spectral projected gradient from {} starts (schemes I and II, the best member of each family, {} random feasible designs).",
+        "Free-form ω(t): {} knots over T = {} s, piecewise-linear rate (piecewise-constant acceleration); limits |ω| ≤ {} °/s, |dω/dt| ≤ {} °/s²{}{}. Objective: {objective}, samples every {} s, latitude {}°. Exact gradient by {gradient}; spectral projected gradient from {} starts (schemes I and II, the best member of each family, {} random feasible designs).",
         def.grid.knots,
         format_sig(def.grid.duration_s, 4),
         format_sig(def.limits.max_rate / DEG_PER_S, 4),
@@ -43,7 +61,6 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         } else {
             ""
         },
-        format_sig(def.settings.noise_sigma / DEG_PER_H, 4),
         format_sig(def.settings.sample_interval_s, 4),
         scenario.latitude_deg,
         d.starts.len(),
@@ -77,6 +94,19 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     );
     let _ = writeln!(md, "{headline}\n");
     c.summary.push(headline);
+    if let Some(w) = out
+        .references
+        .iter()
+        .find(|r| r.name == crate::cmd::design::WHITE_OPTIMUM)
+    {
+        let line = format!(
+            "The optimum designed for white noise alone (the same limits, the bias instability left out of the bound) scores {}″ under the bias instability: designing for the bias instability gains a factor {} at T, and changes the answer from the white-noise optimum's profile to the one above.",
+            arcsec(w.phi_y_bound),
+            format_sig(w.phi_y_bound / out.optimal_phi_y_bound, 3),
+        );
+        let _ = writeln!(md, "{line}\n");
+        c.summary.push(line);
+    }
     for f in &figs {
         c.add_figure(&mut md, &f.stem, &f.caption);
     }
@@ -150,10 +180,20 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
             if nees_in { "inside" } else { "outside" },
             format_sig(k.nees_interval.0, 4),
             format_sig(k.nees_interval.1, 4),
-            if k.nees_mean > k.nees_interval.1 {
-                " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound (the consistency study below finds why)."
-            } else {
-                "."
+            match (
+                k.nees_mean > k.nees_interval.1,
+                k.agrees,
+                out.consistency.is_empty()
+            ) {
+                (false, _, _) => ".",
+                (true, true, false) =>
+                    " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound (the consistency study below finds why).",
+                (true, true, true) =>
+                    " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound.",
+                (true, false, false) =>
+                    " — the EKF is over-confident on this profile and its φy error exceeds the bound's interval (the consistency study below finds why).",
+                (true, false, true) =>
+                    " — the EKF is over-confident on this profile and its φy error exceeds the bound's interval.",
             }
         );
     }
@@ -182,10 +222,26 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         c.tables
             .push(("EKF consistency study of the optimum".into(), table));
     }
+    // The starts are scored by the objective minimised (the φy bound by default).
+    let (start_header, end_header) = if d.objective == ObjectiveKind::PhiYBound {
+        ("Start bound (″)".to_owned(), "End bound (″)".to_owned())
+    } else {
+        (
+            format!("Start {}", d.objective.name()),
+            format!("End {}", d.objective.name()),
+        )
+    };
+    let objective_cell = |internal: f64| {
+        if d.objective == ObjectiveKind::PhiYBound {
+            arcsec(internal)
+        } else {
+            format_sig(d.objective.spec().sign * internal, 4)
+        }
+    };
     let mut st = Table::new([
         "Start",
-        "Start bound (″)",
-        "End bound (″)",
+        start_header.as_str(),
+        end_header.as_str(),
         "Iterations",
         "Evaluations",
         "Gradients",
@@ -195,8 +251,8 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         let o = &s.outcome;
         st.push_row([
             s.source.clone(),
-            arcsec(s.start_value),
-            arcsec(o.value),
+            objective_cell(s.start_value),
+            objective_cell(o.value),
             o.iterations.to_string(),
             o.evaluations.to_string(),
             o.gradients.to_string(),

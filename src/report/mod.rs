@@ -46,6 +46,7 @@ const PREFERRED_ORDER: &[&str] = &[
     "sweep-ramp",
     "sweep-families",
     "design-360",
+    "design-360-bias",
     "design-600",
 ];
 

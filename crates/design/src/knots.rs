@@ -7,7 +7,7 @@
 //!
 //! with $\phi_j$ the hat functions of the grid. On segment i ($t_i \le t < t_{i+1}$,
 //! $\tau = t - t_i$) only three kinds of $\Phi_j$ differ: the knots passed,
-//! $\Phi_j = \Delta$ ($\Delta/2$ for j = 0); $\Phi_i = [i > 0]\,\Delta/2 + \tau - \tau^2/(2\Delta)$;
+//! $\Phi_j = \Delta$ ($\Delta/2$ for j = 0); $\Phi_i = \[i > 0\]\,\Delta/2 + \tau - \tau^2/(2\Delta)$;
 //! $\Phi_{i+1} = \tau^2/(2\Delta)$; and $\phi_i = 1 - \tau/\Delta$, $\phi_{i+1} = \tau/\Delta$.
 //!
 //! The rate is piecewise linear, i.e. the acceleration is piecewise constant: that is what a

@@ -13,8 +13,12 @@
 //! coefficients known exactly (only the states with dynamics estimated). bound / yardstick is
 //! what calibration costs; best family / optimal what the families leave on the table.
 //!
-//! Works for any model of the model interface (through `with_model!`), white measurement
-//! noise ([`NoiseModel`]; the seam for process noise is documented there).
+//! Works for any model of the model interface (through `with_model!`), under white
+//! measurement noise (the Fisher information's bound, [`objective`]) or with a gyro noise
+//! whose bias instability drives the model's Gauss-Markov bias states (the Riccati
+//! recursion's bound and its adjoint, [`objective::riccati`]); see [`NoiseModel`]. The
+//! families are searched by the sweep crate, which has no process noise: under a driving
+//! noise their best members (chosen under white noise) are scored again by the recursion.
 //!
 //! Equations (D1)-(D6) are numbered in the module docs. Everything is SI; the library never
 //! prints and never touches files.
@@ -33,7 +37,7 @@ pub use objective::{DesignObjective, NoiseModel, ValueGradient};
 pub use optimize::{SpgConfig, SpgOutcome, TracePoint, spg};
 pub use verify::{ConsistencyConfig, MIN_RUNS, MonteCarloCheck, StateNees, VerifyConfig, fly};
 
-use alignlab_model::RotationProfile;
+use alignlab_model::{GyroNoise, RotationProfile};
 use alignlab_sweep::{Constraints, EvalSettings, ObjectiveKind, SweepDefinition, run_sweep};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -59,7 +63,8 @@ pub struct DesignDefinition {
     pub limits: DesignLimits,
     /// Evaluation settings (model, site, states, nominal, priors, noise, sampling).
     pub settings: EvalSettings,
-    /// The objective (the φy bound at T).
+    /// The objective (the φy bound at T by default; any objective of the Fisher information
+    /// under white noise).
     pub objective: ObjectiveKind,
     /// The optimiser's settings.
     pub spg: SpgConfig,
@@ -71,6 +76,11 @@ pub struct DesignDefinition {
     pub families: Vec<FamilySearch>,
     /// The Monte Carlo verification, if any.
     pub monte_carlo: Option<VerifyConfig>,
+    /// The gyro noise whose process terms (Gauss-Markov bias instability) drive the model's
+    /// states, if any: the bound is then the Riccati recursion's and the Monte Carlo's truth
+    /// draws the bias process. None: white measurement noise only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driving_noise: Option<GyroNoise>,
 }
 
 /// A start of the optimiser and where it ended.
@@ -80,7 +90,8 @@ pub struct StartResult {
     pub source: String,
     /// The start's knot rates, rad/s (as sampled, before the projection).
     pub start_knots: Vec<f64>,
-    /// The bound of the projected start, rad.
+    /// The objective's internal value at the projected start (smaller is better: the sweep's
+    /// sign × its displayed value; the φy bound in rad by default).
     pub start_value: f64,
     /// The optimiser's outcome (point in scaled knots q/ω_max).
     pub outcome: SpgOutcome,
@@ -112,6 +123,10 @@ pub struct FamilyBest {
 /// The result of a design.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DesignResult {
+    /// The objective minimised (the φy bound at T by default).
+    pub objective: ObjectiveKind,
+    /// The optimum's value of it, as the sweep displays it (SI; the φy bound in rad).
+    pub optimal_objective_value: f64,
     /// The knot times, s.
     pub knot_times_s: Vec<f64>,
     /// The optimal knot rates, rad/s.
@@ -173,6 +188,47 @@ pub fn classify(q: &[f64], max_rate: f64) -> Shape {
 }
 
 impl DesignDefinition {
+    /// The noise the bound assumes: white noise of the settings' σ, driven by
+    /// [`DesignDefinition::driving_noise`] when there is one.
+    #[must_use]
+    pub fn noise(&self) -> NoiseModel {
+        let sigma = self.settings.noise_sigma;
+        match self.driving_noise {
+            None => NoiseModel::White { sigma },
+            Some(gyro) => NoiseModel::Driven { sigma, gyro },
+        }
+    }
+
+    /// The design objective on `grid` under `settings` (the definition's own or changed
+    /// ones) and the definition's noise.
+    ///
+    /// # Errors
+    /// As [`DesignObjective::new`] and [`DesignObjective::with_noise`].
+    pub fn objective_for(
+        &self,
+        grid: KnotGrid,
+        settings: &EvalSettings,
+    ) -> Result<DesignObjective, DesignError> {
+        let noise = match self.noise() {
+            NoiseModel::White { .. } => NoiseModel::White {
+                sigma: settings.noise_sigma,
+            },
+            NoiseModel::Driven { gyro, .. } => NoiseModel::Driven {
+                sigma: settings.noise_sigma,
+                gyro,
+            },
+        };
+        DesignObjective::new(grid, settings, self.objective)?.with_noise(noise)
+    }
+
+    /// The design objective of the definition.
+    ///
+    /// # Errors
+    /// As [`DesignDefinition::objective_for`].
+    pub fn design_objective(&self) -> Result<DesignObjective, DesignError> {
+        self.objective_for(self.grid, &self.settings)
+    }
+
     /// The constraints of the sweep's families under the design's limits.
     #[must_use]
     pub fn constraints(&self) -> Constraints {
@@ -204,7 +260,7 @@ fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) ->
 /// Invalid definitions; objective, sweep or projection errors.
 pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
     let grid = def.grid;
-    let obj = DesignObjective::new(grid, &def.settings, def.objective)?;
+    let obj = def.design_objective()?;
     let set = FeasibleSet::new(&grid, &def.limits)?;
     if def.random_starts > 1000 {
         return Err(DesignError::InvalidCount {
@@ -237,18 +293,21 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         let alignlab_sweep::Built::Profile { profile, .. } = sd.family.build(&params)? else {
             continue;
         };
-        let bound = best
-            .evaluation
-            .objectives
-            .as_ref()
-            .and_then(|o| o.phi_y_bound)
-            .ok_or(DesignError::NonFinite {
-                what: "family bound",
-            })?;
-        let at_t = obj
-            .evaluate_profile(&profile)?
-            .phi_y_bound
-            .ok_or(DesignError::NonFinite { what: "bound" })?;
+        let own_time = best.evaluation.alignment_time_s.unwrap_or(f64::NAN);
+        // The family is searched under white noise (the sweep has no process noise); under a
+        // driving noise its best member is scored again by the Riccati recursion.
+        let bound = if obj.is_driven() {
+            obj.bound_of(&profile, own_time)?
+        } else {
+            best.evaluation
+                .objectives
+                .as_ref()
+                .and_then(|o| o.phi_y_bound)
+                .ok_or(DesignError::NonFinite {
+                    what: "family bound",
+                })?
+        };
+        let at_t = obj.bound_of(&profile, grid.duration_s)?;
         starts.push((format!("family {}", fs.name), grid.sample(&profile)));
         families.push(FamilyBest {
             family: fs.name.clone(),
@@ -258,7 +317,7 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
                 .iter()
                 .map(|p| (p.name.clone(), p.value))
                 .collect(),
-            alignment_time_s: best.evaluation.alignment_time_s.unwrap_or(f64::NAN),
+            alignment_time_s: own_time,
             phi_y_bound: bound,
             phi_y_bound_at_t: at_t,
             yardstick_at_t: obj.yardstick(&profile)?,
@@ -303,8 +362,11 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
     let best = &results[0];
     let knots: Vec<f64> = best.outcome.point.iter().map(|v| v * wmax).collect();
     let profile = grid.profile(&knots)?;
-    let optimal = obj.value(&knots)?;
+    let optimal = obj.phi_y_bound(&knots)?;
+    let spec = def.objective.spec();
     Ok(DesignResult {
+        objective: def.objective,
+        optimal_objective_value: spec.sign * best.outcome.value,
         knot_times_s: grid.times(),
         violations: def.limits.violations(&grid, &knots),
         max_abs_azimuth: grid.max_abs_azimuth(&knots),

@@ -1,4 +1,5 @@
-//! The design objective, the φy bound at T, and its exact gradient with respect to the knots.
+//! The design objective — the φy bound at T, or another objective of the information — and
+//! its exact gradient with respect to the knots.
 //!
 //! # The objective
 //! As in the sweep crate: the output sensitivity $\Sigma_k = \partial y(t_k)/\partial X(0)$,
@@ -19,7 +20,7 @@
 //!    \quad (D3) $$
 //!
 //! and $S v = y$ is the trajectory's directional derivative along v: it solves
-//! $\dot y = \partial f/\partial X\,[y; v_C]$, $y(0) = v_D$, with $\Sigma_k v = \partial
+//! $\dot y = \partial f/\partial X\,\[y; v_C\]$, $y(0) = v_D$, with $\Sigma_k v = \partial
 //! h/\partial X\,[y_k; v_C]$. So the gradient of the bound is the gradient of a *scalar*
 //! functional of the $2N_D$-dimensional system $z = (x, y)$ — no matrix is differentiated.
 //!
@@ -38,16 +39,38 @@
 //!
 //! $J_i$ and $K_i$ come from one evaluation of the model's generic f and h
 //! ([`AlignmentModel::rates_at`]) in hyper-dual numbers: the first derivative part carries
-//! the direction $[y; v_C]$ (so its value is $f_X[y; v_C]$), the second the $N_D + 2$ inputs
+//! the direction $\[y; v_C\]$ (so its value is $f_X\[y; v_C\]$), the second the $N_D + 2$ inputs
 //! $(x, A, V)$, with $s = \sin A$ and $c = \cos A$ seeded as functions of A
 //! ($\partial s/\partial A = c$, $\partial c/\partial A = -s$: the chain rule
 //! $\partial Q/\partial A = c\,\partial Q/\partial s - s\,\partial Q/\partial c$ done inside
-//! the numbers); the mixed part is $\partial(f_X[y;v_C])/\partial(x, A, V)$. The columns of
+//! the numbers); the mixed part is $\partial(f_X\[y;v_C\])/\partial(x, A, V)$. The columns of
 //! $y$ need no derivative part of their own, because F is linear in y:
-//! $\partial(f_X[y; v_C])/\partial y = \partial f/\partial x$ (the first $N_D$ columns of the
+//! $\partial(f_X\[y; v_C\])/\partial y = \partial f/\partial x$ (the first $N_D$ columns of the
 //! second part) and $\partial f/\partial y = 0$. Finally
 //! $\partial Q/\partial\omega = \partial Q/\partial V$, through (D1) to the knots, and
 //! $\partial\varphi/\partial q = (\partial Q/\partial q)/(2\varphi)$.
+//!
+//! # The other objectives (D5)
+//! Every objective of the sweep that is a function of the information reduces to the same
+//! kind of functional, $Q = c_\psi(S_Nv)_{\varphi_y} + c_G\sum_k\lVert\Sigma_kv\rVert^2$
+//! at fixed v (one adjoint sweep each), because $d(l^TGl) = d\sum_k\lVert\Sigma_kl\rVert^2$
+//! at fixed l, and any $\mathrm{tr}(M\,dG)$ with $M = \sum_i l_il_i^T$ is a sum of them:
+//!
+//! | objective (internal value) | differential | functionals |
+//! |---|---|---|
+//! | `phi_y_bound` φ | (D3)$/(2\varphi)$ | 1 |
+//! | `phi_y_characteristic` $-\sqrt{G_{yy}}$ | $-dG_{yy}/(2\sqrt{G_{yy}})$ | 1, $v = e_{\varphi_y}$ |
+//! | `phi_y_variance_reduction` $\varphi^2/\pi^2 - 1$, $\pi^2 = \lVert\tilde\psi\rVert^2$ | $d\varphi^2/\pi^2 - \varphi^2 d\pi^2/\pi^4$, $d\pi^2 = 2(dS_N v')_{\varphi_y}$, $v'_{e_a} = \sigma_{0,a}\tilde\psi_a$ | 2 |
+//! | `d_optimality` $-\log\det\tilde J$ | $-w\sum_i d(l_i^TGl_i)$, $l_i = D L^{-T}e_i$ | n |
+//! | `a_optimality` $\mathrm{tr}\,\tilde J^{-1}$ | $-w\sum_i d(l_i^TGl_i)$, $l_i = D\tilde J^{-1}e_i$ | n |
+//! | `e_optimality` $-\lambda_{\min}(\tilde J)$ | $-w\,d(l^TGl)$, $l = Du$ (u its unit eigenvector) | 1 |
+//!
+//! so the D- and A-optimal gradients cost n adjoint sweeps (n estimated states). E-optimality
+//! needs a simple smallest eigenvalue and is refused where it is repeated (with every state
+//! estimated the smallest eigenvalues of $\tilde J$ cluster at 1, directions the data leave
+//! at their prior). The SOM objectives are not functions of the information (a
+//! piecewise-constant linearisation at X = 0 whose singular values cross and vanish) and are
+//! refused. Under noise that drives the states only the φy bound is defined ([`riccati`]).
 //!
 //! # Kinematics
 //! As in the sweep crate's evaluator, the sine and cosine of the azimuth are computed once
@@ -62,6 +85,7 @@
 
 use crate::error::DesignError;
 use crate::knots::{KnotGradient, KnotGrid};
+use alignlab_model::GyroNoise;
 use alignlab_model::{
     AlignmentModel, Augmented, Kinematics, Midpoint, PlatformModel, Propagator, State, StateSet,
     Turntable, with_model,
@@ -71,30 +95,46 @@ use nalgebra::{Const, SMatrix, SVector, U1};
 use num_dual::{Derivative, HyperDualSVec64};
 use serde::{Deserialize, Serialize};
 
-/// The measurement noise the bound assumes.
-///
-/// Only white measurement noise today: the information is $\sum_k \Sigma_k^T R^{-1}\Sigma_k$
-/// with $R = \sigma^2 I$. Process noise (white rate noise, bias instability) turns the
-/// information sum into a Riccati recursion; its place is here, as another variant, and in
-/// the forward and reverse sweeps of this module, which would then carry the covariance.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub mod riccati;
+
+/// The noise the bound assumes.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum NoiseModel {
-    /// White noise of 1σ `sigma` (rad/s) on every output.
+    /// White noise of 1σ `sigma` (rad/s) on every output: the bound is the Fisher
+    /// information's (D2).
     White {
         /// 1σ per output, rad/s.
         sigma: f64,
     },
+    /// White noise of 1σ `sigma` on every output and the gyro noise `gyro`'s process terms
+    /// (Gauss-Markov bias instability on the bias states, rate random walk on kg0) driving
+    /// the estimated states: the bound is the Riccati recursion's ([`riccati`] (R1)).
+    Driven {
+        /// 1σ per output, rad/s.
+        sigma: f64,
+        /// The gyro noise whose process terms drive the states.
+        gyro: GyroNoise,
+    },
 }
 
 impl NoiseModel {
-    /// $w = 1/\sigma^2$.
-    fn weight(&self) -> f64 {
+    /// The 1σ per output, rad/s.
+    #[must_use]
+    pub fn sigma(&self) -> f64 {
         match self {
-            Self::White { sigma } => 1.0 / (sigma * sigma),
+            Self::White { sigma } | Self::Driven { sigma, .. } => *sigma,
         }
     }
+
+    /// $w = 1/\sigma^2$.
+    fn weight(&self) -> f64 {
+        1.0 / (self.sigma() * self.sigma())
+    }
 }
+
+/// Kinematics at the start, midpoint and end of one RK4 step.
+type StepKinematics = [Kinematics; 3];
 
 /// The design problem's objective: the φy bound at T of the profile of the knot rates.
 #[derive(Clone, Debug)]
@@ -111,6 +151,11 @@ pub struct DesignObjective {
     samples: usize,
     /// How the midpoint kinematics of an RK4 step are computed (module docs).
     midpoint: Midpoint,
+    /// The process variance per sampling interval of each state of the model (zero under
+    /// white noise), from [`NoiseModel::Driven`]'s gyro noise (Eqs. N3, N4).
+    process_variance: Vec<f64>,
+    /// What is minimised (its internal value: smaller is better).
+    objective: ObjectiveKind,
 }
 
 /// A value and its gradient.
@@ -135,24 +180,32 @@ impl DesignObjective {
         objective: ObjectiveKind,
     ) -> Result<Self, DesignError> {
         match objective {
-            ObjectiveKind::PhiYBound => {}
-            ObjectiveKind::PhiYCharacteristic
-            | ObjectiveKind::SomMinSingularValue
-            | ObjectiveKind::SomConditionNumber
+            ObjectiveKind::PhiYBound
+            | ObjectiveKind::PhiYCharacteristic
             | ObjectiveKind::PhiYVarianceReduction
             | ObjectiveKind::DOptimality
             | ObjectiveKind::AOptimality
-            | ObjectiveKind::EOptimality => {
+            | ObjectiveKind::EOptimality => {}
+            ObjectiveKind::SomMinSingularValue | ObjectiveKind::SomConditionNumber => {
                 return Err(DesignError::InvalidValue {
-                    key: format!("design.objective = \"{}\"", objective.name()),
-                    expected: "phi_y_bound (the one objective with an exact knot gradient so far)"
+                    key: format!("sweep.objective = \"{}\"", objective.name()),
+                    expected: "an objective of the Fisher information (phi_y_bound, \
+                               phi_y_characteristic, phi_y_variance_reduction, d_optimality, \
+                               a_optimality, e_optimality): the SOM's singular values come from \
+                               a piecewise-constant linearisation at X = 0 and are not smooth \
+                               where they cross or vanish, so a design has no exact gradient \
+                               of them"
                         .into(),
                     found: f64::NAN,
                 });
             }
         }
         let mut settings = settings.clone();
+        // The evaluator (for any profile) computes the bound and the design's objective.
         settings.compute = vec![ObjectiveKind::PhiYBound];
+        if objective != ObjectiveKind::PhiYBound {
+            settings.compute.push(objective);
+        }
         let evaluator = Evaluator::new(&settings)?;
         let states = settings.model.states();
         let set = evaluator.state_set();
@@ -182,7 +235,81 @@ impl DesignObjective {
             sd,
             samples,
             midpoint: Midpoint::AngleAddition,
+            process_variance: vec![0.0; states.len()],
+            objective,
         })
+    }
+
+    /// The same objective under the noise `noise` (default: white noise of the settings'
+    /// σ). A driven noise needs the states it drives in the model (a bias instability the
+    /// Gauss-Markov bias states of the same τ), and its σ must be the settings'.
+    ///
+    /// # Errors
+    /// A σ that is not the settings' noise; a gyro noise that drives a state the model
+    /// does not carry, or bias states of another correlation time.
+    pub fn with_noise(mut self, noise: NoiseModel) -> Result<Self, DesignError> {
+        if noise.sigma() != self.settings.noise_sigma {
+            return Err(DesignError::InvalidValue {
+                key: "design noise σ".into(),
+                expected: format!(
+                    "the evaluation settings' measurement noise {} rad/s",
+                    self.settings.noise_sigma
+                ),
+                found: noise.sigma(),
+            });
+        }
+        if matches!(noise, NoiseModel::Driven { .. }) && self.objective != ObjectiveKind::PhiYBound
+        {
+            return Err(DesignError::InvalidValue {
+                key: format!("sweep.objective = \"{}\"", self.objective.name()),
+                expected: "phi_y_bound under noise that drives the states (the other objectives \
+                           are of the information about X(0), which process noise no longer \
+                           bounds)"
+                    .into(),
+                found: f64::NAN,
+            });
+        }
+        let states = self.settings.model.states();
+        self.process_variance = match noise {
+            NoiseModel::White { .. } => vec![0.0; states.len()],
+            NoiseModel::Driven { gyro, .. } => {
+                if let Some(b) = gyro.bias_instability() {
+                    let tau = self.settings.model.bias_correlation_time_s();
+                    if tau != Some(b.correlation_time()) {
+                        return Err(DesignError::InvalidValue {
+                            key: "design.bias_correlation_time_s".into(),
+                            expected: format!(
+                                "the correlation time of the bias states of model {} ({})",
+                                self.settings.model.name(),
+                                tau.map_or("it has none".to_owned(), |t| format!("{t} s"))
+                            ),
+                            found: b.correlation_time(),
+                        });
+                    }
+                }
+                let q = gyro.discrete_process_noise(states, self.settings.sample_interval_s);
+                if let Some(v) = q.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                    return Err(DesignError::InvalidValue {
+                        key: "design process noise".into(),
+                        expected: "finite variances ≥ 0".into(),
+                        found: *v,
+                    });
+                }
+                // Only the estimated states are driven (the filter's convention).
+                q.iter()
+                    .enumerate()
+                    .map(|(i, v)| if self.idx.contains(&i) { *v } else { 0.0 })
+                    .collect()
+            }
+        };
+        self.noise = noise;
+        Ok(self)
+    }
+
+    /// Whether noise drives the states (the bound is then the Riccati recursion's).
+    #[must_use]
+    pub fn is_driven(&self) -> bool {
+        matches!(self.noise, NoiseModel::Driven { .. })
     }
 
     /// The same objective with the midpoint kinematics of every RK4 step computed by
@@ -232,11 +359,23 @@ impl DesignObjective {
     }
 
     /// The yardstick: the φy bound of `profile` at T with the gyro coefficients known
-    /// exactly (only the states with dynamics estimated).
+    /// exactly (only the states with dynamics estimated), under this objective's noise.
     ///
     /// # Errors
     /// As [`Evaluator::evaluate`].
     pub fn yardstick(&self, profile: &alignlab_model::RotationProfile) -> Result<f64, DesignError> {
+        if self.is_driven() {
+            let dynamic = self.settings.model.dynamic_positions();
+            let known: Vec<usize> = self
+                .idx
+                .iter()
+                .copied()
+                .filter(|p| dynamic.contains(p))
+                .collect();
+            let platform = PlatformModel::new(self.evaluator.site(), profile.clone())
+                .with_kind(self.settings.model);
+            return with_model!(&platform, |m| self.riccati_bound(&m, &known, self.samples));
+        }
         let mut s = self.settings.clone();
         let dynamic = s.model.dynamic_positions();
         let states = s.model.states();
@@ -270,7 +409,313 @@ impl DesignObjective {
     /// A knot list that does not fit the grid; a non-finite integration.
     pub fn value(&self, q: &[f64]) -> Result<f64, DesignError> {
         let platform = self.platform(q)?;
+        if self.is_driven() {
+            return with_model!(&platform, |m| self.riccati_bound(
+                &m,
+                &self.idx,
+                self.samples
+            ));
+        }
+        with_model!(&platform, |m| self
+            .forward(&m, None)
+            .and_then(|f| self.objective_terms(&f).map(|t| t.0)))
+    }
+
+    /// The objective minimised.
+    #[must_use]
+    pub fn objective(&self) -> ObjectiveKind {
+        self.objective
+    }
+
+    /// The φy bound at T of the knot rates `q` (rad), whatever the objective.
+    ///
+    /// # Errors
+    /// As [`DesignObjective::value`].
+    pub fn phi_y_bound(&self, q: &[f64]) -> Result<f64, DesignError> {
+        let platform = self.platform(q)?;
+        if self.is_driven() {
+            return with_model!(&platform, |m| self.riccati_bound(
+                &m,
+                &self.idx,
+                self.samples
+            ));
+        }
         with_model!(&platform, |m| self.forward(&m, None).map(|f| f.value))
+    }
+
+    /// The objective's internal value (smaller is better: the sweep's sign × its displayed
+    /// value) and the functionals whose weighted gradients make up its gradient (module
+    /// docs, (D5)).
+    fn objective_terms<const NX: usize>(
+        &self,
+        fwd: &Forward<NX>,
+    ) -> Result<(f64, Vec<Term<NX>>), DesignError> {
+        let w = self.noise.weight();
+        let n = self.idx.len();
+        // A direction in the estimated coordinates, as a full-state v (D u).
+        let embed = |u: &nalgebra::DVector<f64>| -> [f64; NX] {
+            let mut v = [0.0; NX];
+            for a in 0..n {
+                v[self.idx[a]] = self.sd[a] * u[a];
+            }
+            v
+        };
+        let chol = || {
+            fwd.jt.clone().cholesky().ok_or(DesignError::NonFinite {
+                what: "Cholesky factor of the Fisher information",
+            })
+        };
+        let unit = |a: usize| nalgebra::DVector::<f64>::from_fn(n, |i, _| f64::from(i == a));
+        Ok(match self.objective {
+            ObjectiveKind::PhiYBound => (
+                fwd.value,
+                vec![Term {
+                    v: fwd.v,
+                    c_psi: 2.0,
+                    c_g: -w,
+                    divisor: 2.0 * fwd.value,
+                }],
+            ),
+            ObjectiveKind::PhiYCharacteristic => {
+                let c = fwd.g_phi_y.sqrt();
+                let mut v = [0.0; NX];
+                v[fwd.phi_y] = 1.0;
+                (
+                    -c,
+                    vec![Term {
+                        v,
+                        c_psi: 0.0,
+                        c_g: 1.0,
+                        divisor: -2.0 * c,
+                    }],
+                )
+            }
+            ObjectiveKind::PhiYVarianceReduction => {
+                let prior = fwd.psi.norm_squared();
+                let post = fwd.value * fwd.value;
+                let mut v = [0.0; NX];
+                for a in 0..n {
+                    v[self.idx[a]] = self.sd[a] * fwd.psi[a];
+                }
+                (
+                    post / prior - 1.0,
+                    vec![
+                        Term {
+                            v: fwd.v,
+                            c_psi: 2.0,
+                            c_g: -w,
+                            divisor: prior,
+                        },
+                        Term {
+                            v,
+                            c_psi: 2.0,
+                            c_g: 0.0,
+                            divisor: -(prior * prior) / post,
+                        },
+                    ],
+                )
+            }
+            ObjectiveKind::DOptimality => {
+                // J̃⁻¹ = Σ m_i m_iᵀ with L m_i... columns of L⁻ᵀ: d log det J̃ =
+                // w Σ_i d(l_iᵀ G l_i), l_i = D m_i.
+                let c = chol()?;
+                let l = c.l();
+                let logdet = 2.0 * (0..n).map(|a| l[(a, a)].ln()).sum::<f64>();
+                let lt = l.transpose();
+                let mut terms = Vec::with_capacity(n);
+                for a in 0..n {
+                    let m = lt
+                        .solve_upper_triangular(&unit(a))
+                        .ok_or(DesignError::NonFinite {
+                            what: "triangular solve",
+                        })?;
+                    terms.push(Term {
+                        v: embed(&m),
+                        c_psi: 0.0,
+                        c_g: 1.0,
+                        divisor: -1.0 / w,
+                    });
+                }
+                (-logdet, terms)
+            }
+            ObjectiveKind::AOptimality => {
+                // d tr J̃⁻¹ = −w Σ_i d(l_iᵀ G l_i), l_i = D J̃⁻¹ e_i.
+                let inv = chol()?.inverse();
+                let trace = (0..n).map(|a| inv[(a, a)]).sum::<f64>();
+                let terms = (0..n)
+                    .map(|a| Term {
+                        v: embed(&inv.column(a).into_owned()),
+                        c_psi: 0.0,
+                        c_g: 1.0,
+                        divisor: -1.0 / w,
+                    })
+                    .collect();
+                (trace, terms)
+            }
+            ObjectiveKind::EOptimality => {
+                // dλ_min = w (D u)ᵀ dG (D u) for a simple smallest eigenvalue.
+                let eig = nalgebra::SymmetricEigen::new(fwd.jt.clone());
+                let mut order: Vec<usize> = (0..n).collect();
+                order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+                let k = order[0];
+                let lambda = eig.eigenvalues[k];
+                // A repeated smallest eigenvalue (typically a cluster at 1: directions the
+                // data leave at their prior) has no gradient: refuse rather than return
+                // one of a cluster's eigenvectors' derivatives.
+                if let Some(&k2) = order.get(1) {
+                    let gap = eig.eigenvalues[k2] - lambda;
+                    if gap <= 1e-6 * lambda.abs() {
+                        return Err(DesignError::InvalidValue {
+                            key: "sweep.objective = \"e_optimality\"".into(),
+                            expected: format!(
+                                "a simple smallest eigenvalue of J̃ (its two smallest are {lambda} \
+                                 and {}: not differentiable; estimate fewer states or choose \
+                                 another objective)",
+                                eig.eigenvalues[k2]
+                            ),
+                            found: gap,
+                        });
+                    }
+                }
+                let u = eig.eigenvectors.column(k).into_owned();
+                (
+                    -lambda,
+                    vec![Term {
+                        v: embed(&u),
+                        c_psi: 0.0,
+                        c_g: 1.0,
+                        divisor: -1.0 / w,
+                    }],
+                )
+            }
+            // Refused by DesignObjective::new; kept an error rather than a panic.
+            ObjectiveKind::SomMinSingularValue | ObjectiveKind::SomConditionNumber => {
+                return Err(DesignError::InvalidValue {
+                    key: format!("sweep.objective = \"{}\"", self.objective.name()),
+                    expected: "an objective of the Fisher information".into(),
+                    found: f64::NAN,
+                });
+            }
+        })
+    }
+
+    /// The φy bound of `profile` at `duration_s` under this objective's noise and
+    /// settings: the sweep evaluator's under white noise, the Riccati recursion's under a
+    /// driven noise.
+    ///
+    /// # Errors
+    /// As [`Evaluator::evaluate`]; a non-finite recursion.
+    pub fn bound_of(
+        &self,
+        profile: &alignlab_model::RotationProfile,
+        duration_s: f64,
+    ) -> Result<f64, DesignError> {
+        if self.is_driven() {
+            let samples = self.evaluator.sample_count(duration_s);
+            let platform = PlatformModel::new(self.evaluator.site(), profile.clone())
+                .with_kind(self.settings.model);
+            return with_model!(&platform, |m| self.riccati_bound(&m, &self.idx, samples));
+        }
+        let mut ws = Workspace::default();
+        self.evaluator
+            .evaluate(&mut ws, profile, duration_s)?
+            .phi_y_bound
+            .ok_or(DesignError::NonFinite { what: "bound" })
+    }
+
+    /// The φy bound of `profile` at t = 0 (the prior σ), every `stride`-th sample and the
+    /// last, up to `end_s`: (t s, rad), under this objective's noise.
+    ///
+    /// # Errors
+    /// As [`DesignObjective::bound_of`]; a zero stride.
+    pub fn bound_curve(
+        &self,
+        profile: &alignlab_model::RotationProfile,
+        end_s: f64,
+        stride: usize,
+    ) -> Result<Vec<(f64, f64)>, DesignError> {
+        if !self.is_driven() {
+            let mut ws = Workspace::default();
+            return Ok(self
+                .evaluator
+                .bound_curve(&mut ws, profile, end_s, stride)?
+                .iter()
+                .map(|p| (p.t_s, p.phi_y_bound))
+                .collect());
+        }
+        if stride == 0 {
+            return Err(DesignError::InvalidCount {
+                key: "curve_stride".into(),
+                expected: "at least 1".into(),
+                found: 0,
+            });
+        }
+        let samples = self.evaluator.sample_count(end_s);
+        let dt = self.settings.sample_interval_s;
+        let py =
+            alignlab_model::state::position(self.settings.model.states(), State::PhiY).unwrap_or(0);
+        let mut out = vec![(0.0, self.settings.prior_sigma[py])];
+        let platform = PlatformModel::new(self.evaluator.site(), profile.clone())
+            .with_kind(self.settings.model);
+        let mut keep = |k: usize, v: f64| {
+            if k.is_multiple_of(stride) || k == samples {
+                out.push((k as f64 * dt, v.max(0.0).sqrt()));
+            }
+        };
+        with_model!(&platform, |m| {
+            let data = self.riccati_data(&m, &self.idx)?;
+            self.riccati_forward(&m, &data, samples, None, &mut keep)
+        })?;
+        Ok(out)
+    }
+
+    /// $\sqrt{(P_N)_{\varphi_y\varphi_y}}$ of (R1) with the states at positions `estimated`
+    /// estimated.
+    fn riccati_bound<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &self,
+        model: &M,
+        estimated: &[usize],
+        samples: usize,
+    ) -> Result<f64, DesignError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let data = self.riccati_data(model, estimated)?;
+        self.riccati_forward::<M, NX, NY, ND, NA>(model, &data, samples, None, &mut |_, _| {})
+            .map(f64::sqrt)
+    }
+
+    fn riccati_data<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &self,
+        _model: &M,
+        estimated: &[usize],
+    ) -> Result<riccati::RiccatiData<NX>, DesignError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let phi_y = M::STATES
+            .iter()
+            .position(|&s| s == State::PhiY)
+            .filter(|p| estimated.contains(p))
+            .ok_or(DesignError::InvalidValue {
+                key: "settings.estimated".into(),
+                expected: "a set that estimates φy".into(),
+                found: f64::NAN,
+            })?;
+        let mut prior_variance = [0.0; NX];
+        let mut process_variance = [0.0; NX];
+        for &i in estimated {
+            let s = self.settings.prior_sigma[i];
+            prior_variance[i] = s * s;
+            process_variance[i] = self.process_variance[i];
+        }
+        let s = self.noise.sigma();
+        Ok(riccati::RiccatiData {
+            prior_variance,
+            process_variance,
+            r: s * s,
+            phi_y,
+        })
     }
 
     /// φy bound at T and its gradient with respect to the knot rates (module docs).
@@ -279,7 +724,55 @@ impl DesignObjective {
     /// As [`DesignObjective::value`]; a model with more than 6 dynamic states.
     pub fn value_gradient(&self, q: &[f64]) -> Result<ValueGradient, DesignError> {
         let platform = self.platform(q)?;
+        if self.is_driven() {
+            return with_model!(&platform, |m| self.riccati_value_gradient(&m));
+        }
         with_model!(&platform, |m| self.value_gradient_model(&m))
+    }
+
+    /// (R1) and its gradient by (R2)-(R3).
+    fn riccati_value_gradient<
+        M,
+        const NX: usize,
+        const NY: usize,
+        const ND: usize,
+        const NA: usize,
+    >(
+        &self,
+        model: &M,
+    ) -> Result<ValueGradient, DesignError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let data = self.riccati_data(model, &self.idx)?;
+        let mut tape =
+            riccati::Tape::with_capacity(self.samples, self.samples * self.settings.substeps);
+        let v = self.riccati_forward::<M, NX, NY, ND, NA>(
+            model,
+            &data,
+            self.samples,
+            Some(&mut tape),
+            &mut |_, _| {},
+        )?;
+        let g = if ND + 2 <= 4 {
+            self.riccati_reverse::<M, NX, NY, ND, NA, 4>(model, &data, &tape)
+        } else if ND + 2 <= 6 {
+            self.riccati_reverse::<M, NX, NY, ND, NA, 6>(model, &data, &tape)
+        } else if ND + 2 <= 8 {
+            self.riccati_reverse::<M, NX, NY, ND, NA, 8>(model, &data, &tape)
+        } else {
+            return Err(too_many_dynamic_states(ND));
+        };
+        let value = v.sqrt();
+        if !g.iter().all(|g| g.is_finite()) {
+            return Err(DesignError::NonFinite {
+                what: "gradient of the Riccati bound",
+            });
+        }
+        Ok(ValueGradient {
+            value,
+            gradient: g.iter().map(|g| g / (2.0 * value)).collect(),
+        })
     }
 
     fn value_gradient_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
@@ -291,26 +784,24 @@ impl DesignObjective {
     {
         let mut kinematics = Vec::with_capacity(self.samples * self.settings.substeps);
         let fwd = self.forward(model, Some(&mut kinematics))?;
-        // The hyper-dual width: (x, A, V); three sizes cover the models there are.
-        let gradient = if ND + 2 <= 4 {
-            self.reverse::<M, NX, NY, ND, NA, 4>(model, &fwd, &kinematics)?
-        } else if ND + 2 <= 6 {
-            self.reverse::<M, NX, NY, ND, NA, 6>(model, &fwd, &kinematics)?
-        } else if ND + 2 <= 8 {
-            self.reverse::<M, NX, NY, ND, NA, 8>(model, &fwd, &kinematics)?
-        } else {
-            return Err(DesignError::InvalidCount {
-                key: "settings.model".into(),
-                expected: "a model of at most 6 states with dynamics (the width of the \
-                           design gradient's hyper-dual numbers)"
-                    .into(),
-                found: ND,
-            });
-        };
-        Ok(ValueGradient {
-            value: fwd.value,
-            gradient: gradient.iter().map(|g| g / (2.0 * fwd.value)).collect(),
-        })
+        let (value, terms) = self.objective_terms(&fwd)?;
+        let mut gradient = vec![0.0; self.grid.knots];
+        for term in &terms {
+            // The hyper-dual width: (x, A, V); three sizes cover the models there are.
+            let g = if ND + 2 <= 4 {
+                self.reverse::<M, NX, NY, ND, NA, 4>(model, &fwd.nominal, term, &kinematics)?
+            } else if ND + 2 <= 6 {
+                self.reverse::<M, NX, NY, ND, NA, 6>(model, &fwd.nominal, term, &kinematics)?
+            } else if ND + 2 <= 8 {
+                self.reverse::<M, NX, NY, ND, NA, 8>(model, &fwd.nominal, term, &kinematics)?
+            } else {
+                return Err(too_many_dynamic_states(ND));
+            };
+            for (a, b) in gradient.iter_mut().zip(&g) {
+                *a += b / term.divisor;
+            }
+        }
+        Ok(ValueGradient { value, gradient })
     }
 
     /// The kinematics at the midpoint of the step from `t0` (kinematics `k0`) to `t0 + h`,
@@ -377,7 +868,7 @@ impl DesignObjective {
         });
         let row = phi_y_row::<M, NX, NY, ND, NA>()?;
         let psi = nalgebra::DVector::from_fn(n, |a, _| s[(row, self.idx[a])] * self.sd[a]);
-        let chol = jt.cholesky().ok_or(DesignError::NonFinite {
+        let chol = jt.clone().cholesky().ok_or(DesignError::NonFinite {
             what: "Cholesky factor of the Fisher information",
         })?;
         let u = chol.solve(&psi);
@@ -386,10 +877,20 @@ impl DesignObjective {
         for a in 0..n {
             v[self.idx[a]] = self.sd[a] * u[a];
         }
-        Ok(Forward { value, v, nominal })
+        let phi_y = M::DYNAMIC[row];
+        Ok(Forward {
+            value,
+            v,
+            nominal,
+            jt,
+            psi,
+            g_phi_y: g[(phi_y, phi_y)],
+            phi_y,
+        })
     }
 
-    /// ∂Q/∂q of (D3) by the adjoint (D4).
+    /// ∂Q/∂q of the functional `term` ($Q = c_\psi(S_Nv)_{\varphi_y} +
+    /// c_G\sum_k\lVert\Sigma_kv\rVert^2$, (D3) for the bound) by the adjoint (D4).
     fn reverse<
         M,
         const NX: usize,
@@ -400,7 +901,8 @@ impl DesignObjective {
     >(
         &self,
         model: &M,
-        fwd: &Forward<NX>,
+        nominal: &[f64; NX],
+        term: &Term<NX>,
         kinematics: &[[Kinematics; 2]],
     ) -> Result<Vec<f64>, DesignError>
     where
@@ -408,11 +910,10 @@ impl DesignObjective {
     {
         let tt = model.turntable();
         let (dt, m) = (self.settings.sample_interval_s, self.settings.substeps);
-        let w = self.noise.weight();
-        let mut lift = Lift::<NX, ND, P>::new::<M, NY, NA>(&fwd.nominal, &fwd.v);
+        let mut lift = Lift::<NX, ND, P>::new::<M, NY, NA>(nominal, &term.v);
         // Forward sweep of z = (x, y) with the stage Jacobians.
-        let mut x: SVector<f64, ND> = SVector::from_fn(|i, _| fwd.nominal[M::DYNAMIC[i]]);
-        let mut y: SVector<f64, ND> = SVector::from_fn(|i, _| fwd.v[M::DYNAMIC[i]]);
+        let mut x: SVector<f64, ND> = SVector::from_fn(|i, _| nominal[M::DYNAMIC[i]]);
+        let mut y: SVector<f64, ND> = SVector::from_fn(|i, _| term.v[M::DYNAMIC[i]]);
         let mut steps: Vec<StepRecord<ND, P>> = Vec::with_capacity(self.samples * m);
         let mut outputs: Vec<OutputTerm<ND>> = Vec::with_capacity(self.samples);
         let mut k1 = tt.at(0.0);
@@ -446,10 +947,10 @@ impl DesignObjective {
                     jac: [s1.jac, s2.jac, s3.jac, s4.jac],
                 });
             }
-            // −2w (Σ_k v)^T ∂(Σ_k v)/∂(x, y, κ).
+            // 2c_G (Σ_k v)^T ∂(Σ_k v)/∂(x, y, κ) (−2w for the bound).
             outputs.push(
                 lift.output::<M, NY, NA>(model, &x, &y, &k1)
-                    .scaled(-2.0 * w),
+                    .scaled(2.0 * term.c_g),
             );
         }
         if !x.iter().chain(y.iter()).all(|v| v.is_finite()) {
@@ -461,7 +962,7 @@ impl DesignObjective {
         let row = phi_y_row::<M, NX, NY, ND, NA>()?;
         let mut lx = SVector::<f64, ND>::zeros();
         let mut ly = SVector::<f64, ND>::zeros();
-        ly[row] = 2.0;
+        ly[row] = term.c_psi;
         let mut kg = KnotGradient::new(self.grid);
         let mut add_kin = |t: f64, g: &[f64; 2]| kg.add(t, g[0], g[1]);
         for k in (1..=self.samples).rev() {
@@ -505,9 +1006,30 @@ impl DesignObjective {
 /// What the forward sweep leaves for the reverse one.
 #[derive(Clone, Debug)]
 struct Forward<const NX: usize> {
+    /// The φy bound at T.
     value: f64,
     v: [f64; NX],
     nominal: [f64; NX],
+    /// $\tilde J$ (estimated order).
+    jt: nalgebra::DMatrix<f64>,
+    /// $\tilde\psi$ (estimated order).
+    psi: nalgebra::DVector<f64>,
+    /// $G_{\varphi_y\varphi_y}$ (unweighted).
+    g_phi_y: f64,
+    /// The position of φy in the model's states.
+    phi_y: usize,
+}
+
+/// One scalar functional whose knot gradient the adjoint computes:
+/// $Q = c_\psi (S_N v)_{\varphi_y} + c_G\sum_k\lVert\Sigma_k v\rVert^2$ at fixed v, and
+/// the divisor it enters the objective's gradient with (the gradient is
+/// $\sum \nabla Q/\text{divisor}$; a divisor rather than a weight so that the φy bound's
+/// gradient is $\nabla Q/(2\varphi)$ to the bit).
+struct Term<const NX: usize> {
+    v: [f64; NX],
+    c_psi: f64,
+    c_g: f64,
+    divisor: f64,
 }
 
 /// One RK4 step of the reverse sweep: its start, length and the four stage Jacobians
@@ -765,6 +1287,17 @@ impl<const NX: usize, const ND: usize, const P: usize> Lift<NX, ND, P> {
             }
         }
         c
+    }
+}
+
+/// A model with more dynamic states than the gradient's hyper-dual widths cover.
+fn too_many_dynamic_states(nd: usize) -> DesignError {
+    DesignError::InvalidCount {
+        key: "settings.model".into(),
+        expected: "a model of at most 6 states with dynamics (the width of the design \
+                   gradient's hyper-dual numbers)"
+            .into(),
+        found: nd,
     }
 }
 

@@ -75,7 +75,9 @@ pub struct StateNees {
 }
 
 /// Fly `profile` for `duration_s` in the EKF Monte Carlo under `settings` (truth = the
-/// nominal point, every state estimated), against its bound `phi_y_bound`.
+/// nominal point, every state estimated), against its bound `phi_y_bound`. With a
+/// `driving` gyro noise (a bias instability) the truth draws its process and the filter
+/// carries it in its process noise; its white part must be the settings' σ.
 ///
 /// # Errors
 /// Fewer than [`MIN_RUNS`] runs; filter errors.
@@ -85,6 +87,7 @@ pub fn fly(
     duration_s: f64,
     phi_y_bound: f64,
     config: &VerifyConfig,
+    driving: Option<&alignlab_model::GyroNoise>,
 ) -> Result<MonteCarloCheck, DesignError> {
     if config.runs < MIN_RUNS {
         return Err(DesignError::InvalidCount {
@@ -95,10 +98,23 @@ pub fn fly(
     }
     let site = alignlab_model::Site::new(settings.latitude)?;
     let platform = PlatformModel::new(site, profile.clone()).with_kind(settings.model);
-    let noise = alignlab_model::GyroNoise::from_sigma_at_interval(
-        settings.noise_sigma,
-        settings.sample_interval_s,
-    )?;
+    let noise = match driving {
+        Some(gyro) => *gyro,
+        None => alignlab_model::GyroNoise::from_sigma_at_interval(
+            settings.noise_sigma,
+            settings.sample_interval_s,
+        )?,
+    };
+    if noise.sample_sigma(settings.sample_interval_s) != settings.noise_sigma {
+        return Err(DesignError::InvalidValue {
+            key: "design driving noise".into(),
+            expected: format!(
+                "white noise of the settings' σ {} rad/s at the sampling interval",
+                settings.noise_sigma
+            ),
+            found: noise.sample_sigma(settings.sample_interval_s),
+        });
+    }
     let setup = FilterSetup::for_model(platform).with(|c| {
         c.duration = duration_s;
         c.sample_interval = settings.sample_interval_s;

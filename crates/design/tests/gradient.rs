@@ -4,7 +4,7 @@
 
 use alignlab_design::{DesignObjective, KnotGrid};
 use alignlab_model::units::DEG_PER_S;
-use alignlab_model::{ModelKind, RotationProfile};
+use alignlab_model::{ModelKind, RotationProfile, State};
 use alignlab_sweep::{EvalSettings, ObjectiveKind};
 
 fn check(settings: &EvalSettings, grid: KnotGrid, q: &[f64]) {
@@ -152,4 +152,222 @@ fn angle_addition_midpoints_equal_the_exact_ones() {
             );
         }
     }
+}
+
+/// Gauss-Markov bias instability on the bias states of `model` (0.01 °/h, τ = 600 s) as
+/// the design's driven noise.
+fn driven(settings: &EvalSettings) -> alignlab_design::NoiseModel {
+    use alignlab_model::GyroNoise;
+    use alignlab_model::units::DEG_PER_H;
+    let gyro = GyroNoise::from_sigma_at_interval(settings.noise_sigma, settings.sample_interval_s)
+        .unwrap()
+        .with_bias_instability(0.01 * DEG_PER_H, 600.0)
+        .unwrap();
+    alignlab_design::NoiseModel::Driven {
+        sigma: settings.noise_sigma,
+        gyro,
+    }
+}
+
+fn gauss_markov_settings() -> EvalSettings {
+    let mut s = EvalSettings::for_model(ModelKind::printed_gauss_markov(600.0).unwrap());
+    s.compute = vec![ObjectiveKind::PhiYBound];
+    s
+}
+
+/// The Riccati bound's adjoint gradient (bias instability driving the bias states) against
+/// central differences of the bound, with one and with three RK4 steps per sample, and
+/// about a nominal point 300 times Table 3's truth (misalignments of degrees), where the
+/// linearisation's dependence on the nominal trajectory (the second-order terms of the
+/// adjoint) is large enough for the check to see it.
+#[test]
+fn riccati_gradient_matches_central_differences() {
+    for (substeps, knots, t, scale) in [(1, 10, 90.0, 1.0), (3, 9, 60.0, 1.0), (1, 10, 90.0, 300.0)]
+    {
+        let mut s = gauss_markov_settings();
+        s.substeps = substeps;
+        for v in &mut s.nominal {
+            *v *= scale;
+        }
+        let grid = KnotGrid::new(knots, t).unwrap();
+        let obj = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound)
+            .unwrap()
+            .with_noise(driven(&s))
+            .unwrap();
+        let q = wavy(&grid);
+        let vg = obj.value_gradient(&q).unwrap();
+        assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-15 * vg.value);
+        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+        assert!(scale > 0.0);
+        for j in 0..q.len() {
+            let h = 1e-4 * DEG_PER_S;
+            let mut qp = q.clone();
+            qp[j] += h;
+            let mut qm = q.clone();
+            qm[j] -= h;
+            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
+            let err = (vg.gradient[j] - fd).abs();
+            assert!(
+                err <= 1e-5 * scale,
+                "substeps {substeps}, knot {j}: adjoint {:e}, central difference {fd:e} \
+                 (largest component {scale:e})",
+                vg.gradient[j]
+            );
+        }
+    }
+}
+
+/// The Riccati bound is the filter crate's posterior (the same recursion in dynamic-size
+/// arithmetic with exact midpoints), and without process noise it is the Fisher bound.
+#[test]
+fn riccati_bound_equals_the_filter_posterior_and_the_fisher_bound() {
+    use alignlab_filter::information_analysis;
+    use alignlab_model::{PlatformModel, Site, State, StateSet};
+    let s = gauss_markov_settings();
+    let grid = KnotGrid::new(16, 240.0).unwrap();
+    let noise = driven(&s);
+    let obj = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound)
+        .unwrap()
+        .with_noise(noise)
+        .unwrap();
+    let q = wavy(&grid);
+    let ours = obj.value(&q).unwrap();
+    let platform = PlatformModel::new(Site::new(s.latitude).unwrap(), grid.profile(&q).unwrap())
+        .with_kind(s.model);
+    let times: Vec<f64> = (1..=240).map(f64::from).collect();
+    let info = information_analysis(&platform, &s.nominal, &times, s.noise_sigma, 1).unwrap();
+    let alignlab_design::NoiseModel::Driven { gyro, .. } = noise else {
+        unreachable!()
+    };
+    let states = s.model.states();
+    let set = StateSet::from_states(states, &s.estimated).unwrap();
+    let post = info
+        .posterior(set, &s.prior_sigma, &|dt| {
+            gyro.discrete_process_noise(states, dt)
+        })
+        .unwrap();
+    let py = set.iter().position(|st| st == State::PhiY).unwrap();
+    let filter = post[(py, py)].sqrt();
+    assert!((ours - filter).abs() <= 1e-9 * filter, "{ours} vs {filter}");
+    // The process noise matters: the bound under white noise alone is smaller.
+    let white = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound).unwrap();
+    let fisher = white.value(&q).unwrap();
+    assert!(fisher < ours, "white {fisher} vs driven {ours}");
+    // A driven noise that drives nothing (white only) is the Fisher bound.
+    let quiet = white
+        .clone()
+        .with_noise(alignlab_design::NoiseModel::Driven {
+            sigma: s.noise_sigma,
+            gyro: alignlab_model::GyroNoise::from_sigma_at_interval(
+                s.noise_sigma,
+                s.sample_interval_s,
+            )
+            .unwrap(),
+        })
+        .unwrap()
+        .value(&q)
+        .unwrap();
+    assert!(
+        (quiet - fisher).abs() <= 1e-7 * fisher,
+        "{quiet} vs {fisher}"
+    );
+}
+
+/// A bias instability needs bias states of its correlation time.
+#[test]
+fn driven_noise_needs_matching_bias_states() {
+    let grid = KnotGrid::new(8, 60.0).unwrap();
+    let mut s = EvalSettings::for_model(ModelKind::printed_gauss_markov(900.0).unwrap());
+    s.compute = vec![ObjectiveKind::PhiYBound];
+    let err = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound)
+        .unwrap()
+        .with_noise(driven(&s))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("design.bias_correlation_time_s"), "{err}");
+}
+
+/// Every objective of the Fisher information: the design's value is the sweep evaluator's
+/// (sign × displayed value), and its adjoint gradient matches central differences.
+#[test]
+fn every_information_objective_has_its_value_and_gradient() {
+    let grid = KnotGrid::new(10, 90.0).unwrap();
+    let q = wavy(&grid);
+    for kind in [
+        ObjectiveKind::PhiYBound,
+        ObjectiveKind::PhiYCharacteristic,
+        ObjectiveKind::PhiYVarianceReduction,
+        ObjectiveKind::DOptimality,
+        ObjectiveKind::AOptimality,
+        ObjectiveKind::EOptimality,
+    ] {
+        let mut s = EvalSettings::for_model(ModelKind::Printed);
+        s.compute = ObjectiveKind::ALL.to_vec();
+        if kind == ObjectiveKind::EOptimality {
+            // With all 15 states the smallest eigenvalues of J̃ cluster at 1 (directions the
+            // data leave at their prior; refused, below): the misalignments alone have a
+            // simple one.
+            s.estimated = vec![State::PhiX, State::PhiY, State::PhiZ];
+        }
+        let obj = DesignObjective::new(grid, &s, kind).unwrap();
+        let vg = obj.value_gradient(&q).unwrap();
+        assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-14 * vg.value.abs());
+        let o = obj.evaluate_profile(&grid.profile(&q).unwrap()).unwrap();
+        let spec = kind.spec();
+        let sweep = spec.sign * (spec.quantity.value)(&o).unwrap();
+        assert!(
+            (vg.value - sweep).abs() <= 1e-7 * sweep.abs(),
+            "{}: design {} vs sweep {sweep}",
+            kind.name(),
+            vg.value
+        );
+        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+        assert!(scale > 0.0, "{}", kind.name());
+        for j in 0..q.len() {
+            let h = 1e-4 * DEG_PER_S;
+            let mut qp = q.clone();
+            qp[j] += h;
+            let mut qm = q.clone();
+            qm[j] -= h;
+            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
+            assert!(
+                (vg.gradient[j] - fd).abs() <= 1e-5 * scale,
+                "{} knot {j}: adjoint {:e}, central difference {fd:e} (largest {scale:e})",
+                kind.name(),
+                vg.gradient[j]
+            );
+        }
+    }
+}
+
+/// The SOM's singular values have no exact gradient and are refused by name, and so is a
+/// repeated smallest eigenvalue of J̃; under noise that drives the states only the φy bound
+/// is an objective.
+#[test]
+fn som_objectives_and_driven_information_objectives_are_refused() {
+    let grid = KnotGrid::new(8, 60.0).unwrap();
+    let mut all = EvalSettings::for_model(ModelKind::Printed);
+    all.compute = ObjectiveKind::ALL.to_vec();
+    let e = DesignObjective::new(grid, &all, ObjectiveKind::EOptimality).unwrap();
+    let err = e.value(&wavy(&grid)).unwrap_err().to_string();
+    assert!(
+        err.contains("e_optimality") && err.contains("simple"),
+        "{err}"
+    );
+    for kind in [
+        ObjectiveKind::SomMinSingularValue,
+        ObjectiveKind::SomConditionNumber,
+    ] {
+        let err = DesignObjective::new(grid, &EvalSettings::bound_only(), kind)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(kind.name()), "{err}");
+    }
+    let s = gauss_markov_settings();
+    let err = DesignObjective::new(grid, &s, ObjectiveKind::DOptimality)
+        .unwrap()
+        .with_noise(driven(&s))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("d_optimality"), "{err}");
 }

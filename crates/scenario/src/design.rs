@@ -22,6 +22,12 @@
 //! # exactly the keys of an analysis = "sweep" file; its constraints are the design's limits
 //! # (max_rate_deg_s, max_acceleration_deg_s2) and its max_time_s is the design's fixed T.
 //! ```
+//!
+//! Unlike a sweep, a design accepts gyro noise that drives the states in
+//! `[sweep.filter.noise]` (`bias_instability_deg_h` with `model = "…_gauss_markov"` and
+//! `bias_correlation_time_s`, as a filter file states it): the bound is then the Riccati
+//! recursion's, the Monte Carlo's truth draws the bias process, and the families (searched
+//! under white noise by the sweep) have their best members scored again under it.
 
 use crate::error::ScenarioError;
 use crate::{FileSource, RawFile};
@@ -118,7 +124,8 @@ pub(crate) fn resolve(
         design: None,
         ..raw.clone()
     };
-    let sweep = crate::sweep::resolve(&as_sweep, site, model, files)?;
+    let (sweep, driving_noise) =
+        crate::sweep::resolve_with_driving_noise(&as_sweep, site, model, files)?;
     let first = sweep
         .families
         .first()
@@ -239,6 +246,7 @@ pub(crate) fn resolve(
                 tolerance,
             },
             random_starts: count("random_starts", d.random_starts, 6, 0, 1000)?,
+            driving_noise,
             seed: seed(d.seed, 1),
             families,
             monte_carlo: if runs > 0 {

@@ -51,7 +51,7 @@
 use crate::common::{RawProfile, resolve_states};
 use crate::{FileSource, RawFile, ScenarioError};
 use alignlab_model::units::{DEG, DEG_PER_S, DEG_PER_S2, EARTH_RATE};
-use alignlab_model::{ModelKind, Site};
+use alignlab_model::{GyroNoise, ModelKind, Site};
 use alignlab_sweep::{
     Constraints, Domain, EvalSettings, Family, LensConfig, ObjectiveKind, ParamRange, ParamSpec,
     RefineConfig, Search, SweepDefinition,
@@ -622,6 +622,33 @@ pub(crate) fn resolve(
     model: ModelKind,
     files: &dyn FileSource,
 ) -> Result<SweepScenario, ScenarioError> {
+    let (scenario, driving) = resolve_with_driving_noise(raw, site, model, files)?;
+    if let Some(noise) = driving {
+        let term = if noise.bias_instability().is_some() {
+            "bias_instability_deg_h"
+        } else {
+            "rrw_deg_h_rt_h"
+        };
+        return Err(ScenarioError::Schema {
+            key: format!("sweep.filter.noise.{term}"),
+            message: "a sweep scores profiles under white measurement noise (the Fisher \
+                      information); noise that drives the states needs the Riccati bound of an \
+                      analysis = \"design\" file"
+                .into(),
+        });
+    }
+    Ok(scenario)
+}
+
+/// The sweep of `raw` and, when its `[sweep.filter.noise]` drives the states (bias
+/// instability, rate random walk), that gyro noise: a design takes it for its bound, a sweep
+/// refuses it ([`resolve`]).
+pub(crate) fn resolve_with_driving_noise(
+    raw: &RawFile,
+    site: Site,
+    model: ModelKind,
+    files: &dyn FileSource,
+) -> Result<(SweepScenario, Option<GyroNoise>), ScenarioError> {
     let section = raw.sweep.clone().unwrap_or_default();
     if raw.profile.is_some() {
         return Err(unused(
@@ -862,15 +889,19 @@ pub(crate) fn resolve(
             })
         }
     };
-    Ok(SweepScenario {
-        title: raw
-            .title
-            .clone()
-            .unwrap_or_else(|| "Rotation-profile sweep".into()),
-        description: raw.description.clone(),
-        latitude_deg: raw.latitude_deg,
-        site,
-        families,
-        lens,
-    })
+    let driving = fs.noise.drives_states().then_some(fs.noise);
+    Ok((
+        SweepScenario {
+            title: raw
+                .title
+                .clone()
+                .unwrap_or_else(|| "Rotation-profile sweep".into()),
+            description: raw.description.clone(),
+            latitude_deg: raw.latitude_deg,
+            site,
+            families,
+            lens,
+        },
+        driving,
+    ))
 }

@@ -6,7 +6,7 @@
 use alignlab_scenario::{Analysis, NoFiles, Override, load};
 use proptest::prelude::*;
 
-const FILES: [&str; 9] = [
+const FILES: [&str; 10] = [
     include_str!("../../../analyses/table1.toml"),
     include_str!("../../../analyses/table2.toml"),
     include_str!("../../../analyses/figs2-6.toml"),
@@ -15,6 +15,7 @@ const FILES: [&str; 9] = [
     include_str!("../../../analyses/sweep-ramp.toml"),
     include_str!("../../../analyses/sweep-families.toml"),
     include_str!("../../../analyses/design-360.toml"),
+    include_str!("../../../analyses/design-360-bias.toml"),
     include_str!("../../../analyses/design-600.toml"),
 ];
 

@@ -230,3 +230,35 @@ fn subsets_defaults_and_errors() {
         assert_eq!(key_of(&e), key, "{body}: {e}");
     }
 }
+
+/// Gyro noise that drives the states (bias instability) is refused by a sweep, whose bound is
+/// the Fisher information's, with the key as written; a design takes it for its Riccati
+/// bound.
+#[test]
+fn driving_noise_is_for_a_design_not_a_sweep() {
+    let body = format!(
+        "model = \"printed_gauss_markov\"\nbias_correlation_time_s = 600.0\n[sweep]\n{RAMP}\
+         [sweep.filter.noise]\narw_deg_rt_h = 1.6667e-4\nbias_instability_deg_h = 0.01\n"
+    );
+    assert_eq!(err_key(&body), "sweep.filter.noise.bias_instability_deg_h");
+    let text = include_str!("../../../analyses/design-360-bias.toml");
+    let Analysis::Design(d) = load(text, &[], &NoFiles).unwrap() else {
+        panic!("design-360-bias.toml is a design")
+    };
+    let def = &d.definition;
+    let b = def
+        .driving_noise
+        .and_then(|g| g.bias_instability())
+        .expect("the bias instability reaches the design");
+    assert!((b.sigma() - 0.01 * DEG_PER_H).abs() <= 1e-15 * b.sigma());
+    assert_eq!(b.correlation_time(), 600.0);
+    assert_eq!(def.settings.model.bias_correlation_time_s(), Some(600.0));
+    // The white part is the paper's 0.01 °/h at 1 s.
+    assert!((def.settings.noise_sigma - 0.01 * DEG_PER_H).abs() <= 1e-6 * def.settings.noise_sigma);
+    // Without it, the same design is white.
+    let white = include_str!("../../../analyses/design-360.toml");
+    let Analysis::Design(w) = load(white, &[], &NoFiles).unwrap() else {
+        panic!("design-360.toml is a design")
+    };
+    assert!(w.definition.driving_noise.is_none());
+}
