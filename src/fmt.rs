@@ -49,8 +49,42 @@ pub fn rel_diff(ours: f64, paper: f64) -> String {
     format_rel_diff(ours, paper, 1)
 }
 
+/// A message for people (a reason a profile is infeasible, an error) with the minus signs of
+/// its numbers as U+2212: a `-` before a digit at the start, after a space, a bracket, `=`
+/// or a number's exponent `e`. Hyphens in words (`non-finite`) and ASCII in CSV are left as
+/// they are.
+pub fn human_text(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    for (i, &c) in chars.iter().enumerate() {
+        let next_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        let minus = c == '-'
+            && next_digit
+            && match i.checked_sub(1).map(|p| chars[p]) {
+                None => true,
+                Some(p) if p.is_whitespace() || "([{=:,".contains(p) => true,
+                // An exponent: `1.5e-3` (the `e` follows a digit or a point).
+                Some('e' | 'E') => i >= 2 && (chars[i - 2].is_ascii_digit() || chars[i - 2] == '.'),
+                Some(_) => false,
+            };
+        out.push(if minus { '\u{2212}' } else { c });
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn human_text_changes_minus_signs_only() {
+        assert_eq!(
+            human_text("max_rate: -1.5 exceeds 2.0e-3 (-4); non-finite x-2 a=-7"),
+            "max_rate: \u{2212}1.5 exceeds 2.0e\u{2212}3 (\u{2212}4); non-finite x-2 a=\u{2212}7"
+        );
+        assert_eq!(human_text("-0.5"), "\u{2212}0.5");
+        assert_eq!(human_text("time-3"), "time-3");
+    }
+
     use super::*;
 
     #[test]

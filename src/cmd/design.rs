@@ -446,6 +446,9 @@ pub fn text(out: &DesignOutput) -> String {
             }
         );
     }
+    for k in &d.skipped_starts {
+        let _ = writeln!(s, "start {} set aside: {}", k.source, k.reason);
+    }
     for f in &out.monte_carlo {
         let c = &f.check;
         let _ = writeln!(

@@ -684,7 +684,7 @@ pub fn text(out: &SweepOutput) -> String {
             if e.feasible {
                 "feasible".to_owned()
             } else {
-                format!("infeasible: {}", reasons(e))
+                format!("infeasible: {}", crate::fmt::human_text(&reasons(e)))
             }
         );
     }

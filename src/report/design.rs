@@ -265,6 +265,9 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     }
     md.push_str("## Optimiser starts\n\n");
     md.push_str(&st.to_markdown());
+    for k in &d.skipped_starts {
+        let _ = writeln!(md, "\n- Start {} set aside: {}", k.source, k.reason);
+    }
     let knots: Vec<String> = d
         .knots
         .iter()

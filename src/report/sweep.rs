@@ -186,7 +186,10 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             if e.feasible {
                 "yes".to_owned()
             } else {
-                format!("no: {}", crate::cmd::sweep::reasons(e))
+                format!(
+                    "no: {}",
+                    crate::fmt::human_text(&crate::cmd::sweep::reasons(e))
+                )
             },
         ])?;
     }

@@ -2,6 +2,7 @@
 
 use alignlab_filter::FilterError;
 use alignlab_model::ModelError;
+use alignlab_observability::ObservabilityError;
 use alignlab_sweep::SweepError;
 
 /// What can be wrong with a design problem or its inputs.
@@ -35,6 +36,14 @@ pub enum DesignError {
         /// Why.
         reason: String,
     },
+    /// An objective (or a setting of it) the design cannot differentiate here.
+    #[error("{key}: {reason}")]
+    Unsupported {
+        /// The input's name and value as the analysis file spells them.
+        key: String,
+        /// Why, and what would be accepted.
+        reason: String,
+    },
     /// A computation produced a non-finite or non-positive-definite quantity.
     #[error("non-finite {what}")]
     NonFinite {
@@ -47,6 +56,9 @@ pub enum DesignError {
     /// From the sweep crate (settings, family members, objectives).
     #[error(transparent)]
     Sweep(#[from] SweepError),
+    /// From the observability crate (the SOM objectives).
+    #[error(transparent)]
+    Observability(#[from] ObservabilityError),
     /// From the filter crate (Monte Carlo verification).
     #[error(transparent)]
     Filter(#[from] FilterError),

@@ -20,7 +20,11 @@
 //! families are searched by the sweep crate, which has no process noise: under a driving
 //! noise their best members (chosen under white noise) are scored again by the recursion.
 //!
-//! Equations (D1)-(D6) are numbered in the module docs. Everything is SI; the library never
+//! The objective is the φy bound at T by default, or any objective of the sweep: those of
+//! the information by sums of the same adjoint ((D5)), the SOM's singular values by their
+//! own derivative ([`objective::som`], (S1)).
+//!
+//! Equations (D1)-(D6), (R1)-(R3) and (S1) are numbered in the module docs. Everything is SI; the library never
 //! prints and never touches files.
 
 pub mod error;
@@ -97,6 +101,15 @@ pub struct StartResult {
     pub outcome: SpgOutcome,
 }
 
+/// A start the optimiser could not run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+pub struct SkippedStart {
+    /// Where the start comes from.
+    pub source: String,
+    /// Why (the objective's own message).
+    pub reason: String,
+}
+
 /// The best member of one family under the design's limits.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FamilyBest {
@@ -144,6 +157,9 @@ pub struct DesignResult {
     pub families: Vec<FamilyBest>,
     /// Every start, best first.
     pub starts: Vec<StartResult>,
+    /// Starts set aside because the objective has no gradient along their path (a
+    /// rank-deficient SOM, a repeated eigenvalue or singular value), with the reason.
+    pub skipped_starts: Vec<SkippedStart>,
     /// The optimum's limits checked exactly (empty: feasible).
     pub violations: Vec<LimitViolation>,
     /// The largest |A(t)| of the optimum, rad.
@@ -343,23 +359,49 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         let vg = obj.value_gradient(&q)?;
         Ok((vg.value, vg.gradient.iter().map(|g| g * wmax).collect()))
     };
-    let mut results: Vec<StartResult> = starts
+    let runs: Vec<(String, Result<StartResult, DesignError>)> = starts
         .into_par_iter()
         .map(|(source, q0)| {
-            let p0: Vec<f64> = q0.iter().map(|v| v / wmax).collect();
-            let pp = set.project(&p0)?;
-            let start_value = value(&pp)?;
-            let outcome = spg(&set, &pp, &def.spg, &value, &gradient)?;
-            Ok(StartResult {
-                source,
-                start_knots: q0,
-                start_value,
-                outcome,
-            })
+            let run = || -> Result<StartResult, DesignError> {
+                let p0: Vec<f64> = q0.iter().map(|v| v / wmax).collect();
+                let pp = set.project(&p0)?;
+                let start_value = value(&pp)?;
+                let outcome = spg(&set, &pp, &def.spg, &value, &gradient)?;
+                Ok(StartResult {
+                    source: source.clone(),
+                    start_knots: q0.clone(),
+                    start_value,
+                    outcome,
+                })
+            };
+            (source.clone(), run())
         })
-        .collect::<Result<_, DesignError>>()?;
+        .collect();
+    // A start where the objective has no gradient (a rank-deficient SOM, a repeated
+    // eigenvalue or singular value) is set aside with its reason; any other error ends the
+    // design, and so does a design none of whose starts could run.
+    let mut results = Vec::with_capacity(runs.len());
+    let mut skipped_starts = Vec::new();
+    let mut first_skip = None;
+    for (source, r) in runs {
+        match r {
+            Ok(sr) => results.push(sr),
+            Err(e @ DesignError::Unsupported { .. }) => {
+                skipped_starts.push(SkippedStart {
+                    source,
+                    reason: e.to_string(),
+                });
+                first_skip.get_or_insert(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
     results.sort_by(|a, b| a.outcome.value.total_cmp(&b.outcome.value));
-    let best = &results[0];
+    let Some(best) = results.first() else {
+        return Err(first_skip.unwrap_or(DesignError::NonFinite {
+            what: "design: no start",
+        }));
+    };
     let knots: Vec<f64> = best.outcome.point.iter().map(|v| v * wmax).collect();
     let profile = grid.profile(&knots)?;
     let optimal = obj.phi_y_bound(&knots)?;
@@ -381,5 +423,6 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         profile,
         families,
         starts: results,
+        skipped_starts,
     })
 }

@@ -68,9 +68,10 @@
 //! so the D- and A-optimal gradients cost n adjoint sweeps (n estimated states). E-optimality
 //! needs a simple smallest eigenvalue and is refused where it is repeated (with every state
 //! estimated the smallest eigenvalues of $\tilde J$ cluster at 1, directions the data leave
-//! at their prior). The SOM objectives are not functions of the information (a
-//! piecewise-constant linearisation at X = 0 whose singular values cross and vanish) and are
-//! refused. Under noise that drives the states only the φy bound is defined ([`riccati`]).
+//! at their prior). The SOM objectives are not functions of the information; their
+//! gradient is that of a singular value of the stripped observability matrix ([`som`]),
+//! refused where the SOM is rank-deficient or the singular value is repeated. Under noise
+//! that drives the states only the φy bound is defined ([`riccati`]).
 //!
 //! # Kinematics
 //! As in the sweep crate's evaluator, the sine and cosine of the azimuth are computed once
@@ -96,6 +97,7 @@ use num_dual::{Derivative, HyperDualSVec64};
 use serde::{Deserialize, Serialize};
 
 pub mod riccati;
+pub mod som;
 
 /// The noise the bound assumes.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -185,20 +187,9 @@ impl DesignObjective {
             | ObjectiveKind::PhiYVarianceReduction
             | ObjectiveKind::DOptimality
             | ObjectiveKind::AOptimality
-            | ObjectiveKind::EOptimality => {}
-            ObjectiveKind::SomMinSingularValue | ObjectiveKind::SomConditionNumber => {
-                return Err(DesignError::InvalidValue {
-                    key: format!("sweep.objective = \"{}\"", objective.name()),
-                    expected: "an objective of the Fisher information (phi_y_bound, \
-                               phi_y_characteristic, phi_y_variance_reduction, d_optimality, \
-                               a_optimality, e_optimality): the SOM's singular values come from \
-                               a piecewise-constant linearisation at X = 0 and are not smooth \
-                               where they cross or vanish, so a design has no exact gradient \
-                               of them"
-                        .into(),
-                    found: f64::NAN,
-                });
-            }
+            | ObjectiveKind::EOptimality
+            | ObjectiveKind::SomMinSingularValue
+            | ObjectiveKind::SomConditionNumber => {}
         }
         let mut settings = settings.clone();
         // The evaluator (for any profile) computes the bound and the design's objective.
@@ -260,13 +251,12 @@ impl DesignObjective {
         }
         if matches!(noise, NoiseModel::Driven { .. }) && self.objective != ObjectiveKind::PhiYBound
         {
-            return Err(DesignError::InvalidValue {
+            return Err(DesignError::Unsupported {
                 key: format!("sweep.objective = \"{}\"", self.objective.name()),
-                expected: "phi_y_bound under noise that drives the states (the other objectives \
-                           are of the information about X(0), which process noise no longer \
-                           bounds)"
+                reason: "under noise that drives the states the design's objective is \
+                         phi_y_bound (the other objectives are of the information about X(0), \
+                         which process noise no longer bounds)"
                     .into(),
-                found: f64::NAN,
             });
         }
         let states = self.settings.model.states();
@@ -415,6 +405,11 @@ impl DesignObjective {
                 &self.idx,
                 self.samples
             ));
+        }
+        if self.objective.is_som() {
+            return with_model!(&platform, |m| self
+                .som_value_gradient(&m, false)
+                .map(|v| v.value));
         }
         with_model!(&platform, |m| self
             .forward(&m, None)
@@ -565,15 +560,14 @@ impl DesignObjective {
                 if let Some(&k2) = order.get(1) {
                     let gap = eig.eigenvalues[k2] - lambda;
                     if gap <= 1e-6 * lambda.abs() {
-                        return Err(DesignError::InvalidValue {
+                        return Err(DesignError::Unsupported {
                             key: "sweep.objective = \"e_optimality\"".into(),
-                            expected: format!(
-                                "a simple smallest eigenvalue of J̃ (its two smallest are {lambda} \
-                                 and {}: not differentiable; estimate fewer states or choose \
-                                 another objective)",
+                            reason: format!(
+                                "the smallest eigenvalue of J̃ is not simple (its two smallest \
+                                 are {lambda:e} and {:e}), so it has no gradient; estimate \
+                                 fewer states or choose another objective",
                                 eig.eigenvalues[k2]
                             ),
-                            found: gap,
                         });
                     }
                 }
@@ -588,12 +582,12 @@ impl DesignObjective {
                     }],
                 )
             }
-            // Refused by DesignObjective::new; kept an error rather than a panic.
+            // Not functions of the information: value and gradient come from the SOM
+            // ([`som`]), never from here.
             ObjectiveKind::SomMinSingularValue | ObjectiveKind::SomConditionNumber => {
-                return Err(DesignError::InvalidValue {
+                return Err(DesignError::Unsupported {
                     key: format!("sweep.objective = \"{}\"", self.objective.name()),
-                    expected: "an objective of the Fisher information".into(),
-                    found: f64::NAN,
+                    reason: "not an objective of the information".into(),
                 });
             }
         })
@@ -726,6 +720,9 @@ impl DesignObjective {
         let platform = self.platform(q)?;
         if self.is_driven() {
             return with_model!(&platform, |m| self.riccati_value_gradient(&m));
+        }
+        if self.objective.is_som() {
+            return with_model!(&platform, |m| self.som_value_gradient(&m, true));
         }
         with_model!(&platform, |m| self.value_gradient_model(&m))
     }

@@ -17,7 +17,7 @@
 //! is the first with $f(p + \alpha d) \le \max_{0\le i<M} f_{k-i} + \gamma\alpha\,\nabla f^Td$
 //! (M = 10, γ = 1e-4); then $s = \alpha d$, $r = \nabla f_{k+1} - \nabla f_k$ and
 //! $\lambda_{k+1} = s^Ts/s^Tr$ clamped to $[10^{-10}, 10^{10}]$ ($10^{10}$ if $s^Tr \le 0$).
-//! The objective is scaled by its value at the start, so the tolerances are relative.
+//! The objective is scaled by its magnitude at the start, so the tolerances are relative.
 
 use crate::error::DesignError;
 use crate::limits::{FeasibleSet, ProjectionWorkspace};
@@ -101,7 +101,12 @@ pub fn spg(
     let mut buf = Vec::with_capacity(p0.len());
     let mut p = set.project(p0)?;
     let (f0, g0) = gradient(&p)?;
-    let scale = if f0 > 0.0 { 1.0 / f0 } else { 1.0 };
+    // |f0|: objectives minimised as negative values (−σ_min, −log det J̃) are scaled too.
+    let scale = if f0 != 0.0 && f0.is_finite() {
+        1.0 / f0.abs()
+    } else {
+        1.0
+    };
     let mut f = f0 * scale;
     let mut g: Vec<f64> = g0.iter().map(|v| v * scale).collect();
     let (mut evaluations, mut gradients) = (1usize, 1usize);

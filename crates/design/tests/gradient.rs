@@ -340,11 +340,10 @@ fn every_information_objective_has_its_value_and_gradient() {
     }
 }
 
-/// The SOM's singular values have no exact gradient and are refused by name, and so is a
-/// repeated smallest eigenvalue of J̃; under noise that drives the states only the φy bound
-/// is an objective.
+/// A repeated smallest eigenvalue of J̃ has no gradient and is refused by name, and so is a
+/// rank-deficient SOM; under noise that drives the states only the φy bound is an objective.
 #[test]
-fn som_objectives_and_driven_information_objectives_are_refused() {
+fn undifferentiable_and_driven_information_objectives_are_refused() {
     let grid = KnotGrid::new(8, 60.0).unwrap();
     let mut all = EvalSettings::for_model(ModelKind::Printed);
     all.compute = ObjectiveKind::ALL.to_vec();
@@ -354,15 +353,17 @@ fn som_objectives_and_driven_information_objectives_are_refused() {
         err.contains("e_optimality") && err.contains("simple"),
         "{err}"
     );
-    for kind in [
-        ObjectiveKind::SomMinSingularValue,
-        ObjectiveKind::SomConditionNumber,
-    ] {
-        let err = DesignObjective::new(grid, &EvalSettings::bound_only(), kind)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains(kind.name()), "{err}");
-    }
+    // At constant rate the PWCS segments all look alike: the SOM has rank 12 of 15.
+    let som = DesignObjective::new(grid, &all, ObjectiveKind::SomMinSingularValue).unwrap();
+    let constant = vec![DEG_PER_S; grid.knots];
+    let err = som.value_gradient(&constant).unwrap_err().to_string();
+    assert!(
+        err.contains("som_min_singular_value") && err.contains("rank-deficient"),
+        "{err}"
+    );
+    let cond = DesignObjective::new(grid, &all, ObjectiveKind::SomConditionNumber).unwrap();
+    let err = cond.value_gradient(&wavy(&grid)).unwrap_err().to_string();
+    assert!(err.contains("not simple"), "{err}");
     let s = gauss_markov_settings();
     let err = DesignObjective::new(grid, &s, ObjectiveKind::DOptimality)
         .unwrap()
@@ -370,4 +371,55 @@ fn som_objectives_and_driven_information_objectives_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("d_optimality"), "{err}");
+}
+
+/// The SOM objectives: the design's value is the sweep evaluator's, and the gradient of the
+/// singular values (S1) matches central differences, on a profile whose SOM has full rank.
+#[test]
+fn som_objectives_have_their_value_and_gradient() {
+    let grid = KnotGrid::new(10, 90.0).unwrap();
+    let q = wavy(&grid);
+    for kind in [
+        ObjectiveKind::SomMinSingularValue,
+        ObjectiveKind::SomConditionNumber,
+    ] {
+        let mut s = EvalSettings::for_model(ModelKind::Printed);
+        s.compute = ObjectiveKind::ALL.to_vec();
+        if kind == ObjectiveKind::SomConditionNumber {
+            // With the gyro biases kept the SOM's largest singular value is double (the X
+            // and Z biases enter alike, refused below): the misalignments alone have a
+            // simple one.
+            s.estimated = vec![State::PhiX, State::PhiY, State::PhiZ];
+        }
+        let n = s.estimated.len();
+        let obj = DesignObjective::new(grid, &s, kind).unwrap();
+        let o = obj.evaluate_profile(&grid.profile(&q).unwrap()).unwrap();
+        assert_eq!(o.som_rank, Some(n), "the check needs a full-rank SOM");
+        let vg = obj.value_gradient(&q).unwrap();
+        let spec = kind.spec();
+        let sweep = spec.sign * (spec.quantity.value)(&o).unwrap();
+        assert!(
+            (vg.value - sweep).abs() <= 1e-12 * sweep.abs(),
+            "{}: design {} vs sweep {sweep}",
+            kind.name(),
+            vg.value
+        );
+        assert_eq!(vg.value, obj.value(&q).unwrap());
+        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+        assert!(scale > 0.0, "{}", kind.name());
+        for j in 0..q.len() {
+            let h = 1e-5 * DEG_PER_S;
+            let mut qp = q.clone();
+            qp[j] += h;
+            let mut qm = q.clone();
+            qm[j] -= h;
+            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
+            assert!(
+                (vg.gradient[j] - fd).abs() <= 1e-5 * scale,
+                "{} knot {j}: adjoint {:e}, central difference {fd:e} (largest {scale:e})",
+                kind.name(),
+                vg.gradient[j]
+            );
+        }
+    }
 }

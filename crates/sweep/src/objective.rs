@@ -305,6 +305,21 @@ impl ObjectiveKind {
         names
     };
 
+    /// Whether the objective is one of the SOM's singular values (not a function of the
+    /// information).
+    #[must_use]
+    pub const fn is_som(self) -> bool {
+        match self {
+            Self::SomMinSingularValue | Self::SomConditionNumber => true,
+            Self::PhiYBound
+            | Self::PhiYCharacteristic
+            | Self::PhiYVarianceReduction
+            | Self::DOptimality
+            | Self::AOptimality
+            | Self::EOptimality => false,
+        }
+    }
+
     /// Position in [`ObjectiveKind::ALL`].
     #[must_use]
     pub const fn index(self) -> usize {
