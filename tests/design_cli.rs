@@ -383,3 +383,87 @@ fn design_folders_follow_the_force_rules() {
     assert!(leftovers(&fresh).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The small design under bias instability: the printed model with Gauss-Markov bias states,
+/// `[sweep.filter.noise]` with a bias instability. The bounds are the Riccati recursion's:
+/// above the white-noise ones, with the white-noise optimum among the references; the same
+/// noise in a sweep is refused with its key and status 2.
+#[test]
+fn bias_instability_reaches_the_design_and_is_refused_by_a_sweep() {
+    let dir = temp_dir("design-bias");
+    let biased = SMALL
+        .replace(
+            "latitude_deg = 45.0\n",
+            "latitude_deg = 45.0\nmodel = \"printed_gauss_markov\"\nbias_correlation_time_s = 600.0\n",
+        )
+        .replace("monte_carlo_runs = 500", "monte_carlo_runs = 0")
+        .replace("consistency_runs = 500", "consistency_runs = 0")
+        .replace(
+            "noise_sigma_deg_h = 0.01\nfilter_substeps = 1\n",
+            "filter_substeps = 1\n\n[sweep.filter.noise]\narw_deg_rt_h = 1.6666666666666666e-4\nbias_instability_deg_h = 0.01\n",
+        );
+    assert!(biased.contains("bias_instability_deg_h"));
+    let file = dir.join("bias.toml");
+    std::fs::write(&file, &biased).unwrap();
+    let white_file = dir.join("white.toml");
+    std::fs::write(
+        &white_file,
+        SMALL
+            .replace("monte_carlo_runs = 500", "monte_carlo_runs = 0")
+            .replace("consistency_runs = 500", "consistency_runs = 0"),
+    )
+    .unwrap();
+    let run = |f: &Path| {
+        let o = alignlab(&["design", f.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str::<Value>(&stdout(&o)).unwrap()
+    };
+    let b = run(&file);
+    let w = run(&white_file);
+    let noise = &b["scenario"]["definition"]["driving_noise"];
+    assert!(
+        noise["bias_instability"]["sigma"].as_f64().unwrap() > 0.0,
+        "{noise}"
+    );
+    assert!(w["scenario"]["definition"].get("driving_noise").is_none());
+    let bound = |v: &Value, name: &str| -> f64 {
+        v["references"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == name)
+            .unwrap_or_else(|| panic!("reference {name}"))["phi_y_bound"]
+            .as_f64()
+            .unwrap()
+    };
+    // The bias moves during the alignment: every bound is above the white-noise one.
+    for name in ["scheme I", "scheme II"] {
+        assert!(bound(&b, name) > bound(&w, name), "{name}");
+    }
+    assert!(bound(&b, "white-noise optimum") > 0.0);
+    assert!(
+        w["references"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["name"] != "white-noise optimum")
+    );
+    // The same noise in a sweep: refused, naming the key.
+    let sweep = biased
+        .replace("analysis = \"design\"", "analysis = \"sweep\"")
+        .replace(
+            &biased[biased.find("[design]").unwrap()..biased.find("[sweep]").unwrap()],
+            "",
+        );
+    let sf = dir.join("sweep.toml");
+    std::fs::write(&sf, sweep).unwrap();
+    let o = alignlab(&["sweep", sf.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(
+        e.contains("sweep.filter.noise.bias_instability_deg_h"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

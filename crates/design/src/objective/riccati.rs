@@ -109,18 +109,27 @@ impl<const NX: usize, const NY: usize, const ND: usize, const NA: usize> Tape<NX
     }
 }
 
-/// $\bar F$: the identity with the dynamic rows replaced by `fd`.
-fn full_transition<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+/// $\bar FP\bar F^T$ with $\bar F$ the identity but for the dynamic rows `fd`: only the
+/// dynamic rows and columns change ($4N_X^2N_D$ flops instead of $4N_X^3$).
+fn propagate<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    p: &SMatrix<f64, NX, NX>,
     fd: &SMatrix<f64, ND, NX>,
 ) -> SMatrix<f64, NX, NX>
 where
     M: AlignmentModel<NX, NY, ND, NA>,
 {
-    let mut f = SMatrix::<f64, NX, NX>::identity();
-    for (row, &d) in M::DYNAMIC.iter().enumerate() {
-        f.set_row(d, &fd.row(row));
+    // A = F̄P: the dynamic rows are F_D P.
+    let fp = fd * p;
+    let mut a = *p;
+    for (r, &d) in M::DYNAMIC.iter().enumerate() {
+        a.set_row(d, &fp.row(r));
     }
-    f
+    // A F̄ᵀ: the dynamic columns are A F_Dᵀ.
+    let afd = a * fd.transpose();
+    for (r, &d) in M::DYNAMIC.iter().enumerate() {
+        a.set_column(d, &afd.column(r));
+    }
+    a
 }
 
 impl DesignObjective {
@@ -175,8 +184,7 @@ impl DesignObjective {
             let fd = Propagator::<M, NX, NY, ND, NA>::state_sensitivity(&z);
             let hk = model.output_jacobian(&p.full(&z), &kin);
             // Time update: only the dynamic rows of F̄ differ from the identity.
-            let f = full_transition::<M, NX, NY, ND, NA>(&fd);
-            cov = f * cov * f.transpose();
+            cov = propagate::<M, NX, NY, ND, NA>(&cov, &fd);
             for i in 0..NX {
                 cov[(i, i)] += data.process_variance[i];
             }
@@ -238,7 +246,6 @@ impl DesignObjective {
         lam[(data.phi_y, data.phi_y)] = 1.0;
         let mut lx = SVector::<f64, ND>::zeros();
         let mut kg = KnotGradient::new(self.grid);
-        let eye = SMatrix::<f64, NX, NX>::identity();
         for k in (1..=samples).rev() {
             let (pk, gain, hk) = (
                 &tape.posterior[k],
@@ -246,14 +253,28 @@ impl DesignObjective {
                 &tape.output_jacobian[k - 1],
             );
             // (R2), measurement update.
+            // Λ⁻ as the product with I − KH, not expanded into Λ − HᵀKᵀΛ − ΛKH + …: the
+            // expansion cancels large terms (it lost 3 digits of Λ⁻ in a test).
             let theta: SMatrix<f64, NY, NX> = (gain.transpose() * lam) * pk * -2.0;
-            let ikh = eye - gain * hk;
+            let ikh = SMatrix::<f64, NX, NX>::identity() - gain * hk;
             let lam_minus = ikh.transpose() * lam * ikh;
-            // (R2), time update.
-            let f = full_transition::<M, NX, NY, ND, NA>(&tape.step_jacobian[k - 1]);
-            let lf = lam_minus * f;
-            let gamma = (lf * tape.posterior[k - 1]) * 2.0;
-            lam = f.transpose() * lf;
+            // (R2), time update, with F̄ the identity but for its dynamic rows F_D:
+            // Λ⁻F̄ = Λ⁻Z + Λ⁻[:, D]F_D and F̄ᵀ(Λ⁻F̄) = Z(Λ⁻F̄) + F_Dᵀ(Λ⁻F̄)[D, :] (Z the
+            // identity without the dynamic entries); Γ's dynamic rows are 2(Λ⁻F̄)[D, :]P.
+            let fd = &tape.step_jacobian[k - 1];
+            let lam_d = SMatrix::<f64, NX, ND>::from_fn(|i, r| lam_minus[(i, M::DYNAMIC[r])]);
+            let mut lf = lam_minus;
+            for &d in &M::DYNAMIC {
+                lf.column_mut(d).fill(0.0);
+            }
+            lf += lam_d * fd;
+            let lf_d = SMatrix::<f64, ND, NX>::from_fn(|r, j| lf[(M::DYNAMIC[r], j)]);
+            let gamma_d = (lf_d * tape.posterior[k - 1]) * 2.0;
+            lam = lf;
+            for &d in &M::DYNAMIC {
+                lam.row_mut(d).fill(0.0);
+            }
+            lam += fd.transpose() * lf_d;
             // The output term at t_k: ∂ tr(Θ^T H)/∂(x_k, κ_k).
             let t_k = k as f64 * dt;
             let last = &tape.steps[k * m - 1].3[2];
@@ -262,8 +283,7 @@ impl DesignObjective {
             lx += cx;
             kg.add(t_k, ckin[0], ckin[1]);
             // Λ_Y(t_k) = Γ on the dynamic rows and active columns.
-            let mut ly =
-                SMatrix::<f64, ND, NA>::from_fn(|r, c| gamma[(M::DYNAMIC[r], M::ACTIVE[c])]);
+            let mut ly = SMatrix::<f64, ND, NA>::from_fn(|r, c| gamma_d[(r, M::ACTIVE[c])]);
             for (z0, t0, h, kins) in tape.steps[(k - 1) * m..k * m].iter().rev() {
                 reverse_step::<M, NX, NY, ND, NA, P>(
                     &p, &nominal, z0, *t0, *h, kins, &mut lx, &mut ly, &mut kg,
