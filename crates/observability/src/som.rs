@@ -468,31 +468,33 @@ fn fold_rows<const NX: usize>(r: &mut [[f64; NX]; NX], w: [&mut [[f64; NX]]; 2],
         let alpha = if x0 >= 0.0 { -norm } else { norm };
         let v0 = x0 - alpha;
         let scale = 2.0 / (v0 * v0 + sig);
-        // Columns j > k only (columns < k are already zero in r[k] and in w); the slices run
-        // to the full width, where the padding columns hold zeros and stay zero.
+        // f over the full row width: fixed-length loops the compiler unrolls and vectorises.
+        // Columns j < k hold zeros in r[k] and in w, so f_j = 0 there and the updates leave
+        // them zero; column k itself is set exactly below (r[k][k] = α, w[·][k] = 0). For
+        // j > k every f_j and every update is the same sum in the same order as over the
+        // slice k + 1.., so the result is bit-identical.
         let mut f = [0.0f64; NX];
-        let f = &mut f[k + 1..];
-        for (fj, rj) in f.iter_mut().zip(&r[k][k + 1..]) {
+        for (fj, rj) in f.iter_mut().zip(&r[k]) {
             *fj = v0 * rj;
         }
         for block in [&*w0, &*w1] {
             for row in block {
                 let wik = row[k];
-                for (fj, wj) in f.iter_mut().zip(&row[k + 1..]) {
+                for (fj, wj) in f.iter_mut().zip(row) {
                     *fj += wik * wj;
                 }
             }
         }
-        for fj in f.iter_mut() {
+        for fj in &mut f {
             *fj *= scale;
         }
-        for (rj, fj) in r[k][k + 1..].iter_mut().zip(f.iter()) {
+        for (rj, fj) in r[k].iter_mut().zip(&f) {
             *rj -= fj * v0;
         }
         for block in [&mut *w0, &mut *w1] {
             for row in block.iter_mut() {
                 let wik = row[k];
-                for (wj, fj) in row[k + 1..].iter_mut().zip(f.iter()) {
+                for (wj, fj) in row.iter_mut().zip(&f) {
                     *wj -= fj * wik;
                 }
                 row[k] = 0.0;
@@ -529,11 +531,13 @@ fn householder_r<const NX: usize, const NY: usize, const ND: usize>(
             *x = 0.0;
         }
         if vnorm2 > 0.0 {
+            // Over the whole column (fixed length, vectorised): v is zero outside k..m, so
+            // the extra terms are exact zeros and the sums and updates are the slice's.
             for col in a.iter_mut().take(d).skip(k + 1) {
                 let col = col.as_flattened_mut();
-                let dot: f64 = v[k..m].iter().zip(&col[k..m]).map(|(p, q)| p * q).sum();
+                let dot: f64 = v.iter().zip(col.iter()).map(|(p, q)| p * q).sum();
                 let f = 2.0 * dot / vnorm2;
-                for (x, p) in col[k..m].iter_mut().zip(&v[k..m]) {
+                for (x, p) in col.iter_mut().zip(v.iter()) {
                     *x -= f * p;
                 }
             }
