@@ -398,14 +398,10 @@ impl DesignObjective {
     /// # Errors
     /// A knot list that does not fit the grid; a non-finite integration.
     pub fn value(&self, q: &[f64]) -> Result<f64, DesignError> {
-        let platform = self.platform(q)?;
         if self.is_driven() {
-            return with_model!(&platform, |m| self.riccati_bound(
-                &m,
-                &self.idx,
-                self.samples
-            ));
+            return self.phi_y_bound(q);
         }
+        let platform = self.platform(q)?;
         if self.objective.is_som() {
             return with_model!(&platform, |m| self
                 .som_value_gradient(&m, false)
@@ -1050,23 +1046,7 @@ fn rk4_step<M, const NX: usize, const NY: usize, const ND: usize, const NA: usiz
 ) where
     M: AlignmentModel<NX, NY, ND, NA>,
 {
-    let model = p.model();
-    let derivative = |z: &Augmented<ND, NA>, k: &Kinematics| -> Augmented<ND, NA> {
-        let full = p.full(z);
-        let f = model.rates(&full, k);
-        let ja = model.active_tangent(&full, k);
-        let mut s = ja.fixed_columns::<ND>(0) * z.s;
-        // The constant columns get the direct forcing ∂f/∂X_C.
-        for c in ND..NA {
-            for r in 0..ND {
-                s[(r, c)] += ja[(r, c)];
-            }
-        }
-        Augmented {
-            x: SVector::from(f),
-            s,
-        }
-    };
+    let derivative = |z: &Augmented<ND, NA>, k: &Kinematics| stage_rates(p, z, k);
     let axpy = |d: &Augmented<ND, NA>, a: f64| Augmented {
         x: z.x + d.x * a,
         s: z.s + d.s * a,
@@ -1078,6 +1058,35 @@ fn rk4_step<M, const NX: usize, const NY: usize, const ND: usize, const NA: usiz
     let w = h / 6.0;
     z.x += (d1.x + (d2.x + d3.x) * 2.0 + d4.x) * w;
     z.s += (d1.s + (d2.s + d3.s) * 2.0 + d4.s) * w;
+}
+
+/// (f, ∂f/∂X_D·S + [0 | ∂f/∂X_C]) at a stage z (Eqs. 23, 26): the arithmetic of the model
+/// crate's propagator, shared by the forward sweeps and the Riccati adjoint's recomputation
+/// of the stages.
+#[inline]
+fn stage_rates<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    p: &Propagator<'_, M, NX, NY, ND, NA>,
+    z: &Augmented<ND, NA>,
+    k: &Kinematics,
+) -> Augmented<ND, NA>
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let model = p.model();
+    let full = p.full(z);
+    let f = model.rates(&full, k);
+    let ja = model.active_tangent(&full, k);
+    let mut s = ja.fixed_columns::<ND>(0) * z.s;
+    // The constant columns get the direct forcing ∂f/∂X_C.
+    for c in ND..NA {
+        for r in 0..ND {
+            s[(r, c)] += ja[(r, c)];
+        }
+    }
+    Augmented {
+        x: SVector::from(f),
+        s,
+    }
 }
 
 /// ∂F/∂(x, κ) of one stage, F = (f, f_X[y; v_C]): `f` the rows of f, `fy` those of

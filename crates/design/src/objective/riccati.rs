@@ -62,7 +62,7 @@
 //! sample and one hyper-dual evaluation of f per RK4 stage — independent of the number of
 //! knots.
 
-use super::{DesignObjective, StepKinematics, rk4_step, step_times};
+use super::{DesignObjective, StepKinematics, rk4_step, stage_rates, step_times};
 use crate::error::DesignError;
 use crate::knots::KnotGradient;
 use alignlab_model::{AlignmentModel, Augmented, Kinematics, Propagator, Turntable};
@@ -364,31 +364,6 @@ where
         }
     }
     (cx, ck)
-}
-
-/// (f, J_A[Y; E]) at a stage: the propagator's derivative, recomputed for the reverse sweep.
-fn stage_rates<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
-    p: &Propagator<'_, M, NX, NY, ND, NA>,
-    z: &Augmented<ND, NA>,
-    k: &Kinematics,
-) -> Augmented<ND, NA>
-where
-    M: AlignmentModel<NX, NY, ND, NA>,
-{
-    let model = p.model();
-    let full = p.full(z);
-    let f = model.rates(&full, k);
-    let ja = model.active_tangent(&full, k);
-    let mut s = ja.fixed_columns::<ND>(0) * z.s;
-    for c in ND..NA {
-        for r in 0..ND {
-            s[(r, c)] += ja[(r, c)];
-        }
-    }
-    Augmented {
-        x: SVector::from(f),
-        s,
-    }
 }
 
 /// The cotangent of one stage's (x, Y) and of its kinematics (∂/∂A, ∂/∂V) from the
