@@ -7,27 +7,38 @@ use alignlab_model::units::DEG_PER_S;
 use alignlab_model::{ModelKind, RotationProfile, State};
 use alignlab_sweep::{EvalSettings, ObjectiveKind};
 
-fn check(settings: &EvalSettings, grid: KnotGrid, q: &[f64]) {
-    let obj = DesignObjective::new(grid, settings, ObjectiveKind::PhiYBound).unwrap();
-    let vg = obj.value_gradient(q).unwrap();
-    assert!((vg.value - obj.value(q).unwrap()).abs() <= 1e-15 * vg.value);
-    let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-    assert!(scale > 0.0);
+/// The adjoint gradient `gradient` of `obj` at `q` against central differences of its value
+/// with step `h` (rad/s): every component within 1e-5 of the largest, which must be > 0.
+/// Truncation goes as h², round-off as ε·value/h; h = 1e-4 ω_max balances them for the
+/// bounds (the SOM's tiny singular values take 1e-5).
+fn assert_matches_central_differences(
+    obj: &DesignObjective,
+    q: &[f64],
+    gradient: &[f64],
+    h: f64,
+    what: &str,
+) {
+    let scale = gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    assert!(scale > 0.0, "{what}: a zero gradient");
     for j in 0..q.len() {
-        // Central differences: truncation ~h², round-off ~ε φ / h; h = 1e-4 ω_max balances.
-        let h = 1e-4 * DEG_PER_S;
         let mut qp = q.to_vec();
         qp[j] += h;
         let mut qm = q.to_vec();
         qm[j] -= h;
         let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
-        let err = (vg.gradient[j] - fd).abs();
         assert!(
-            err <= 1e-5 * scale,
-            "knot {j}: adjoint {:e}, central difference {fd:e} (largest component {scale:e})",
-            vg.gradient[j]
+            (gradient[j] - fd).abs() <= 1e-5 * scale,
+            "{what}, knot {j}: adjoint {:e}, central difference {fd:e} (largest {scale:e})",
+            gradient[j]
         );
     }
+}
+
+fn check(settings: &EvalSettings, grid: KnotGrid, q: &[f64]) {
+    let obj = DesignObjective::new(grid, settings, ObjectiveKind::PhiYBound).unwrap();
+    let vg = obj.value_gradient(q).unwrap();
+    assert!((vg.value - obj.value(q).unwrap()).abs() <= 1e-15 * vg.value);
+    assert_matches_central_differences(&obj, q, &vg.gradient, 1e-4 * DEG_PER_S, "φy bound");
 }
 
 fn wavy(grid: &KnotGrid) -> Vec<f64> {
@@ -197,23 +208,13 @@ fn riccati_gradient_matches_central_differences() {
         let q = wavy(&grid);
         let vg = obj.value_gradient(&q).unwrap();
         assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-15 * vg.value);
-        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-        assert!(scale > 0.0);
-        for j in 0..q.len() {
-            let h = 1e-4 * DEG_PER_S;
-            let mut qp = q.clone();
-            qp[j] += h;
-            let mut qm = q.clone();
-            qm[j] -= h;
-            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
-            let err = (vg.gradient[j] - fd).abs();
-            assert!(
-                err <= 1e-5 * scale,
-                "substeps {substeps}, knot {j}: adjoint {:e}, central difference {fd:e} \
-                 (largest component {scale:e})",
-                vg.gradient[j]
-            );
-        }
+        assert_matches_central_differences(
+            &obj,
+            &q,
+            &vg.gradient,
+            1e-4 * DEG_PER_S,
+            &format!("Riccati bound, {substeps} substeps, nominal × {scale}"),
+        );
     }
 }
 
@@ -321,22 +322,7 @@ fn every_information_objective_has_its_value_and_gradient() {
             kind.name(),
             vg.value
         );
-        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-        assert!(scale > 0.0, "{}", kind.name());
-        for j in 0..q.len() {
-            let h = 1e-4 * DEG_PER_S;
-            let mut qp = q.clone();
-            qp[j] += h;
-            let mut qm = q.clone();
-            qm[j] -= h;
-            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
-            assert!(
-                (vg.gradient[j] - fd).abs() <= 1e-5 * scale,
-                "{} knot {j}: adjoint {:e}, central difference {fd:e} (largest {scale:e})",
-                kind.name(),
-                vg.gradient[j]
-            );
-        }
+        assert_matches_central_differences(&obj, &q, &vg.gradient, 1e-4 * DEG_PER_S, kind.name());
     }
 }
 
@@ -405,21 +391,6 @@ fn som_objectives_have_their_value_and_gradient() {
             vg.value
         );
         assert_eq!(vg.value, obj.value(&q).unwrap());
-        let scale = vg.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()));
-        assert!(scale > 0.0, "{}", kind.name());
-        for j in 0..q.len() {
-            let h = 1e-5 * DEG_PER_S;
-            let mut qp = q.clone();
-            qp[j] += h;
-            let mut qm = q.clone();
-            qm[j] -= h;
-            let fd = (obj.value(&qp).unwrap() - obj.value(&qm).unwrap()) / (2.0 * h);
-            assert!(
-                (vg.gradient[j] - fd).abs() <= 1e-5 * scale,
-                "{} knot {j}: adjoint {:e}, central difference {fd:e} (largest {scale:e})",
-                kind.name(),
-                vg.gradient[j]
-            );
-        }
+        assert_matches_central_differences(&obj, &q, &vg.gradient, 1e-5 * DEG_PER_S, kind.name());
     }
 }
