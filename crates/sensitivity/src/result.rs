@@ -66,7 +66,11 @@ impl SensitivitySeries {
     pub(crate) fn push(&mut self, t: f64, y: &[f64], sigma: &DMatrixView<'_, f64>) {
         self.times_s.push(t);
         self.outputs.extend_from_slice(y);
-        self.sigma.extend(sigma.iter());
+        // One copy per contiguous column (element by element through the view's iterator
+        // was a tenth of the sensitivity run).
+        for column in sigma.column_iter() {
+            self.sigma.extend_from_slice(column.as_slice());
+        }
     }
 
     /// The model's states (the columns of Σ).
