@@ -42,7 +42,7 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         ),
     };
     let gradient = if def.driving_noise.is_some() {
-        "an adjoint of the Riccati recursion and of the RK4 linearisation"
+        "an adjoint of the Riccati recursion and of the RK4 linearisation; the families are searched under white noise (the sweep has no process noise) and their best members scored under the bias instability"
     } else {
         "an adjoint of the RK4 sensitivity integration"
     };
