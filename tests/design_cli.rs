@@ -4,7 +4,7 @@
 //! replaced as a whole; nothing written by a refused or failed run).
 
 mod common;
-use common::{alignlab, stderr, stdout, temp_dir};
+use common::{alignlab, files, leftovers, stderr, stdout, temp_dir};
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -109,40 +109,6 @@ fn num(s: &str) -> f64 {
 
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
-}
-
-/// Every file below `dir`, relative, sorted.
-fn files(dir: &Path) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).unwrap().to_string_lossy().into_owned());
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// The staging folders alignlab left next to `target`.
-fn leftovers(target: &Path) -> Vec<String> {
-    let name = target.file_name().unwrap().to_string_lossy().into_owned();
-    std::fs::read_dir(target.parent().unwrap())
-        .map(|rd| {
-            rd.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(&format!(".{name}.alignlab-")))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! hand it corrupted shards. Nothing may panic, hang, or lose a file.
 
 mod common;
-use common::{alignlab, stderr, temp_dir};
+use common::{alignlab, files, leftovers, stderr, temp_dir};
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -23,45 +23,6 @@ fn assert_one_line(o: &Output, code: i32, needle: &str) {
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
     assert!(err.contains(needle), "names {needle:?}: {err}");
     assert!(!err.contains("panicked"), "{err}");
-}
-
-/// Every file below `dir`, relative, sorted.
-fn files(dir: &Path) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(rd) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(
-                    p.strip_prefix(dir)
-                        .unwrap_or(&p)
-                        .to_string_lossy()
-                        .into_owned(),
-                );
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// Hidden staging leftovers (`.NAME.alignlab-…`) next to `target`.
-fn leftovers(target: &Path) -> Vec<String> {
-    let name = target.file_name().unwrap().to_string_lossy().into_owned();
-    std::fs::read_dir(target.parent().unwrap())
-        .map(|rd| {
-            rd.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(&format!(".{name}.alignlab-")))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 #[test]

@@ -340,6 +340,12 @@ fn objective_text(kind: ObjectiveKind, internal: f64) -> String {
     }
 }
 
+/// A name column as wide as its longest entry, at least `min` (counted in characters, not
+/// bytes: the names hold `×` and `″`).
+fn column_width<'a>(names: impl Iterator<Item = &'a str>, min: usize) -> usize {
+    names.map(|n| n.chars().count()).max().unwrap_or(0).max(min)
+}
+
 /// The plain-text summary.
 #[must_use]
 pub fn text(out: &DesignOutput) -> String {
@@ -385,11 +391,7 @@ pub fn text(out: &DesignOutput) -> String {
             format_g(b / out.optimal_phi_y_bound, 3)
         );
     }
-    // Name columns as wide as their longest entry (counted in characters, not bytes).
-    let width = |names: &mut dyn Iterator<Item = &str>, min: usize| {
-        names.map(|n| n.chars().count()).max().unwrap_or(0).max(min)
-    };
-    let wr = width(&mut out.references.iter().map(|r| r.name.as_str()), 7);
+    let wr = column_width(out.references.iter().map(|r| r.name.as_str()), 7);
     let _ = writeln!(
         s,
         "\n{:<wr$} {:>7} {:>11} {:>14}  within limits",
@@ -419,7 +421,7 @@ pub fn text(out: &DesignOutput) -> String {
             format_g(d.optimal_objective_value, 6)
         );
     }
-    let ws = width(&mut d.starts.iter().map(|st| st.source.as_str()), 5);
+    let ws = column_width(d.starts.iter().map(|st| st.source.as_str()), 5);
     let (hs, he) = (format!("start {unit}"), format!("end {unit}"));
     let (wv, we) = (hs.chars().count().max(10), he.chars().count().max(8));
     let _ = writeln!(

@@ -701,6 +701,7 @@ impl DesignObjective {
         }
         let s = self.noise.sigma();
         Ok(riccati::RiccatiData {
+            nominal: self.nominal_point()?,
             prior_variance,
             process_variance,
             r: s * s,
@@ -797,6 +798,14 @@ impl DesignObjective {
         Ok(ValueGradient { value, gradient })
     }
 
+    /// The nominal point as the model's fixed-size state.
+    fn nominal_point<const NX: usize>(&self) -> Result<[f64; NX], DesignError> {
+        self.nominal
+            .as_slice()
+            .try_into()
+            .map_err(|_| DesignError::NonFinite { what: "nominal" })
+    }
+
     /// The kinematics at the midpoint of the step from `t0` (kinematics `k0`) to `t0 + h`,
     /// as the propagator computes them (so the reverse sweep sees the forward's numbers bit
     /// for bit).
@@ -819,11 +828,7 @@ impl DesignObjective {
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let nominal: [f64; NX] = self
-            .nominal
-            .as_slice()
-            .try_into()
-            .map_err(|_| DesignError::NonFinite { what: "nominal" })?;
+        let nominal = self.nominal_point::<NX>()?;
         let p = Propagator::new(model, &nominal, self.midpoint);
         let mut z: Augmented<ND, NA> = p.initial();
         let tt = model.turntable();

@@ -69,9 +69,11 @@ use alignlab_model::{AlignmentModel, Augmented, Kinematics, Propagator, Turntabl
 use nalgebra::{Const, SMatrix, SVector, U1};
 use num_dual::{Derivative, HyperDualSVec64};
 
-/// The recursion's constant data: which states are estimated, their prior variances, the
-/// process variance per sample interval and R.
+/// The recursion's constant data: the nominal point, which states are estimated, their prior
+/// variances, the process variance per sample interval and R.
 pub(super) struct RiccatiData<const NX: usize> {
+    /// The nominal point the recursion is linearised about.
+    pub nominal: [f64; NX],
     /// Prior variance per state (0 for the held ones).
     pub prior_variance: [f64; NX],
     /// Process variance per sampling interval per state (0 for the held ones).
@@ -152,11 +154,7 @@ impl DesignObjective {
     where
         M: AlignmentModel<NX, NY, ND, NA>,
     {
-        let nominal: [f64; NX] = self
-            .nominal
-            .as_slice()
-            .try_into()
-            .map_err(|_| DesignError::NonFinite { what: "nominal" })?;
+        let nominal = data.nominal;
         let p = Propagator::new(model, &nominal, self.midpoint);
         let tt: Turntable<'_> = model.turntable();
         let mut kin = tt.at(0.0);
@@ -238,7 +236,7 @@ impl DesignObjective {
         M: AlignmentModel<NX, NY, ND, NA>,
     {
         debug_assert!(ND + 2 <= P);
-        let nominal: [f64; NX] = std::array::from_fn(|i| self.nominal[i]);
+        let nominal = data.nominal;
         let p = Propagator::new(model, &nominal, self.midpoint);
         let samples = tape.gain.len();
         let (dt, m) = (self.settings.sample_interval_s, self.settings.substeps);
