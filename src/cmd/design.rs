@@ -98,15 +98,8 @@ pub struct DesignOutput {
     pub design_seconds: f64,
 }
 
-fn curve(
-    s: &DesignScenario,
-    profile: &RotationProfile,
-    end_s: f64,
-) -> anyhow::Result<Vec<(f64, f64)>> {
-    Ok(s.definition
-        .design_objective()?
-        .bound_curve(profile, end_s, 5)?)
-}
+/// Samples between the points of the bound-versus-time curves.
+const CURVE_STRIDE: usize = 5;
 
 /// Run the design and its verification.
 ///
@@ -127,7 +120,7 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
         phi_y_bound: result.optimal_phi_y_bound,
         yardstick_phi_y_bound: result.yardstick_phi_y_bound,
         within_limits: result.violations.is_empty(),
-        curve: curve(s, &result.profile, t)?,
+        curve: obj.bound_curve(&result.profile, t, CURVE_STRIDE)?,
     }];
     // Schemes I and II over their own revolution (360 s), the best of each family over its
     // own alignment time.
@@ -163,7 +156,7 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
         references.push(Reference {
             yardstick_phi_y_bound: yardstick_at(s, &profile, end)?,
             name,
-            curve: curve(s, &profile, end)?,
+            curve: obj.bound_curve(&profile, end, CURVE_STRIDE)?,
             within_limits: a.feasible(),
             profile,
             duration_s: end,
