@@ -116,7 +116,10 @@ fn in_range(
     expected: &'static str,
 ) -> Result<f64, ModelError> {
     let display = value / unit;
-    if value.is_finite() && (lo..=hi).contains(&display) {
+    // The range in SI, converted as the caller converts its input (v · unit): a limit written
+    // in the file's unit (1e6 °/√h) is then inside, which v · unit / unit (1.0000000000000001e6)
+    // would not be.
+    if value.is_finite() && (lo * unit..=hi * unit).contains(&value) {
         Ok(value)
     } else {
         Err(ModelError::InvalidParameter {
@@ -286,6 +289,17 @@ impl GyroNoise {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// The range's ends, written in the file's units and converted as the scenario converts
+    /// them, are inside; just beyond them is not.
+    #[test]
+    fn range_ends_in_file_units_are_accepted() {
+        let (lo, hi) = ARW_RANGE_DEG_RT_H;
+        assert!(GyroNoise::white(hi * DEG_PER_RT_H).is_ok());
+        assert!(GyroNoise::white(lo * DEG_PER_RT_H).is_ok());
+        assert!(GyroNoise::white(hi * 1.000_001 * DEG_PER_RT_H).is_err());
+        assert!(GyroNoise::white(lo * 0.999_999 * DEG_PER_RT_H).is_err());
+    }
 
     #[test]
     fn sigma_at_interval_is_a_density() {
