@@ -50,6 +50,14 @@ pub enum ModelError {
         /// The valid names.
         expected: String,
     },
+    /// A target that is not a state, a named target or a linear combination of states.
+    #[error("target `{target}`: {reason}")]
+    InvalidTarget {
+        /// The target as given.
+        target: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A state subset is empty or repeats a state.
     #[error("state subset: {reason}")]
     InvalidSubset {

@@ -46,6 +46,7 @@ pub mod propagate;
 pub mod schema;
 pub mod state;
 pub mod tangent;
+pub mod target;
 pub mod units;
 
 pub use error::ModelError;
@@ -58,3 +59,4 @@ pub use noise::{BiasInstability, GyroNoise};
 pub use profile::{RateSegment, RotationProfile};
 pub use propagate::{Augmented, Midpoint, Propagator, StepSensitivity, propagate_step, rk4_step};
 pub use state::{Output, State, StateKind, StateSet, StateValues};
+pub use target::{NamedTarget, Target};

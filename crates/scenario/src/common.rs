@@ -519,6 +519,27 @@ pub fn resolve_model(
     }
 }
 
+/// The target an analysis file names (`target`, default the platform azimuth φy) among
+/// the states of its model ([`alignlab_model::Target::parse`]).
+///
+/// # Errors
+/// [`ScenarioError::Schema`] on the key `target` for a target that is not a state of the
+/// model, a named target, or a combination of states of one unit.
+pub fn resolve_target(
+    target: Option<&str>,
+    model_states: &[State],
+) -> Result<alignlab_model::Target, ScenarioError> {
+    target.map_or_else(
+        || Ok(alignlab_model::Target::default()),
+        |text| {
+            alignlab_model::Target::parse(text, model_states).map_err(|e| ScenarioError::Schema {
+                key: "target".into(),
+                message: e.to_string(),
+            })
+        },
+    )
+}
+
 /// Convert serde-with-path errors to one-line schema errors naming the key.
 pub(crate) fn schema_error<E: std::fmt::Display>(
     e: serde_path_to_error::Error<E>,

@@ -47,7 +47,7 @@ pub mod sweep;
 
 pub use common::{
     FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_model,
-    resolve_site, resolve_state_values, resolve_states,
+    resolve_site, resolve_state_values, resolve_states, resolve_target,
 };
 pub use conclusions::ConclusionsScenario;
 pub use design::DesignScenario;
@@ -72,6 +72,9 @@ pub const ANALYSIS_KINDS: &[&str] = &[
     "conclusions",
 ];
 
+/// The analysis kinds that take a `target` (the others refuse the key).
+pub const TARGET_KINDS: &[&str] = &[];
+
 /// An analysis file as written (after overrides), before validation.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,6 +93,9 @@ pub struct RawFile {
     pub model: Option<String>,
     /// Correlation time of the bias-instability states, s (models that have them).
     pub bias_correlation_time_s: Option<f64>,
+    /// The quantity the analysis is about: a state, a combination of states of one unit, or
+    /// a named target (default: the platform azimuth φy). See [`resolve_target`].
+    pub target: Option<String>,
     /// The default rotation profile.
     pub profile: Option<RawProfile>,
     /// Observability settings.
@@ -184,6 +190,15 @@ pub fn load(
         serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(common::schema_error)?;
     let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
     let model = resolve_model(raw.model.as_deref(), raw.bias_correlation_time_s)?;
+    if raw.target.is_some() {
+        resolve_target(raw.target.as_deref(), model.states())?;
+        if !TARGET_KINDS.contains(&raw.analysis.as_str()) {
+            return Err(ScenarioError::Schema {
+                key: "target".into(),
+                message: format!("not used by analysis = {:?}", raw.analysis),
+            });
+        }
+    }
     let sections = [
         (
             "observability",
