@@ -3,6 +3,7 @@
 
 mod common;
 use common::{alignlab, stderr, stdout, temp_dir};
+use std::path::Path;
 
 #[test]
 fn table1_ranks_12_and_15() {
@@ -121,11 +122,26 @@ fn bad_input_is_one_line_with_status_2() {
 
 #[test]
 fn report_is_deterministic_and_check_detects_staleness() {
+    // Two of the paper's analyses, not the whole report: the full report runs in the release
+    // build (`report --check` in CI); in a debug build three of them would take minutes.
     let dir = temp_dir("report");
+    let input = dir.join("analyses");
+    std::fs::create_dir_all(&input).unwrap();
+    for f in ["table1.toml", "table2.toml"] {
+        std::fs::copy(Path::new("analyses").join(f), input.join(f)).unwrap();
+    }
     let a = dir.join("a");
     let b = dir.join("b");
+    let report = |out: &Path, check: bool| {
+        let mut args = vec!["report", "--quiet", "--analyses", input.to_str().unwrap()];
+        args.extend(["--out", out.to_str().unwrap()]);
+        if check {
+            args.push("--check");
+        }
+        alignlab(&args)
+    };
     for d in [&a, &b] {
-        let o = alignlab(&["report", "--quiet", "--out", d.to_str().unwrap()]);
+        let o = report(d, false);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     for f in [
@@ -139,10 +155,10 @@ fn report_is_deterministic_and_check_detects_staleness() {
         let y = std::fs::read(b.join(f)).unwrap();
         assert_eq!(x, y, "{f} differs between two runs");
     }
-    let o = alignlab(&["report", "--check", "--out", a.to_str().unwrap()]);
+    let o = report(&a, true);
     assert!(o.status.success(), "{}", stderr(&o));
     std::fs::write(a.join("paper/table1.md"), "stale").unwrap();
-    let o = alignlab(&["report", "--check", "--out", a.to_str().unwrap()]);
+    let o = report(&a, true);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("paper/table1.md"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
