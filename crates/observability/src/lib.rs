@@ -29,6 +29,14 @@
 //! the SVD of the n × n triangle), in fixed-size arrays sized by the model, reusing a scratch
 //! buffer: see [`SomWorkspace`].
 //!
+//! ## The time-varying system beside it
+//! Freezing F at each segment start is the paper's test, not the system's: a direction that
+//! is invisible only because it turns with the turntable is unobservable in the time-varying
+//! system and seen by every frozen segment. [`time_varying`] computes the rank and null space
+//! of the time-varying system over the run from the stacked output sensitivity (the Fisher
+//! information without priors), with its own tolerance policy and three rank methods, and
+//! [`compare_with_pwcs`] names the directions the PWCS test misses.
+//!
 //! The entry points take a [`PlatformModel`](alignlab_model::PlatformModel) and dispatch to
 //! its concrete model; the `*_model` variants ([`analyze_model`],
 //! [`stripped_observability_model`], [`SomWorkspace::decompose_model`]) take the concrete
@@ -38,6 +46,7 @@ mod error;
 mod segments;
 mod som;
 pub mod sparse;
+pub mod time_varying;
 
 pub use error::ObservabilityError;
 pub use segments::segment_starts;
@@ -46,3 +55,7 @@ pub use som::{
     TolerancePolicy, analyze, analyze_model, stripped_observability, stripped_observability_model,
 };
 pub use sparse::SparseDirection;
+pub use time_varying::{
+    Estimability, PwcsComparison, TimeVaryingObservability, TimeVaryingProblem,
+    analyze_time_varying, compare_with_pwcs, output_sensitivities, output_sensitivities_model,
+};

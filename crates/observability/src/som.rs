@@ -45,7 +45,7 @@ impl TolerancePolicy {
         }
     }
 
-    fn validate(self) -> Result<Self, ObservabilityError> {
+    pub(crate) fn validate(self) -> Result<Self, ObservabilityError> {
         let check = |key, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
@@ -234,6 +234,12 @@ pub struct ObservabilityAnalysis {
     /// The right singular vector of the smallest singular value (always reported: the
     /// least observable combination, even at full rank).
     pub weakest_direction: Direction,
+    /// The unit right singular vectors of the singular values at or below τ, in full (the
+    /// column order of `states`), for comparisons with other tests
+    /// ([`crate::compare_with_pwcs`]); not serialised.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub null_vectors: Vec<Vec<f64>>,
 }
 
 /// Build the stripped observability matrix (Eq. 20) of `problem` for `model`.
@@ -755,5 +761,6 @@ where
         unobservable_directions,
         unobservable_basis,
         weakest_direction,
+        null_vectors: all[rank..].to_vec(),
     })
 }

@@ -1,11 +1,16 @@
-//! Finding 4: under the consistent mechanisations the relabelling directions (M9) are
-//! unobservable, so scheme II's SOM has rank 12, the accelerometer-frame azimuth φy is not
-//! estimable and the azimuth of the X-gyro input axis, φy + Δox, is.
+//! Under the consistent mechanisations the relabelling directions (M9) are unobservable, so
+//! scheme II's SOM has rank 12 and the accelerometer-frame azimuth φy is not estimable. The
+//! SOM's rank is the PWCS test's, not the system's: under `levelled` the time-varying system
+//! has the same rank 12 and the azimuth of the X-gyro input axis, φy + Δox, is estimable;
+//! under `caged` it has rank 10 (two more directions that turn with the turntable, which
+//! every frozen segment sees) and not even φy + Δox is estimable.
 
 use alignlab_model::units::DEG;
 use alignlab_model::{ModelKind, PlatformModel, RotationProfile, Site, State};
+use alignlab_model::{StateSet, StateValues};
 use alignlab_observability::{
-    ObservabilityProblem, analyze, segment_starts, stripped_observability,
+    ObservabilityProblem, TimeVaryingProblem, TolerancePolicy, analyze, analyze_time_varying,
+    segment_starts, stripped_observability,
 };
 
 fn platform(kind: ModelKind, profile: RotationProfile) -> PlatformModel {
@@ -33,8 +38,11 @@ fn seen(q: &faer::Mat<f64>, v: &[f64], sigma_max: f64) -> f64 {
 }
 
 #[test]
-fn consistent_models_have_rank_12_and_estimate_only_the_gyro_azimuth() {
-    for kind in [ModelKind::Levelled, ModelKind::Caged] {
+fn consistent_models_have_pwcs_rank_12_and_the_time_varying_rank_decides_the_gyro_azimuth() {
+    for (kind, tv_rank, gyro_estimable) in [
+        (ModelKind::Levelled, 12, true),
+        (ModelKind::Caged, 10, false),
+    ] {
         for (scheme, profile) in [
             ("I", RotationProfile::scheme_i()),
             ("II", RotationProfile::scheme_ii()),
@@ -61,7 +69,8 @@ fn consistent_models_have_rank_12_and_estimate_only_the_gyro_azimuth() {
                 v
             };
             if scheme == "II" {
-                // ... and they are all of it: rank 12, with a gap of many decades.
+                // ... and they are all of the SOM's null space: PWCS rank 12, with a gap of
+                // many decades.
                 assert_eq!(a.rank, 12, "{}: {:?}", kind.name(), a.singular_values);
                 let gap = a.rank_gap.unwrap();
                 assert!(gap.ratio > 1e8, "{}: {gap:?}", kind.name());
@@ -82,6 +91,29 @@ fn consistent_models_have_rank_12_and_estimate_only_the_gyro_azimuth() {
                     let d: f64 = gyro_azimuth.iter().zip(&n).map(|(a, b)| a * b).sum();
                     assert!(d.abs() < 1e-15);
                 }
+                // The time-varying system: rank 12 under levelled, 10 under caged; φy is
+                // never estimable, φy + Δox only under levelled.
+                let tv = analyze_time_varying(
+                    &m,
+                    &TimeVaryingProblem {
+                        states: StateSet::all(states),
+                        sample_times: problem.segment_starts.clone(),
+                        substeps: 20,
+                        linearization_point: StateValues::zeros(states),
+                        tolerance: TolerancePolicy::Default,
+                    },
+                )
+                .unwrap();
+                assert_eq!(
+                    tv.rank,
+                    tv_rank,
+                    "{}: {:?}",
+                    kind.name(),
+                    tv.singular_values
+                );
+                assert!(!tv.estimability(&phi_y).estimable, "{}", kind.name());
+                let e = tv.estimability(&gyro_azimuth);
+                assert_eq!(e.estimable, gyro_estimable, "{}: {e:?}", kind.name());
             }
         }
     }
