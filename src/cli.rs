@@ -23,12 +23,21 @@ pub struct Cli {
 #[derive(Clone, Copy, Debug, Args)]
 pub struct LimitArgs {
     /// Refuse analyses estimated to need more memory than this, MB.
-    #[arg(long, value_name = "MB", default_value_t = crate::work::DEFAULT_MAX_MEMORY_MB, global = true)]
+    #[arg(long, value_name = "MB", default_value_t = crate::work::DEFAULT_MAX_MEMORY_MB, global = true, value_parser = limit, allow_negative_numbers = true)]
     pub max_memory_mb: f64,
     /// Refuse analyses estimated to need more work than this, in work units (10⁹ ≈ 1 s of
     /// one core).
-    #[arg(long, value_name = "UNITS", default_value_t = crate::work::DEFAULT_MAX_WORK, global = true)]
+    #[arg(long, value_name = "UNITS", default_value_t = crate::work::DEFAULT_MAX_WORK, global = true, value_parser = limit, allow_negative_numbers = true)]
     pub max_work: f64,
+}
+
+/// A limit: a finite number > 0 (NaN would switch the limit off, a negative one refuse
+/// everything).
+fn limit(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a finite number > 0, found {text:?}")),
+    }
 }
 
 impl LimitArgs {

@@ -21,6 +21,31 @@ pub fn exit_status(err: &anyhow::Error) -> u8 {
 #[error("{0}")]
 pub struct BadInput(pub String);
 
+/// The largest input file read (an analysis file, a CSV it names), bytes: a file named
+/// `/dev/zero` or a huge file given by mistake is refused instead of filling the memory.
+pub const MAX_INPUT_BYTES: u64 = 256 << 20;
+
+/// The text of the input file `path`, at most [`MAX_INPUT_BYTES`] long.
+///
+/// # Errors
+/// One line naming the file: it cannot be read, is larger than the limit, is not UTF-8.
+pub fn read_input(path: &Path) -> Result<String, String> {
+    use std::io::Read as _;
+    let cannot = |e: &dyn std::fmt::Display| format!("cannot read {}: {e}", path.display());
+    let file = std::fs::File::open(path).map_err(|e| cannot(&e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| cannot(&e))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(cannot(&format!(
+            "larger than {} MB, the largest input file read",
+            MAX_INPUT_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|_| cannot(&"stream did not contain valid UTF-8"))
+}
+
 /// Files named by an analysis are read relative to the analysis file's folder.
 #[derive(Debug)]
 pub struct RelativeFiles {
@@ -30,8 +55,7 @@ pub struct RelativeFiles {
 
 impl FileSource for RelativeFiles {
     fn read_to_string(&self, path: &str) -> Result<String, String> {
-        let p = self.base.join(path);
-        std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+        read_input(&self.base.join(path))
     }
 }
 
@@ -49,8 +73,7 @@ impl FileSource for EmbeddedFiles {
 
 /// Read, override and resolve an analysis file.
 pub fn analysis(file: &Path, set: &[String]) -> anyhow::Result<Analysis> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| BadInput(format!("cannot read {}: {e}", file.display())))?;
+    let text = read_input(file).map_err(BadInput)?;
     let files = RelativeFiles {
         base: file.parent().map(Path::to_path_buf).unwrap_or_default(),
     };

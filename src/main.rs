@@ -21,7 +21,14 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     output::install_interrupt_handler();
-    match try_main() {
+    let result = try_main();
+    // After SIGINT or SIGTERM: one line and status 130, whatever the main thread was doing
+    // (nothing is committed once the signal has arrived; see `output`).
+    if output::interrupted() {
+        output::say_interrupted();
+        return ExitCode::from(130);
+    }
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of our output has gone (`alignlab … | head`): stop quietly.
         Err(err) if err.chain().any(|e| e.is::<output::ClosedPipe>()) => ExitCode::SUCCESS,
@@ -54,13 +61,25 @@ fn clap_error(e: &clap::Error) -> anyhow::Result<()> {
         )
         .into()),
         _ => {
-            let first = text
+            // The error, what it lists (the missing arguments) and clap's hints ("a similar
+            // subcommand exists"), up to the usage: one line.
+            let mut line = String::new();
+            for l in text
                 .lines()
                 .map(str::trim)
-                .find(|l| !l.is_empty())
-                .unwrap_or("invalid arguments");
-            let first = first.strip_prefix("error: ").unwrap_or(first);
-            Err(load::BadInput(format!("{first} (see `alignlab --help`)")).into())
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+            {
+                let l = l.strip_prefix("error: ").unwrap_or(l);
+                if !line.is_empty() {
+                    line.push_str(if line.ends_with(':') { " " } else { "; " });
+                }
+                line.push_str(l);
+            }
+            if line.is_empty() {
+                line.push_str("invalid arguments");
+            }
+            Err(load::BadInput(format!("{line} (see `alignlab --help`)")).into())
         }
     }
 }

@@ -330,13 +330,19 @@ fn design_folders_follow_the_force_rules() {
         "my own picture"
     );
 
-    // A fresh folder, written twice: our own output is replaced as a whole.
+    // A fresh folder, written twice: our own output is replaced, a file of the user's
+    // added beside it is kept (the manifest says which files alignlab wrote).
     let o = run(&["--csv", fresh.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    std::fs::write(fresh.join("stale.csv"), "from an older run").unwrap();
+    std::fs::write(fresh.join("mine.csv"), "the user's").unwrap();
     let o = run(&["--csv", fresh.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(!fresh.join("stale.csv").exists(), "{:?}", files(&fresh));
+    assert_eq!(
+        std::fs::read_to_string(fresh.join("mine.csv")).unwrap(),
+        "the user's",
+        "{:?}",
+        files(&fresh)
+    );
     assert!(fresh.join("design_knots.csv").is_file());
     // Without a Monte Carlo the Monte Carlo files hold their header only.
     let (_, rows) = read_csv(&fresh.join("design_monte_carlo.csv"));

@@ -227,49 +227,6 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 #[test]
-fn an_interrupted_report_leaves_the_old_one_whole() {
-    let dir = temp_dir("report-interrupted");
-    let out = dir.join("report");
-    let analyses = dir.join("analyses");
-    std::fs::create_dir_all(&analyses).unwrap();
-    std::fs::copy("analyses/table1.toml", analyses.join("table1.toml")).unwrap();
-    let o = alignlab(&[
-        "report",
-        "--quiet",
-        "--out",
-        &out.display().to_string(),
-        "--analyses",
-        &analyses.display().to_string(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let before = snapshot(&out);
-    // The full report, interrupted once it has written part of its pages.
-    let child = bin()
-        .args(["report", "--quiet", "--out", &out.display().to_string()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    // Wait until the staging folder exists (the report is being built), then interrupt.
-    let start = Instant::now();
-    while leftovers(&out).is_empty() && start.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    std::thread::sleep(Duration::from_millis(300));
-    let _ = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status();
-    let o = child.wait_with_output().expect("wait");
-    if o.status.success() {
-        // The whole report finished before the signal: nothing to check.
-        return;
-    }
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert_eq!(snapshot(&out), before, "the old report is untouched");
-    assert!(leftovers(&out).is_empty(), "{:?}", leftovers(&out));
-}
-
-#[test]
 fn report_check_never_leaves_its_temporary_folder() {
     let dir = temp_dir("report-check");
     let analyses = dir.join("analyses");

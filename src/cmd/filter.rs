@@ -189,17 +189,14 @@ pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()
         return Err(super::wrong_kind(file, "filter", analysis.kind()));
     };
     let quiet = args.analysis.quiet;
-    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
-    let csv = super::staged_csv(
-        args.analysis.csv.as_deref(),
+    let outputs = super::outputs(
         args.out.as_deref(),
+        args.analysis.csv.as_deref(),
         args.analysis.force,
     )?;
     let result = run_with_progress(&scenario, args.runs, quiet)?;
     super::write_outputs(
-        args.out.as_deref(),
-        staged,
-        csv,
+        outputs,
         quiet,
         || csv_files(&result),
         |dir| write_figures(&result, dir),

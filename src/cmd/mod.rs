@@ -69,125 +69,103 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Where the figures of `--out DIR` are written: a staging folder, renamed into place once
-/// everything is written (see [`crate::output::Staged`]).
-pub fn staged_out(
-    out: Option<&std::path::Path>,
-    force: bool,
-) -> anyhow::Result<Option<crate::output::Staged>> {
-    out.map(|dir| crate::output::Staged::new(dir, crate::output::Kind::Figures, force))
-        .transpose()
+/// The `--out` and `--csv` folders of a command, checked and staged before any work is
+/// done, written after it, and moved into place together (see [`crate::output::Outputs`]):
+/// a run that fails or is interrupted leaves both folders as they were. When one folder is
+/// the other, or inside it, its files go into that folder's staging.
+#[derive(Debug)]
+pub struct Outputs {
+    out: Option<std::path::PathBuf>,
+    csv: Option<std::path::PathBuf>,
+    staged: crate::output::Outputs,
 }
 
-/// After the analysis: write the `--csv` files into their staging, the `--out` figures into
-/// theirs, then move both into place (the figures first) and say what was written unless
-/// `quiet`. `csv_files` and `figures` are only called when their folder was asked for.
+/// Check and stage the `--out` and `--csv` folders (a non-empty folder that is not
+/// alignlab output needs `force`), before the analysis runs.
 ///
 /// # Errors
-/// A file that cannot be written or moved into place.
-pub fn write_outputs(
+/// As [`crate::output::Staged::new`]; for `--csv`, as a bad input naming it.
+pub fn outputs(
     out: Option<&std::path::Path>,
-    staged: Option<crate::output::Staged>,
-    csv: Option<CsvTarget>,
+    csv: Option<&std::path::Path>,
+    force: bool,
+) -> anyhow::Result<Outputs> {
+    let staged = crate::output::Outputs::new(&[(None, out), (Some("--csv"), csv)], force)?;
+    Ok(Outputs {
+        out: out.map(std::path::Path::to_path_buf),
+        csv: csv.map(std::path::Path::to_path_buf),
+        staged,
+    })
+}
+
+impl Outputs {
+    /// Where the `--out` figures are written (a staging folder).
+    #[must_use]
+    pub fn figures_dir(&self) -> Option<&std::path::Path> {
+        self.staged.dir(0)
+    }
+
+    /// Where the `--csv` files are written (a staging folder).
+    #[must_use]
+    pub fn csv_dir(&self) -> Option<&std::path::Path> {
+        self.staged.dir(1)
+    }
+
+    /// Write `files` into the `--csv` staging folder; the paths they will have once
+    /// committed (none without `--csv`).
+    ///
+    /// # Errors
+    /// A file that cannot be written.
+    pub fn write_csv(&self, files: &[crate::csv::Csv]) -> anyhow::Result<Vec<std::path::PathBuf>> {
+        match (self.csv_dir(), &self.csv) {
+            (Some(staging), Some(dir)) => crate::csv::write_into(staging, dir, files),
+            _ => Ok(Vec::new()),
+        }
+    }
+
+    /// The `--csv` folder as given.
+    #[must_use]
+    pub fn csv(&self) -> Option<&std::path::Path> {
+        self.csv.as_deref()
+    }
+
+    /// Move both folders into place, together.
+    ///
+    /// # Errors
+    /// As [`crate::output::commit_all`].
+    pub fn commit(self) -> anyhow::Result<()> {
+        self.staged.commit()
+    }
+}
+
+/// After the analysis: write the `--csv` files and the `--out` figures into their staging,
+/// move both into place together and say what was written unless `quiet`. `csv_files` and
+/// `figures` are only called when their folder was asked for.
+///
+/// # Errors
+/// A file that cannot be written or moved into place; an interrupt.
+pub fn write_outputs(
+    outputs: Outputs,
     quiet: bool,
     csv_files: impl FnOnce() -> Vec<crate::csv::Csv>,
     figures: impl FnOnce(&std::path::Path) -> anyhow::Result<Vec<WrittenFigure>>,
 ) -> anyhow::Result<()> {
-    let csv_written = match &csv {
-        Some(c) => c.write(&csv_files(), staged.as_ref())?,
+    let csv_written = match outputs.csv_dir() {
+        Some(_) => outputs.write_csv(&csv_files())?,
         None => Vec::new(),
     };
-    if let (Some(dir), Some(staged)) = (out, staged) {
-        let written = figures(staged.path())?;
-        staged.commit()?;
-        if !quiet {
-            wrote(dir, written.into_iter().map(|f| f.stem));
+    let figs = outputs.figures_dir().map(figures).transpose()?;
+    let out = outputs.out.clone();
+    outputs.commit()?;
+    if !quiet {
+        if let (Some(dir), Some(written)) = (out, figs) {
+            wrote(&dir, written.into_iter().map(|f| f.stem));
         }
-    }
-    if let Some(c) = csv {
-        c.commit(&csv_written, quiet)?;
+        for p in &csv_written {
+            crate::output::note(&format!("wrote {}", p.display()));
+        }
     }
     Ok(())
-}
-
-/// The folder of `--csv DIR`, checked and staged before any work is done, written after it,
-/// and moved into place together with the `--out` folder: a run that fails or is interrupted
-/// leaves both folders as they were. When DIR is also the `--out` folder, the files go into
-/// that folder's staging (one folder, moved into place once).
-#[derive(Debug)]
-pub struct CsvTarget {
-    dir: std::path::PathBuf,
-    /// The folder's own staging; `None` when DIR is the `--out` folder.
-    staged: Option<crate::output::Staged>,
-}
-
-/// Check the `--csv` folder (a non-empty folder that is not alignlab output needs `force`)
-/// and create its staging folder, before the analysis runs.
-///
-/// # Errors
-/// As [`crate::output::Staged::new`], as a bad input naming `--csv`.
-pub fn staged_csv(
-    csv: Option<&std::path::Path>,
-    out: Option<&std::path::Path>,
-    force: bool,
-) -> anyhow::Result<Option<CsvTarget>> {
-    let Some(dir) = csv else {
-        return Ok(None);
-    };
-    let staged = if out == Some(dir) {
-        None
-    } else {
-        Some(
-            crate::output::Staged::new(dir, crate::output::Kind::Figures, force)
-                .map_err(|e| crate::load::BadInput(format!("--csv {}: {e}", dir.display())))?,
-        )
-    };
-    Ok(Some(CsvTarget {
-        dir: dir.to_path_buf(),
-        staged,
-    }))
-}
-
-impl CsvTarget {
-    /// Write `files` into the staging folder (`out`: the `--out` folder's staging, used when
-    /// DIR is that folder); returns the paths they will have once committed.
-    ///
-    /// # Errors
-    /// A file that cannot be written.
-    pub fn write(
-        &self,
-        files: &[crate::csv::Csv],
-        out: Option<&crate::output::Staged>,
-    ) -> anyhow::Result<Vec<std::path::PathBuf>> {
-        let staging = match (&self.staged, out) {
-            (Some(own), _) => own.path(),
-            (None, Some(out)) => out.path(),
-            (None, None) => {
-                return Err(anyhow::anyhow!(
-                    "--csv {}: the --out folder's staging is missing",
-                    self.dir.display()
-                ));
-            }
-        };
-        crate::csv::write_into(staging, &self.dir, files)
-    }
-
-    /// Move the folder into place (nothing to do when it is the `--out` folder, which its
-    /// own commit moves); then the "wrote …" lines of `written` unless `quiet`.
-    ///
-    /// # Errors
-    /// As [`crate::output::Staged::commit`].
-    pub fn commit(self, written: &[std::path::PathBuf], quiet: bool) -> anyhow::Result<()> {
-        if let Some(staged) = self.staged {
-            staged.commit()?;
-        }
-        if !quiet {
-            for p in written {
-                crate::output::note(&format!("wrote {}", p.display()));
-            }
-        }
-        Ok(())
-    }
 }
 
 /// Print the "wrote …" lines of figures written into `dir` (after the commit).
@@ -219,6 +197,7 @@ pub fn render_figures(
         .map_err(|e| crate::load::BadInput(format!("cannot create {}: {e}", dir.display())))?;
     let mut written = Vec::new();
     for (stem, caption, fig) in figs {
+        crate::output::check_interrupt()?;
         match alignlab_report::render(&fig, dir, &stem) {
             Ok(_) => written.push(WrittenFigure { stem, caption }),
             Err(alignlab_report::ReportError::Empty { .. }) => {}
@@ -229,6 +208,14 @@ pub fn render_figures(
 }
 
 pub fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::Error {
+    if found == "conclusions" {
+        // No command of its own: its analysis is a report page.
+        return crate::load::BadInput(format!(
+            "{}: analysis = \"conclusions\", but this command runs analysis = {wanted:?} files (conclusions files are run by `alignlab report --analyses DIR`, with DIR the folder that holds it)",
+            file.display()
+        ))
+        .into();
+    }
     crate::load::BadInput(format!(
         "{}: analysis = {found:?}, but this command runs analysis = {wanted:?} files (try `alignlab {found} {}`)",
         file.display(),

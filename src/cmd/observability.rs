@@ -51,11 +51,16 @@ pub fn main(args: &AnalysisArgs, limits: crate::work::Limits) -> anyhow::Result<
         ));
     };
     forget_paper_values(&mut scenario, &args.set);
-    let csv = super::staged_csv(args.csv.as_deref(), None, args.force)?;
+    let outputs = super::outputs(None, args.csv.as_deref(), args.force)?;
     let result = run(&scenario)?;
-    if let Some(csv) = csv {
-        let written = csv.write(&csv_files(&result), None)?;
-        csv.commit(&written, args.quiet)?;
+    if outputs.csv_dir().is_some() {
+        let written = outputs.write_csv(&csv_files(&result))?;
+        outputs.commit()?;
+        if !args.quiet {
+            for p in &written {
+                crate::output::note(&format!("wrote {}", p.display()));
+            }
+        }
     }
     if args.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&result)?)

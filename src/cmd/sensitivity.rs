@@ -37,25 +37,27 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     let Analysis::Sensitivity(scenario) = analysis else {
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
     };
-    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
-    let csv = super::staged_csv(a.csv.as_deref(), args.out.as_deref(), a.force)?;
+    let outputs = super::outputs(args.out.as_deref(), a.csv.as_deref(), a.force)?;
     let report = run(&scenario)?;
-    let csv_written = match &csv {
-        Some(c) => c.write(&csv_files(&report), staged.as_ref())?,
+    let csv_written = match outputs.csv_dir() {
+        Some(_) => outputs.write_csv(&csv_files(&report))?,
         None => Vec::new(),
     };
-    if let (Some(dir), Some(staged)) = (&args.out, staged) {
-        let written = write_figures(&report, staged.path())?;
-        staged.commit()?;
-        if !a.json && !a.quiet {
-            for p in written {
-                let name = p.file_name().map(PathBuf::from).unwrap_or_default();
-                crate::output::note(&format!("wrote {}", dir.join(name).display()));
-            }
+    let figures = outputs
+        .figures_dir()
+        .map(|dir| write_figures(&report, dir))
+        .transpose()?;
+    outputs.commit()?;
+    if let (Some(dir), Some(written), false) = (&args.out, figures, a.json || a.quiet) {
+        for p in written {
+            let name = p.file_name().map(PathBuf::from).unwrap_or_default();
+            crate::output::note(&format!("wrote {}", dir.join(name).display()));
         }
     }
-    if let Some(c) = csv {
-        c.commit(&csv_written, a.quiet)?;
+    if !a.quiet {
+        for p in &csv_written {
+            crate::output::note(&format!("wrote {}", p.display()));
+        }
     }
     if a.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&report)?)
@@ -385,6 +387,7 @@ pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
 pub fn write_figures(r: &SensitivityReport, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (stem, fig, _) in figures(r) {
+        crate::output::check_interrupt()?;
         let paths = alignlab_report::render(&fig, dir, &stem)
             .with_context(|| format!("cannot write figure {stem} into {}", dir.display()))?;
         written.extend(paths);

@@ -234,18 +234,15 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
     let Analysis::Subsets(scenario) = analysis else {
         return Err(super::wrong_kind(file, "subsets", analysis.kind()));
     };
-    let staged = super::staged_out(args.out.as_deref(), args.analysis.force)?;
-    let csv = super::staged_csv(
-        args.analysis.csv.as_deref(),
+    let outputs = super::outputs(
         args.out.as_deref(),
+        args.analysis.csv.as_deref(),
         args.analysis.force,
     )?;
     let out = run(&scenario)?;
     let quiet = args.analysis.quiet;
     super::write_outputs(
-        args.out.as_deref(),
-        staged,
-        csv,
+        outputs,
         quiet,
         || csv_files(&out),
         |dir| write_figures(&out, dir, "subsets"),

@@ -352,40 +352,14 @@ fn assemble(
 /// The fewest feasible profiles a lens study ranks (Spearman's ρ needs three).
 const LENS_MIN_FEASIBLE: usize = 3;
 
-/// `--csv DIR`: a staged folder of its own, or the `--out` folder's staging folder when
-/// DIR is also the `--out` folder (one folder, moved into place once).
-fn csv_folder(
-    csv: Option<&Path>,
-    out: Option<(&Path, &crate::output::Staged)>,
-    force: bool,
-) -> anyhow::Result<(Option<crate::output::Staged>, Option<PathBuf>)> {
-    let Some(dir) = csv else {
-        return Ok((None, None));
-    };
-    if let Some((o, staged)) = out
-        && o == dir
-    {
-        return Ok((None, Some(staged.path().to_path_buf())));
-    }
-    let staged = crate::output::Staged::new(dir, crate::output::Kind::Figures, force)
-        .map_err(|e| BadInput(format!("--csv {}: {e}", dir.display())))?;
-    let path = staged.path().to_path_buf();
-    Ok((Some(staged), Some(path)))
-}
-
-/// Close the CSV stream, move its folder into place, say what was written.
-fn csv_done(
-    csv: Option<CsvStream>,
-    staged: Option<crate::output::Staged>,
-    dir: Option<&Path>,
-    quiet: bool,
-) -> anyhow::Result<()> {
+/// Close the CSV stream, move the folders into place together, say which CSV files were
+/// written.
+fn csv_done(csv: Option<CsvStream>, outputs: super::Outputs, quiet: bool) -> anyhow::Result<()> {
     if let Some(c) = csv {
         c.finish()?;
     }
-    if let Some(s) = staged {
-        s.commit()?;
-    }
+    let dir = outputs.csv().map(Path::to_path_buf);
+    outputs.commit()?;
     if let (Some(dir), false) = (dir, quiet) {
         for f in [
             super::sweep_stream::EVALUATIONS_CSV,
@@ -406,9 +380,9 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
         force,
     }) = &args.merge
     {
-        let (staged, path) = csv_folder(csv.as_deref(), None, *force)?;
-        let out = merge(shards, path.as_deref())?;
-        csv_done(out.1, staged, csv.as_deref(), args.quiet)?;
+        let outputs = super::outputs(None, csv.as_deref(), *force)?;
+        let out = merge(shards, outputs.csv_dir())?;
+        csv_done(out.1, outputs, args.quiet)?;
         let out = out.0;
         return if *json {
             crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
@@ -437,32 +411,33 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
             )
             .into());
         }
-        let (staged, path) = csv_folder(args.csv.as_deref(), None, args.force)?;
-        let mut csv = path.map(|p| CsvStream::new(&p, params)).transpose()?;
+        let outputs = super::outputs(None, args.csv.as_deref(), args.force)?;
+        let mut csv = outputs
+            .csv_dir()
+            .map(|p| CsvStream::new(p, params))
+            .transpose()?;
         let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
         let r = super::sweep_stream::write_shard(&scenario, shard, &bar, csv.as_mut());
         bar.finish();
         r?;
-        return csv_done(csv, staged, args.csv.as_deref(), args.quiet);
+        return csv_done(csv, outputs, args.quiet);
     }
-    let staged = super::staged_out(args.out.as_deref(), args.force)?;
-    let (csv_staged, path) = csv_folder(
-        args.csv.as_deref(),
-        args.out.as_deref().zip(staged.as_ref()),
-        args.force,
-    )?;
-    let mut csv = path.map(|p| CsvStream::new(&p, params)).transpose()?;
+    let outputs = super::outputs(args.out.as_deref(), args.csv.as_deref(), args.force)?;
+    let mut csv = outputs
+        .csv_dir()
+        .map(|p| CsvStream::new(p, params))
+        .transpose()?;
     let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
     let out = run_with(&scenario, Some(&bar), csv.as_mut());
     bar.finish();
     let out = out?;
-    csv_done(csv, csv_staged, args.csv.as_deref(), args.quiet)?;
-    if let (Some(dir), Some(staged)) = (&args.out, staged) {
-        let written = write_figures(&out, staged.path(), "sweep")?;
-        staged.commit()?;
-        if !args.quiet {
-            super::wrote(dir, written.into_iter().map(|f| f.stem));
-        }
+    let figures = outputs
+        .figures_dir()
+        .map(|dir| write_figures(&out, dir, "sweep"))
+        .transpose()?;
+    csv_done(csv, outputs, args.quiet)?;
+    if let (Some(dir), Some(written), false) = (&args.out, figures, args.quiet) {
+        super::wrote(dir, written.into_iter().map(|f| f.stem));
     }
     if args.json {
         crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)

@@ -632,32 +632,50 @@ pub fn shard_headers(paths: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardHea
         return Err(BadInput("sweep merge: no shard files given".into()).into());
     };
     for (path, f) in &files[1..] {
-        let same = f.title == first.title
-            && f.lens == first.lens
-            && f.families.len() == first.families.len()
-            && f.families
-                .iter()
-                .zip(&first.families)
-                .all(|(a, b)| a.name == b.name && a.definition == b.definition);
-        if !same {
-            let fp = |s: &ShardHeader| {
-                s.families
-                    .iter()
-                    .map(|f| f.shard.fingerprint.clone())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            };
+        if let Some(difference) = header_difference(first, f) {
             return Err(BadInput(format!(
-                "cannot merge shards of different sweeps: {} (fingerprints {}) is not a shard of the sweep of {} (fingerprints {})",
+                "cannot merge shards of different sweeps: {} is not a shard of the sweep of {}: {difference}",
                 path.display(),
-                fp(f),
                 first_path.display(),
-                fp(first)
             ))
             .into());
         }
     }
     Ok(files)
+}
+
+/// What differs between the sweeps of two shard headers, `None` when they are shards of one
+/// sweep.
+fn header_difference(a: &ShardHeader, b: &ShardHeader) -> Option<String> {
+    if a.title != b.title {
+        return Some(format!("title {:?} ≠ {:?}", b.title, a.title));
+    }
+    if a.lens != b.lens {
+        return Some("the lens study differs (sweep.lens)".into());
+    }
+    if a.families.len() != b.families.len() {
+        return Some(format!(
+            "{} families ≠ {}",
+            b.families.len(),
+            a.families.len()
+        ));
+    }
+    a.families
+        .iter()
+        .zip(&b.families)
+        .enumerate()
+        .find_map(|(i, (fa, fb))| {
+            if fa.name != fb.name {
+                Some(format!("family {i} is {:?} ≠ {:?}", fb.name, fa.name))
+            } else if fa.definition != fb.definition {
+                Some(format!(
+                    "family {i} ({}) has another definition (fingerprint {} ≠ {})",
+                    fa.name, fb.shard.fingerprint, fa.shard.fingerprint
+                ))
+            } else {
+                None
+            }
+        })
 }
 
 /// Where the evaluations of one family of one shard file go.

@@ -268,16 +268,28 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
         Some(dir) => {
             let rd = std::fs::read_dir(dir)
                 .map_err(|e| BadInput(format!("cannot read {}: {e}", dir.display())))?;
-            let mut names: Vec<String> = rd
-                .filter_map(Result::ok)
-                .filter_map(|e| e.file_name().into_string().ok())
-                .filter(|n| n.ends_with(".toml"))
-                .collect();
+            let mut names: Vec<String> = Vec::new();
+            for e in rd {
+                let e = e.map_err(|e| BadInput(format!("cannot read {}: {e}", dir.display())))?;
+                match e.file_name().into_string() {
+                    Ok(n) if n.ends_with(".toml") => names.push(n),
+                    Ok(_) => {}
+                    // The report names its pages after the files: a name that is not UTF-8
+                    // cannot be one, and is not skipped without a word.
+                    Err(n) if n.to_string_lossy().ends_with(".toml") => {
+                        return Err(BadInput(format!(
+                            "{}: the file name is not UTF-8; rename it to run it in the report",
+                            crate::output::escape(&dir.join(&n).display().to_string())
+                        ))
+                        .into());
+                    }
+                    Err(_) => {}
+                }
+            }
             names.sort();
             for name in names {
                 let path = dir.join(&name);
-                let text = std::fs::read_to_string(&path)
-                    .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+                let text = crate::load::read_input(&path).map_err(BadInput)?;
                 out.push(Source {
                     stem: name.trim_end_matches(".toml").to_owned(),
                     name,
@@ -370,6 +382,7 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
     let mut contributions = Vec::new();
     let total = Instant::now();
     for (i, (src, analysis)) in sources.iter().zip(&analyses).enumerate() {
+        crate::output::check_interrupt()?;
         let start = Instant::now();
         let contribution = match analysis {
             Analysis::Observability(s) => observability::write(&src.stem, s, &paper),
@@ -536,14 +549,19 @@ pub fn conventions_body() -> &'static str {
     text.split_once("\n\n").map_or(text, |(_, body)| body)
 }
 
-/// `--check`: regenerate into a temporary folder and compare with `out`. The temporary
-/// folder is removed on every path (error, success, Ctrl-C).
+/// `--check`: regenerate into a temporary folder and compare with the files the report in
+/// `out` lists in its manifest (every file of a report written before manifests). The
+/// temporary folder is removed on every path (error, success, interrupt).
 pub fn check(out: &Path, sources: &[Source], limits: Limits) -> anyhow::Result<()> {
     let scratch = ScratchDir::new("check")?;
     let tmp = scratch.path();
     build_report(tmp, sources, true, limits)?;
+    // An interrupted build is no verdict.
+    crate::output::check_interrupt()?;
     let fresh = list_files(tmp)?;
-    let committed = list_files(out)?;
+    // What the last report wrote (its manifest): the files of the user's beside it are not
+    // the report's.
+    let committed = crate::output::previous_output(out)?;
     let mut differ = Vec::new();
     for f in &fresh {
         let a = std::fs::read(tmp.join(f))?;

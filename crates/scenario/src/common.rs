@@ -379,12 +379,34 @@ pub fn resolve_segments(
             expected,
             found,
         } => ScenarioError::invalid(first_key, expected, found),
+        // A segment longer than the whole window: its length is what is wrong (the first
+        // start defaults to one segment length, so it is out of the window too).
+        E::NoSegments { .. } if segment_s > end_s => ScenarioError::invalid(
+            segment_key,
+            format!("a segment length no longer than the window ({} s)", short(end_s)),
+            segment_s,
+        ),
+        E::NoSegments { .. } => ScenarioError::invalid(
+            first_key,
+            format!(
+                "a first segment start at most {} s, so that one segment of {} s fits before the window ends at {} s (it defaults to the segment length)",
+                short(end_s - segment_s),
+                short(segment_s),
+                short(end_s)
+            ),
+            first_s,
+        ),
         other => ScenarioError::Invalid {
             key: first_key.to_owned(),
-            expected: format!("at least one segment inside the window (it ends at {end_s:.6} s)"),
+            expected: format!("at least one segment inside the window (it ends at {} s)", short(end_s)),
             found: other.to_string(),
         },
     })
+}
+
+/// `v` as a message shows it: exponent form when it would print long.
+fn short(v: f64) -> String {
+    crate::error::short_number(format!("{v}"))
 }
 
 /// A latitude in degrees, checked, as a site.
@@ -478,6 +500,13 @@ pub fn resolve_states(
                 .map(|n| State::from_name_in(n, model_states))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| err("drop", e))?;
+            if let Some(j) = (1..dropped.len()).find(|&j| dropped[..j].contains(&dropped[j])) {
+                return Err(ScenarioError::Invalid {
+                    key: format!("{key}.drop"),
+                    expected: "a list of distinct state names".into(),
+                    found: format!("`{}` is listed twice", dropped[j].name()),
+                });
+            }
             StateSet::all(model_states)
                 .without(&dropped)
                 .map_err(|e| err("drop", e))

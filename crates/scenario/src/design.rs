@@ -183,7 +183,15 @@ pub(crate) fn resolve(
             runs,
         ));
     }
-    let seed = |v: Option<i64>, default: i64| u64::try_from(v.unwrap_or(default)).unwrap_or(0);
+    let seed = |key: &str, v: Option<i64>, default: i64| {
+        let v = v.unwrap_or(default);
+        u64::try_from(v)
+            .map_err(|_| ScenarioError::invalid(format!("design.{key}"), "a seed ≥ 0", v))
+    };
+    let seed_starts = seed("seed", d.seed, 1)?;
+    let seed_monte_carlo = seed("monte_carlo_seed", d.monte_carlo_seed, 20_180_104)?;
+    // Checked whether or not the Monte Carlo runs: a value written in the file is valid.
+    let truth_substeps = count("truth_substeps", d.truth_substeps, 10, 1, 1000)?;
     let families: Vec<FamilySearch> = sweep
         .families
         .iter()
@@ -247,13 +255,13 @@ pub(crate) fn resolve(
             },
             random_starts: count("random_starts", d.random_starts, 6, 0, 1000)?,
             driving_noise,
-            seed: seed(d.seed, 1),
+            seed: seed_starts,
             families,
             monte_carlo: if runs > 0 {
                 Some(VerifyConfig {
                     runs,
-                    seed: seed(d.monte_carlo_seed, 20_180_104),
-                    truth_substeps: count("truth_substeps", d.truth_substeps, 10, 1, 1000)?,
+                    seed: seed_monte_carlo,
+                    truth_substeps,
                 })
             } else {
                 None

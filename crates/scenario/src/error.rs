@@ -72,7 +72,7 @@ impl ScenarioError {
 
 /// A number that prints long (`1e300` as 301 digits, `1e-9` as `0.000000001`) in exponent
 /// form; anything else unchanged.
-fn short_number(s: String) -> String {
+pub(crate) fn short_number(s: String) -> String {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() && s.len() > 12 => format!("{v:e}"),
         _ => s,

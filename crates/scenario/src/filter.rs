@@ -344,9 +344,24 @@ pub(crate) fn resolve(
         "a finite sampling interval > 0 s",
     )?;
     if sample_interval_s > duration_s {
+        // A run of the profile's length, too short even for the default interval: the
+        // profile is wrong (`profile.revolutions = 1e-12`), not the interval.
+        if section.duration_s.is_none() && duration_s < defaults.sample_interval {
+            return Err(ScenarioError::invalid(
+                "profile",
+                format!(
+                    "a profile that lasts at least one sampling interval (filter.sample_interval_s = {} s)",
+                    crate::error::short_number(sample_interval_s.to_string())
+                ),
+                format!("{} s", crate::error::short_number(duration_s.to_string())),
+            ));
+        }
         return Err(ScenarioError::invalid(
             "filter.sample_interval_s",
-            format!("an interval no longer than the run ({duration_s} s)"),
+            format!(
+                "an interval no longer than the run ({} s)",
+                crate::error::short_number(duration_s.to_string())
+            ),
             sample_interval_s,
         ));
     }

@@ -258,6 +258,16 @@ pub(crate) fn resolve(
             )?,
         };
         if let Some(values) = &c.paper_singular_values {
+            if values.len() > state_set.len() {
+                return Err(ScenarioError::invalid(
+                    format!("{key}.paper_singular_values"),
+                    format!(
+                        "at most {} singular values (one per estimated state)",
+                        state_set.len()
+                    ),
+                    format!("{} values", values.len()),
+                ));
+            }
             for (j, v) in values.iter().enumerate() {
                 if !(v.is_finite() && *v >= 0.0) {
                     return Err(ScenarioError::invalid(

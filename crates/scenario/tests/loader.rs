@@ -156,6 +156,71 @@ fn state_subsets() {
 }
 
 #[test]
+fn lists_are_checked_for_duplicates_and_lengths() {
+    // A state dropped twice is a mistake, not a smaller list (scheme I would keep 14).
+    let m = err(TABLE2, &["case.0.drop=[\"d_sx\", \"d_sx\"]"]);
+    assert!(
+        m.contains("case.0.drop") && m.contains("d_sx") && m.contains("twice"),
+        "{m}"
+    );
+    // More paper values than estimated states: the extra ones would be ignored.
+    let sv = "paper_singular_values = [13.38, 13.38, 0.0953, 0.0953, 0.0035, 0.0007, 0.00069, 0.000476, 0.000308, 8.35e-6, 3.03e-6, 1.70e-8, 1.32e-8]";
+    assert!(TABLE2.contains(sv));
+    let text = TABLE2.replace(sv, &sv.replace("1.32e-8]", "1.32e-8, 1e-9]"));
+    let m = err(&text, &[]);
+    assert!(
+        m.contains("case.0.paper_singular_values") && m.contains("14 values"),
+        "{m}"
+    );
+}
+
+const DESIGN: &str = include_str!("../../../analyses/design-360.toml");
+
+#[test]
+fn design_seeds_and_substeps_are_checked_where_read() {
+    for key in ["design.seed", "design.monte_carlo_seed"] {
+        let m = err(DESIGN, &[&format!("{key}=-1")]);
+        assert!(m.contains(key) && m.contains("-1"), "{m}");
+    }
+    // Checked whether or not the Monte Carlo runs.
+    let m = err(
+        DESIGN,
+        &["design.monte_carlo_runs=0", "design.truth_substeps=0"],
+    );
+    assert!(m.contains("design.truth_substeps"), "{m}");
+    assert!(load_with(DESIGN, &["design.seed=0", "design.monte_carlo_seed=0"]).is_ok());
+}
+
+#[test]
+fn the_key_named_is_the_one_that_is_wrong() {
+    // A segment longer than the profile: segment_s is wrong (first_s defaults to it), and
+    // the value is printed short.
+    let m = err(TABLE1, &["observability.segment_s=1e300"]);
+    assert!(
+        m.contains("observability.segment_s") && m.contains("1e300"),
+        "{m}"
+    );
+    assert!(m.len() < 300, "{m}");
+    let m = err(
+        TABLE1,
+        &["observability.first_s=359", "observability.segment_s=2"],
+    );
+    assert!(
+        m.contains("observability.first_s") && m.contains("357"),
+        "{m}"
+    );
+    // A profile shorter than the default sampling interval: the profile is wrong.
+    let filter = include_str!("../../../analyses/table3.toml");
+    let m = err(filter, &["profile.revolutions=1e-12"]);
+    assert!(
+        m.starts_with("profile") && m.contains("sampling interval"),
+        "{m}"
+    );
+    let m = err(filter, &["filter.sample_interval_s=1e6"]);
+    assert!(m.contains("filter.sample_interval_s"), "{m}");
+}
+
+#[test]
 fn profile_that_never_turns() {
     let m = err(TABLE1, &["case.0.profile.rate_deg_s=0"]);
     assert!(
