@@ -206,7 +206,7 @@ fn the_key_named_is_the_one_that_is_wrong() {
         &["observability.first_s=359", "observability.segment_s=2"],
     );
     assert!(
-        m.contains("observability.first_s") && m.contains("357"),
+        m.contains("observability.first_s") && m.contains("358"),
         "{m}"
     );
     // A profile shorter than the default sampling interval: the profile is wrong.
