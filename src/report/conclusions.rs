@@ -11,8 +11,8 @@
 //! The result types here are plain serde types (no schema derive).
 
 use super::{Assumption, Contribution};
-use alignlab_model::State;
 use alignlab_model::units::ARCSEC;
+use alignlab_model::{NamedTarget, State};
 use alignlab_observability::{ObservabilityProblem, analyze};
 use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::ConclusionsScenario;
@@ -112,6 +112,9 @@ pub struct JointCheckRow {
     pub predicted_rms: f64,
     /// The Monte Carlo RMS, rad.
     pub mc_rms: f64,
+    /// The 95 % interval of the Monte Carlo RMS (distribution-free, from the scatter of the
+    /// squared errors), rad.
+    pub mc_rms_interval: (f64, f64),
     /// The average NEES and its 95 % interval.
     pub nees: (f64, f64, f64),
 }
@@ -139,6 +142,19 @@ pub struct ConclusionsOutput {
     /// σ of the relabelling direction θy from the priors of φy, Δox, Δsz alone, rad.
     pub relabelling_prior_limit: Option<f64>,
     pub joint_check: Option<JointCheck>,
+    /// Every scheme's budget of φy and of φy + Δox: bound, held states' consider errors
+    /// (module `evidence`), per model and reading.
+    pub target_budgets: Vec<super::evidence::TargetBudget>,
+    /// The full-state bound against the angle random walk, per model.
+    pub arw_curves: Vec<super::evidence::ArwCurve>,
+    /// Each coefficient's calibration beside its sensitivity rank, per model.
+    pub calibrations: Vec<super::evidence::Calibration>,
+    /// Per model and sweep family, the best coarse candidate for each azimuth.
+    pub family_bests: Vec<super::evidence::FamilyBest>,
+    /// The observability file's cases scored on both azimuths at the sweep's settings.
+    pub reference_profiles: Vec<super::evidence::ProfileScore>,
+    /// What the first-order levelled model drops, per white-noise reading.
+    pub first_order: Vec<super::evidence::FirstOrderCheck>,
 }
 
 /// Run every model × reading.
@@ -377,7 +393,22 @@ pub fn run(s: &ConclusionsScenario) -> anyhow::Result<ConclusionsOutput> {
             .sum();
         w.map(|w| w.powf(-0.5))
     });
+    let ranking: Vec<(String, Vec<&'static str>)> = sensitivity
+        .iter()
+        .map(|m| (m.model.clone(), m.coefficient_ranking.clone()))
+        .collect();
+    let (family_bests, reference_profiles) = if s.sweep.is_empty() {
+        (Vec::new(), Vec::new())
+    } else {
+        super::evidence::family_bests(s)?
+    };
     Ok(ConclusionsOutput {
+        family_bests,
+        reference_profiles,
+        first_order: super::evidence::first_order_checks(s)?,
+        target_budgets: super::evidence::target_budgets(s)?,
+        arw_curves: super::evidence::arw_curves(s)?,
+        calibrations: super::evidence::calibrations(s, &ranking)?,
         relabelling_prior_limit,
         joint_check,
         nuisance,
@@ -434,11 +465,26 @@ fn joint_check(
             .cloned()
             .collect();
         let sim = f.simulation(premise);
+        // The bound and the joint prediction do not depend on the Monte Carlo: one run
+        // gives them; the Monte Carlo proper keeps every run's error, for the interval of
+        // its RMS (the same seed and run indices as `analyze`, so the same draws).
+        let r = alignlab_filter::analyze(
+            &sim,
+            &run,
+            &alignlab_filter::MonteCarloConfig {
+                runs: 1,
+                ..f.monte_carlo
+            },
+        )?
+        .report;
         let mc = alignlab_filter::MonteCarloConfig {
             runs,
             ..f.monte_carlo
         };
-        let r = alignlab_filter::analyze(&sim, &run, &mc)?.report;
+        let truth = alignlab_filter::simulate_truth(&sim)?;
+        let outcomes = alignlab_filter::monte_carlo(&sim, &run, &truth, &mc)?;
+        let iy = alignlab_model::state::position(states, State::PhiY)
+            .ok_or_else(|| anyhow::anyhow!("the model {} has no phi_y", f.model.name()))?;
         let phi = |m: &alignlab_filter::StateMap| m.get("phi_y").unwrap_or(f64::NAN);
         return Ok(Some(JointCheck {
             model: model.clone(),
@@ -448,12 +494,21 @@ fn joint_check(
             schemes: r
                 .schemes
                 .iter()
-                .map(|x| JointCheckRow {
-                    scheme: x.name.clone(),
-                    bound: phi(&x.bound),
-                    predicted_rms: phi(&x.linear_prediction.rms_fixed_prior),
-                    mc_rms: phi(&x.mc_rms),
-                    nees: (x.nees.mean, x.nees.lower, x.nees.upper),
+                .enumerate()
+                .map(|(j, x)| {
+                    let e: Vec<f64> = outcomes.iter().map(|o| o[j].error[iy]).collect();
+                    let (rms, lo, hi) = super::evidence::rms_interval(&e);
+                    #[allow(clippy::cast_precision_loss)]
+                    let nees = outcomes.iter().map(|o| o[j].nees).sum::<f64>() / runs as f64;
+                    let (nl, nu) = alignlab_filter::nees_interval(runs, x.states.len());
+                    JointCheckRow {
+                        scheme: x.name.clone(),
+                        bound: phi(&x.bound),
+                        predicted_rms: phi(&x.linear_prediction.rms_fixed_prior),
+                        mc_rms: rms,
+                        mc_rms_interval: (lo, hi),
+                        nees: (nees, nl, nu),
+                    }
                 })
                 .collect(),
         }));
@@ -733,13 +788,39 @@ fn profile_notes(out: &ConclusionsOutput, notes: &mut Vec<String>) {
             (lo > 0.0 && hi.is_finite()).then(|| format!("{m} ×{}", format_sig(hi / lo, 4)))
         })
         .collect();
+    // Under a model where φy is prior-limited the φy spread says nothing about the profile;
+    // the gyro-axes azimuth's spread (section "Which profile is best for which azimuth")
+    // does where that target is estimable.
+    let target_spreads: Vec<String> = models
+        .iter()
+        .filter_map(|m| {
+            let (p, pl) =
+                super::evidence::spread(&out.family_bests, m, NamedTarget::PlatformAzimuth)?;
+            let (g, gl) = super::evidence::spread(&out.family_bests, m, NamedTarget::GyroAzimuth)?;
+            let mark = |l: bool| if l { " prior-limited" } else { "" };
+            Some(format!(
+                "{m}: φy ×{}{}, φy + Δox ×{}{}",
+                format_sig(p, 3),
+                mark(pl),
+                format_sig(g, 3),
+                mark(gl)
+            ))
+        })
+        .collect();
     notes.push(format!(
         "Best profile of each family, ordered by its φy bound (at the sweep file's noise): {}. \
-         The worst family's best over the best family's best: {}. Where that ratio is close \
-         to 1 the rotation profile hardly moves the φy bound: it is set by what no profile \
-         changes (see \"What limits φy\" below).",
+         The worst family's best over the best family's best: {}. A ratio near 1 does not \
+         mean the profile hardly matters: where φy is held by the priors of an unobservable \
+         direction (\"What limits φy\" below) no profile can move its bound, and the sweep \
+         then optimises a prior. Scored instead on each family's best member for each \
+         azimuth (section \"Which profile is best for which azimuth\"): {}.",
         orders.join("; "),
-        spreads.join(", ")
+        spreads.join(", "),
+        if target_spreads.is_empty() {
+            "not computed".to_owned()
+        } else {
+            target_spreads.join("; ")
+        }
     ));
 }
 
@@ -857,8 +938,10 @@ fn nuisance_section(
             } else {
                 format!(
                     " The φy bound under {} is that number to within 2 %: φy is known there only \
-                     through the priors of the relabelling direction, which is why it hardly \
-                     moves with the noise density or the rotation profile.",
+                     through the priors of the relabelling direction, which is why its bound hardly \
+                     moves with the noise density or the rotation profile — a property of φy, \
+                     not of the profile: the gyro-axes azimuth φy + Δox, which does not move \
+                     along θy, is what the profile and the noise act on (sections below).",
                     close.join(", ")
                 )
             }
@@ -902,7 +985,7 @@ fn joint_section(j: &JointCheck, md: &mut String, c: &mut Contribution) -> anyho
         "Scheme",
         "φy bound (″)",
         "Joint prediction of the RMS (″)",
-        "Monte Carlo RMS (″)",
+        "Monte Carlo RMS (″) (95 %)",
         "Prediction / MC",
         "NEES (95 % interval)",
     ])
@@ -919,7 +1002,12 @@ fn joint_section(j: &JointCheck, md: &mut String, c: &mut Contribution) -> anyho
             r.scheme.clone(),
             arcsec(r.bound),
             arcsec(r.predicted_rms),
-            arcsec(r.mc_rms),
+            format!(
+                "{} ({}–{})",
+                arcsec(r.mc_rms),
+                arcsec(r.mc_rms_interval.0),
+                arcsec(r.mc_rms_interval.1)
+            ),
             format_sig(r.predicted_rms / r.mc_rms, 3),
             format!(
                 "{} ({}–{})",
@@ -944,26 +1032,52 @@ fn joint_section(j: &JointCheck, md: &mut String, c: &mut Contribution) -> anyho
          are carried jointly (Eqs. J5-J6; with no process noise they reproduce J1-J4, and for \
          the full-state scheme with the prior drawn they give the bound itself — both pinned \
          by tests). Under {} ({}) at reading {}, {} Monte Carlo runs with the filter file's \
-         fixed prior mean; the RMS of N runs is uncertain by about {:.0} % (1/√(2N)). \
-         Prediction over Monte Carlo: {}. Where the scheme that takes nothing from another \
-         shows the same ratio as the compensating one, the excess is not the joint budget: at \
-         this noise the φy errors are hundreds of arcseconds, where the EKF, linearised about \
-         its own estimate, departs from the linearisation about the truth that every \
-         prediction here uses (not isolated further). NEES: {}.\n\n{}\n",
+         fixed prior mean. The run count: the 95 % interval of the RMS of N Gaussian errors is \
+         about ±1.96/√(2N) relative, ±{:.1} % at this N (±13.9 % at 100 runs), so a ratio \
+         departing from 1 by a few per cent is resolved; the interval shown is the \
+         distribution-free one, from the scatter of the squared errors. Prediction over Monte \
+         Carlo, with the interval the Monte Carlo RMS's interval gives it: {}. {} NEES: \
+         {}.\n\n{}\n",
         j.model,
         j.filter_model,
         j.reading,
         j.runs,
-        100.0 / (2.0 * j.runs as f64).sqrt(),
+        100.0 * 1.959_964 / (2.0 * j.runs as f64).sqrt(),
         j.schemes
             .iter()
             .map(|r| format!(
-                "{} ×{}",
+                "{} ×{} ({}–{})",
                 r.scheme,
-                format_sig(r.predicted_rms / r.mc_rms, 3)
+                format_sig(r.predicted_rms / r.mc_rms, 3),
+                format_sig(r.predicted_rms / r.mc_rms_interval.1, 3),
+                format_sig(r.predicted_rms / r.mc_rms_interval.0, 3)
             ))
             .collect::<Vec<_>>()
             .join(", "),
+        {
+            let outside: Vec<&str> = j
+                .schemes
+                .iter()
+                .filter(|r| {
+                    !(r.mc_rms_interval.0 <= r.predicted_rms
+                        && r.predicted_rms <= r.mc_rms_interval.1)
+                })
+                .map(|r| r.scheme.as_str())
+                .collect();
+            if outside.is_empty() {
+                "Every ratio contains 1 in its interval: the joint prediction agrees with the \
+                 Monte Carlo to within its scatter, and an excess seen with fewer runs is that \
+                 scatter, not a failure of the linearisation."
+                    .to_owned()
+            } else {
+                format!(
+                    "The interval of {} excludes 1: the difference is beyond the Monte Carlo's \
+                     scatter (the EKF, linearised about its own estimate, against the \
+                     linearisation about the truth every prediction here uses).",
+                    outside.join(", ")
+                )
+            }
+        },
         j.schemes
             .iter()
             .map(|r| {
@@ -1180,6 +1294,17 @@ pub fn write(stem: &str, s: &ConclusionsScenario, dir: &Path) -> anyhow::Result<
     if let Some(j) = &out.joint_check {
         joint_section(j, &mut md, &mut c)?;
     }
+    super::evidence::profile_section(
+        s,
+        &out.family_bests,
+        &out.reference_profiles,
+        &mut md,
+        &mut c,
+    )?;
+    super::evidence::budget_section(s, &out.target_budgets, &mut md, &mut c)?;
+    super::evidence::first_order_section(&out.first_order, &mut md)?;
+    super::evidence::arw_section(s, &out.arw_curves, &mut md, &mut c)?;
+    super::evidence::calibration_section(&out.calibrations, &mut md)?;
     c.summary
         .push(notes.first().cloned().unwrap_or_else(|| s.title.clone()));
     c.tables.push((s.title.clone(), t));

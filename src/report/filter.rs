@@ -620,7 +620,9 @@ fn noise_fit_section(
         "A claim holds, for a scheme, when its {st} bound at the final time is under the stated \
          angle. The largest density is claim/cᵢ with cᵢ the bound per unit density at N̂ (the \
          bound is not proportional to N far from N̂, so the rows far from N̂ are \
-         approximate). A navigation-grade gyro has 0.001-0.003 °/√h.\n",
+         approximate). For scale: 0.001-0.003 °/√h is the angle random walk of navigation-grade \
+         ring-laser and fibre-optic gyros, not a figure of the paper's floated gyros (an assumption; \
+         the conclusions page shows the bound against N).\n",
         st = fit.state
     );
     Ok(summary)

@@ -58,6 +58,7 @@ pub fn relabelling_section(
         format_sig(theta[2] / ARCSEC, 4),
     );
     let mut all = Vec::new();
+    let mut t_coning = Vec::new();
     let mut index_table = Table::new([
         "Case",
         "Model",
@@ -129,6 +130,8 @@ pub fn relabelling_section(
             duration,
             t.to_markdown()
         );
+        let coning = coning_check(scenario, case, theta, &mut t_coning)?;
+        let _ = writeln!(md, "{coning}");
         all.push(CaseChecks {
             case: case.name.clone(),
             duration_s: duration,
@@ -146,7 +149,20 @@ pub fn relabelling_section(
          has rank 12 and only relabelling-invariant combinations such as the X-gyro azimuth \
          φy + Δox are estimable. Results: [{stem}-relabelling.json]({stem}-relabelling.json).\n"
     );
-    super::write_json(dir, &format!("{stem}-relabelling"), &all)?;
+    #[derive(Serialize)]
+    struct Relabelling<'a> {
+        cases: &'a [CaseChecks],
+        /// Per case, the caged currents at the file's truth and with Δoy reflected.
+        coning: &'a [ConingCheck],
+    }
+    super::write_json(
+        dir,
+        &format!("{stem}-relabelling"),
+        &Relabelling {
+            cases: &all,
+            coning: &t_coning,
+        },
+    )?;
     c.summary.push(
         "The relabelling test: the same physical truth described in the platform frame and in \
          the gyro-axes frame predicts different currents under the printed equations and the \
@@ -156,4 +172,71 @@ pub fn relabelling_section(
     c.tables
         .push(("The relabelling test".to_owned(), index_table));
     Ok(md)
+}
+
+/// The caged currents of one case at the file's truth and at the same truth with Δoy
+/// reflected (−Δoy), SI.
+#[derive(Serialize)]
+struct ConingCheck {
+    case: String,
+    /// Δsx, Δoy of the file's truth, rad.
+    d_sx: f64,
+    d_oy: f64,
+    /// Peak |ΔIx|, |ΔIz| under caged at the file's truth, rad/s.
+    peak: Vec<f64>,
+    /// The same with Δoy → −Δoy.
+    peak_reflected: Vec<f64>,
+}
+
+/// Under `caged`, (C3) carries Δsx·V − ω·Δoy = Δsx·Ω sin L + ω(Δsx − Δoy): the size of the
+/// X current depends on whether the truth has Δsx = Δoy. The caged currents at the file's
+/// truth and with Δoy reflected, as a paragraph.
+fn coning_check(
+    scenario: &ObservabilityScenario,
+    case: &alignlab_scenario::observability::ObservabilityCase,
+    theta: [f64; 3],
+    out: &mut Vec<ConingCheck>,
+) -> anyhow::Result<String> {
+    let truth = &scenario.linearization_point;
+    let platform = scenario.platform(case).with_kind(ModelKind::Caged);
+    let duration = case.profile.end_s;
+    let at = relabelling_check(&platform, truth.as_slice(), theta, duration, STEP_S)?;
+    let mut reflected = truth.clone();
+    let d_oy = truth.get(State::DOy).unwrap_or(0.0);
+    let d_sx = truth.get(State::DSx).unwrap_or(0.0);
+    reflected.set(State::DOy, -d_oy)?;
+    let other = relabelling_check(&platform, reflected.as_slice(), theta, duration, STEP_S)?;
+    let text = format!(
+        "Under caged the X current carries Δsx·V − ω·Δoy = Δsx·Ω sin L + ω(Δsx − Δoy) (C3): \
+         this file's truth has Δsx = {}″, Δoy = {}″, {}, and peak |ΔIx| = {} °/h (|ΔIz| {} \
+         °/h). With Δoy reflected to {}″ (so that Δsx − Δoy = {}″) the same case gives peak \
+         |ΔIx| = {} °/h (|ΔIz| {} °/h){}.\n",
+        format_sig(d_sx / ARCSEC, 4),
+        format_sig(d_oy / ARCSEC, 4),
+        if (d_sx - d_oy).abs() <= 1e-12 {
+            "equal, so the turntable-rate part cancels"
+        } else {
+            "different"
+        },
+        sci(at.max_current[0] / DEG_PER_H),
+        sci(at.max_current[1] / DEG_PER_H),
+        format_sig(-d_oy / ARCSEC, 4),
+        format_sig((d_sx + d_oy) / ARCSEC, 4),
+        sci(other.max_current[0] / DEG_PER_H),
+        sci(other.max_current[1] / DEG_PER_H),
+        if (d_sx - d_oy).abs() <= 1e-12 {
+            ": the small caged X current in the table is a property of this truth, not of \
+             the caged mechanisation"
+        } else {
+            ""
+        },
+    );
+    out.push(ConingCheck {
+        case: case.name.clone(),
+        d_sx,
+        d_oy,
+        peak: at.max_current,
+        peak_reflected: other.max_current,
+    });
+    Ok(text)
 }

@@ -7,6 +7,7 @@
 
 mod conclusions;
 mod design;
+mod evidence;
 mod filter;
 mod mechanisation;
 mod observability;

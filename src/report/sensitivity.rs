@@ -150,6 +150,16 @@ pub fn write(
         );
     }
     c.claims = claims;
+    let _ = writeln!(
+        md,
+        "What \"highly sensitive\" does not say: C measures how strongly a coefficient moves \
+         the currents, not whether the data separate it from the states that move them the \
+         same way, so a high rank by C is not a claim that the coefficient is well \
+         calibrated. Whether it is depends on the model: the conclusions page puts each \
+         coefficient's final 1σ over its prior beside its rank by C, per model, and names \
+         the highly ranked coefficients the data leave near their priors (section \
+         \"Sensitivity is not calibration\").\n"
+    );
 
     let _ = writeln!(md, "## Assumptions (the paper does not state them)\n");
     let assumptions = assumptions(stem, scenario, &report);

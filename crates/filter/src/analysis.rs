@@ -571,6 +571,28 @@ fn covariance_analysis(
         })?;
     }
     let mut consider = Vec::new();
+    for (c, delta) in held_offsets(scenario, scheme, &x0, earlier)? {
+        let bias = info.consider_bias(&bound, c, delta)?;
+        consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
+    }
+    let mm = model_mismatch(&info, &bound, truth, &x1)?;
+    consider.push((MODEL_MISMATCH.to_owned(), StateMap::from_set(set, &mm)));
+    Ok((bound, NamedMaps(consider), info, mm, x0))
+}
+
+/// Each state `scheme` does not estimate with the amount its consider term is for, true −
+/// assumed in the scheme's frame (`x0` the truth there): the truth against zero, the prior
+/// mean or the held value, and for a state compensated from an earlier scheme the 1σ of
+/// that scheme's bound (a random amount). Model order.
+fn held_offsets(
+    scenario: &FilterSetup,
+    scheme: &Scheme,
+    x0: &[f64],
+    earlier: &[(String, StateSet, Bound)],
+) -> Result<Vec<(State, f64)>, FilterError> {
+    let states = scenario.model.states();
+    let set = scheme.state_set(states)?;
+    let mut out = Vec::new();
     for (i, &c) in states
         .iter()
         .enumerate()
@@ -592,12 +614,9 @@ fn covariance_analysis(
                 eb.final_covariance[(pos, pos)].sqrt()
             }
         };
-        let bias = info.consider_bias(&bound, c, delta)?;
-        consider.push((c.name().to_owned(), StateMap::from_set(set, &bias)));
+        out.push((c, delta));
     }
-    let mm = model_mismatch(&info, &bound, truth, &x1)?;
-    consider.push((MODEL_MISMATCH.to_owned(), StateMap::from_set(set, &mm)));
-    Ok((bound, NamedMaps(consider), info, mm, x0))
+    Ok(out)
 }
 
 /// The final-time error of the estimated states of `bound` caused by the truth `truth`
@@ -706,6 +725,24 @@ impl LinearPrediction {
 /// # Errors
 /// Any scenario or scheme error.
 pub fn bounds(scenario: &FilterSetup, schemes: &[Scheme]) -> Result<Vec<Bound>, FilterError> {
+    Ok(covariance_budgets(scenario, schemes)?
+        .into_iter()
+        .map(|b| b.bound)
+        .collect())
+}
+
+/// [`bounds`] with each scheme's consider terms beside its bound: the final-time error of
+/// its estimated states caused by each state it does not estimate, off by its stated amount
+/// (true − assumed; for a state compensated from another scheme the 1σ of that scheme's
+/// bound), and by the model mismatch — the terms [`SchemeReport::consider`] reports, without
+/// the Monte Carlo.
+///
+/// # Errors
+/// Any scenario or scheme error.
+pub fn covariance_budgets(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+) -> Result<Vec<CovarianceBudget>, FilterError> {
     let states = scenario.model.states();
     validate_schemes(states, schemes)?;
     let at = FrameStates::of(states)?;
@@ -713,11 +750,31 @@ pub fn bounds(scenario: &FilterSetup, schemes: &[Scheme]) -> Result<Vec<Bound>, 
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut out = Vec::with_capacity(schemes.len());
     for s in schemes {
-        let (bound, ..) = covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+        let (bound, consider, _, _, x0) = covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+        let offsets = held_offsets(scenario, s, &x0, &earlier)?;
         earlier.push((s.name.clone(), s.state_set(states)?, bound.clone()));
-        out.push(bound);
+        out.push(CovarianceBudget {
+            bound,
+            consider,
+            offsets,
+        });
     }
     Ok(out)
+}
+
+/// One scheme's covariance analysis without the Monte Carlo ([`covariance_budgets`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CovarianceBudget {
+    /// The bound (Fisher, or the Riccati posterior under process noise).
+    pub bound: Bound,
+    /// The consider terms, as [`SchemeReport::consider`]: per state not estimated, the
+    /// final-time error of the estimated states it causes, and the model mismatch's.
+    pub consider: NamedMaps,
+    /// Per state not estimated, the amount (true − assumed, in the scheme's frame) its
+    /// consider term is for: fixed for a state held at zero, at the prior mean or at a
+    /// value; the 1σ of the compensating scheme's bound for a compensated one
+    /// ([`Scheme::held_value`]).
+    pub offsets: Vec<(State, f64)>,
 }
 
 /// The full study of `schemes` on `scenario`: truth, single run (run 0, recorded), Monte

@@ -561,6 +561,28 @@ impl InformationAnalysis {
             .collect()
     }
 
+    /// The same analysis at the measurement noise 1σ `noise_sigma` (rad/s): with
+    /// $R = \sigma^2 I$ the information is $G = \sum_k S_k^TS_k/\sigma^2$, so it scales by
+    /// $(\sigma_0/\sigma)^2$ and nothing else changes (white noise; the bound against the
+    /// gyro's angle random walk, σ = N/√Δt).
+    ///
+    /// # Errors
+    /// [`FilterError::InvalidValue`] for a non-positive or non-finite `noise_sigma`.
+    pub fn with_noise_sigma(&self, noise_sigma: f64) -> Result<Self, FilterError> {
+        if !(noise_sigma.is_finite() && noise_sigma > 0.0) {
+            return Err(FilterError::InvalidValue {
+                key: "noise_sigma".into(),
+                expected: "a finite value > 0",
+                found: noise_sigma,
+            });
+        }
+        let scale = (self.noise_sigma / noise_sigma).powi(2);
+        let mut out = self.clone();
+        out.information *= scale;
+        out.noise_sigma = noise_sigma;
+        Ok(out)
+    }
+
     fn check_set(&self, key: &'static str, set: StateSet) -> Result<(), FilterError> {
         if set.model_states() == self.states {
             Ok(())

@@ -53,10 +53,10 @@ pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
-    FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction, MonteCarloConfig,
-    NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze, analyze_with_progress,
-    bounds, chi_square_quantile, model_mismatch, monte_carlo, monte_carlo_with_progress,
-    nees_interval,
+    CovarianceBudget, FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction,
+    MonteCarloConfig, NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze,
+    analyze_with_progress, bounds, chi_square_quantile, covariance_budgets, model_mismatch,
+    monte_carlo, monte_carlo_with_progress, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;

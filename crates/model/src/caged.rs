@@ -10,10 +10,22 @@
 //! base (and so to n) is the rotation about the azimuth gimbal axis a, fixed in n and in p:
 //! $\omega_{np}^p = \omega_g\,a$.
 //!
-//! (C-b) The Y gyro's input axis is the azimuth gimbal axis, $a = u_y$ (the Y gyro is
-//! mounted on that axis; a misalignment between the two would be two further constants,
-//! not modelled). This makes the gimbal axis a physical axis described by existing states,
-//! so the model keeps its form under a relabelling of the platform axes.
+//! (C-b) The Y gyro's input axis is the azimuth gimbal axis, $a = u_y$. Nothing in the
+//! hardware forces this: the azimuth gyro is mounted to sense the turn about the gimbal
+//! axis, and its input axis sits on that axis only to within a mounting error of its own.
+//! It is a modelling choice that keeps the model at the 15 states of Eq. 18. The general
+//! case costs two constants, the tilt of the gimbal axis in p,
+//! $a = (-\gamma_z, 1, \gamma_x)$, and the derivation below goes through unchanged with
+//! $(\gamma_x, \gamma_z)$ in place of $(\Delta_{sy}, \Delta_{oy})$ wherever the gimbal axis
+//! enters — the tilt rates (C1) and the coning terms of (C3, C4) — while the azimuth loop
+//! (C2) keeps the Y gyro's own $\Delta_{sy}, \Delta_{oy}$ (it reads $u_y$). Under the
+//! relabelling (M9) γ turns as any physical axis does ($\gamma_x' = \gamma_x - \theta_x$,
+//! $\gamma_z' = \gamma_z - \theta_z$), so the symmetry, and the three unobservable θ
+//! directions, do not depend on the choice. What does depend on it is the size of the
+//! coning current: (C3) carries
+//! $\Delta_{sx}V - \omega\gamma_z = \Delta_{sx}\,\Omega\sin L + \omega(\Delta_{sx} - \gamma_z)$, which with $\gamma_z = \Delta_{oy}$ nearly cancels
+//! whenever the truth has $\Delta_{sx} = \Delta_{oy}$ (Table 3's does; the mechanisation
+//! page shows the current with a truth where they differ).
 //!
 //! The azimuth loop (M8) with $\omega_{ip}^p = C_c^p\omega_e + \omega_g u_y$ and $u_y\cdot
 //! u_y = 1$ gives $\omega_g = (V - k_{g0y})/(1 + k_y) - u_y\cdot C_c^p\omega_e$, and the
@@ -77,8 +89,8 @@ pub const ACTIVE: [usize; N_ACTIVE] = [0, 1, 2, 4, 7, 10, 13];
 
 /// What `alignlab models` says of this model.
 pub const DESCRIPTION: &str = "consistent mechanisation, horizontal gimbals caged to the base: \
-                               the platform turns about its azimuth gimbal axis (the Y-gyro \
-                               axis), the tilt rotates with the turntable and the X/Z gyros \
+                               the platform turns about its azimuth gimbal axis (taken as the \
+                               Y-gyro input axis), the tilt rotates with the turntable and the X/Z gyros \
                                sense its rate (first order, invariant under a relabelling of \
                                the platform axes)";
 

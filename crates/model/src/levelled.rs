@@ -147,6 +147,140 @@ impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Levelled<'_> {
     }
 }
 
+/// The levelled mechanisation to all orders in the error states, for measuring what the
+/// first-order model (L2-L4) drops (module docs, "What first order drops").
+///
+/// Conventions for the finite angles: $C_c^p = \exp(-[\varphi\times])$ (Rodrigues, the
+/// rotation vector φ), each input axis the unit vector along the first-order axis of (M6),
+/// e.g. $\hat u_x = (1, \Delta_{sx}, -\Delta_{ox})/\|\cdot\|$; the rate of p relative to c
+/// is $\dot\varphi = (0, \dot\varphi_y, 0)$ (L1; the exact relation adds
+/// $\tfrac12\varphi\times\dot\varphi$, below 1e-10 rad/s for minute-sized angles and
+/// dropped here too). Then (M5, M7, M8) hold exactly:
+/// $o_i = (1 + k_i)\,\hat u_i\cdot(C_c^p\omega_c + \dot\varphi) + k_{g0i}$, the servo loop
+/// sets $o_y = V$, and $\Delta I_x = o_x - cW$, $\Delta I_z = o_z - sW$.
+pub mod exact {
+    use super::N_STATES;
+    use crate::kinematics::{Kinematics, Site};
+    use crate::mechanisation::ideal_platform_rate;
+    use crate::profile::RotationProfile;
+
+    fn unit(v: [f64; 3]) -> [f64; 3] {
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / n, v[1] / n, v[2] / n]
+    }
+
+    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
+    /// $C_c^p\,w = \exp(-[\varphi\times])\,w$ (Rodrigues).
+    fn rotate(phi: [f64; 3], w: [f64; 3]) -> [f64; 3] {
+        let th = dot(phi, phi).sqrt();
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [
+                a[1] * b[2] - a[2] * b[1],
+                a[2] * b[0] - a[0] * b[2],
+                a[0] * b[1] - a[1] * b[0],
+            ]
+        };
+        let (a, b) = if th < 1e-12 {
+            (1.0, 0.5)
+        } else {
+            (th.sin() / th, (1.0 - th.cos()) / (th * th))
+        };
+        let pw = cross(phi, w);
+        let ppw = cross(phi, pw);
+        [
+            w[0] - a * pw[0] + b * ppw[0],
+            w[1] - a * pw[1] + b * ppw[1],
+            w[2] - a * pw[2] + b * ppw[2],
+        ]
+    }
+
+    /// The unit input axes $\hat u_x, \hat u_y, \hat u_z$ (p components).
+    fn axes(x: &[f64; N_STATES]) -> [[f64; 3]; 3] {
+        let [
+            _,
+            _,
+            _,
+            _,
+            _,
+            _,
+            _,
+            _,
+            _,
+            d_sx,
+            d_sy,
+            d_sz,
+            d_ox,
+            d_oy,
+            d_oz,
+        ] = *x;
+        [
+            unit([1.0, d_sx, -d_ox]),
+            unit([-d_oy, 1.0, d_sy]),
+            unit([d_sz, -d_oz, 1.0]),
+        ]
+    }
+
+    /// $\dot\varphi_y$ from the servo loop $o_y = V$, to all orders.
+    #[must_use]
+    pub fn azimuth_rate(x: &[f64; N_STATES], k: &Kinematics) -> f64 {
+        let u = axes(x);
+        let r = rotate([x[0], x[1], x[2]], ideal_platform_rate(k));
+        ((k.vertical_rate - x[7]) / (1.0 + x[4]) - dot(u[1], r)) / u[1][1]
+    }
+
+    /// $[\Delta I_x, \Delta I_z]$ to all orders (with the exact $\dot\varphi_y$).
+    #[must_use]
+    pub fn current_errors(x: &[f64; N_STATES], k: &Kinematics) -> [f64; 2] {
+        let u = axes(x);
+        let w = ideal_platform_rate(k);
+        let r = rotate([x[0], x[1], x[2]], w);
+        let rate = [r[0], r[1] + azimuth_rate(x, k), r[2]];
+        [
+            (1.0 + x[3]) * dot(u[0], rate) + x[6] - w[0],
+            (1.0 + x[5]) * dot(u[2], rate) + x[8] - w[2],
+        ]
+    }
+
+    /// The all-orders truth from `x0` at t = 0: φy integrated by RK4 with `substeps` steps
+    /// per interval between `times` (increasing, > 0), and the currents at each time; the
+    /// final state.
+    #[must_use]
+    pub fn trajectory(
+        site: &Site,
+        profile: &RotationProfile,
+        x0: &[f64; N_STATES],
+        times: &[f64],
+        substeps: usize,
+    ) -> (Vec<[f64; 2]>, [f64; N_STATES]) {
+        let mut x = *x0;
+        let mut t = 0.0;
+        let mut out = Vec::with_capacity(times.len());
+        let f = |x: &[f64; N_STATES], t: f64| azimuth_rate(x, &Kinematics::at(site, profile, t));
+        for &t1 in times {
+            #[allow(clippy::cast_precision_loss)]
+            let h = (t1 - t) / substeps.max(1) as f64;
+            for _ in 0..substeps.max(1) {
+                let mut y = x;
+                let k1 = f(&x, t);
+                y[1] = x[1] + 0.5 * h * k1;
+                let k2 = f(&y, t + 0.5 * h);
+                y[1] = x[1] + 0.5 * h * k2;
+                let k3 = f(&y, t + 0.5 * h);
+                y[1] = x[1] + h * k3;
+                let k4 = f(&y, t + h);
+                x[1] += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                t += h;
+            }
+            t = t1;
+            out.push(current_errors(&x, &Kinematics::at(site, profile, t1)));
+        }
+        (out, x)
+    }
+}
+
 /// The X and Z current errors (L3, L4), for kinematics of either scalar.
 #[inline]
 fn current_errors<D: Scalar + KinematicOps<K>, K: KinematicScalar>(

@@ -107,8 +107,17 @@
 //! and the scale factors and biases are unchanged. The currents (M5, M7) are projections
 //! $u\cdot\omega_{ip}$ and so cannot depend on the labelling, and $\dot\varphi' = \dot\varphi$.
 //! Both models are written to first order in the error states (products of two small
-//! quantities, ≤ 1e-6 of the retained terms, are dropped), and (M9) is then an exact
-//! symmetry of each: their f and h are unchanged, term by term, under (M9). The three θ
+//! quantities are dropped), and (M9) is then an exact symmetry of each: their f and h are
+//! unchanged, term by term, under (M9). What first order drops is not negligible against
+//! what it keeps: at Table 3's truth (misalignments of minutes, installation angles of 1′)
+//! the largest dropped part of the levelled currents over scheme II's run is 1e-4 to 1e-3 of
+//! the largest retained current (7e-4 with the signs of analyses/table3.toml), and far more
+//! of the current at instants where it is small
+//! (measured against the all-orders functions of [`crate::levelled::exact`]; pinned by the
+//! model crate's tests) — not the 1e-6 an order-of-magnitude count of "products of small
+//! quantities" suggests. The relevant measure is
+//! the azimuth error it induces in an estimate, which the report's conclusions page shows
+//! beside the bound. The three θ
 //! directions are therefore unobservable in both, whatever the rotation profile.
 
 use crate::error::ModelError;

@@ -470,3 +470,95 @@ fn the_two_sign_choices_cancel_in_the_phi_y_resonance() {
         assert!(printed > 3.0 * a, "{printed:e} vs {a:e}");
     }
 }
+
+/// The all-orders levelled functions agree with (L2-L4) to first order: their difference
+/// is second order in the state (it falls 100× when the state shrinks 10×), and it is not
+/// zero at Table 3's truth (it is what first order drops).
+#[test]
+fn exact_levelled_functions_differ_from_first_order_at_second_order() {
+    use alignlab_model::levelled::exact;
+    let site = Site::new(45.0 * DEG).unwrap();
+    let profile = RotationProfile::ramp(0.5 * DEG, DEG / 360.0).unwrap();
+    let lev = Levelled::new(&site, &profile);
+    let x = table3_truth();
+    let small: [f64; N] = std::array::from_fn(|i| x[i] / 10.0);
+    for t in [0.0, 37.0, 120.0, 250.0, 359.0] {
+        let k = Kinematics::at(&site, &profile, t);
+        let diff = |x: &[f64; N]| {
+            let (f, h) = (lev.rates(x, &k), lev.outputs(x, &k));
+            let e = exact::current_errors(x, &k);
+            [exact::azimuth_rate(x, &k) - f[0], e[0] - h[0], e[1] - h[1]]
+        };
+        let (d1, d2) = (diff(&x), diff(&small));
+        for (a, b) in d1.iter().zip(&d2) {
+            assert!(a.abs() > 1e-13, "t = {t}: no second-order term ({a:e})");
+            let r = b / a;
+            assert!(
+                (0.008..0.012).contains(&r),
+                "t = {t}: ratio {r} ({a:e}, {b:e})"
+            );
+        }
+    }
+}
+
+/// The all-orders trajectory with a state of zero is the error-free platform (no current,
+/// no azimuth drift), and at Table 3's truth its φy(T) is within a few arcseconds of the
+/// first-order model's.
+#[test]
+fn exact_levelled_trajectory_is_consistent() {
+    use alignlab_model::levelled::exact;
+    let site = Site::new(45.0 * DEG).unwrap();
+    let profile = RotationProfile::ramp(0.5 * DEG, DEG / 360.0).unwrap();
+    let times: Vec<f64> = (1..=360).map(f64::from).collect();
+    let (h, x1) = exact::trajectory(&site, &profile, &[0.0; N], &times, 4);
+    assert!(h.iter().flatten().all(|v| v.abs() < 1e-18), "{:?}", h[0]);
+    assert!(x1.iter().all(|v| v.abs() < 1e-15));
+    let lev = Levelled::new(&site, &profile);
+    let x0 = table3_truth();
+    let (_, x1) = exact::trajectory(&site, &profile, &x0, &times, 4);
+    let mut x = x0;
+    let mut t = 0.0;
+    for &t1 in &times {
+        rk4_step(&lev, &mut x, t, t1 - t);
+        t = t1;
+    }
+    let d = (x1[1] - x[1]).abs();
+    assert!(
+        d > 0.0 && d < 5.0 * ARCSEC,
+        "φy(T) all orders − first order = {d:e} rad"
+    );
+}
+
+/// What first order drops at Table 3's truth over scheme II's run, as the mechanisation docs
+/// state it: the largest dropped part of each levelled current is between 1e-4 and 3e-3 of the
+/// largest retained current.
+#[test]
+fn first_order_drops_parts_in_ten_thousand_at_table3() {
+    use alignlab_model::levelled::exact;
+    let site = Site::new(45.0 * DEG).unwrap();
+    let profile = RotationProfile::ramp(0.5 * DEG, DEG / 360.0).unwrap();
+    let lev = Levelled::new(&site, &profile);
+    let x0 = table3_truth();
+    let times: Vec<f64> = (1..=360).map(f64::from).collect();
+    let (h, _) = exact::trajectory(&site, &profile, &x0, &times, 10);
+    let mut x = x0;
+    let mut t = 0.0;
+    let (mut dropped, mut retained) = ([0.0f64; 2], [0.0f64; 2]);
+    for (&t1, e) in times.iter().zip(&h) {
+        let h = (t1 - t) / 10.0;
+        for _ in 0..10 {
+            rk4_step(&lev, &mut x, t, h);
+            t += h;
+        }
+        t = t1;
+        let lin = lev.outputs(&x, &Kinematics::at(&site, &profile, t1));
+        for o in 0..2 {
+            dropped[o] = dropped[o].max((e[o] - lin[o]).abs());
+            retained[o] = retained[o].max(lin[o].abs());
+        }
+    }
+    for o in 0..2 {
+        let r = dropped[o] / retained[o];
+        assert!((1e-4..3e-3).contains(&r), "output {o}: {r:e}");
+    }
+}

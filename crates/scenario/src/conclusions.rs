@@ -15,6 +15,7 @@
 //! sweep_refine_iterations = 60              # Nelder-Mead iterations per start
 //! joint_check_reading = "(c) …"            # optional: a Monte Carlo of the schemes that
 //! joint_check_runs = 100                    # take values from another, under the first model
+//! arw_curve_deg_rt_h = [1e-4, 1e-3]         # optional: the full-state bound against the density
 //! models = ["printed", "levelled", "caged"]
 //! [[conclusions.noise]]
 //! name = "(a) paper-implied density"
@@ -70,6 +71,9 @@ pub struct RawConclusions {
     pub joint_check_reading: Option<String>,
     /// Monte Carlo runs of that check (default 100).
     pub joint_check_runs: Option<i64>,
+    /// White-noise densities (angle random walk, °/√h) at which the full-state scheme's
+    /// bound is shown against the density, optional.
+    pub arw_curve_deg_rt_h: Option<Vec<f64>>,
     /// The noise readings.
     #[serde(default)]
     pub noise: Vec<RawReading>,
@@ -167,6 +171,9 @@ pub struct ConclusionsScenario {
     pub sweep_budget: SweepBudget,
     /// (reading index, Monte Carlo runs) of the joint-prediction check, if asked for.
     pub joint_check: Option<(usize, usize)>,
+    /// The densities (ARW, °/√h, increasing) of the bound against the density; empty when
+    /// not asked for.
+    pub arw_curve_deg_rt_h: Vec<f64>,
 }
 
 fn named(
@@ -391,6 +398,20 @@ pub(crate) fn resolve(
             Some((i, count("joint_check_runs", c.joint_check_runs, 100, 2)?))
         }
     };
+    let mut arw_curve_deg_rt_h = c.arw_curve_deg_rt_h.clone().unwrap_or_default();
+    if let Some((i, v)) = arw_curve_deg_rt_h
+        .iter()
+        .enumerate()
+        .find(|(_, v)| !(v.is_finite() && **v > 0.0 && **v <= 1e6))
+    {
+        return Err(ScenarioError::invalid(
+            format!("conclusions.arw_curve_deg_rt_h.{i}"),
+            "a density > 0 (°/√h), at most 1e6",
+            v.to_string(),
+        ));
+    }
+    arw_curve_deg_rt_h.sort_by(f64::total_cmp);
+    arw_curve_deg_rt_h.dedup();
     let mut sweep = Vec::new();
     if let Some(path) = &c.sweep_file {
         let key = "conclusions.sweep_file";
@@ -457,5 +478,6 @@ pub(crate) fn resolve(
         sweep,
         sweep_budget,
         joint_check,
+        arw_curve_deg_rt_h,
     })
 }
