@@ -26,7 +26,7 @@ fn copy_inputs(dir: &std::path::Path) {
         .replace("sweep_grid_points = 6", "sweep_grid_points = 2")
         .replace("sweep_samples = 40", "sweep_samples = 4")
         .replace("sweep_refine_starts = 1", "sweep_refine_starts = 0")
-        .replace("joint_check_runs = 100", "joint_check_runs = 20");
+        .replace("joint_check_runs = 1000", "joint_check_runs = 20");
     fs::write(dir.join("conclusions.toml"), text).unwrap();
 }
 
