@@ -69,7 +69,7 @@ fn conclusions_agree_with_the_single_analyses() {
     assert!((ours / theirs - 1.0).abs() < 2e-3, "{ours} vs {theirs}");
     // The SOM ranks against the mechanisation page's.
     let m = json(out.join("paper/mechanisation-relabelling.json"));
-    for (k, case) in m.as_array().unwrap().iter().enumerate() {
+    for (k, case) in m["cases"].as_array().unwrap().iter().enumerate() {
         for rank in case["ranks"].as_array().unwrap() {
             let model = rank[0].as_str().unwrap();
             let r = &c["som_rank"]
@@ -83,7 +83,7 @@ fn conclusions_agree_with_the_single_analyses() {
     }
     // Bias instability runs every model as its Gauss-Markov instance.
     let bounds = c["bounds"].as_array().unwrap();
-    assert_eq!(bounds.len(), 12, "3 models × 4 readings");
+    assert_eq!(bounds.len(), 18, "3 models × 6 readings");
     for b in bounds {
         let model = b["model"].as_str().unwrap();
         let expected = if b["reading"].as_str().unwrap().contains("BI") {
