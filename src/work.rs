@@ -483,12 +483,29 @@ fn design(s: &DesignScenario) -> Estimate {
         store * 2.0,
         starts * iterations * 10.0 * per_eval,
     );
+    if let Some(model) = d.reference_model {
+        // The reference model's own design: its families and starts again.
+        let points: f64 = e.parts.iter().map(|p| p.work).sum();
+        e.push(
+            format!("design.reference_model = {:?}", model.name()),
+            format!("the {} model's own design", model.name()),
+            store * 2.0,
+            points,
+        );
+    }
     if let Some(mc) = &d.monte_carlo {
+        // The optimum, the best family member and scheme II; or every reference: the
+        // optimum, schemes I and II, each family's best, the reference model's optimum.
+        let flown = if s.fly_all {
+            (3 + d.families.len() + usize::from(d.reference_model.is_some())) as f64
+        } else {
+            3.0
+        };
         e.push(
             format!("design.monte_carlo_runs = {}", mc.runs),
-            format!("{} runs × 3 profiles", mc.runs),
+            format!("{} runs × {} profiles", mc.runs, short(flown)),
             samples * n * F64 * 4.0,
-            3.0 * mc.runs as f64 * steps * (mc.truth_substeps as f64 + 4.0) * n * n * n,
+            flown * mc.runs as f64 * steps * (mc.truth_substeps as f64 + 4.0) * n * n * n,
         );
         if let Some(study) = &s.consistency {
             // The repeated flight, the smaller prior's and the filter-stepped truth's.

@@ -15,6 +15,7 @@ const SMALL: &str = r#"
 analysis = "design"
 title = "Small design"
 latitude_deg = 45.0
+model = "printed"
 
 [design]
 knots = 8
@@ -167,7 +168,7 @@ fn csv_and_out_carry_the_json_in_field_units() {
 
     // φy σ(t): every point of every reference's curve, in ″.
     let (h, rows) = read_csv(&csv.join("design_bound.csv"));
-    assert_eq!(h, ["t_s", "profile", "phi_y_sigma_arcsec"]);
+    assert_eq!(h, ["t_s", "profile", "target_sigma_arcsec"]);
     let mut k = 0;
     for r in refs {
         for p in r["curve"].as_array().unwrap() {
@@ -209,14 +210,30 @@ fn csv_and_out_carry_the_json_in_field_units() {
 
     // The summary and the Monte Carlo: every reference, every flight (verification and
     // the consistency study), with the NEES of every estimated state.
-    let (_, rows) = read_csv(&csv.join("design_summary.csv"));
+    let (h, rows) = read_csv(&csv.join("design_summary.csv"));
+    assert_eq!(
+        &h[..5],
+        [
+            "model",
+            "target",
+            "profile",
+            "duration_s",
+            "target_bound_arcsec"
+        ]
+    );
     assert_eq!(rows.len(), refs.len());
+    assert_eq!(
+        (rows[0][0].as_str(), rows[0][1].as_str()),
+        ("printed", "platform_azimuth")
+    );
     assert!(close(
-        num(&rows[0][2]),
-        doc["optimal_phi_y_bound"].as_f64().unwrap() * ARCSEC_PER_RAD
+        num(&rows[0][4]),
+        doc["optimal_target_bound"].as_f64().unwrap() * ARCSEC_PER_RAD
     ));
+    assert_eq!(doc["model"], "printed");
+    assert_eq!(doc["quantity"]["name"], "platform_azimuth");
     let (h, rows) = read_csv(&csv.join("design_monte_carlo.csv"));
-    assert_eq!(&h[..3], ["profile", "case", "runs"]);
+    assert_eq!(&h[..5], ["model", "target", "profile", "case", "runs"]);
     let flights = doc["monte_carlo"].as_array().unwrap();
     let study = doc["consistency"].as_array().unwrap();
     assert_eq!(
@@ -227,10 +244,10 @@ fn csv_and_out_carry_the_json_in_field_units() {
     assert_eq!(rows.len(), flights.len() + study.len() - 1);
     let col = |name: &str| h.iter().position(|c| c == name).unwrap();
     let opt = &flights[0]["check"];
-    assert_eq!(rows[0][0], "optimal");
+    assert_eq!(rows[0][col("profile")], "optimal");
     assert!(close(
-        num(&rows[0][col("phi_y_rms_arcsec")]),
-        opt["phi_y_rms"].as_f64().unwrap() * ARCSEC_PER_RAD
+        num(&rows[0][col("target_rms_arcsec")]),
+        opt["target_rms"].as_f64().unwrap() * ARCSEC_PER_RAD
     ));
     assert!(close(
         num(&rows[0][col("nees")]),
@@ -242,7 +259,7 @@ fn csv_and_out_carry_the_json_in_field_units() {
         .expect("the smaller prior's flight");
     assert_eq!(num(&small[col("prior_scale")]), 0.1);
     assert!(
-        num(&small[col("phi_y_bound_arcsec")]) < num(&rows[0][col("phi_y_bound_arcsec")]),
+        num(&small[col("target_bound_arcsec")]) < num(&rows[0][col("target_bound_arcsec")]),
         "a tighter prior tightens the bound"
     );
     let (h, rows) = read_csv(&csv.join("design_nees_states.csv"));
@@ -404,7 +421,7 @@ fn bias_instability_reaches_the_design_and_is_refused_by_a_sweep() {
             .unwrap()
             .iter()
             .find(|r| r["name"] == name)
-            .unwrap_or_else(|| panic!("reference {name}"))["phi_y_bound"]
+            .unwrap_or_else(|| panic!("reference {name}"))["target_bound"]
             .as_f64()
             .unwrap()
     };
@@ -437,5 +454,71 @@ fn bias_instability_reaches_the_design_and_is_refused_by_a_sweep() {
         e.contains("sweep.filter.noise.bias_instability_deg_h"),
         "{e}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Under `levelled` φy is not estimable: a design for it is refused with one line naming the
+/// unobservable direction; the gyro-axes azimuth is designed, and its result names the model
+/// and the target, with another model's optimum scored beside it and every reference flown.
+#[test]
+fn a_design_refuses_a_non_estimable_target_and_designs_the_estimable_one() {
+    let dir = temp_dir("design-target");
+    let file = dir.join("levelled.toml");
+    std::fs::write(
+        &file,
+        SMALL
+            .replace("model = \"printed\"", "model = \"levelled\"")
+            .replace("consistency_runs = 500", "consistency_runs = 0"),
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let o = alignlab(&["design", f]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    for needle in [
+        "sweep.objective = \"phi_y_bound\"",
+        "not estimable",
+        "phi_y",
+        "d_ox",
+    ] {
+        assert!(e.contains(needle), "{needle}: {e}");
+    }
+    let o = alignlab(&[
+        "design",
+        f,
+        "--json",
+        "--set",
+        "target=\"gyro_azimuth\"",
+        "--set",
+        "sweep.objective=\"target_bound\"",
+        "--set",
+        "sweep.objectives=[\"target_bound\"]",
+        "--set",
+        "design.reference_model=\"printed\"",
+        "--set",
+        "design.fly=\"all\"",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(doc["model"], "levelled");
+    assert_eq!(doc["target"]["name"], "gyro_azimuth");
+    assert_eq!(doc["quantity"]["name"], "gyro_azimuth");
+    let refs = doc["references"].as_array().unwrap();
+    let names: Vec<&str> = refs.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert!(names.contains(&"printed optimum"), "{names:?}");
+    let flown: Vec<&str> = doc["monte_carlo"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(flown, names, "fly = all flies every reference");
+    for f in doc["monte_carlo"].as_array().unwrap() {
+        assert_eq!(f["check"]["target"], "gyro_azimuth");
+    }
+    let r = &doc["design"]["reference_optimum"];
+    assert_eq!(r["model"], "printed");
+    assert!(r["target_bound"].as_f64().unwrap() >= doc["optimal_target_bound"].as_f64().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }

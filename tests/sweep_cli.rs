@@ -14,6 +14,7 @@ fn ramp_file(dir: &Path, name: &str, extra_family: &str) -> PathBuf {
     let text = format!(
         r#"analysis = "sweep"
 latitude_deg = 45.0
+model = "printed"
 
 [sweep]
 objectives = ["phi_y_bound"]
@@ -385,4 +386,38 @@ fn subsets_lists_schemes_ii_to_v() {
     for name in ["scheme II", "scheme III", "scheme IV", "scheme V"] {
         assert!(t.contains(name), "table lists {name}:\n{t}");
     }
+}
+
+/// Under `levelled` φy is not estimable: a sweep for it is refused with one line naming the
+/// unobservable direction; a sweep of the gyro-axes azimuth runs and names model and target.
+#[test]
+fn a_sweep_refuses_a_non_estimable_target_and_sweeps_the_estimable_one() {
+    let dir = temp_dir("sweep-target");
+    let file = ramp_file(&dir, "ramp.toml", "");
+    let f = file.to_str().unwrap();
+    let o = alignlab(&["sweep", f, "--set", "model=\"levelled\""]);
+    assert_bad_input(&o, "not estimable under model levelled");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("phi_y") && e.contains("d_ox"), "{e}");
+    let o = alignlab(&[
+        "sweep",
+        f,
+        "--json",
+        "--set",
+        "model=\"levelled\"",
+        "--set",
+        "target=\"phi_y + d_ox\"",
+        "--set",
+        "sweep.objectives=[\"target_bound\"]",
+    ]);
+    let doc = stdout_json(&o);
+    assert_eq!(doc["model"], "levelled");
+    assert_eq!(doc["quantity"]["name"], doc["target"]["name"]);
+    let best = &doc["best"]["evaluation"]["objectives"];
+    let b = best["target_bound"].as_f64().unwrap();
+    assert!(
+        b > 0.0 && b < 300.0 * std::f64::consts::PI / 180.0 / 3600.0,
+        "{best}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -28,13 +28,13 @@ pub struct Reference {
     pub profile: RotationProfile,
     /// How long it is flown, s (its own alignment time).
     pub duration_s: f64,
-    /// φy bound at that time, rad.
-    pub phi_y_bound: f64,
+    /// The bound of the design's target at that time, rad.
+    pub target_bound: f64,
     /// The yardstick (coefficients known), rad.
-    pub yardstick_phi_y_bound: f64,
+    pub yardstick_target_bound: f64,
     /// Whether it respects the design's limits over its duration.
     pub within_limits: bool,
-    /// φy bound σ(t) every 5 samples: (t s, rad).
+    /// The target's bound σ(t) every 5 samples: (t s, rad).
     pub curve: Vec<(f64, f64)>,
 }
 
@@ -69,16 +69,23 @@ pub struct StudyFlight {
 pub struct DesignOutput {
     /// Always "design".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the bounds are about, when the analysis names one (`target`).
+    pub target: Option<alignlab_model::Target>,
+    /// The quantity the bounds are about, always: the analysis's target, or φy when it names
+    /// none or the objective is about φy.
+    pub quantity: alignlab_model::Target,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units).
     pub scenario: DesignScenario,
-    /// The optimum's φy bound at T, rad.
-    pub optimal_phi_y_bound: f64,
-    /// The best family member's φy bound (at its own alignment time), rad.
-    pub best_family_phi_y_bound: Option<f64>,
+    /// The optimum's bound of the target at T, rad.
+    pub optimal_target_bound: f64,
+    /// The best family member's bound of the target (at its own alignment time), rad.
+    pub best_family_target_bound: Option<f64>,
     /// The optimum's yardstick (gyro coefficients known exactly), rad.
-    pub yardstick_phi_y_bound: f64,
+    pub yardstick_target_bound: f64,
     /// The optimal knot times, s.
     pub knot_times_s: Vec<f64>,
     /// The optimal knot rates, rad/s.
@@ -87,7 +94,8 @@ pub struct DesignOutput {
     pub design: DesignResult,
     /// The optimum and the references, with their bound-versus-time curves.
     pub references: Vec<Reference>,
-    /// The Monte Carlo of the optimum, the best family member and scheme II (if requested).
+    /// The Monte Carlo of the optimum, the best family member and scheme II, or of every
+    /// reference (`design.fly = "all"`), if requested.
     pub monte_carlo: Vec<Flight>,
     /// The EKF consistency study of the optimum (if requested): the optimum flown again with
     /// more runs, a smaller prior, and the truth integrated with the filter's own step.
@@ -117,8 +125,8 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
         name: "optimal".into(),
         profile: result.profile.clone(),
         duration_s: t,
-        phi_y_bound: result.optimal_phi_y_bound,
-        yardstick_phi_y_bound: result.yardstick_phi_y_bound,
+        target_bound: result.optimal_target_bound,
+        yardstick_target_bound: result.yardstick_target_bound,
         within_limits: result.violations.is_empty(),
         curve: obj.bound_curve(&result.profile, t, CURVE_STRIDE)?,
     }];
@@ -134,6 +142,10 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             f.profile.clone(),
             f.alignment_time_s,
         ));
+    }
+    // Another model's optimum for φy, scored under this design's model and target.
+    if let Some(r) = &result.reference_optimum {
+        own.push((reference_optimum_name(r.model), r.profile.clone(), t));
     }
     // Under a driving noise: the optimum designed for white noise alone, scored under the
     // driving noise (what ignoring the bias instability in the design costs).
@@ -154,13 +166,13 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             &constraints,
         );
         references.push(Reference {
-            yardstick_phi_y_bound: yardstick_at(s, &profile, end)?,
+            yardstick_target_bound: yardstick_at(s, &profile, end)?,
             name,
             curve: obj.bound_curve(&profile, end, CURVE_STRIDE)?,
             within_limits: a.feasible(),
             profile,
             duration_s: end,
-            phi_y_bound: b,
+            target_bound: b,
         });
     }
     let mut monte_carlo = Vec::new();
@@ -168,17 +180,22 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
         let best_family = references
             .iter()
             .filter(|r| r.name.starts_with("best "))
-            .min_by(|a, b| a.phi_y_bound.total_cmp(&b.phi_y_bound));
-        let flights: Vec<&Reference> = std::iter::once(&references[0])
-            .chain(best_family)
-            .chain(references.iter().filter(|r| r.name == "scheme II"))
-            .collect();
+            .min_by(|a, b| a.target_bound.total_cmp(&b.target_bound));
+        let flights: Vec<&Reference> = if s.fly_all {
+            references.iter().collect()
+        } else {
+            std::iter::once(&references[0])
+                .chain(best_family)
+                .chain(references.iter().filter(|r| r.name == "scheme II"))
+                .collect()
+        };
         for r in flights {
             let check = fly(
                 &def.settings,
                 &r.profile,
                 r.duration_s,
-                r.phi_y_bound,
+                obj.target(),
+                r.target_bound,
                 cfg,
                 def.driving_noise.as_ref(),
             )
@@ -198,11 +215,14 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
     Ok(DesignOutput {
         consistency,
         analysis: "design",
+        model: s.definition.settings.model,
+        target: def.settings.target.as_ref().map(|_| obj.target().clone()),
+        quantity: obj.target().clone(),
         title: s.title.clone(),
         scenario: s.clone(),
-        optimal_phi_y_bound: result.optimal_phi_y_bound,
-        best_family_phi_y_bound: result.best_family_phi_y_bound,
-        yardstick_phi_y_bound: result.yardstick_phi_y_bound,
+        optimal_target_bound: result.optimal_target_bound,
+        best_family_target_bound: result.best_family_target_bound,
+        yardstick_target_bound: result.yardstick_target_bound,
         knot_times_s: result.knot_times_s.clone(),
         knots: result.knots.clone(),
         design: result,
@@ -224,6 +244,8 @@ fn study_flights(
     study: &alignlab_design::ConsistencyConfig,
 ) -> anyhow::Result<Vec<StudyFlight>> {
     let def = &s.definition;
+    let target_owned = def.design_objective()?.target().clone();
+    let target = &target_owned;
     let fail = |what: &str, e: alignlab_design::DesignError| {
         BadInput(format!("design: consistency study ({what}): {e}"))
     };
@@ -248,7 +270,8 @@ fn study_flights(
             &def.settings,
             &optimal.profile,
             optimal.duration_s,
-            optimal.phi_y_bound,
+            target,
+            optimal.target_bound,
             &more,
             def.driving_noise.as_ref(),
         )
@@ -273,6 +296,7 @@ fn study_flights(
             &small,
             &optimal.profile,
             optimal.duration_s,
+            target,
             small_bound,
             cfg,
             def.driving_noise.as_ref(),
@@ -296,13 +320,20 @@ fn study_flights(
             &def.settings,
             &optimal.profile,
             optimal.duration_s,
-            optimal.phi_y_bound,
+            target,
+            optimal.target_bound,
             &stepped,
             def.driving_noise.as_ref(),
         )
         .map_err(|e| fail("truth stepped as the filter", e))?,
     });
     Ok(out)
+}
+
+/// The reference name of another model's optimum (`printed optimum`).
+#[must_use]
+pub fn reference_optimum_name(model: alignlab_model::ModelKind) -> String {
+    format!("{} optimum", model.name())
 }
 
 /// The yardstick of `profile` over `end_s`.
@@ -323,10 +354,10 @@ fn arcsec_g(x: f64) -> String {
     format_g(x / ARCSEC, 4)
 }
 
-/// An objective's internal value as the sweep displays it: the φy bound in ″, any other in
-/// its own unit with the display sign.
+/// An objective's internal value as the sweep displays it: a bound (φy's, the target's) in ″,
+/// any other in its own unit with the display sign.
 fn objective_text(kind: ObjectiveKind, internal: f64) -> String {
-    if kind == ObjectiveKind::PhiYBound {
+    if is_bound(kind) {
         arcsec_g(internal)
     } else {
         format_g(kind.spec().sign * internal, 6)
@@ -365,10 +396,12 @@ pub fn text(out: &DesignOutput) -> String {
     );
     let _ = writeln!(
         s,
-        "optimal φy bound {}″ (yardstick {}″, ratio {}); shape: {:?}; limits {}",
-        arcsec_g(out.optimal_phi_y_bound),
-        arcsec_g(out.yardstick_phi_y_bound),
-        format_g(out.optimal_phi_y_bound / out.yardstick_phi_y_bound, 3),
+        "model {}, target {}\noptimal bound {}″ (yardstick {}″, ratio {}); shape: {:?}; limits {}",
+        out.model.name(),
+        out.quantity.label(),
+        arcsec_g(out.optimal_target_bound),
+        arcsec_g(out.yardstick_target_bound),
+        format_g(out.optimal_target_bound / out.yardstick_target_bound, 3),
         d.shape,
         if d.violations.is_empty() {
             "all met".to_owned()
@@ -376,12 +409,12 @@ pub fn text(out: &DesignOutput) -> String {
             format!("VIOLATED: {:?}", d.violations)
         }
     );
-    if let Some(b) = out.best_family_phi_y_bound {
+    if let Some(b) = out.best_family_target_bound {
         let _ = writeln!(
             s,
             "best family member {}″ (best family / optimal = {})",
             arcsec_g(b),
-            format_g(b / out.optimal_phi_y_bound, 3)
+            format_g(b / out.optimal_target_bound, 3)
         );
     }
     let wr = column_width(out.references.iter().map(|r| r.name.as_str()), 7);
@@ -396,17 +429,17 @@ pub fn text(out: &DesignOutput) -> String {
             "{:<wr$} {:>7} {:>11} {:>14}  {}",
             r.name,
             format_g(r.duration_s, 4),
-            arcsec_g(r.phi_y_bound),
-            arcsec_g(r.yardstick_phi_y_bound),
+            arcsec_g(r.target_bound),
+            arcsec_g(r.yardstick_target_bound),
             if r.within_limits { "yes" } else { "no" }
         );
     }
-    let unit = if d.objective == ObjectiveKind::PhiYBound {
+    let unit = if is_bound(d.objective) {
         "(″)".to_owned()
     } else {
         format!("({})", d.objective.name())
     };
-    if d.objective != ObjectiveKind::PhiYBound {
+    if !is_bound(d.objective) {
         let _ = writeln!(
             s,
             "\nobjective {}: optimum {}",
@@ -448,11 +481,12 @@ pub fn text(out: &DesignOutput) -> String {
         let c = &f.check;
         let _ = writeln!(
             s,
-            "Monte Carlo {} ({} runs): φy RMS {}″ against bound {}″ (95 % interval {}″ to {}″: {}), NEES {} (interval {} to {})",
+            "Monte Carlo {} ({} runs): {} RMS {}″ against bound {}″ (95 % interval {}″ to {}″: {}), NEES {} (interval {} to {})",
             f.name,
             c.runs,
-            arcsec_g(c.phi_y_rms),
-            arcsec_g(c.phi_y_bound),
+            out.quantity.symbol(),
+            arcsec_g(c.target_rms),
+            arcsec_g(c.target_bound),
             arcsec_g(c.rms_interval.0),
             arcsec_g(c.rms_interval.1),
             if c.agrees { "agrees" } else { "DISAGREES" },
@@ -473,9 +507,9 @@ pub fn text(out: &DesignOutput) -> String {
                 "{:<28} {:>5} {:>10} {:>8} {:>9} {:>8} ({} – {})  {}",
                 f.case,
                 c.runs,
-                arcsec_g(c.phi_y_bound),
-                arcsec_g(c.phi_y_rms),
-                arcsec_g(c.phi_y_mean),
+                arcsec_g(c.target_bound),
+                arcsec_g(c.target_rms),
+                arcsec_g(c.target_mean),
                 format_g(c.nees_mean, 4),
                 format_g(c.nees_interval.0, 4),
                 format_g(c.nees_interval.1, 4),
@@ -518,7 +552,13 @@ fn profile_times(duration_s: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The figure of the report page and of `--out DIR`: ω(t), A(t) and the φy bound σ(t) of the
+/// Whether the objective is a bound (φy's or the target's, in rad: shown in ″).
+#[must_use]
+pub fn is_bound(kind: ObjectiveKind) -> bool {
+    matches!(kind, ObjectiveKind::PhiYBound | ObjectiveKind::TargetBound)
+}
+
+/// The figure of the report page and of `--out DIR`: ω(t), A(t) and the target's bound σ(t) of the
 /// optimum (solid) and the references (dashed), as `{stem}-profiles` (PNG and SVG).
 ///
 /// # Errors
@@ -530,12 +570,16 @@ pub fn write_figures(
 ) -> anyhow::Result<Vec<super::WrittenFigure>> {
     let mut rate = Panel::new("t (s)", "ω (°/s)").with_title("commanded rate ω(t)");
     let mut azimuth = Panel::new("t (s)", "A (°)").with_title("azimuth A(t)");
-    let mut bound = Panel::new("t (s)", "φy bound (″)")
-        .with_title("φy bound σ(t) from the samples up to t")
+    let sym = out.quantity.symbol();
+    let mut bound = Panel::new("t (s)", &format!("{sym} bound (″)"))
+        .with_title(&format!(
+            "{sym} bound σ(t) from the samples up to t ({} model)",
+            out.model.name()
+        ))
         .log_y();
     for (i, r) in out.references.iter().enumerate() {
         let ts = profile_times(r.duration_s);
-        let label = format!("{} ({}″)", r.name, arcsec(r.phi_y_bound));
+        let label = format!("{} ({}″)", r.name, arcsec(r.target_bound));
         // The white-noise optimum (under a driving noise) is the other optimum: dark grey
         // and solid, so that it is not read as one more family.
         let (style, colour) = if i == 0 {
@@ -573,7 +617,9 @@ pub fn write_figures(
         vec![(
             format!("{stem}-profiles"),
             format!(
-                "The optimal profile (solid) beside schemes I, II and the best member of each family (dashed){}: ω(t), A(t) and the φy bound (1σ, log scale) from the samples up to t; the legend gives the final bound.",
+                "Model {}, target {}. The optimal profile (solid) beside schemes I, II and the best member of each family (dashed){}: ω(t), A(t) and the {sym} bound (1σ, log scale) from the samples up to t; the legend gives the final bound.",
+                out.model.name(),
+                out.quantity.label(),
                 if out.references.iter().any(|r| r.name == WHITE_OPTIMUM) {
                     " and the optimum designed for white noise alone (grey, solid), all scored under the bias instability"
                 } else {
@@ -599,14 +645,16 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
     );
     let mut bound = Csv::new(
         "design_bound.csv",
-        &["t_s", "profile", "phi_y_sigma_arcsec"],
+        &["t_s", "profile", "target_sigma_arcsec"],
     );
     let mut summary = Csv::new(
         "design_summary.csv",
         &[
+            "model",
+            "target",
             "profile",
             "duration_s",
-            "phi_y_bound_arcsec",
+            "target_bound_arcsec",
             "yardstick_arcsec",
             "within_limits",
         ],
@@ -624,10 +672,12 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
             bound.row(&[Cell::Num(*t), Cell::Text(&r.name), Cell::Num(b / ARCSEC)]);
         }
         summary.row(&[
+            Cell::Text(out.model.name()),
+            Cell::Text(&out.quantity.name),
             Cell::Text(&r.name),
             Cell::Num(r.duration_s),
-            Cell::Num(r.phi_y_bound / ARCSEC),
-            Cell::Num(r.yardstick_phi_y_bound / ARCSEC),
+            Cell::Num(r.target_bound / ARCSEC),
+            Cell::Num(r.yardstick_target_bound / ARCSEC),
             Cell::Bool(r.within_limits),
         ]);
     }
@@ -657,18 +707,20 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
     let mut mc = Csv::new(
         "design_monte_carlo.csv",
         &[
+            "model",
+            "target",
             "profile",
             "case",
             "runs",
             "prior_scale",
             "truth_substeps",
-            "phi_y_bound_arcsec",
-            "phi_y_rms_arcsec",
+            "target_bound_arcsec",
+            "target_rms_arcsec",
             "rms_low_arcsec",
             "rms_high_arcsec",
             "agrees",
-            "phi_y_mean_arcsec",
-            "phi_y_filter_sigma_arcsec",
+            "target_mean_arcsec",
+            "target_filter_sigma_arcsec",
             "nees",
             "nees_low",
             "nees_high",
@@ -713,18 +765,21 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
         }));
     for (profile, case, scale, steps, c) in flights {
         mc.row(&[
+            Cell::Text(out.model.name()),
+            Cell::Text(&out.quantity.name),
             Cell::Text(profile),
             Cell::Text(case),
             Cell::Int(c.runs),
             Cell::Num(scale),
             Cell::Int(steps),
-            Cell::Num(c.phi_y_bound / ARCSEC),
-            Cell::Num(c.phi_y_rms / ARCSEC),
+            Cell::Num(c.target_bound / ARCSEC),
+            Cell::Num(c.target_rms / ARCSEC),
             Cell::Num(c.rms_interval.0 / ARCSEC),
             Cell::Num(c.rms_interval.1 / ARCSEC),
             Cell::Bool(c.agrees),
-            Cell::Num(c.phi_y_mean / ARCSEC),
-            Cell::Num(c.phi_y_filter_sigma / ARCSEC),
+            Cell::Num(c.target_mean / ARCSEC),
+            c.target_filter_sigma
+                .map_or(Cell::Empty, |v| Cell::Num(v / ARCSEC)),
             Cell::Num(c.nees_mean),
             Cell::Num(c.nees_interval.0),
             Cell::Num(c.nees_interval.1),

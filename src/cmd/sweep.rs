@@ -10,7 +10,7 @@ use alignlab_report::{
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
 use alignlab_scenario::{Analysis, SweepScenario};
 use alignlab_sweep::{
-    Evaluation, EvaluationStream, LensReport, ObjectiveKind, ProfileRecord, Retention, ShardSpec,
+    Evaluation, EvaluationStream, LensReport, ProfileRecord, Retention, ShardSpec,
     SweepAccumulator, SweepError, SweepResult, lens_study_with,
 };
 use anyhow::Context as _;
@@ -52,6 +52,12 @@ pub struct BestProfile {
 pub struct SweepOutput {
     /// Always "sweep".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the bounds are about, when the analysis names one (`target`).
+    pub target: Option<alignlab_model::Target>,
+    /// The quantity the bounds are about, always: the analysis's target, or φy.
+    pub quantity: alignlab_model::Target,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units; for a merge, as the shards echo it).
@@ -328,8 +334,22 @@ fn assemble(
         super::Units::of(&alignlab_model::ModelKind::default()),
         |(_, r, _)| super::Units::of(&r.definition.settings.model),
     );
+    let model = results
+        .first()
+        .map_or(alignlab_model::ModelKind::default(), |(_, r, _)| {
+            r.definition.settings.model
+        });
+    let target = results
+        .first()
+        .and_then(|(_, r, _)| r.definition.settings.target.as_deref())
+        .map(|t| alignlab_model::Target::parse(t, model.states()))
+        .transpose()
+        .map_err(|e| BadInput(format!("target: {e}")))?;
     Ok(SweepOutput {
         analysis: "sweep",
+        model,
+        quantity: target.clone().unwrap_or_default(),
+        target,
         title: title.to_owned(),
         scenario,
         best,
@@ -523,11 +543,12 @@ pub fn num(x: f64) -> String {
     crate::fmt::g_or_dash(x)
 }
 
-/// The φy bound of an evaluation, ″.
+/// The bound of the sweep's quantity (its target, φy unless the analysis names one) of an
+/// evaluation, ″.
 pub fn bound_arcsec(e: &Evaluation) -> f64 {
     e.objectives
         .as_ref()
-        .and_then(|o| o.phi_y_bound)
+        .and_then(|o| o.target_bound)
         .map_or(f64::NAN, |b| b / ARCSEC)
 }
 
@@ -601,7 +622,14 @@ pub fn best_within(out: &SweepOutput) -> Option<(&str, &Evaluation)> {
 /// The table printed on stdout.
 pub fn text(out: &SweepOutput) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "{}", out.title);
+    let sym = out.quantity.symbol();
+    let _ = writeln!(
+        s,
+        "{}\nmodel {}, target {}",
+        out.title,
+        out.model.name(),
+        out.quantity.label()
+    );
     if let Some(f) = out.families.first() {
         let d = &f.result.definition;
         let c = &d.constraints;
@@ -618,12 +646,13 @@ pub fn text(out: &SweepOutput) -> String {
     }
     let _ = writeln!(
         s,
-        "\nBest per family (φy bound 1σ at the end of the alignment)"
+        "\nBest per family ({sym} bound 1σ at the end of the alignment)"
     );
+    let bound_header = format!("{sym} bound (″)");
     let _ = writeln!(
         s,
         "  {:<24} {:>10} {:>9} {:>12} {:>8}  {:<9} parameters",
-        "family", "candidates", "feasible", "φy bound (″)", "T (s)", "from"
+        "family", "candidates", "feasible", bound_header, "T (s)", "from"
     );
     for f in &out.families {
         let r = &f.result;
@@ -688,7 +717,7 @@ pub fn text(out: &SweepOutput) -> String {
         );
         let _ = writeln!(
             s,
-            "\nBest: {} ({}), φy bound {} ″ in {} s; scheme II {} ″ ({}× scheme II's bound)",
+            "\nBest: {} ({}), {sym} bound {} ″ in {} s; scheme II {} ″ ({}× scheme II's bound)",
             b.family,
             params_text(&b.record.evaluation),
             num(vb),
@@ -704,7 +733,7 @@ pub fn text(out: &SweepOutput) -> String {
                 let v = bound_arcsec(e);
                 let _ = writeln!(
                     s,
-                    "Like for like (at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, scheme II's own limits): {fam} ({}), φy bound {} ″ in {} s — {} scheme II's {} ″ ({}×)",
+                    "Like for like (at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, scheme II's own limits): {fam} ({}), {sym} bound {} ″ in {} s — {} scheme II's {} ″ ({}×)",
                     params_text(e),
                     num(v),
                     num(e.alignment_time_s.unwrap_or(f64::NAN)),
@@ -792,13 +821,14 @@ pub fn write_figures(
 ) -> anyhow::Result<Vec<WrittenFigure>> {
     let mut figs: Vec<(String, String, Figure)> = Vec::new();
     let ii = reference(out, "scheme_ii");
+    let sym = out.quantity.symbol();
     // One colour scale for every family's φy map, so that a colour means the same bound on
     // each: the extent of all their feasible cells, in ″.
     let phi_y_maps = || {
         out.families
             .iter()
             .filter_map(|f| f.result.heat_map.as_ref())
-            .filter(|h| h.objective == ObjectiveKind::PhiYBound)
+            .filter(|h| super::design::is_bound(h.objective))
     };
     let shared_range = phi_y_maps()
         .flat_map(|h| h.values.iter().flatten().filter_map(|v| *v))
@@ -813,7 +843,7 @@ pub fn write_figures(
         let Some(h) = &f.result.heat_map else {
             continue;
         };
-        if h.objective != ObjectiveKind::PhiYBound {
+        if !super::design::is_bound(h.objective) {
             continue;
         }
         let (_, sx, _) = param_field(&h.x_name, 1.0);
@@ -834,7 +864,9 @@ pub fn write_figures(
             .collect::<Vec<_>>()
             .join("-");
         let mut caption = format!(
-            "φy bound (1σ, ″, log colour scale{}) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is outlined; a dot marks scheme II where it lies on the grid.",
+            "Model {}, target {}: {sym} bound (1σ, ″, log colour scale{}) over the {} grid cells of the {} family; grey cells are infeasible (they break a limit). The best cell is outlined; a dot marks scheme II where it lies on the grid.",
+            out.model.name(),
+            out.quantity.label(),
             if n_maps > 1 {
                 ", the same for every family's map"
             } else {
@@ -851,7 +883,7 @@ pub fn write_figures(
             );
             let _ = write!(
                 caption,
-                " Scheme II sits at ω₀ = {} °/s, α = {} °/s² (φy bound {}″){}.",
+                " Scheme II sits at ω₀ = {} °/s, α = {} °/s² ({sym} bound {}″){}.",
                 num(w0 / DEG_PER_S),
                 num(a / DEG_PER_S2),
                 num(bound_arcsec(e)),
@@ -886,7 +918,7 @@ pub fn write_figures(
                 });
                 let _ = write!(
                     caption,
-                    " The refined optimum, off the grid, is marked: {} (φy bound {}″).",
+                    " The refined optimum, off the grid, is marked: {} ({sym} bound {}″).",
                     params_text(e),
                     num(bound_arcsec(e))
                 );
@@ -896,11 +928,11 @@ pub fn write_figures(
             format!("{prefix}-heat-{slug}"),
             caption,
             Figure::heat_map(
-                format!("φy bound over the {} family", f.name),
+                format!("{sym} bound over the {} family", f.name),
                 HeatMap {
                     x_label: axis_label(&h.x_name),
                     y_label: axis_label(&h.y_name),
-                    value_label: "φy bound (″)".into(),
+                    value_label: format!("{sym} bound (″)"),
                     x: h.x_values.iter().map(|v| v * sx).collect(),
                     y: h.y_values.iter().map(|v| v * sy).collect(),
                     values,
@@ -915,7 +947,7 @@ pub fn write_figures(
     }
 
     // Alignment time against φy bound, every feasible candidate, with the Pareto front.
-    let mut plot = ScatterPlot::new("alignment time T (s)", "φy bound (″)");
+    let mut plot = ScatterPlot::new("alignment time T (s)", format!("{sym} bound (″)"));
     plot.y_scale = Scale::Log;
     let mut front: Vec<(f64, f64)> = Vec::new();
     let mut thinned = Vec::new();
@@ -971,8 +1003,10 @@ pub fn write_figures(
         }
         plot = plot.with_reference(label, t, b);
     }
-    let mut caption = String::from(
-        "Alignment time against the φy bound (1σ, log scale) of every feasible candidate, with the Pareto front over all families (no profile is both faster and more accurate than a point on it) and the reference profiles marked.",
+    let mut caption = format!(
+        "Model {}, target {}. Alignment time against the {sym} bound (1σ, log scale) of every feasible candidate, with the Pareto front over all families (no profile is both faster and more accurate than a point on it) and the reference profiles marked.",
+        out.model.name(),
+        out.quantity.label(),
     );
     if !thinned.is_empty() {
         let _ = write!(
@@ -985,13 +1019,13 @@ pub fn write_figures(
     figs.push((
         format!("{prefix}-pareto"),
         caption,
-        Figure::scatter("Alignment time vs φy bound", plot).with_size(1000, 650),
+        Figure::scatter(format!("Alignment time vs {sym} bound"), plot).with_size(1000, 650),
     ));
 
     // ω(t) and bound-versus-time: the best of each family beside the references.
     let mut rate = Panel::new("t (s)", "ω (°/s)").with_title("commanded rate ω(t)");
-    let mut bound = Panel::new("t (s)", "φy bound (″)")
-        .with_title("φy bound from the samples up to t")
+    let mut bound = Panel::new("t (s)", format!("{sym} bound (″)"))
+        .with_title(format!("{sym} bound from the samples up to t"))
         .log_y();
     let mut shown = 0;
     let mut bests: Vec<(&str, &ProfileRecord)> = out
@@ -1003,7 +1037,7 @@ pub fn write_figures(
     for (name, b) in bests.iter().take(4) {
         let label = format!("best {name} ({}″)", num(bound_arcsec(&b.evaluation)));
         rate = rate.with_series(curve_series(&label, b, |p| p.rate / DEG_PER_S));
-        bound = bound.with_series(curve_series(&label, b, |p| p.phi_y_bound / ARCSEC));
+        bound = bound.with_series(curve_series(&label, b, |p| p.target_bound / ARCSEC));
         shown += 1;
     }
     for r in &out.reference_profiles {
@@ -1019,7 +1053,7 @@ pub fn write_figures(
                 .with_color(color),
         );
         bound = bound.with_series(
-            curve_series(&label, r, |p| p.phi_y_bound / ARCSEC)
+            curve_series(&label, r, |p| p.target_bound / ARCSEC)
                 .with_style(LineStyle::Dashed)
                 .with_color(color),
         );
@@ -1027,7 +1061,9 @@ pub fn write_figures(
     figs.push((
         format!("{prefix}-curves"),
         format!(
-            "Left: ω(t) of the best profile{} (solid) and of the reference profiles (dashed). Right: the φy bound (1σ) from the samples up to t, log scale; the legend gives the final bound.",
+            "Model {}, target {}. Left: ω(t) of the best profile{} (solid) and of the reference profiles (dashed). Right: the {sym} bound (1σ) from the samples up to t, log scale; the legend gives the final bound.",
+            out.model.name(),
+            out.quantity.label(),
             if shown == 1 { "" } else { "s of the families" }
         ),
         Figure::line(

@@ -1,5 +1,5 @@
 //! The report page of a design analysis: the optimal ω(t) and A(t) against schemes I, II and
-//! the best member of each family, φy σ(t) of each, the table of bound, yardstick,
+//! the best member of each family, the target's bound σ(t) of each, the table of bound, yardstick,
 //! Monte Carlo RMS and NEES, and the EKF consistency study of the optimum (the optimum flown
 //! again with one thing changed at a time, read off its own numbers).
 
@@ -9,7 +9,6 @@ use alignlab_design::Shape;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H, DEG_PER_S};
 use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::DesignScenario;
-use alignlab_sweep::ObjectiveKind;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -22,20 +21,29 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     super::write_json(dir, stem, &out)?;
     let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    // Every result names its model and quantity: the title carries both.
+    let (sym, quantity) = (out.quantity.symbol(), out.quantity.label());
+    let title = format!(
+        "{} — model {}, {quantity}",
+        scenario.title,
+        out.model.name()
+    );
+    let mut c = Contribution::new(title.clone(), page.clone());
     let def = &scenario.definition;
     let d = &out.design;
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut md = format!("# {title}\n\n");
     if let Some(desc) = &scenario.description {
         let _ = writeln!(md, "{desc}\n");
     }
     let objective = match def.driving_noise.and_then(|g| g.bias_instability()) {
         None => format!(
-            "the Cramér-Rao bound (1σ) of φy at T for the estimated states, white measurement noise {} °/h",
+            "the Cramér-Rao bound (1σ) of the {quantity} at T under the {} model for the estimated states, white measurement noise {} °/h",
+            out.model.name(),
             format_sig(def.settings.noise_sigma / DEG_PER_H, 4)
         ),
         Some(b) => format!(
-            "the posterior σ of φy at T of the Kalman filter linearised about the truth (the Riccati recursion), white measurement noise {} °/h and a Gauss-Markov bias instability of {} °/h (τ = {} s) driving the bias states",
+            "the posterior σ of the {quantity} at T of the Kalman filter linearised about the truth (the Riccati recursion) under the {} model, white measurement noise {} °/h and a Gauss-Markov bias instability of {} °/h (τ = {} s) driving the bias states",
+            out.model.name(),
             format_sig(def.settings.noise_sigma / DEG_PER_H, 4),
             format_sig(b.sigma() / DEG_PER_H, 4),
             format_sig(b.correlation_time(), 4)
@@ -76,15 +84,16 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         Shape::FreeForm => "no known shape (free-form)".to_owned(),
     };
     let headline = format!(
-        "Optimal φy bound {}″ at T = {} s (yardstick {}″: bound/yardstick = {}); best family member {}; the optimum is {shape}. Limits checked exactly on the optimum: {}.",
-        arcsec(out.optimal_phi_y_bound),
+        "Model {}, target {quantity}: optimal {sym} bound {}″ at T = {} s (yardstick {}″: bound/yardstick = {}); best family member {}; the optimum is {shape}. Limits checked exactly on the optimum: {}.",
+        out.model.name(),
+        arcsec(out.optimal_target_bound),
         format_sig(def.grid.duration_s, 4),
-        arcsec(out.yardstick_phi_y_bound),
-        format_sig(out.optimal_phi_y_bound / out.yardstick_phi_y_bound, 3),
-        out.best_family_phi_y_bound.map_or("—".into(), |b| format!(
+        arcsec(out.yardstick_target_bound),
+        format_sig(out.optimal_target_bound / out.yardstick_target_bound, 3),
+        out.best_family_target_bound.map_or("—".into(), |b| format!(
             "{}″ (best family / optimal = {})",
             arcsec(b),
-            format_sig(b / out.optimal_phi_y_bound, 3)
+            format_sig(b / out.optimal_target_bound, 3)
         )),
         if d.violations.is_empty() {
             "all met".to_owned()
@@ -101,8 +110,8 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     {
         let line = format!(
             "The optimum designed for white noise alone (the same limits, the bias instability left out of the bound) scores {}″ under the bias instability: designing for the bias instability gains a factor {} at T, and changes the answer from the white-noise optimum's profile to the one above.",
-            arcsec(w.phi_y_bound),
-            format_sig(w.phi_y_bound / out.optimal_phi_y_bound, 3),
+            arcsec(w.target_bound),
+            format_sig(w.target_bound / out.optimal_target_bound, 3),
         );
         let _ = writeln!(md, "{line}\n");
         c.summary.push(line);
@@ -110,14 +119,19 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     for f in &figs {
         c.add_figure(&mut md, &f.stem, &f.caption);
     }
+    let (bound_header, rms_header) = (
+        format!("{sym} bound (″), {}", out.model.name()),
+        format!("MC {sym} RMS (″)"),
+    );
     let mut t = Table::new([
         "Profile",
         "T (s)",
-        "φy bound (″)",
+        bound_header.as_str(),
         "Yardstick (″)",
         "Bound / yardstick",
         "Within limits",
-        "MC φy RMS (″)",
+        rms_header.as_str(),
+        "MC runs",
         "MC 95 % interval (″)",
         "NEES (interval)",
     ])
@@ -131,21 +145,23 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         Align::Right,
         Align::Right,
         Align::Right,
+        Align::Right,
     ]);
     for r in &out.references {
         let mc = out.monte_carlo.iter().find(|f| f.name == r.name);
         t.push_row([
             r.name.clone(),
             format_sig(r.duration_s, 4),
-            arcsec(r.phi_y_bound),
-            arcsec(r.yardstick_phi_y_bound),
-            format_sig(r.phi_y_bound / r.yardstick_phi_y_bound, 3),
+            arcsec(r.target_bound),
+            arcsec(r.yardstick_target_bound),
+            format_sig(r.target_bound / r.yardstick_target_bound, 3),
             if r.within_limits {
                 "yes".into()
             } else {
                 "no".into()
             },
-            mc.map_or("—".into(), |f| arcsec(f.check.phi_y_rms)),
+            mc.map_or("—".into(), |f| arcsec(f.check.target_rms)),
+            mc.map_or("—".into(), |f| f.check.runs.to_string()),
             mc.map_or("—".into(), |f| {
                 format!(
                     "{} – {} ({})",
@@ -166,15 +182,18 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     }
     md.push_str("## Bounds, yardsticks and the Monte Carlo\n\n");
     md.push_str(&t.to_markdown());
-    md.push_str("\nThe yardstick is the φy bound of the same profile with the 12 gyro coefficients known exactly (only the states with dynamics estimated). Monte Carlo: each run draws the filter's prior mean from N(truth, P0) and fresh noise; the interval is where the RMS of that many runs falls with 95 % probability if the bound is the true spread.\n\n");
+    let _ = write!(
+        md,
+        "\nThe yardstick is the {sym} bound of the same profile with the 12 gyro coefficients known exactly (only the states with dynamics estimated). Monte Carlo: each run draws the filter's prior mean from N(truth, P0) and fresh noise; the interval is where the RMS of that many runs falls with 95 % probability if the bound is the true spread.\n\n"
+    );
     for f in &out.monte_carlo {
         let k = &f.check;
         let nees_in = (k.nees_interval.0..=k.nees_interval.1).contains(&k.nees_mean);
         let _ = writeln!(
             md,
-            "- Monte Carlo of {}: φy RMS {}″ {} its bound's 95 % interval; mean NEES {} {} its interval {} – {}{}",
+            "- Monte Carlo of {}: {sym} RMS {}″ {} its bound's 95 % interval; mean NEES {} {} its interval {} – {}{}",
             f.name,
-            arcsec(k.phi_y_rms),
+            arcsec(k.target_rms),
             if k.agrees { "inside" } else { "outside" },
             format_sig(k.nees_mean, 4),
             if nees_in { "inside" } else { "outside" },
@@ -187,32 +206,23 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
             ) {
                 (false, _, _) => ".",
                 (true, true, false) =>
-                    " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound (the consistency study below finds why).",
+                    " — the EKF's own covariance is too small (over-confident) on this profile, although its error matches the bound (the consistency study below finds why).",
                 (true, true, true) =>
-                    " — the EKF's own covariance is too small (over-confident) on this profile, although its φy error matches the bound.",
+                    " — the EKF's own covariance is too small (over-confident) on this profile, although its error matches the bound.",
                 (true, false, false) =>
-                    " — the EKF is over-confident on this profile and its φy error exceeds the bound's interval (the consistency study below finds why).",
+                    " — the EKF is over-confident on this profile and its error exceeds the bound's interval (the consistency study below finds why).",
                 (true, false, true) =>
-                    " — the EKF is over-confident on this profile and its φy error exceeds the bound's interval.",
+                    " — the EKF is over-confident on this profile and its error exceeds the bound's interval.",
             }
         );
     }
-    if let (Some(opt), Some(fam)) = (
-        out.monte_carlo.iter().find(|f| f.name == "optimal"),
-        out.monte_carlo.iter().find(|f| f.name.starts_with("best ")),
-    ) {
-        let _ = writeln!(
-            md,
-            "\nFlown the same way, the optimum's φy RMS ({}″) {} that of the best family member, {} ({}″).\n",
-            arcsec(opt.check.phi_y_rms),
-            if opt.check.phi_y_rms < fam.check.phi_y_rms {
-                "beats"
-            } else {
-                "does not beat"
-            },
-            fam.name,
-            arcsec(fam.check.phi_y_rms),
-        );
+    if let Some(line) = optimum_against_families(&out) {
+        let _ = writeln!(md, "\n{line}\n");
+        c.summary.push(line);
+    }
+    if let Some(line) = reference_optimum_line(&out) {
+        let _ = writeln!(md, "{line}\n");
+        c.summary.push(line);
     }
     c.tables
         .push(("Optimal profile against the references".into(), t));
@@ -222,8 +232,8 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         c.tables
             .push(("EKF consistency study of the optimum".into(), table));
     }
-    // The starts are scored by the objective minimised (the φy bound by default).
-    let (start_header, end_header) = if d.objective == ObjectiveKind::PhiYBound {
+    // The starts are scored by the objective minimised (a bound by default).
+    let (start_header, end_header) = if crate::cmd::design::is_bound(d.objective) {
         ("Start bound (″)".to_owned(), "End bound (″)".to_owned())
     } else {
         (
@@ -232,7 +242,7 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         )
     };
     let objective_cell = |internal: f64| {
-        if d.objective == ObjectiveKind::PhiYBound {
+        if crate::cmd::design::is_bound(d.objective) {
             arcsec(internal)
         } else {
             format_sig(d.objective.spec().sign * internal, 4)
@@ -305,13 +315,20 @@ fn nees_inside(k: &alignlab_design::MonteCarloCheck) -> bool {
 /// explanation read off its own flight (nothing here is fixed in advance).
 fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
     let flights: &[StudyFlight] = &out.consistency;
+    let sym = out.quantity.symbol();
+    let h = [
+        format!("{sym} bound (″)"),
+        format!("{sym} RMS (″)"),
+        format!("{sym} mean error (″)"),
+        format!("Filter {sym} σ (″)"),
+    ];
     let mut t = Table::new([
         "Flight of the optimum",
         "Runs",
-        "φy bound (″)",
-        "φy RMS (″)",
-        "φy mean error (″)",
-        "Filter φy σ (″)",
+        h[0].as_str(),
+        h[1].as_str(),
+        h[2].as_str(),
+        h[3].as_str(),
         "NEES (interval)",
         "States with e²/P above its interval",
     ])
@@ -330,14 +347,14 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
         t.push_row([
             f.case.clone(),
             k.runs.to_string(),
-            arcsec(k.phi_y_bound),
+            arcsec(k.target_bound),
             format!(
                 "{} ({})",
-                arcsec(k.phi_y_rms),
+                arcsec(k.target_rms),
                 if k.agrees { "agrees" } else { "outside" }
             ),
-            arcsec(k.phi_y_mean),
-            arcsec(k.phi_y_filter_sigma),
+            arcsec(k.target_mean),
+            k.target_filter_sigma.map_or("—".into(), arcsec),
             nees_text(k),
             states_above(k),
         ])?;
@@ -346,7 +363,7 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
     let first = &flights[0].check;
     let _ = writeln!(
         md,
-        "Flown as verified, the optimum's mean NEES is {}, {} its 95 % interval, while its φy RMS {} the bound. To find out why, the optimum is flown again with one thing changed at a time (the filter itself is never changed); the states listed are those whose own normalised error e²/P at T (mean over the runs; 1 for a consistent filter, 95 % interval {} – {} for {} runs) lies above its interval.\n",
+        "Flown as verified, the optimum's mean NEES is {}, {} its 95 % interval, while its {sym} RMS {} the bound. To find out why, the optimum is flown again with one thing changed at a time (the filter itself is never changed); the states listed are those whose own normalised error e²/P at T (mean over the runs; 1 for a consistent filter, 95 % interval {} – {} for {} runs) lies above its interval.\n",
         nees_text(first),
         if nees_inside(first) {
             "inside"
@@ -430,15 +447,15 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
             .collect();
         let _ = writeln!(
             md,
-            "So the excess is the filter's discretisation error, not its linearisation nor Monte Carlo noise: the filter, like the bound, integrates the misalignments with {filter_steps} RK4 step(s) per sample (`sweep.filter.filter_substeps`), the truth with {}. The optimum's acceleration is piecewise constant and jumps at its knots (by up to 2 α_max between the limits), inside integration steps, where one RK4 step is least accurate; the model error this leaves makes the EKF over-confident ({}; φy mean error {}″ as verified, {}″ with the truth stepped as the filter). The bound is computed with the filter's own step and cannot see this error.{} Integrating the design objective with more steps per sample, or placing the knots on the sample times, would remove it; both change the objective, so they are left as knobs of the analysis file and the filter is not changed.\n",
+            "So the excess is the filter's discretisation error, not its linearisation nor Monte Carlo noise: the filter, like the bound, integrates the misalignments with {filter_steps} RK4 step(s) per sample (`sweep.filter.filter_substeps`), the truth with {}. The optimum's acceleration is piecewise constant and jumps at its knots (by up to 2 α_max between the limits), inside integration steps, where one RK4 step is least accurate; the model error this leaves makes the EKF over-confident ({}; {sym} mean error {}″ as verified, {}″ with the truth stepped as the filter). The bound is computed with the filter's own step and cannot see this error.{} Integrating the design objective with more steps per sample, or placing the knots on the sample times, would remove it; both change the objective, so they are left as knobs of the analysis file and the filter is not changed.\n",
             flights[0].truth_substeps,
             if states_above(first) == "none" {
                 "no single state's e²/P is above its interval: the excess lies in the correlations between states".to_owned()
             } else {
                 format!("most in {}", states_above(first))
             },
-            arcsec(first.phi_y_mean),
-            arcsec(st.check.phi_y_mean),
+            arcsec(first.target_mean),
+            arcsec(st.check.target_mean),
             if others.is_empty() {
                 String::new()
             } else {
@@ -450,4 +467,82 @@ fn consistency_section(out: &DesignOutput) -> anyhow::Result<(String, Table)> {
         );
     }
     Ok((md, t))
+}
+
+/// The optimum against the best family member (the best by the bound), by the bound and, when
+/// both were flown, by the Monte Carlo: read off the numbers, a loss is stated as one.
+fn optimum_against_families(out: &DesignOutput) -> Option<String> {
+    let sym = out.quantity.symbol();
+    let opt = out.references.first()?;
+    let fam = out
+        .references
+        .iter()
+        .filter(|r| r.name.starts_with("best "))
+        .min_by(|a, b| a.target_bound.total_cmp(&b.target_bound))?;
+    let by_bound = format!(
+        "By the bound the optimum ({}″) {} the best family member, {} ({}″; ratio {}).",
+        arcsec(opt.target_bound),
+        if opt.target_bound <= fam.target_bound {
+            "is at least as good as"
+        } else {
+            "is WORSE than"
+        },
+        fam.name,
+        arcsec(fam.target_bound),
+        format_sig(fam.target_bound / opt.target_bound, 4),
+    );
+    let flown = |name: &str| out.monte_carlo.iter().find(|f| f.name == name);
+    let by_mc = match (flown(&opt.name), flown(&fam.name)) {
+        (Some(o), Some(f)) => {
+            let (ro, rf) = (o.check.target_rms, f.check.target_rms);
+            // The RMS of n runs scatters by about 1/√(2n) of itself.
+            let se =
+                |k: &alignlab_design::MonteCarloCheck| k.target_rms / (2.0 * k.runs as f64).sqrt();
+            let z = (rf - ro) / se(&o.check).hypot(se(&f.check));
+            format!(
+                " Flown the same way ({} and {} runs), the optimum's {sym} RMS is {}″ against {}″: {} (difference {} standard errors of the two RMS).",
+                o.check.runs,
+                f.check.runs,
+                arcsec(ro),
+                arcsec(rf),
+                if z >= 2.0 {
+                    "the optimum is better, beyond the Monte Carlo scatter"
+                } else if z > -2.0 {
+                    "equal within the Monte Carlo scatter"
+                } else {
+                    "the optimum is WORSE, beyond the Monte Carlo scatter"
+                },
+                format_sig(z, 3),
+            )
+        }
+        _ => String::new(),
+    };
+    Some(format!("{by_bound}{by_mc}"))
+}
+
+/// Another model's optimum scored under this design's model and target, beside the optimum.
+fn reference_optimum_line(out: &DesignOutput) -> Option<String> {
+    let r = out.design.reference_optimum.as_ref()?;
+    let name = crate::cmd::design::reference_optimum_name(r.model);
+    let flown = out
+        .monte_carlo
+        .iter()
+        .find(|f| f.name == name)
+        .map_or(String::new(), |f| {
+            format!(
+                "; flown in the Monte Carlo its {} RMS is {}″",
+                out.quantity.symbol(),
+                arcsec(f.check.target_rms)
+            )
+        });
+    Some(format!(
+        "The optimum designed for φy under the {} model (its own φy bound {}″) scores {}″ on the {} under the {} model, {} × the optimum's {}″{flown}.",
+        r.model.name(),
+        arcsec(r.own_bound),
+        arcsec(r.target_bound),
+        out.quantity.label(),
+        out.model.name(),
+        format_sig(r.target_bound / out.optimal_target_bound, 3),
+        arcsec(out.optimal_target_bound),
+    ))
 }

@@ -46,7 +46,9 @@ const PREFERRED_ORDER: &[&str] = &[
     "subsets",
     "sweep-ramp",
     "sweep-families",
+    "sweep-families-levelled",
     "design-360",
+    "design-360-levelled",
     "design-360-bias",
     "design-600",
 ];

@@ -22,8 +22,18 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
-    let mut md = format!("# {}\n\n", scenario.title);
+    // Every result names its model and quantity: the title carries both. The paper's claims
+    // about schemes I and II are read off the printed model's φy pages only.
+    let (sym, quantity) = (out.quantity.symbol(), out.quantity.label());
+    let paper = out.model == alignlab_model::ModelKind::Printed
+        && out.quantity.single_state() == Some(alignlab_model::State::PhiY);
+    let title = format!(
+        "{} — model {}, {quantity}",
+        scenario.title,
+        out.model.name()
+    );
+    let mut c = Contribution::new(title.clone(), page.clone());
+    let mut md = format!("# {title}\n\n");
     if let Some(d) = &scenario.description {
         let _ = writeln!(md, "{d}\n");
     }
@@ -38,7 +48,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     let settings = format!(
         "Searched: {} famil{} ({}), {candidates} candidate profiles of which {feasible} feasible, {}. \
          Limits: |ω| ≤ {} °/s, |dω/dt| ≤ {} °/s², alignment T ≤ {} s (infeasible profiles are reported with the reason, not clipped). \
-         Objective: the Cramér-Rao bound (1σ) of φy at the end of the alignment for {} states, \
+         Objective: the Cramér-Rao bound (1σ) of the {quantity} at the end of the alignment under the {} model for {} states, \
          latitude {}°, gyro outputs every {} s with {} °/h (1σ) noise, linearised about Table 3's assumed truth with its priors.",
         out.families.len(),
         if out.families.len() == 1 { "y" } else { "ies" },
@@ -73,6 +83,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         num(lim.max_rate / DEG_PER_S),
         num(lim.max_acceleration / DEG_PER_S2),
         num(lim.max_time_s),
+        out.model.name(),
         st.estimated.len(),
         scenario.latitude_deg,
         num(st.sample_interval_s),
@@ -86,11 +97,12 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     let ii_bound = ii.map_or(f64::NAN, |r| bound_arcsec(&r.evaluation));
     let i_ref = reference(&out, "scheme_i");
     let _ = writeln!(md, "## Best profile per family\n");
+    let best_header = format!("Best {sym} bound");
     let mut best = Table::new([
         "Family",
         "Candidates",
         "Feasible",
-        "Best φy bound",
+        best_header.as_str(),
         "÷ scheme II",
         "T (s)",
         "From",
@@ -162,20 +174,30 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         "{inf}. `max_time_s`: the alignment (its revolutions, or the fixed sequence) takes longer than the limit; `revolutions`: the profile never completes its turns; `max_rate`, `max_acceleration`: ω or dω/dt leaves the limit on [0, T].\n"
     );
     c.tables.push((
-        "Best profile per family (φy bound, 1σ, end of the alignment)".into(),
+        format!(
+            "Best profile per family ({sym} bound, 1σ, end of the alignment, model {})",
+            out.model.name()
+        ),
         best,
     ));
 
     // References.
     let _ = writeln!(md, "## Reference profiles (same settings and limits)\n");
-    let mut refs =
-        Table::new(["Profile", "φy bound", "T (s)", "SOM rank", "Feasible"]).with_align(&[
-            Align::Left,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Left,
-        ]);
+    let ref_header = format!("{sym} bound");
+    let mut refs = Table::new([
+        "Profile",
+        ref_header.as_str(),
+        "T (s)",
+        "SOM rank",
+        "Feasible",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+    ]);
     for r in &out.reference_profiles {
         let e = &r.evaluation;
         refs.push_row([
@@ -212,7 +234,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     if let Some(b) = &out.best {
         let e = &b.record.evaluation;
         verdict_lines.push(format!(
-            "Best over everything searched: {} ({}), φy bound {}″ in {} s, {}× scheme II's {}″.",
+            "Best over everything searched: {} ({}), {sym} bound {}″ in {} s, {}× scheme II's {}″.",
             b.family,
             params_text(e),
             num(bound_arcsec(e)),
@@ -225,7 +247,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     let beats = within.is_some_and(|(_, e)| bound_arcsec(e) < ii_bound);
     match within {
         Some((fam, e)) => verdict_lines.push(format!(
-            "Within scheme II's own limits (one alignment of at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s): the best evaluated profile is {fam} ({}), φy bound {}″ in {} s — it {} scheme II's {}″ ({}×).",
+            "Within scheme II's own limits (one alignment of at most {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s): the best evaluated profile is {fam} ({}), {sym} bound {}″ in {} s — it {} scheme II's {}″ ({}×).",
             params_text(e),
             num(bound_arcsec(e)),
             num(e.alignment_time_s.unwrap_or(f64::NAN)),
@@ -237,7 +259,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             "No evaluated profile ends within {SCHEME_II_TIME_S} s at up to {SCHEME_II_RATE_DEG_S} °/s, so this sweep does not compare with scheme II in its own envelope."
         )),
     }
-    if let Some(i) = i_ref {
+    if let Some(i) = i_ref.filter(|_| paper) {
         verdict_lines.push(format!(
             "Scheme I (constant 1 °/s, one turn in 360 s) has φy bound {}″ against scheme II's {}″ under the same priors, although its SOM has rank {} to scheme II's {}: rank counts the directions the data observe at all, while the bound weighs how well φy itself is observed. It is not the priors of scheme I's unobservable pairs that make the difference (inflating them barely moves scheme I's bound), but the correlation scheme II's ramp creates between φy(T) and k_y, Δsx, Δoz: the state-subsets page computes both.",
             num(bound_arcsec(&i.evaluation)),
@@ -316,8 +338,8 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         c.add_figure(&mut md, &f.stem, &f.caption);
     }
 
-    // Claims.
-    if let (Some(i), Some(ii)) = (i_ref, ii) {
+    // Claims (the paper's: on its printed model and φy).
+    if let (Some(i), Some(ii), true) = (i_ref, ii, paper) {
         let (ri, rii) = (som_rank(&i.evaluation), som_rank(&ii.evaluation));
         if let (Some(ri), Some(rii)) = (ri, rii) {
             c.claims.push(Claim {
@@ -339,7 +361,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
             decided_by: page.clone(),
         });
     }
-    if let Some((fam, e)) = within {
+    if let Some((fam, e)) = within.filter(|_| paper) {
         c.claims.push(Claim {
             claim: format!(
                 "Extension: a rotation profile beats scheme II's φy bound within the same time and rate limits (360 s, 1.5 °/s) — {}",

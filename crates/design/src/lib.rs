@@ -2,14 +2,22 @@
 //!
 //! Free-form optimal rotation profiles: the commanded azimuth rate ω(t) at N knots
 //! ([`knots`], piecewise-linear rate = piecewise-constant acceleration), optimised for the
-//! φy bound at a fixed alignment time T under the turntable's limits ([`limits`]: rate,
+//! bound of a target τ = cᵀX(T) (φy unless the analysis names another: the gyro-axes
+//! azimuth φy + Δox under `levelled`) at a fixed alignment time T under the turntable's limits ([`limits`]: rate,
 //! acceleration, optional cable wrap, optionally ending at rest) with an exact gradient
 //! ([`objective`]: an adjoint of the RK4 sensitivity integration), by the spectral projected
 //! gradient method ([`optimize`], the choice argued there), from several starts: the best
 //! members of the sweep crate's families under the same limits, schemes I and II, and random
 //! feasible designs. The optimum is then flown in the EKF Monte Carlo ([`verify`]).
 //!
-//! Every profile is also scored by its *yardstick*: the φy bound with the 12 gyro
+//! A design whose quantity the outputs cannot determine (the target's $\Psi_N^Tc$ overlaps the
+//! null space of the prior-free information along both reference schemes) is refused before
+//! anything is optimised ([`DesignObjective::require_estimable`]): its bound would be its
+//! prior's. A design may first run the design of another model for φy
+//! ([`DesignDefinition::reference_model`], e.g. the printed equations'), score that optimum
+//! under its own model and target, and start from it.
+//!
+//! Every profile is also scored by its *yardstick*: the target's bound with the 12 gyro
 //! coefficients known exactly (only the states with dynamics estimated). bound / yardstick is
 //! what calibration costs; best family / optimal what the families leave on the table.
 //!
@@ -41,7 +49,7 @@ pub use objective::{DesignObjective, NoiseModel, ValueGradient};
 pub use optimize::{SpgConfig, SpgOutcome, TracePoint, spg};
 pub use verify::{ConsistencyConfig, MIN_RUNS, MonteCarloCheck, StateNees, VerifyConfig, fly};
 
-use alignlab_model::{GyroNoise, RotationProfile};
+use alignlab_model::{GyroNoise, ModelKind, RotationProfile};
 use alignlab_sweep::{Constraints, EvalSettings, ObjectiveKind, SweepDefinition, run_sweep};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -67,8 +75,8 @@ pub struct DesignDefinition {
     pub limits: DesignLimits,
     /// Evaluation settings (model, site, states, nominal, priors, noise, sampling).
     pub settings: EvalSettings,
-    /// The objective (the φy bound at T by default; any objective of the Fisher information
-    /// under white noise).
+    /// The objective (the target's bound at T, or φy's; any objective of the Fisher
+    /// information under white noise).
     pub objective: ObjectiveKind,
     /// The optimiser's settings.
     pub spg: SpgConfig,
@@ -85,6 +93,12 @@ pub struct DesignDefinition {
     /// draws the bias process. None: white measurement noise only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub driving_noise: Option<GyroNoise>,
+    /// A model (of the same states) whose own design for φy is run first, with this
+    /// definition's grid, limits, priors, noise and families: its optimum is scored under this
+    /// design's model and target ([`DesignResult::reference_optimum`]) and starts this
+    /// design's optimiser. None: no such reference.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_model: Option<ModelKind>,
 }
 
 /// A start of the optimiser and where it ended.
@@ -121,10 +135,10 @@ pub struct FamilyBest {
     pub profile: RotationProfile,
     /// Its alignment time (≤ T), s.
     pub alignment_time_s: f64,
-    /// Its φy bound at its alignment time, rad.
-    pub phi_y_bound: f64,
-    /// Its φy bound flown to T, rad (the optimum's horizon).
-    pub phi_y_bound_at_t: f64,
+    /// The bound of the design's target at its alignment time, rad.
+    pub target_bound: f64,
+    /// That bound flown to T, rad (the optimum's horizon).
+    pub target_bound_at_t: f64,
     /// Its yardstick at T, rad.
     pub yardstick_at_t: f64,
     /// Members evaluated and feasible.
@@ -133,12 +147,36 @@ pub struct FamilyBest {
     pub feasible: usize,
 }
 
+/// The optimum of another model's design for φy, scored under this design
+/// ([`DesignDefinition::reference_model`]).
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct ReferenceOptimum {
+    /// The model it was designed under.
+    pub model: ModelKind,
+    /// Its knot rates, rad/s.
+    pub knots: Vec<f64>,
+    /// Its profile.
+    pub profile: RotationProfile,
+    /// Its φy bound at T under its own model, rad (what that design optimised).
+    pub own_bound: f64,
+    /// The bound of this design's target at T under this design's model, rad.
+    pub target_bound: f64,
+}
+
 /// The result of a design.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DesignResult {
-    /// The objective minimised (the φy bound at T by default).
+    /// The objective minimised (`target_bound`, or `phi_y_bound` when no target is named).
     pub objective: ObjectiveKind,
-    /// The optimum's value of it, as the sweep displays it (SI; the φy bound in rad).
+    /// The model the design is made under.
+    pub model: ModelKind,
+    /// The design's quantity: the target every `*_target_bound` is about (the analysis's
+    /// target; φy for the `phi_y_*` objectives), by name ([`target_name`]: `gyro_azimuth`,
+    /// `phi_y`).
+    pub target: String,
+    /// Its label (`gyro azimuth (φy + Δox)`).
+    pub target_label: String,
+    /// The optimum's value of it, as the sweep displays it (SI; a bound in rad).
     pub optimal_objective_value: f64,
     /// The knot times, s.
     pub knot_times_s: Vec<f64>,
@@ -146,13 +184,16 @@ pub struct DesignResult {
     pub knots: Vec<f64>,
     /// The optimal profile.
     pub profile: RotationProfile,
-    /// Its φy bound at T, rad.
-    pub optimal_phi_y_bound: f64,
+    /// Its bound of the target at T, rad.
+    pub optimal_target_bound: f64,
     /// Its yardstick (coefficients known), rad.
-    pub yardstick_phi_y_bound: f64,
+    pub yardstick_target_bound: f64,
     /// The best family member's bound (the best over the families, at its own alignment
     /// time ≤ T), rad.
-    pub best_family_phi_y_bound: Option<f64>,
+    pub best_family_target_bound: Option<f64>,
+    /// The reference model's optimum scored here, if the definition names a reference model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_optimum: Option<ReferenceOptimum>,
     /// Each family's best member.
     pub families: Vec<FamilyBest>,
     /// Every start, best first.
@@ -256,6 +297,75 @@ impl DesignDefinition {
     }
 }
 
+/// The name a design's results use for its target: the state's name for a single state
+/// (`phi_y`), else the target's name (`gyro_azimuth`, `phi_y + d_ox`).
+#[must_use]
+pub fn target_name(t: &alignlab_model::Target) -> String {
+    t.single_state()
+        .map_or_else(|| t.name.clone(), |s| s.name().to_owned())
+}
+
+/// The label a design's tables use for its target: the state's symbol for a single state
+/// (`φy`), else the target's label (`gyro azimuth (φy + Δox)`).
+#[must_use]
+pub fn target_label(t: &alignlab_model::Target) -> String {
+    t.single_state()
+        .map_or_else(|| t.label(), |s| s.symbol().to_owned())
+}
+
+/// The design of `def` under `model` for φy (its families too), without its Monte Carlo,
+/// and its optimum scored by `obj` (this design's objective).
+fn reference_optimum(
+    def: &DesignDefinition,
+    model: ModelKind,
+    obj: &DesignObjective,
+) -> Result<ReferenceOptimum, DesignError> {
+    if model.states() != def.settings.model.states() {
+        return Err(DesignError::InvalidValue {
+            key: format!("design.reference_model = \"{}\"", model.name()),
+            expected: format!(
+                "a model of the same states as model {}",
+                def.settings.model.name()
+            ),
+            found: f64::NAN,
+        });
+    }
+    let as_reference = |s: &EvalSettings| EvalSettings {
+        model,
+        target: None,
+        ..s.clone()
+    };
+    let mut families = def.families.clone();
+    for f in &mut families {
+        f.definition.settings = as_reference(&f.definition.settings);
+        f.definition.objective = ObjectiveKind::PhiYBound;
+        if !f
+            .definition
+            .settings
+            .compute
+            .contains(&ObjectiveKind::PhiYBound)
+        {
+            f.definition.settings.compute.push(ObjectiveKind::PhiYBound);
+        }
+    }
+    let reference = DesignDefinition {
+        settings: as_reference(&def.settings),
+        objective: ObjectiveKind::PhiYBound,
+        families,
+        monte_carlo: None,
+        reference_model: None,
+        ..def.clone()
+    };
+    let r = run_design(&reference)?;
+    Ok(ReferenceOptimum {
+        model,
+        own_bound: r.optimal_target_bound,
+        target_bound: obj.target_bound(&r.knots)?,
+        knots: r.knots,
+        profile: r.profile,
+    })
+}
+
 /// A random feasible design: a random walk of accelerations within the limits, projected.
 fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) -> Vec<f64> {
     let d = grid.spacing();
@@ -277,6 +387,15 @@ fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) ->
 pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
     let grid = def.grid;
     let obj = def.design_objective()?;
+    // Never optimise a quantity the outputs cannot see (its bound would be its prior's).
+    obj.require_estimable(&match (&def.settings.target, def.objective) {
+        (Some(t), ObjectiveKind::TargetBound) => format!("target = \"{t}\""),
+        _ => format!("sweep.objective = \"{}\"", def.objective.name()),
+    })?;
+    let reference_optimum = match def.reference_model {
+        None => None,
+        Some(model) => Some(reference_optimum(def, model, &obj)?),
+    };
     let set = FeasibleSet::new(&grid, &def.limits)?;
     if def.random_starts > 1000 {
         return Err(DesignError::InvalidCount {
@@ -311,14 +430,21 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         };
         let own_time = best.evaluation.alignment_time_s.unwrap_or(f64::NAN);
         // The family is searched under white noise (the sweep has no process noise); under a
-        // driving noise its best member is scored again by the Riccati recursion.
+        // driving noise its best member is scored again by the Riccati recursion. The bound
+        // is the design's target's (φy's for the objectives about φy).
         let bound = if obj.is_driven() {
             obj.bound_of(&profile, own_time)?
         } else {
             best.evaluation
                 .objectives
                 .as_ref()
-                .and_then(|o| o.phi_y_bound)
+                .and_then(|o| {
+                    if def.objective.is_about_phi_y() {
+                        o.phi_y_bound
+                    } else {
+                        o.target_bound
+                    }
+                })
                 .ok_or(DesignError::NonFinite {
                     what: "family bound",
                 })?
@@ -334,13 +460,16 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
                 .map(|p| (p.name.clone(), p.value))
                 .collect(),
             alignment_time_s: own_time,
-            phi_y_bound: bound,
-            phi_y_bound_at_t: at_t,
+            target_bound: bound,
+            target_bound_at_t: at_t,
             yardstick_at_t: obj.yardstick(&profile)?,
             profile,
             candidates: r.candidates,
             feasible: r.feasible,
         });
+    }
+    if let Some(r) = &reference_optimum {
+        starts.push((format!("{} optimum", r.model.name()), r.knots.clone()));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(def.seed);
     for i in 0..def.random_starts {
@@ -404,21 +533,25 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
     };
     let knots: Vec<f64> = best.outcome.point.iter().map(|v| v * wmax).collect();
     let profile = grid.profile(&knots)?;
-    let optimal = obj.phi_y_bound(&knots)?;
+    let optimal = obj.target_bound(&knots)?;
     let spec = def.objective.spec();
     Ok(DesignResult {
         objective: def.objective,
+        model: def.settings.model,
+        target: target_name(obj.target()),
+        target_label: target_label(obj.target()),
+        reference_optimum,
         optimal_objective_value: spec.sign * best.outcome.value,
         knot_times_s: grid.times(),
         violations: def.limits.violations(&grid, &knots),
         max_abs_azimuth: grid.max_abs_azimuth(&knots),
         shape: classify(&knots, wmax),
-        yardstick_phi_y_bound: obj.yardstick(&profile)?,
-        best_family_phi_y_bound: families
+        yardstick_target_bound: obj.yardstick(&profile)?,
+        best_family_target_bound: families
             .iter()
-            .map(|f| f.phi_y_bound)
+            .map(|f| f.target_bound)
             .min_by(f64::total_cmp),
-        optimal_phi_y_bound: optimal,
+        optimal_target_bound: optimal,
         knots,
         profile,
         families,

@@ -1,5 +1,6 @@
-//! The design objective — the φy bound at T, or another objective of the information — and
-//! its exact gradient with respect to the knots.
+//! The design objective — the bound at T of the design's target (φy unless the analysis names
+//! another), or another objective of the information — and its exact gradient with respect
+//! to the knots.
 //!
 //! # The objective
 //! As in the sweep crate: the output sensitivity $\Sigma_k = \partial y(t_k)/\partial X(0)$,
@@ -7,17 +8,28 @@
 //! measurement noise, [`NoiseModel`]) and $D = \mathrm{diag}(\sigma_{0,e})$, and
 //!
 //! $$ \varphi = \sqrt{\tilde\psi^T\tilde J^{-1}\tilde\psi}, \qquad
-//!    \tilde\psi_a = S_N[\varphi_y, e_a]\,\sigma_{0,a} \quad (D2) $$
+//!    \tilde\psi_a = \Big(\sum_{i\ \mathrm{dynamic}} c_i\,S_N[i, e_a]
+//!    + c_{e_a}[e_a\ \mathrm{constant}]\Big)\sigma_{0,a} \quad (D2) $$
 //!
-//! (the final-time bound of φy; $S_N$ the state sensitivity at T).
+//! (the final-time bound of the target τ = cᵀX(T), the sweep crate's (T1); $S_N$ the state
+//! sensitivity at T; for φy, $c = e_{\varphi_y}$ and $\tilde\psi_a = S_N[\varphi_y, e_a]
+//! \sigma_{0,a}$).
+//!
+//! **The design's quantity.** `target_bound` and the information objectives (D5) report the
+//! bound of the analysis's target; the `phi_y_*` objectives are about φy, and so is the bound
+//! they report ([`DesignObjective::target`] names it). Before a design optimises a quantity
+//! it checks that the outputs can determine it ([`DesignObjective::require_estimable`]).
 //!
 //! # The gradient without differentiating matrices
 //! With $u = \tilde J^{-1}\tilde\psi$ and the full-state vector $v$ ($v_{e_a} = \sigma_{0,a}u_a$,
 //! zero elsewhere), the first variation of (D2) is
 //!
 //! $$ d\varphi^2 = 2u^T d\tilde\psi - u^T d\tilde J\,u
-//!    = d\Big[\,2\,(S_N v)_{\varphi_y} - w\sum_k\lVert\Sigma_k v\rVert^2\Big]_{v\ \text{fixed}}
+//!    = d\Big[\,2\,c_D^T S_N v - w\sum_k\lVert\Sigma_k v\rVert^2\Big]_{v\ \text{fixed}}
 //!    \quad (D3) $$
+//!
+//! ($c_D$ the target's weights on the states with dynamics; the constant states' part of (D2)
+//! does not depend on the profile; $c_D^TS_Nv = (S_Nv)_{\varphi_y}$ for φy)
 //!
 //! and $S v = y$ is the trajectory's directional derivative along v: it solves
 //! $\dot y = \partial f/\partial X\,\[y; v_C\]$, $y(0) = v_D$, with $\Sigma_k v = \partial
@@ -28,7 +40,7 @@
 //! The knots enter only through the kinematics $\kappa = (s, c, V)$ at the RK4 evaluation
 //! times. A reverse sweep of the discrete RK4 steps (the exact derivative of the arithmetic
 //! the objective does, not of a continuous adjoint ODE) carries $\lambda = \partial Q/\partial
-//! z$ backwards, starting from $\lambda_{y,\varphi_y} = 2$ at T; at each sample it adds
+//! z$ backwards, starting from $\lambda_y = 2c_D$ at T ($\lambda_{y,\varphi_y} = 2$ for φy); at each sample it adds
 //! $-2w\,(\Sigma_k v)^T\partial(\Sigma_k v)/\partial z$; through each step, with stage Jacobians
 //! $J_i = \partial F/\partial z$ and $K_i = \partial F/\partial\kappa$ of $F(z,\kappa) = (f,\
 //! f_X[y; v_C])$,
@@ -158,6 +170,11 @@ pub struct DesignObjective {
     process_variance: Vec<f64>,
     /// What is minimised (its internal value: smaller is better).
     objective: ObjectiveKind,
+    /// The weights c of the design's quantity over the model's states (φy for the `phi_y_*`
+    /// objectives, the target otherwise).
+    target: Vec<f64>,
+    /// Whether that quantity is φy itself (the arithmetic of φy's bound is then kept as is).
+    target_is_phi_y: bool,
 }
 
 /// A value and its gradient.
@@ -183,6 +200,7 @@ impl DesignObjective {
     ) -> Result<Self, DesignError> {
         match objective {
             ObjectiveKind::PhiYBound
+            | ObjectiveKind::TargetBound
             | ObjectiveKind::PhiYCharacteristic
             | ObjectiveKind::PhiYVarianceReduction
             | ObjectiveKind::DOptimality
@@ -192,6 +210,11 @@ impl DesignObjective {
             | ObjectiveKind::SomConditionNumber => {}
         }
         let mut settings = settings.clone();
+        // The design's quantity: φy for the objectives about φy, the target otherwise; the
+        // evaluator's target is that quantity, so its `target_bound` is the design's bound.
+        if objective.is_about_phi_y() {
+            settings.target = None;
+        }
         // The evaluator (for any profile) computes the bound and the design's objective.
         settings.compute = vec![ObjectiveKind::PhiYBound];
         if objective != ObjectiveKind::PhiYBound {
@@ -214,7 +237,11 @@ impl DesignObjective {
             });
         }
         debug_assert_eq!(states.len(), settings.nominal.len());
+        let target = evaluator.target_weights().to_vec();
+        let target_is_phi_y = evaluator.target().single_state() == Some(State::PhiY);
         Ok(Self {
+            target,
+            target_is_phi_y,
             grid,
             noise: NoiseModel::White {
                 sigma: settings.noise_sigma,
@@ -249,13 +276,17 @@ impl DesignObjective {
                 found: noise.sigma(),
             });
         }
-        if matches!(noise, NoiseModel::Driven { .. }) && self.objective != ObjectiveKind::PhiYBound
+        if matches!(noise, NoiseModel::Driven { .. })
+            && !matches!(
+                self.objective,
+                ObjectiveKind::PhiYBound | ObjectiveKind::TargetBound
+            )
         {
             return Err(DesignError::Unsupported {
                 key: format!("sweep.objective = \"{}\"", self.objective.name()),
                 reason: "under noise that drives the states the design's objective is \
-                         phi_y_bound (the other objectives are of the information about X(0), \
-                         which process noise no longer bounds)"
+                         target_bound or phi_y_bound (the other objectives are of the \
+                         information about X(0), which process noise no longer bounds)"
                     .into(),
             });
         }
@@ -334,6 +365,33 @@ impl DesignObjective {
         self.noise
     }
 
+    /// The design's quantity: the target whose bound it reports (φy for the `phi_y_*`
+    /// objectives, the analysis's target otherwise).
+    #[must_use]
+    pub fn target(&self) -> &alignlab_model::Target {
+        self.evaluator.target()
+    }
+
+    /// The weights c of [`DesignObjective::target`] over the model's states (model order).
+    #[must_use]
+    pub fn target_weights(&self) -> &[f64] {
+        &self.target
+    }
+
+    /// Refuse the design's quantity unless the outputs determine it over [0, T] along one of
+    /// the reference profiles, scheme I or scheme II ([`Evaluator::require_estimable`]), for
+    /// the objectives about one quantity (module docs); the information objectives are about
+    /// no single one.
+    ///
+    /// # Errors
+    /// [`alignlab_sweep::SweepError::NotEstimable`] naming `key` and the unobservable
+    /// direction the quantity overlaps; as [`Evaluator::estimability`].
+    pub fn require_estimable(&self, key: &str) -> Result<(), DesignError> {
+        Ok(self
+            .evaluator
+            .require_estimable(key, self.objective, self.grid.duration_s)?)
+    }
+
     /// The sweep crate's objectives of any profile over [0, T] under the same settings.
     ///
     /// # Errors
@@ -348,8 +406,9 @@ impl DesignObjective {
             .evaluate(&mut ws, profile, self.grid.duration_s)?)
     }
 
-    /// The yardstick: the φy bound of `profile` at T with the gyro coefficients known
-    /// exactly (only the states with dynamics estimated), under this objective's noise.
+    /// The yardstick: the bound of the design's target for `profile` at T with the gyro
+    /// coefficients known exactly (only the states with dynamics estimated), under this
+    /// objective's noise.
     ///
     /// # Errors
     /// As [`Evaluator::evaluate`].
@@ -380,7 +439,7 @@ impl DesignObjective {
         let ev = Evaluator::new(&s)?;
         let mut ws = Workspace::default();
         ev.evaluate(&mut ws, profile, self.grid.duration_s)?
-            .phi_y_bound
+            .target_bound
             .ok_or(DesignError::NonFinite {
                 what: "yardstick bound",
             })
@@ -393,13 +452,14 @@ impl DesignObjective {
         )
     }
 
-    /// φy bound at T of the knot rates `q` (rad).
+    /// The objective's internal value at the knot rates `q` (the bound of the design's
+    /// target at T, rad, for `target_bound` and `phi_y_bound`).
     ///
     /// # Errors
     /// A knot list that does not fit the grid; a non-finite integration.
     pub fn value(&self, q: &[f64]) -> Result<f64, DesignError> {
         if self.is_driven() {
-            return self.phi_y_bound(q);
+            return self.target_bound(q);
         }
         let platform = self.platform(q)?;
         if self.objective.is_som() {
@@ -418,11 +478,12 @@ impl DesignObjective {
         self.objective
     }
 
-    /// The φy bound at T of the knot rates `q` (rad), whatever the objective.
+    /// The bound at T of the design's target ([`DesignObjective::target`]) for the knot
+    /// rates `q` (rad), whatever the objective.
     ///
     /// # Errors
     /// As [`DesignObjective::value`].
-    pub fn phi_y_bound(&self, q: &[f64]) -> Result<f64, DesignError> {
+    pub fn target_bound(&self, q: &[f64]) -> Result<f64, DesignError> {
         let platform = self.platform(q)?;
         if self.is_driven() {
             return with_model!(&platform, |m| self.riccati_bound(
@@ -458,7 +519,7 @@ impl DesignObjective {
         };
         let unit = |a: usize| nalgebra::DVector::<f64>::from_fn(n, |i, _| f64::from(i == a));
         Ok(match self.objective {
-            ObjectiveKind::PhiYBound => (
+            ObjectiveKind::PhiYBound | ObjectiveKind::TargetBound => (
                 fwd.value,
                 vec![Term {
                     v: fwd.v,
@@ -589,9 +650,9 @@ impl DesignObjective {
         })
     }
 
-    /// The φy bound of `profile` at `duration_s` under this objective's noise and
-    /// settings: the sweep evaluator's under white noise, the Riccati recursion's under a
-    /// driven noise.
+    /// The bound of the design's target for `profile` at `duration_s` under this objective's
+    /// noise and settings: the sweep evaluator's under white noise, the Riccati recursion's
+    /// under a driven noise.
     ///
     /// # Errors
     /// As [`Evaluator::evaluate`]; a non-finite recursion.
@@ -609,12 +670,13 @@ impl DesignObjective {
         let mut ws = Workspace::default();
         self.evaluator
             .evaluate(&mut ws, profile, duration_s)?
-            .phi_y_bound
+            .target_bound
             .ok_or(DesignError::NonFinite { what: "bound" })
     }
 
-    /// The φy bound of `profile` at t = 0 (the prior σ), every `stride`-th sample and the
-    /// last, up to `end_s`: (t s, rad), under this objective's noise.
+    /// The bound of the design's target for `profile` at t = 0 (the prior σ), every
+    /// `stride`-th sample and the last, up to `end_s`: (t s, rad), under this objective's
+    /// noise.
     ///
     /// # Errors
     /// As [`DesignObjective::bound_of`]; a zero stride.
@@ -630,7 +692,7 @@ impl DesignObjective {
                 .evaluator
                 .bound_curve(&mut ws, profile, end_s, stride)?
                 .iter()
-                .map(|p| (p.t_s, p.phi_y_bound))
+                .map(|p| (p.t_s, p.target_bound))
                 .collect());
         }
         if stride == 0 {
@@ -642,9 +704,7 @@ impl DesignObjective {
         }
         let samples = self.evaluator.sample_count(end_s);
         let dt = self.settings.sample_interval_s;
-        let py =
-            alignlab_model::state::position(self.settings.model.states(), State::PhiY).unwrap_or(0);
-        let mut out = vec![(0.0, self.settings.prior_sigma[py])];
+        let mut out = vec![(0.0, self.evaluator.prior_bound())];
         let platform = PlatformModel::new(self.evaluator.site(), profile.clone())
             .with_kind(self.settings.model);
         let mut keep = |k: usize, v: f64| {
@@ -659,8 +719,8 @@ impl DesignObjective {
         Ok(out)
     }
 
-    /// $\sqrt{(P_N)_{\varphi_y\varphi_y}}$ of (R1) with the states at positions `estimated`
-    /// estimated.
+    /// $\sqrt{c^TP_Nc}$ of (R1) (the design's target; $\sqrt{(P_N)_{\varphi_y\varphi_y}}$ for
+    /// φy) with the states at positions `estimated` estimated.
     fn riccati_bound<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
         &self,
         model: &M,
@@ -700,16 +760,22 @@ impl DesignObjective {
             process_variance[i] = self.process_variance[i];
         }
         let s = self.noise.sigma();
+        let mut target = [0.0; NX];
+        for (t, c) in target.iter_mut().zip(&self.target) {
+            *t = *c;
+        }
         Ok(riccati::RiccatiData {
             nominal: self.nominal_point()?,
             prior_variance,
             process_variance,
             r: s * s,
             phi_y,
+            target: (!self.target_is_phi_y).then_some(target),
         })
     }
 
-    /// φy bound at T and its gradient with respect to the knot rates (module docs).
+    /// The objective's value at T and its gradient with respect to the knot rates (module
+    /// docs).
     ///
     /// # Errors
     /// As [`DesignObjective::value`]; a model with more than 6 dynamic states.
@@ -865,7 +931,22 @@ impl DesignObjective {
             if a == b { v + 1.0 } else { v }
         });
         let row = phi_y_row::<M, NX, NY, ND, NA>()?;
-        let psi = nalgebra::DVector::from_fn(n, |a, _| s[(row, self.idx[a])] * self.sd[a]);
+        let psi = if self.target_is_phi_y {
+            nalgebra::DVector::from_fn(n, |a, _| s[(row, self.idx[a])] * self.sd[a])
+        } else {
+            // (D2): the target carried back to X(0).
+            nalgebra::DVector::from_fn(n, |a, _| {
+                let j = self.idx[a];
+                let mut v = 0.0;
+                for (r, &i) in M::DYNAMIC.iter().enumerate() {
+                    v += self.target[i] * s[(r, j)];
+                }
+                if !M::DYNAMIC.contains(&j) {
+                    v += self.target[j];
+                }
+                v * self.sd[a]
+            })
+        };
         let chol = jt.clone().cholesky().ok_or(DesignError::NonFinite {
             what: "Cholesky factor of the Fisher information",
         })?;
@@ -887,7 +968,7 @@ impl DesignObjective {
         })
     }
 
-    /// ∂Q/∂q of the functional `term` ($Q = c_\psi(S_Nv)_{\varphi_y} +
+    /// ∂Q/∂q of the functional `term` ($Q = c_\psi c_D^TS_Nv +
     /// c_G\sum_k\lVert\Sigma_kv\rVert^2$, (D3) for the bound) by the adjoint (D4).
     fn reverse<
         M,
@@ -960,7 +1041,13 @@ impl DesignObjective {
         let row = phi_y_row::<M, NX, NY, ND, NA>()?;
         let mut lx = SVector::<f64, ND>::zeros();
         let mut ly = SVector::<f64, ND>::zeros();
-        ly[row] = term.c_psi;
+        if self.target_is_phi_y {
+            ly[row] = term.c_psi;
+        } else {
+            for (r, &i) in M::DYNAMIC.iter().enumerate() {
+                ly[r] = term.c_psi * self.target[i];
+            }
+        }
         let mut kg = KnotGradient::new(self.grid);
         let mut add_kin = |t: f64, g: &[f64; 2]| kg.add(t, g[0], g[1]);
         for k in (1..=self.samples).rev() {
@@ -1004,7 +1091,7 @@ impl DesignObjective {
 /// What the forward sweep leaves for the reverse one.
 #[derive(Clone, Debug)]
 struct Forward<const NX: usize> {
-    /// The φy bound at T.
+    /// The bound of the design's target at T.
     value: f64,
     v: [f64; NX],
     nominal: [f64; NX],
@@ -1019,7 +1106,7 @@ struct Forward<const NX: usize> {
 }
 
 /// One scalar functional whose knot gradient the adjoint computes:
-/// $Q = c_\psi (S_N v)_{\varphi_y} + c_G\sum_k\lVert\Sigma_k v\rVert^2$ at fixed v, and
+/// $Q = c_\psi c_D^TS_N v + c_G\sum_k\lVert\Sigma_k v\rVert^2$ at fixed v, and
 /// the divisor it enters the objective's gradient with (the gradient is
 /// $\sum \nabla Q/\text{divisor}$; a divisor rather than a weight so that the φy bound's
 /// gradient is $\nabla Q/(2\varphi)$ to the bit).

@@ -2,7 +2,8 @@
 //!
 //! Each run draws the filter's prior mean from $N(X_{\text{true}}(0), P_0)$ and fresh white
 //! noise (the filter crate's [`monte_carlo`] with `randomize_prior`), so the estimator is
-//! consistent by construction and its φy error at T should have the spread of the bound.
+//! consistent by construction and the error of the design's target at T, $c^T(\hat X - X)(T)$
+//! (φy's unless the analysis names another target), should have the spread of its bound.
 //! With n runs and errors $e_i \sim N(0, \sigma^2)$, $n\,\mathrm{RMS}^2/\sigma^2 \sim
 //! \chi^2_n$: the 95 % interval of the RMS given the bound σ is
 //!
@@ -20,7 +21,7 @@ use alignlab_filter::{
     FilterSetup, MonteCarloConfig, Scheme, chi_square_quantile, monte_carlo, nees_interval,
     simulate_truth,
 };
-use alignlab_model::{PlatformModel, RotationProfile, State};
+use alignlab_model::{PlatformModel, RotationProfile};
 use alignlab_sweep::EvalSettings;
 use serde::{Deserialize, Serialize};
 
@@ -43,10 +44,12 @@ pub struct VerifyConfig {
 pub struct MonteCarloCheck {
     /// Runs.
     pub runs: usize,
-    /// RMS of the φy error at T over the runs, rad.
-    pub phi_y_rms: f64,
+    /// The target flown (its name: `phi_y`, `gyro_azimuth`).
+    pub target: String,
+    /// RMS of the target's error at T over the runs, rad.
+    pub target_rms: f64,
     /// The bound it is compared with, rad.
-    pub phi_y_bound: f64,
+    pub target_bound: f64,
     /// (D6): the 95 % interval of the RMS if the bound is the true spread, rad.
     pub rms_interval: (f64, f64),
     /// Whether the RMS lies in that interval.
@@ -55,10 +58,12 @@ pub struct MonteCarloCheck {
     pub nees_mean: f64,
     /// The NEES 95 % interval.
     pub nees_interval: (f64, f64),
-    /// Mean φy error at T over the runs, rad (a linearisation bias shows here).
-    pub phi_y_mean: f64,
-    /// The filter's own φy σ at T, RMS over the runs, rad.
-    pub phi_y_filter_sigma: f64,
+    /// Mean of the target's error at T over the runs, rad (a linearisation bias shows here).
+    pub target_mean: f64,
+    /// The filter's own σ of the target at T, RMS over the runs, rad, when the target is
+    /// one state (the Monte Carlo keeps each state's final variance, not the covariance a
+    /// combination needs: then None).
+    pub target_filter_sigma: Option<f64>,
     /// Each estimated state's mean normalised error $e_i^2/P_{ii}$ at T (model order).
     pub state_nees: Vec<StateNees>,
     /// The 95 % interval of one state's mean normalised error over this many runs.
@@ -75,7 +80,8 @@ pub struct StateNees {
 }
 
 /// Fly `profile` for `duration_s` in the EKF Monte Carlo under `settings` (truth = the
-/// nominal point, every state estimated), against its bound `phi_y_bound`. With a
+/// nominal point, every state estimated), against the bound `target_bound` of the target
+/// `target` (its weights over the model's states: [`crate::DesignObjective::target`]). With a
 /// `driving` gyro noise (a bias instability) the truth draws its process and the filter
 /// carries it in its process noise; its white part must be the settings' σ.
 ///
@@ -85,7 +91,8 @@ pub fn fly(
     settings: &EvalSettings,
     profile: &RotationProfile,
     duration_s: f64,
-    phi_y_bound: f64,
+    target: &alignlab_model::Target,
+    target_bound: f64,
     config: &VerifyConfig,
     driving: Option<&alignlab_model::GyroNoise>,
 ) -> Result<MonteCarloCheck, DesignError> {
@@ -134,18 +141,21 @@ pub fn fly(
         randomize_prior: true,
     };
     let out = monte_carlo(&setup, &[scheme], &truth, &mc)?;
-    let py =
-        alignlab_model::state::position(states, State::PhiY).ok_or(DesignError::InvalidValue {
-            key: "settings.model".into(),
-            expected: "a model with φy".into(),
-            found: f64::NAN,
-        })?;
+    let c = target.weights(states)?;
+    let err = |r: &alignlab_filter::RunOutcome| -> f64 {
+        c.iter().zip(&r.error).map(|(c, e)| c * e).sum::<f64>()
+    };
+    let single = target
+        .single_state()
+        .and_then(|s| alignlab_model::state::position(states, s));
     let n = out.len() as f64;
-    let ms = out.iter().map(|r| r[0].error[py].powi(2)).sum::<f64>() / n;
+    // φy's error itself when the target is φy (the arithmetic the φy check always did).
+    let e_of = |r: &alignlab_filter::RunOutcome| single.map_or_else(|| err(r), |i| r.error[i]);
+    let ms = out.iter().map(|r| e_of(&r[0]).powi(2)).sum::<f64>() / n;
     let rms = ms.sqrt();
     const Z975: f64 = 1.959_964;
-    let lo = phi_y_bound * (chi_square_quantile(n, -Z975) / n).sqrt();
-    let hi = phi_y_bound * (chi_square_quantile(n, Z975) / n).sqrt();
+    let lo = target_bound * (chi_square_quantile(n, -Z975) / n).sqrt();
+    let hi = target_bound * (chi_square_quantile(n, Z975) / n).sqrt();
     let nees_mean = out.iter().map(|r| r[0].nees).sum::<f64>() / n;
     let state_nees = settings
         .estimated
@@ -162,14 +172,16 @@ pub fn fly(
         .collect();
     Ok(MonteCarloCheck {
         runs: config.runs,
-        phi_y_rms: rms,
-        phi_y_bound,
+        target: target.name.clone(),
+        target_rms: rms,
+        target_bound,
         rms_interval: (lo, hi),
         agrees: (lo..=hi).contains(&rms),
         nees_mean,
         nees_interval: nees_interval(config.runs, settings.estimated.len()),
-        phi_y_mean: out.iter().map(|r| r[0].error[py]).sum::<f64>() / n,
-        phi_y_filter_sigma: (out.iter().map(|r| r[0].variance[py]).sum::<f64>() / n).sqrt(),
+        target_mean: out.iter().map(|r| e_of(&r[0])).sum::<f64>() / n,
+        target_filter_sigma: single
+            .map(|i| (out.iter().map(|r| r[0].variance[i]).sum::<f64>() / n).sqrt()),
         state_nees,
         state_nees_interval: nees_interval(config.runs, 1),
     })

@@ -394,3 +394,147 @@ fn som_objectives_have_their_value_and_gradient() {
         assert_matches_central_differences(&obj, &q, &vg.gradient, 1e-5 * DEG_PER_S, kind.name());
     }
 }
+
+/// Settings about the gyro-axes azimuth φy + Δox under `model`.
+fn gyro_azimuth(model: ModelKind) -> EvalSettings {
+    let mut s = EvalSettings::for_model(model);
+    s.compute = vec![ObjectiveKind::TargetBound];
+    s.target = Some("gyro_azimuth".into());
+    s
+}
+
+/// The bound of a combination of states, cᵀX(T) (the gyro-axes azimuth under `levelled`):
+/// its adjoint gradient matches central differences, and its value is the sweep evaluator's.
+#[test]
+fn target_gradient_matches_central_differences_levelled() {
+    let grid = KnotGrid::new(12, 120.0).unwrap();
+    let s = gyro_azimuth(ModelKind::Levelled);
+    let obj = DesignObjective::new(grid, &s, ObjectiveKind::TargetBound).unwrap();
+    assert_eq!(obj.target().name, "gyro_azimuth");
+    let q = wavy(&grid);
+    let vg = obj.value_gradient(&q).unwrap();
+    assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-15 * vg.value);
+    assert_matches_central_differences(
+        &obj,
+        &q,
+        &vg.gradient,
+        1e-4 * DEG_PER_S,
+        "gyro-azimuth bound",
+    );
+    let sweep = obj
+        .evaluate_profile(&grid.profile(&q).unwrap())
+        .unwrap()
+        .target_bound
+        .unwrap();
+    assert!(
+        (vg.value - sweep).abs() <= 1e-7 * sweep,
+        "{} vs {sweep}",
+        vg.value
+    );
+    // The gyro-axes azimuth is not φy: its bound differs from φy's (which is its prior's).
+    let phi_y = obj
+        .evaluate_profile(&grid.profile(&q).unwrap())
+        .unwrap()
+        .phi_y_bound
+        .unwrap();
+    assert!(
+        phi_y > 2.0 * vg.value,
+        "φy {phi_y} vs φy + Δox {}",
+        vg.value
+    );
+}
+
+/// The target φy is φy: `target_bound` of `target = "phi_y"` is `phi_y_bound`, with the same
+/// gradient, to the bit.
+#[test]
+fn target_phi_y_is_the_phi_y_bound() {
+    let grid = KnotGrid::new(10, 90.0).unwrap();
+    let mut s = EvalSettings::bound_only();
+    s.target = Some("phi_y".into());
+    let q = wavy(&grid);
+    let t = DesignObjective::new(grid, &s, ObjectiveKind::TargetBound)
+        .unwrap()
+        .value_gradient(&q)
+        .unwrap();
+    let p = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound)
+        .unwrap()
+        .value_gradient(&q)
+        .unwrap();
+    assert_eq!(t.value.to_bits(), p.value.to_bits());
+    assert_eq!(t.gradient, p.gradient);
+}
+
+/// Under a bias instability the target's bound is √(cᵀPc) of the Riccati recursion: its
+/// adjoint gradient matches central differences, and it is the filter crate's posterior
+/// read along c.
+#[test]
+fn target_riccati_gradient_and_value() {
+    use alignlab_filter::information_analysis;
+    use alignlab_model::{PlatformModel, Site, StateSet};
+    let model = ModelKind::Levelled.with_bias_states(600.0).unwrap();
+    let s = gyro_azimuth(model);
+    let grid = KnotGrid::new(10, 90.0).unwrap();
+    let noise = driven(&s);
+    let obj = DesignObjective::new(grid, &s, ObjectiveKind::TargetBound)
+        .unwrap()
+        .with_noise(noise)
+        .unwrap();
+    let q = wavy(&grid);
+    let vg = obj.value_gradient(&q).unwrap();
+    assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-15 * vg.value);
+    assert_matches_central_differences(
+        &obj,
+        &q,
+        &vg.gradient,
+        1e-4 * DEG_PER_S,
+        "Riccati gyro-azimuth bound",
+    );
+    let platform = PlatformModel::new(Site::new(s.latitude).unwrap(), grid.profile(&q).unwrap())
+        .with_kind(s.model);
+    let times: Vec<f64> = (1..=90).map(f64::from).collect();
+    let info = information_analysis(&platform, &s.nominal, &times, s.noise_sigma, 1).unwrap();
+    let alignlab_design::NoiseModel::Driven { gyro, .. } = noise else {
+        unreachable!()
+    };
+    let states = s.model.states();
+    let set = StateSet::from_states(states, &s.estimated).unwrap();
+    let post = info
+        .posterior(set, &s.prior_sigma, &|dt| {
+            gyro.discrete_process_noise(states, dt)
+        })
+        .unwrap();
+    let pos = |st: State| set.iter().position(|x| x == st).unwrap();
+    let (a, b) = (pos(State::PhiY), pos(State::DOx));
+    let filter = (post[(a, a)] + 2.0 * post[(a, b)] + post[(b, b)]).sqrt();
+    assert!(
+        (vg.value - filter).abs() <= 1e-9 * filter,
+        "{} vs {filter}",
+        vg.value
+    );
+}
+
+/// A quantity the outputs cannot determine is refused before anything is optimised, naming
+/// the unobservable direction in state names; the estimable one passes.
+#[test]
+fn a_non_estimable_quantity_is_refused_with_its_direction() {
+    let grid = KnotGrid::new(8, 360.0).unwrap();
+    let s = gyro_azimuth(ModelKind::Levelled);
+    let err = DesignObjective::new(grid, &s, ObjectiveKind::PhiYBound)
+        .unwrap()
+        .require_estimable("sweep.objective = \"phi_y_bound\"")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("sweep.objective = \"phi_y_bound\""), "{err}");
+    assert!(err.contains("not estimable under model levelled"), "{err}");
+    assert!(err.contains("phi_y") && err.contains("d_ox"), "{err}");
+    assert!(!err.contains('\n'), "{err}");
+    DesignObjective::new(grid, &s, ObjectiveKind::TargetBound)
+        .unwrap()
+        .require_estimable("target = \"gyro_azimuth\"")
+        .unwrap();
+    // Under the printed equations φy itself is estimable.
+    DesignObjective::new(grid, &EvalSettings::bound_only(), ObjectiveKind::PhiYBound)
+        .unwrap()
+        .require_estimable("sweep.objective = \"phi_y_bound\"")
+        .unwrap();
+}

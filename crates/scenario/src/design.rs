@@ -17,6 +17,11 @@
 //! truth_substeps = 10
 //! consistency_runs = 2000          # the optimum's NEES study (default 0: none)
 //! consistency_prior_scale = 0.1    # its flight with every prior σ scaled by this
+//! reference_model = "printed"      # optional: that model's own φy design is run first, its
+//!                                  # optimum scored here and used as a start (default none)
+//! fly = "best"                     # which references the Monte Carlo flies: "best" (the
+//!                                  # optimum, the best family member, scheme II; default) or
+//!                                  # "all" (every reference: schemes, each family's best, …)
 //!
 //! [sweep]                          # the families compared with, and the evaluation settings:
 //! # exactly the keys of an analysis = "sweep" file; its constraints are the design's limits
@@ -68,6 +73,10 @@ pub struct RawDesign {
     pub consistency_runs: Option<i64>,
     /// The NEES study's prior scale (default 0.1).
     pub consistency_prior_scale: Option<f64>,
+    /// The model whose own φy design is run first and scored here (default none).
+    pub reference_model: Option<String>,
+    /// Which references the Monte Carlo flies: "best" (default) or "all".
+    pub fly: Option<String>,
 }
 
 /// A resolved design analysis. Everything SI.
@@ -83,6 +92,9 @@ pub struct DesignScenario {
     pub definition: DesignDefinition,
     /// The EKF consistency study of the optimum, if any.
     pub consistency: Option<ConsistencyConfig>,
+    /// Whether the Monte Carlo flies every reference (`fly = "all"`), not only the optimum,
+    /// the best family member and scheme II.
+    pub fly_all: bool,
 }
 
 fn count(
@@ -236,8 +248,44 @@ pub(crate) fn resolve(
             runs: n,
         }),
     };
+    let reference_model = match d.reference_model.as_deref() {
+        None => None,
+        Some(name) => {
+            let m = ModelKind::from_name(name).map_err(|e| ScenarioError::Schema {
+                key: "design.reference_model".into(),
+                message: e.to_string(),
+            })?;
+            if m.states() != model.states() {
+                return Err(ScenarioError::invalid(
+                    "design.reference_model",
+                    format!("a model of the same states as model = {:?}", model.name()),
+                    name,
+                ));
+            }
+            Some(m)
+        }
+    };
+    let fly_all = match d.fly.as_deref() {
+        None | Some("best") => false,
+        Some("all") => true,
+        Some(other) => {
+            return Err(ScenarioError::invalid(
+                "design.fly",
+                "\"best\" or \"all\"",
+                other,
+            ));
+        }
+    };
+    if fly_all && runs == 0 {
+        return Err(ScenarioError::invalid(
+            "design.fly",
+            "\"best\" when there is no Monte Carlo (design.monte_carlo_runs = 0)",
+            "all",
+        ));
+    }
     Ok(DesignScenario {
         consistency,
+        fly_all,
         title: raw
             .title
             .clone()
@@ -255,6 +303,7 @@ pub(crate) fn resolve(
             },
             random_starts: count("random_starts", d.random_starts, 6, 0, 1000)?,
             driving_noise,
+            reference_model,
             seed: seed_starts,
             families,
             monte_carlo: if runs > 0 {

@@ -73,7 +73,7 @@ pub const ANALYSIS_KINDS: &[&str] = &[
 ];
 
 /// The analysis kinds that take a `target` (the others refuse the key).
-pub const TARGET_KINDS: &[&str] = &[];
+pub const TARGET_KINDS: &[&str] = &["sweep", "design"];
 
 /// An analysis file as written (after overrides), before validation.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]

@@ -2,8 +2,10 @@
 //!
 //! ```toml
 //! [sweep]
-//! objective = "phi_y_bound"        # what the best profile minimises (default; see below)
-//! objectives = ["phi_y_bound"]     # what is computed for every profile (default: all 8)
+//! objective = "phi_y_bound"        # what the best profile minimises (default: target_bound
+//!                                  # when the file names a `target`, else phi_y_bound)
+//! objectives = ["phi_y_bound"]     # what is computed for every profile (default: all; the
+//!                                  # target's bound only when the file names a target)
 //! refine = true                    # Nelder-Mead from the best candidates (default true)
 //! refine_starts = 3                # default 3
 //! refine_iterations = 150          # per start, default 150
@@ -705,11 +707,24 @@ pub(crate) fn resolve_with_driving_noise(
         section.som_segment_s.unwrap_or(2.0),
         "s",
     )?;
-    let objective = section.objective.unwrap_or(ObjectiveKind::PhiYBound);
-    let mut compute = section
-        .objectives
-        .clone()
-        .unwrap_or_else(|| ObjectiveKind::ALL.to_vec());
+    // The target (φy unless the file names one): a file that names it is about it, so its
+    // bound is then the default objective; without one, φy's bound is (the same number).
+    let target = raw
+        .target
+        .as_deref()
+        .map(|t| crate::resolve_target(Some(t), model.states()).map(|t| t.name))
+        .transpose()?;
+    let objective = section.objective.unwrap_or(if target.is_some() {
+        ObjectiveKind::TargetBound
+    } else {
+        ObjectiveKind::PhiYBound
+    });
+    let mut compute = section.objectives.clone().unwrap_or_else(|| {
+        ObjectiveKind::ALL
+            .into_iter()
+            .filter(|k| target.is_some() || *k != ObjectiveKind::TargetBound)
+            .collect()
+    });
     if compute.is_empty() {
         return Err(ScenarioError::invalid(
             "sweep.objectives",
@@ -734,6 +749,7 @@ pub(crate) fn resolve_with_driving_noise(
         som_first_s,
         som_segment_s,
         compute,
+        target,
     };
 
     let c = section.constraints.clone().unwrap_or_default();

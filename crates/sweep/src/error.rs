@@ -97,6 +97,28 @@ pub enum SweepError {
         /// Which quantity.
         what: &'static str,
     },
+    /// The quantity an objective is about cannot be estimated from the outputs of the model
+    /// along a reference profile: it overlaps an unobservable direction of the time-varying
+    /// system, so a bound on it is a prior and optimising it would optimise the prior.
+    #[error(
+        "{key}: {quantity} is not estimable under model {model} along {profile} (its \
+         component along the unobservable direction {direction} is {component:.3}); choose \
+         an estimable target (e.g. target = \"gyro_azimuth\" under levelled) or another model"
+    )]
+    NotEstimable {
+        /// The key that asked for it (`target = "phi_y"`, `sweep.objective = "phi_y_bound"`).
+        key: String,
+        /// The quantity, as a label (`platform azimuth (φy)`).
+        quantity: String,
+        /// The model's name.
+        model: String,
+        /// The reference profile the test was made along.
+        profile: String,
+        /// The unobservable direction it overlaps most, in named states.
+        direction: String,
+        /// Its relative component along the null space.
+        component: f64,
+    },
     /// From the model crate (profile construction, state names).
     #[error(transparent)]
     Model(#[from] ModelError),

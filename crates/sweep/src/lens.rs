@@ -134,7 +134,8 @@ pub struct LensReport {
     pub config: LensConfig,
     /// The simulated profiles, in subsample order.
     pub profiles: Vec<LensProfile>,
-    /// One entry per objective of [`ObjectiveKind::ALL`].
+    /// One entry per objective of [`ObjectiveKind::ALL`] but `target_bound` (the lens's
+    /// Monte Carlo error is φy's; for the target φy its bound is `phi_y_bound`).
     pub correlations: Vec<LensCorrelation>,
 }
 
@@ -260,6 +261,7 @@ pub fn lens_study_with(
     let rms: Vec<f64> = profiles.iter().map(|p| p.rms_phi_y).collect();
     let correlations = ObjectiveKind::ALL
         .iter()
+        .filter(|&&k| k != ObjectiveKind::TargetBound)
         .map(|&k| {
             let v: Option<Vec<f64>> = profiles.iter().map(|p| k.internal(&p.objectives)).collect();
             LensCorrelation {

@@ -15,6 +15,8 @@
 //!   evaluations stream ([`EvaluationStream`]) into a [`SweepAccumulator`] whose memory is
 //!   that of the summaries, not of the number of candidates.
 //!
+//! - [`estimability`]: whether a functional of the state (a target) can be estimated from a
+//!   run: the null space of the stacked output sensitivity.
 //! - [`lens`]: Spearman correlation of each objective with the Monte Carlo EKF φy error.
 //! - [`subsets`]: the state-subset table (SOM, bounds, consider biases, total RSS).
 //!
@@ -47,6 +49,7 @@
 
 pub mod constraints;
 pub mod error;
+pub mod estimability;
 pub mod family;
 pub mod lens;
 pub mod neldermead;
@@ -56,6 +59,7 @@ pub mod subsets;
 
 pub use constraints::{Assessment, Constraints, Violation, assess, assess_profile};
 pub use error::SweepError;
+pub use estimability::{Estimability, SensitivityNullSpace};
 pub use family::{AlignmentEnd, Built, Domain, Family, ParamSpec, envelope, reference_indexing};
 pub use lens::{
     LensConfig, LensCorrelation, LensProfile, LensReport, lens_study, lens_study_with, ranks,

@@ -31,7 +31,8 @@
 //!
 //! | objective | internal value (smaller is better) | display sign |
 //! |---|---|---|
-//! | `phi_y_bound` (default) | $\sqrt{\psi_y^T J^{-1}\psi_y} = \lVert L^{-1}D\psi_y\rVert$, rad | + |
+//! | `target_bound` | $\sqrt{\psi_\tau^T J^{-1}\psi_\tau} = \lVert L^{-1}D\psi_\tau\rVert$, in the target's unit | + |
+//! | `phi_y_bound` (the sweep's default) | $\sqrt{\psi_y^T J^{-1}\psi_y} = \lVert L^{-1}D\psi_y\rVert$, rad | + |
 //! | `phi_y_characteristic` | $-\big(\sum_k\sum_i \Sigma_{k,i\varphi_y}^2\big)^{1/2}$, rad/s per rad | − |
 //! | `som_min_singular_value` | $-\sigma_{\min}(Q_s)$ | − |
 //! | `som_condition_number` | $\sigma_{\max}(Q_s)/\sigma_{\min}(Q_s)$ | + |
@@ -51,6 +52,27 @@
 //! whichever unit happens to be smallest. The characteristic here sums over the measurement
 //! samples $t_1 \dots t_N$ (not $t_0 = 0$), i.e. it is $\sqrt{\sigma^2 G_{\varphi_y\varphi_y}}$.
 //!
+//! # The target (T1)
+//! The analysis names a target τ = cᵀX(T) ([`alignlab_model::Target`], [`EvalSettings::target`];
+//! φy unless stated). Carried back to X(0) it is $\tau = (\Psi_N^Tc)^TX(0)$ with $\Psi_N =
+//! \partial X(T)/\partial X(0)$: the state sensitivity $S_N$ on the rows of the states with
+//! dynamics, the identity rows on the constant ones, so
+//!
+//! $$ (\psi_\tau)_a = \Big(\sum_{i\ \mathrm{dynamic}} c_i\,S_N[i, e_a] + c_{e_a}[e_a\
+//!    \mathrm{constant}]\Big)\sigma_{0,a} \quad (T1) $$
+//!
+//! and its bound is $\lVert L^{-1}D\psi_\tau\rVert$ as for φy, whose $\psi_y$ is (T1) with
+//! $c = e_{\varphi_y}$ (the same arithmetic: the zero weights add exact zeros).
+//!
+//! **Names.** `target_bound` is the bound of the analysis's target; `phi_y_bound` is always
+//! the bound of φy itself, the target's reading when the target is φy (then the two are the
+//! same number, bit for bit). The other `phi_y_*` objectives (the characteristic, the
+//! variance reduction) stay φy's. A bound of a target that the outputs cannot determine
+//! (its $\Psi_N^Tc$ overlaps the null space of the prior-free information) is its prior's:
+//! [`Evaluator::estimability`] tests it for a profile, and sweeps and designs refuse such a
+//! quantity before they optimise it. Estimability is about the states the evaluator
+//! estimates (the others are known exactly).
+//!
 //! The SOM objectives are the observability crate's PWCS stripped observability matrix
 //! (segments of `som_segment_s` from `som_first_s` to T, linearised at X = 0 as in Table 1),
 //! decomposed in its reusable [`SomWorkspace`]; its rank uses the default tolerance
@@ -63,16 +85,19 @@
 //! (the columns are checked, when the crate compiles, to hold every objective once).
 
 use crate::error::{SweepError, check_finite, check_positive};
+use crate::estimability::{Estimability, SensitivityNullSpace};
 use alignlab_filter::FilterSetup;
 use alignlab_model::state::name_list;
 use alignlab_model::units::DisplayUnit;
 use alignlab_model::{
     AlignmentModel, Augmented, Midpoint, ModelKind, PlatformModel, Propagator, RotationProfile,
-    Site, State, StateSet, with_model,
+    Site, State, StateSet, Target, with_model,
 };
-use alignlab_observability::{ObservabilityProblem, SomWorkspace, TolerancePolicy, segment_starts};
+use alignlab_observability::{
+    ObservabilityProblem, SomWorkspace, SparseDirection, TolerancePolicy, segment_starts,
+};
 use nalgebra::allocator::Allocator;
-use nalgebra::{Cholesky, Const, DefaultAllocator, DimDiff, DimSub, SMatrix, SVector, U1};
+use nalgebra::{Cholesky, Const, DMatrix, DefaultAllocator, DimDiff, DimSub, SMatrix, SVector, U1};
 use schemars::JsonSchema;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -191,6 +216,9 @@ pub enum ObjectiveKind {
     AOptimality,
     /// Smallest eigenvalue of the prior-scaled Fisher information.
     EOptimality,
+    /// Cramér-Rao bound (1σ) of the analysis's target τ = cᵀX(T) ((T1)), in the target's SI
+    /// unit. Equal to [`ObjectiveKind::PhiYBound`] when the target is φy (the default).
+    TargetBound,
 }
 
 impl ObjectiveKind {
@@ -265,6 +293,14 @@ impl ObjectiveKind {
                     |o| o.e_optimality,
                     "λ_min(J̃) (larger is better)",
                 ),
+                Self::TargetBound => (
+                    1.0,
+                    "target_bound",
+                    "rad",
+                    Arcsec,
+                    |o| o.target_bound,
+                    "final 1σ Cramér-Rao bound of the analysis's target τ = cᵀX(T) (φy unless stated)",
+                ),
             };
         ObjectiveSpec {
             kind: self,
@@ -280,7 +316,7 @@ impl ObjectiveKind {
     }
 
     /// Every objective, in declaration order (checked when the crate compiles).
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::PhiYBound,
         Self::PhiYCharacteristic,
         Self::SomMinSingularValue,
@@ -289,6 +325,7 @@ impl ObjectiveKind {
         Self::DOptimality,
         Self::AOptimality,
         Self::EOptimality,
+        Self::TargetBound,
     ];
 
     /// Number of objectives.
@@ -316,8 +353,26 @@ impl ObjectiveKind {
             | Self::PhiYVarianceReduction
             | Self::DOptimality
             | Self::AOptimality
-            | Self::EOptimality => false,
+            | Self::EOptimality
+            | Self::TargetBound => false,
         }
+    }
+
+    /// Whether the objective is about φy alone (`phi_y_bound`, `phi_y_characteristic`,
+    /// `phi_y_variance_reduction`), whatever the analysis's target.
+    #[must_use]
+    pub const fn is_about_phi_y(self) -> bool {
+        matches!(
+            self,
+            Self::PhiYBound | Self::PhiYCharacteristic | Self::PhiYVarianceReduction
+        )
+    }
+
+    /// Whether the objective is about one quantity (φy or the target, which must then be
+    /// estimable for the objective to be optimised), not the information as a whole.
+    #[must_use]
+    pub const fn has_quantity(self) -> bool {
+        self.is_about_phi_y() || matches!(self, Self::TargetBound)
     }
 
     /// Position in [`ObjectiveKind::ALL`].
@@ -475,13 +530,17 @@ pub struct Objectives {
     pub som_condition_number: Option<f64>,
     /// Numerical rank of the SOM (default tolerance).
     pub som_rank: Option<usize>,
+    /// Cramér-Rao bound (1σ) of the analysis's target at T ((T1)), in the target's SI unit
+    /// (rad for the azimuth targets); equal to `phi_y_bound` when the target is φy.
+    #[serde(default)]
+    pub target_bound: Option<f64>,
 }
 
 impl Objectives {
     /// The reported quantities as CSV columns, in column order: the final-time bounds of
     /// the three misalignments, φy(0)'s bound, then every objective (from its row of
-    /// [`ObjectiveKind::spec`]) and the SOM rank.
-    pub const COLUMNS: [Quantity; 12] = [
+    /// [`ObjectiveKind::spec`]) and the SOM rank; the target's bound last.
+    pub const COLUMNS: [Quantity; 13] = [
         Quantity {
             name: "phi_x_bound",
             si_unit: "rad",
@@ -519,6 +578,7 @@ impl Objectives {
         ObjectiveKind::DOptimality.spec().quantity,
         ObjectiveKind::AOptimality.spec().quantity,
         ObjectiveKind::EOptimality.spec().quantity,
+        ObjectiveKind::TargetBound.spec().quantity,
     ];
 
     /// The display value of `kind`.
@@ -556,8 +616,13 @@ pub struct EvalSettings {
     pub som_first_s: f64,
     /// PWCS segment length, s (the paper: 2 s).
     pub som_segment_s: f64,
-    /// Objectives computed besides the φy bound (which is always computed).
+    /// Objectives computed besides the φy bound and the target's bound (which are always
+    /// computed).
     pub compute: Vec<ObjectiveKind>,
+    /// The target τ = cᵀX(T) as an analysis file writes it (`gyro_azimuth`, `phi_y + d_ox`;
+    /// [`alignlab_model::Target::parse`] against the model's states). None: φy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<String>,
 }
 
 impl Default for EvalSettings {
@@ -588,6 +653,7 @@ impl EvalSettings {
             som_first_s: 2.0,
             som_segment_s: 2.0,
             compute: ObjectiveKind::ALL.to_vec(),
+            target: None,
         }
     }
 
@@ -617,6 +683,12 @@ pub struct Evaluator {
     phi_row: [Option<usize>; 3],
     /// Model position of φy.
     phi_y: usize,
+    /// The target.
+    target: Target,
+    /// The target's weights c over the model's states (model order).
+    target_weights: Vec<f64>,
+    /// Whether the target is φy itself (its bound is then `phi_y_bound`).
+    target_is_phi_y: bool,
     nominal: Vec<f64>,
     weight: f64,
     interval_s: f64,
@@ -671,8 +743,34 @@ pub struct CurvePoint {
     pub t_s: f64,
     /// Commanded rate ω(t), rad/s.
     pub rate: f64,
-    /// Cramér-Rao bound (1σ) of φy at t from the samples up to t, rad.
-    pub phi_y_bound: f64,
+    /// Cramér-Rao bound (1σ) of the evaluator's target (φy unless stated) at t from the
+    /// samples up to t, in the target's SI unit (rad).
+    pub target_bound: f64,
+}
+
+/// A sparse unobservable direction in named states, pivot first: `(phi_y 1, d_ox -1)`.
+fn direction_text(d: &SparseDirection) -> String {
+    let parts: Vec<String> = d
+        .components
+        .iter()
+        .map(|c| {
+            // Four significant digits, trailing zeros dropped: 1, -0.7071, 2.5e-6.
+            let v = c.coefficient;
+            let t = if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e4) {
+                format!("{v:.3e}")
+            } else {
+                let digits = (3 - v.abs().log10().floor().max(-1.0) as i32).max(0) as usize;
+                let t = format!("{v:.digits$}");
+                if t.contains('.') {
+                    t.trim_end_matches('0').trim_end_matches('.').to_owned()
+                } else {
+                    t
+                }
+            };
+            format!("{} {t}", c.state)
+        })
+        .collect();
+    format!("({})", parts.join(", "))
 }
 
 /// The per-state list `values` (key `key`) checked to hold one value per state of `states`.
@@ -781,8 +879,15 @@ impl Evaluator {
                 found: settings.som_first_s,
             });
         }
+        let target = match settings.target.as_deref() {
+            None => Target::default(),
+            Some(text) => Target::parse(text, states)?,
+        };
+        let target_weights = target.weights(states)?;
+        let target_is_phi_y = target.single_state() == Some(State::PhiY);
         let mut want = [false; ObjectiveKind::COUNT];
         want[ObjectiveKind::PhiYBound.index()] = true;
+        want[ObjectiveKind::TargetBound.index()] = true;
         for k in &settings.compute {
             want[k.index()] = true;
         }
@@ -795,6 +900,9 @@ impl Evaluator {
             phi_pos,
             phi_row,
             phi_y,
+            target,
+            target_weights,
+            target_is_phi_y,
             nominal: settings.nominal.clone(),
             weight: 1.0 / (noise * noise),
             interval_s: interval,
@@ -825,6 +933,18 @@ impl Evaluator {
     #[must_use]
     pub fn model(&self) -> ModelKind {
         self.model
+    }
+
+    /// The target (φy unless the settings name another).
+    #[must_use]
+    pub fn target(&self) -> &Target {
+        &self.target
+    }
+
+    /// The target's weights c over the model's states (model order).
+    #[must_use]
+    pub fn target_weights(&self) -> &[f64] {
+        &self.target_weights
     }
 
     /// The platform `profile` turns, described by the evaluator's model.
@@ -1008,6 +1128,71 @@ impl Evaluator {
         Ok(Some((w.norm(), psi.norm())))
     }
 
+    /// $D\psi_c$ of (T1) for the weights `c` over the model's states, in the estimated order
+    /// (padded with zeros), from the final state sensitivity `s` of the dynamic states.
+    fn carried_back<const NX: usize, const ND: usize>(
+        &self,
+        dynamic: &[usize; ND],
+        s: &SMatrix<f64, ND, NX>,
+        c: &[f64],
+    ) -> SVector<f64, NX> {
+        let mut psi = SVector::<f64, NX>::zeros();
+        for a in 0..self.n() {
+            let j = self.idx[a];
+            let mut v = 0.0;
+            for (row, &i) in dynamic.iter().enumerate() {
+                v += c[i] * s[(row, j)];
+            }
+            if !dynamic.contains(&j) {
+                v += c[j];
+            }
+            psi[a] = v * self.sd[a];
+        }
+        psi
+    }
+
+    /// $\Psi_N^Tc$ of (T1) over every state of the model (model order): the weights `c` of a
+    /// functional of X(T) carried back to X(0).
+    fn carried_back_full<const NX: usize, const ND: usize>(
+        dynamic: &[usize; ND],
+        s: &SMatrix<f64, ND, NX>,
+        c: &[f64],
+    ) -> Vec<f64> {
+        (0..NX)
+            .map(|j| {
+                let mut v = 0.0;
+                for (row, &i) in dynamic.iter().enumerate() {
+                    v += c[i] * s[(row, j)];
+                }
+                if !dynamic.contains(&j) {
+                    v += c[j];
+                }
+                v
+            })
+            .collect()
+    }
+
+    /// The final-time bound of the target ((T1)) from the factor and the final state
+    /// sensitivity: φy's bound `phi_y` itself when the target is φy.
+    fn target_bound<const NX: usize, const ND: usize>(
+        &self,
+        dynamic: &[usize; ND],
+        l: &SMatrix<f64, NX, NX>,
+        s: &SMatrix<f64, ND, NX>,
+        phi_y: Option<f64>,
+    ) -> Result<Option<f64>, SweepError> {
+        if self.target_is_phi_y {
+            return Ok(phi_y);
+        }
+        let psi = self.carried_back(dynamic, s, &self.target_weights);
+        let w = l
+            .solve_lower_triangular(&psi)
+            .ok_or(SweepError::NonFinite {
+                what: "triangular solve",
+            })?;
+        Ok(Some(w.norm()))
+    }
+
     /// Evaluate the objectives of `profile` over an alignment ending at `end_s`.
     ///
     /// # Errors
@@ -1062,6 +1247,7 @@ impl Evaluator {
             o.phi_y_bound = Some(post);
             o.phi_y_variance_reduction = Some(1.0 - (post / prior).powi(2));
         }
+        o.target_bound = self.target_bound(&M::DYNAMIC, &l, &s, o.phi_y_bound)?;
         let py = self.phi_pos[PHI_Y].unwrap_or(0);
         let mut e = SVector::<f64, NX>::zeros();
         e[py] = 1.0;
@@ -1107,8 +1293,164 @@ impl Evaluator {
         Ok(o)
     }
 
-    /// The φy bound at every `stride`-th sample time (and the last), from the samples up to
-    /// then, with ω(t): the bound-versus-time curve of a profile.
+    /// Whether the functional $c^TX(T)$ (weights `c` over the model's states, model order) can
+    /// be estimated from the outputs of `profile` over an alignment ending at `end_s`: the
+    /// time-varying system's test of $\Psi_N^Tc$ against the null space of the stacked output
+    /// sensitivity $[\Sigma_1; \dots; \Sigma_N]$ over the estimated states (module docs,
+    /// (T1); the states not estimated are known exactly).
+    ///
+    /// # Errors
+    /// As [`Evaluator::evaluate`]; a weight list that does not fit the model; the
+    /// observability crate's errors.
+    pub fn estimability(
+        &self,
+        profile: &RotationProfile,
+        end_s: f64,
+        c: &[f64],
+    ) -> Result<Estimability, SweepError> {
+        let samples = self.sample_count(end_s);
+        if samples == 0 {
+            return Err(SweepError::NotEnoughData {
+                what: "measurement samples",
+                expected: format!(
+                    "an alignment of at least one sampling interval ({} s), it lasts {end_s} s",
+                    self.interval_s
+                ),
+                found: 0,
+            });
+        }
+        check_length("target weights", c, self.model.states())?;
+        let platform = self.platform(profile);
+        with_model!(&platform, |m| self.estimability_model(&m, samples, c))
+    }
+
+    /// [`Evaluator::estimability`] for the concrete model.
+    fn estimability_model<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+        &self,
+        model: &M,
+        samples: usize,
+        c: &[f64],
+    ) -> Result<Estimability, SweepError>
+    where
+        M: AlignmentModel<NX, NY, ND, NA>,
+    {
+        let nominal = <[f64; NX]>::try_from(self.nominal.as_slice()).map_err(|_| {
+            SweepError::InvalidCount {
+                key: "settings.nominal".into(),
+                expected: format!("one value per state of the model ({NX})"),
+                found: self.nominal.len(),
+            }
+        })?;
+        let p = Propagator::new(model, &nominal, Midpoint::AngleAddition);
+        let mut z = p.initial();
+        let mut kin = model.turntable().at(0.0);
+        let (m, dt) = (self.substeps, self.interval_s);
+        let h = dt / m as f64;
+        let n = self.n();
+        let mut stacked = Vec::with_capacity(samples);
+        for k in 1..=samples {
+            let t_prev = (k - 1) as f64 * dt;
+            let t_next = k as f64 * dt;
+            for j in 0..m {
+                let t0 = t_prev + j as f64 * h;
+                let t1 = if j + 1 == m {
+                    t_next
+                } else {
+                    t_prev + (j + 1) as f64 * h
+                };
+                kin = p.step(&mut z, &kin, t0, t1);
+            }
+            let jac = model.output_jacobian(&p.full(&z), &kin);
+            let sigma = p.output_sensitivity(&jac, &z);
+            stacked.push(DMatrix::from_fn(NY, n, |r, a| sigma[(r, self.idx[a])]));
+        }
+        if !z.is_finite() {
+            return Err(SweepError::NonFinite {
+                what: "output sensitivity",
+            });
+        }
+        let s = Propagator::<M, NX, NY, ND, NA>::state_sensitivity(&z);
+        let full = Self::carried_back_full(&M::DYNAMIC, &s, c);
+        let c0: Vec<f64> = self.idx.iter().map(|&i| full[i]).collect();
+        let states: Vec<State> = self.set.iter().collect();
+        let ns =
+            SensitivityNullSpace::from_sensitivities(&states, &stacked, TolerancePolicy::Default)?;
+        Ok(ns.estimability(&c0))
+    }
+
+    /// Refuse the quantity objective `kind` is about ([`Evaluator::quantity_of`]: φy for the
+    /// `phi_y_*` objectives, the target for `target_bound`; the information objectives are
+    /// about no single one) unless the outputs determine it over an alignment of `end_s`
+    /// along one of the reference profiles, scheme I or scheme II: the check sweeps and
+    /// designs make before they optimise a quantity (a profile that sees it then exists; one
+    /// that sees it along neither would have its bound limited by its prior).
+    ///
+    /// # Errors
+    /// [`SweepError::NotEstimable`] naming `key` and the unobservable direction (in state
+    /// names) the quantity overlaps along scheme II; as [`Evaluator::estimability`].
+    pub fn require_estimable(
+        &self,
+        key: &str,
+        kind: ObjectiveKind,
+        end_s: f64,
+    ) -> Result<(), SweepError> {
+        let Some((label, c)) = self.quantity_of(kind) else {
+            return Ok(());
+        };
+        if self
+            .estimability(&RotationProfile::scheme_i(), end_s, &c)?
+            .estimable
+        {
+            return Ok(());
+        }
+        let e = self.estimability(&RotationProfile::scheme_ii(), end_s, &c)?;
+        if e.estimable {
+            return Ok(());
+        }
+        Err(SweepError::NotEstimable {
+            key: key.to_owned(),
+            quantity: label,
+            model: self.model.name().to_owned(),
+            profile: "scheme I or scheme II".to_owned(),
+            direction: e
+                .direction
+                .as_ref()
+                .map_or_else(|| "(none named)".to_owned(), direction_text),
+            component: e.null_component,
+        })
+    }
+
+    /// The quantity objective `kind` is about, if it is about one: (key-free label,
+    /// weights c) — φy for the `phi_y_*` objectives, the target for `target_bound`.
+    #[must_use]
+    pub fn quantity_of(&self, kind: ObjectiveKind) -> Option<(String, Vec<f64>)> {
+        if kind.is_about_phi_y() {
+            let t = Target::default();
+            let c = t.weights(self.model.states()).ok()?;
+            Some((t.label(), c))
+        } else if kind == ObjectiveKind::TargetBound {
+            Some((self.target.label(), self.target_weights.clone()))
+        } else {
+            None
+        }
+    }
+
+    /// The prior 1σ of the target at t = 0, $\sqrt{c^TP_0c}$ over the estimated states (φy's
+    /// prior σ when the target is φy).
+    #[must_use]
+    pub fn prior_bound(&self) -> f64 {
+        if self.target_is_phi_y {
+            return self.sd[self.phi_pos[PHI_Y].unwrap_or(0)];
+        }
+        (0..self.n())
+            .map(|a| (self.target_weights[self.idx[a]] * self.sd[a]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The target's bound (φy's unless the settings name another target) at every
+    /// `stride`-th sample time (and the last), from the samples up to then, with ω(t): the
+    /// bound-versus-time curve of a profile.
     ///
     /// # Errors
     /// As [`Evaluator::evaluate`]; a zero stride.
@@ -1148,7 +1490,7 @@ impl Evaluator {
         out.push(CurvePoint {
             t_s: 0.0,
             rate: profile.rate(0.0),
-            phi_y_bound: self.sd[self.phi_pos[PHI_Y].unwrap_or(0)],
+            target_bound: self.prior_bound(),
         });
         let mut k = 0usize;
         self.integrate(model, g, samples, |t, g, z| {
@@ -1156,11 +1498,19 @@ impl Evaluator {
             if k.is_multiple_of(stride) || k == samples {
                 let (_, chol) = self.scaled_information::<NX>(g)?;
                 let s = Propagator::<M, NX, NY, ND, NA>::state_sensitivity(z);
-                let b = self.final_bound(&chol.l(), &s, PHI_Y)?.unwrap_or(f64::NAN);
+                let l = chol.l();
+                let phi_y = if self.target_is_phi_y {
+                    self.final_bound(&l, &s, PHI_Y)?
+                } else {
+                    None
+                };
+                let b = self
+                    .target_bound(&M::DYNAMIC, &l, &s, phi_y)?
+                    .unwrap_or(f64::NAN);
                 out.push(CurvePoint {
                     t_s: t,
                     rate: profile.rate(t),
-                    phi_y_bound: b,
+                    target_bound: b,
                 });
             }
             Ok(())
@@ -1302,8 +1652,8 @@ mod tests {
         let c = ev.bound_curve(&mut ws, &p, 360.0, 7).unwrap();
         let last = c.last().unwrap();
         assert_eq!(last.t_s, 360.0);
-        assert!((last.phi_y_bound - o.phi_y_bound.unwrap()).abs() <= 1e-12 * last.phi_y_bound);
-        assert!(c.first().unwrap().phi_y_bound > last.phi_y_bound);
+        assert!((last.target_bound - o.target_bound.unwrap()).abs() <= 1e-12 * last.target_bound);
+        assert!(c.first().unwrap().target_bound > last.target_bound);
         assert!(ev.bound_curve(&mut ws, &p, 360.0, 0).is_err());
     }
 
@@ -1464,7 +1814,7 @@ mod tests {
                 let cb = g_ev.bound_curve(&mut ws, &profile, 360.0, 60).unwrap();
                 assert_eq!(ca.len(), cb.len());
                 for (u, v) in ca.iter().zip(&cb) {
-                    assert!((u.phi_y_bound - v.phi_y_bound).abs() <= 1e-12 * u.phi_y_bound);
+                    assert!((u.target_bound - v.target_bound).abs() <= 1e-12 * u.target_bound);
                 }
             }
         }

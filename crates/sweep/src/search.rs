@@ -188,6 +188,16 @@ impl SweepDefinition {
         }
     }
 
+    /// The key a refusal of the objective's quantity names: `target = "gyro_azimuth"` for
+    /// the target's bound, `sweep.objective = "phi_y_bound"` for an objective about φy.
+    #[must_use]
+    pub fn quantity_key(&self) -> String {
+        match (&self.settings.target, self.objective) {
+            (Some(t), ObjectiveKind::TargetBound) => format!("target = \"{t}\""),
+            _ => format!("sweep.objective = \"{}\"", self.objective.name()),
+        }
+    }
+
     /// FNV-1a 64 of the canonical JSON of the definition, as 16 hex digits.
     #[must_use]
     pub fn fingerprint(&self) -> String {
@@ -728,6 +738,12 @@ impl<'a> EvaluationStream<'a> {
     ) -> Result<Self, SweepError> {
         let candidates = def.candidate_set()?;
         let ctx = Context::new(def)?;
+        // Never optimise a quantity the outputs cannot see (its bound would be its prior's).
+        ctx.evaluator.require_estimable(
+            &def.quantity_key(),
+            def.objective,
+            def.constraints.max_time_s,
+        )?;
         let range = shard.range(candidates.len());
         Ok(Self {
             ctx,

@@ -1,4 +1,5 @@
-//! The φy bound under process noise (bias instability) and its exact gradient.
+//! The bound of the design's target under process noise (bias instability) and its exact
+//! gradient.
 //!
 //! # The bound
 //! When noise drives the states (a Gauss-Markov bias b with $\dot b = -b/\tau + w$), the
@@ -14,12 +15,16 @@
 //! identity whose dynamic rows are the step Jacobian $F_k = \partial X_D(t_k)/\partial
 //! X(t_{k-1})$ (the RK4 of the state and its sensitivity, restarted at $[I \mid 0]$ every
 //! sample), $H_k = \partial h/\partial X$ at the nominal state, $Q$ the gyro noise's
-//! discrete variances (Eqs. N3, N4) on the estimated states, and the bound
-//! $\varphi = \sqrt{(P_N)_{\varphi_y\varphi_y}}$.
+//! discrete variances (Eqs. N3, N4) on the estimated states, and the bound of the target
+//! τ = cᵀX(T)
+//!
+//! $$ \varphi = \sqrt{c^TP_Nc} \quad (R1') $$
+//!
+//! ($\sqrt{(P_N)_{\varphi_y\varphi_y}}$ for φy, computed as that entry).
 //!
 //! # The adjoint of the recursion
 //! With $\Lambda = \partial\varphi^2/\partial P$ (symmetric), starting from
-//! $\Lambda_N = e_{\varphi_y}e_{\varphi_y}^T$, the derivative of (R1) gives, backwards over
+//! $\Lambda_N = cc^T$ ($e_{\varphi_y}e_{\varphi_y}^T$ for φy), the derivative of (R1) gives, backwards over
 //! the samples (it holds for the Joseph form because it equals the standard form
 //! $P = P^- - P^-H^TS^{-1}HP^-$ as a function):
 //!
@@ -82,6 +87,22 @@ pub(super) struct RiccatiData<const NX: usize> {
     pub r: f64,
     /// Position of φy in the model's states.
     pub phi_y: usize,
+    /// The target's weights c over the model's states, when it is not φy (None: φy, whose
+    /// variance is read as the entry $P_{\varphi_y\varphi_y}$).
+    pub target: Option<[f64; NX]>,
+}
+
+impl<const NX: usize> RiccatiData<NX> {
+    /// The target's variance $c^TPc$ (R1').
+    fn target_variance(&self, p: &SMatrix<f64, NX, NX>) -> f64 {
+        match &self.target {
+            None => p[(self.phi_y, self.phi_y)],
+            Some(c) => {
+                let c = SVector::<f64, NX>::from(*c);
+                c.dot(&(p * c))
+            }
+        }
+    }
 }
 
 /// What the forward recursion leaves for the reverse one.
@@ -135,7 +156,7 @@ where
 }
 
 impl DesignObjective {
-    /// (R1) over `samples` samples: $(P_N)_{\varphi_y\varphi_y}$, with the tape for the
+    /// (R1) over `samples` samples: $c^TP_Nc$ (R1'), with the tape for the
     /// reverse sweep when `tape` is given.
     pub(super) fn riccati_forward<
         M,
@@ -200,7 +221,7 @@ impl DesignObjective {
             let p2 = p1 - (p1 * hk.transpose()) * gain.transpose();
             cov = p2 + (gain * gain.transpose()) * data.r;
             cov = 0.5 * (cov + cov.transpose());
-            on_sample(k, cov[(data.phi_y, data.phi_y)]);
+            on_sample(k, data.target_variance(&cov));
             if let Some(t) = tape.as_deref_mut() {
                 t.posterior.push(cov);
                 t.gain.push(gain);
@@ -209,7 +230,7 @@ impl DesignObjective {
                 t.x.push(x);
             }
         }
-        let v = cov[(data.phi_y, data.phi_y)];
+        let v = data.target_variance(&cov);
         if !(v.is_finite() && v > 0.0 && x.iter().all(|v| v.is_finite())) {
             return Err(DesignError::NonFinite {
                 what: "Riccati recursion of the bound",
@@ -241,7 +262,13 @@ impl DesignObjective {
         let samples = tape.gain.len();
         let (dt, m) = (self.settings.sample_interval_s, self.settings.substeps);
         let mut lam = SMatrix::<f64, NX, NX>::zeros();
-        lam[(data.phi_y, data.phi_y)] = 1.0;
+        match &data.target {
+            None => lam[(data.phi_y, data.phi_y)] = 1.0,
+            Some(c) => {
+                let c = SVector::<f64, NX>::from(*c);
+                lam = c * c.transpose();
+            }
+        }
         let mut lx = SVector::<f64, ND>::zeros();
         let mut kg = KnotGradient::new(self.grid);
         for k in (1..=samples).rev() {

@@ -151,7 +151,8 @@ impl DesignObjective {
             | ObjectiveKind::PhiYVarianceReduction
             | ObjectiveKind::DOptimality
             | ObjectiveKind::AOptimality
-            | ObjectiveKind::EOptimality => {
+            | ObjectiveKind::EOptimality
+            | ObjectiveKind::TargetBound => {
                 return Err(DesignError::Unsupported {
                     key: key(),
                     reason: "not an objective of the SOM".into(),
