@@ -482,11 +482,14 @@ fn target_riccati_gradient_and_value() {
     let q = wavy(&grid);
     let vg = obj.value_gradient(&q).unwrap();
     assert!((vg.value - obj.value(&q).unwrap()).abs() <= 1e-15 * vg.value);
+    // The recursion's value carries round-off of about 1e-10 of itself (a 1° prior against
+    // 0.01 °/h noise), so the differences take a larger step than the Fisher bound's: the
+    // mismatch is 5e-9 at 1e-3 ω_max and grows as the step shrinks (9e-8 at 1e-4 ω_max).
     assert_matches_central_differences(
         &obj,
         &q,
         &vg.gradient,
-        1e-4 * DEG_PER_S,
+        1e-3 * DEG_PER_S,
         "Riccati gyro-azimuth bound",
     );
     let platform = PlatformModel::new(Site::new(s.latitude).unwrap(), grid.profile(&q).unwrap())
@@ -538,3 +541,4 @@ fn a_non_estimable_quantity_is_refused_with_its_direction() {
         .require_estimable("sweep.objective = \"phi_y_bound\"")
         .unwrap();
 }
+
