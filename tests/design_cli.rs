@@ -230,7 +230,7 @@ fn csv_and_out_carry_the_json_in_field_units() {
         num(&rows[0][4]),
         doc["optimal_target_bound"].as_f64().unwrap() * ARCSEC_PER_RAD
     ));
-    assert_eq!(doc["model"], "printed");
+    assert_eq!(doc["model"]["name"], "printed");
     assert_eq!(doc["quantity"]["name"], "platform_azimuth");
     let (h, rows) = read_csv(&csv.join("design_monte_carlo.csv"));
     assert_eq!(&h[..5], ["model", "target", "profile", "case", "runs"]);
@@ -382,8 +382,8 @@ fn bias_instability_reaches_the_design_and_is_refused_by_a_sweep() {
     let dir = temp_dir("design-bias");
     let biased = SMALL
         .replace(
-            "latitude_deg = 45.0\n",
-            "latitude_deg = 45.0\nmodel = \"printed_gauss_markov\"\nbias_correlation_time_s = 600.0\n",
+            "model = \"printed\"\n",
+            "model = \"printed_gauss_markov\"\nbias_correlation_time_s = 600.0\n",
         )
         .replace("monte_carlo_runs = 500", "monte_carlo_runs = 0")
         .replace("consistency_runs = 500", "consistency_runs = 0")
@@ -501,7 +501,7 @@ fn a_design_refuses_a_non_estimable_target_and_designs_the_estimable_one() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let doc: Value = serde_json::from_str(&stdout(&o)).unwrap();
-    assert_eq!(doc["model"], "levelled");
+    assert_eq!(doc["model"]["name"], "levelled");
     assert_eq!(doc["target"]["name"], "gyro_azimuth");
     assert_eq!(doc["quantity"]["name"], "gyro_azimuth");
     let refs = doc["references"].as_array().unwrap();
@@ -518,7 +518,7 @@ fn a_design_refuses_a_non_estimable_target_and_designs_the_estimable_one() {
         assert_eq!(f["check"]["target"], "gyro_azimuth");
     }
     let r = &doc["design"]["reference_optimum"];
-    assert_eq!(r["model"], "printed");
+    assert_eq!(r["model"]["name"], "printed");
     assert!(r["target_bound"].as_f64().unwrap() >= doc["optimal_target_bound"].as_f64().unwrap());
     let _ = std::fs::remove_dir_all(&dir);
 }

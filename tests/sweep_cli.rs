@@ -411,7 +411,7 @@ fn a_sweep_refuses_a_non_estimable_target_and_sweeps_the_estimable_one() {
         "sweep.objectives=[\"target_bound\"]",
     ]);
     let doc = stdout_json(&o);
-    assert_eq!(doc["model"], "levelled");
+    assert_eq!(doc["model"]["name"], "levelled");
     assert_eq!(doc["quantity"]["name"], doc["target"]["name"]);
     let best = &doc["best"]["evaluation"]["objectives"];
     let b = best["target_bound"].as_f64().unwrap();

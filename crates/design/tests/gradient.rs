@@ -541,4 +541,3 @@ fn a_non_estimable_quantity_is_refused_with_its_direction() {
         .require_estimable("sweep.objective = \"phi_y_bound\"")
         .unwrap();
 }
-
