@@ -571,8 +571,8 @@ pub fn write_figures(
     let mut rate = Panel::new("t (s)", "ω (°/s)").with_title("commanded rate ω(t)");
     let mut azimuth = Panel::new("t (s)", "A (°)").with_title("azimuth A(t)");
     let sym = out.quantity.symbol();
-    let mut bound = Panel::new("t (s)", &format!("{sym} bound (″)"))
-        .with_title(&format!(
+    let mut bound = Panel::new("t (s)", format!("{sym} bound (″)"))
+        .with_title(format!(
             "{sym} bound σ(t) from the samples up to t ({} model)",
             out.model.name()
         ))

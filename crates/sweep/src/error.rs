@@ -100,24 +100,14 @@ pub enum SweepError {
     /// The quantity an objective is about cannot be estimated from the outputs of the model
     /// along a reference profile: it overlaps an unobservable direction of the time-varying
     /// system, so a bound on it is a prior and optimising it would optimise the prior.
-    #[error(
-        "{key}: {quantity} is not estimable under model {model} along {profile} (its \
-         component along the unobservable direction {direction} is {component:.3}); choose \
-         an estimable target (e.g. target = \"gyro_azimuth\" under levelled) or another model"
-    )]
+    #[error("{key}: {detail}")]
     NotEstimable {
         /// The key that asked for it (`target = "phi_y"`, `sweep.objective = "phi_y_bound"`).
         key: String,
-        /// The quantity, as a label (`platform azimuth (φy)`).
-        quantity: String,
-        /// The model's name.
-        model: String,
-        /// The reference profile the test was made along.
-        profile: String,
-        /// The unobservable direction it overlaps most, in named states.
-        direction: String,
-        /// Its relative component along the null space.
-        component: f64,
+        /// What is not estimable under which model along which profile, the unobservable
+        /// direction (in named states) it overlaps and its component along the null space,
+        /// and what to choose instead.
+        detail: String,
     },
     /// From the model crate (profile construction, state names).
     #[error(transparent)]

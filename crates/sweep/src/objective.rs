@@ -1409,14 +1409,16 @@ impl Evaluator {
         }
         Err(SweepError::NotEstimable {
             key: key.to_owned(),
-            quantity: label,
-            model: self.model.name().to_owned(),
-            profile: "scheme I or scheme II".to_owned(),
-            direction: e
-                .direction
-                .as_ref()
-                .map_or_else(|| "(none named)".to_owned(), direction_text),
-            component: e.null_component,
+            detail: format!(
+                "{label} is not estimable under model {} along scheme I or scheme II (its \
+                 component along the unobservable direction {} is {:.3}); choose an estimable \
+                 target (e.g. target = \"gyro_azimuth\" under levelled) or another model",
+                self.model.name(),
+                e.direction
+                    .as_ref()
+                    .map_or_else(|| "(none named)".to_owned(), direction_text),
+                e.null_component
+            ),
         })
     }
 
