@@ -31,9 +31,11 @@ fn models_lists_the_consistent_mechanisations() {
 }
 
 /// Scheme II's SOM has rank 12 under both (the three relabelling directions), scheme I 9.
+/// The time-varying system agrees under `levelled` and has rank 7 and 10 under `caged`: the
+/// two directions that turn with the turntable, named in the text and the JSON.
 #[test]
 fn observability_ranks_under_the_consistent_models() {
-    for m in MODELS {
+    for (m, tv) in [("levelled", [9usize, 12]), ("caged", [7, 10])] {
         let set = format!("model={m}");
         let o = alignlab(&[
             "observability",
@@ -51,6 +53,34 @@ fn observability_ranks_under_the_consistent_models() {
             .map(|c| c["rank"].as_u64().unwrap())
             .collect();
         assert_eq!(ranks, [9, 12], "{m}");
+        let expected = [9usize, 12].into_iter().zip(tv);
+        for (c, (pwcs, tv)) in v["cases"].as_array().unwrap().iter().zip(expected) {
+            assert_eq!(c["model"], m);
+            assert_eq!(c["time_varying"]["rank"], tv, "{m}");
+            let cmp = &c["comparison"];
+            assert_eq!(cmp["pwcs_rank"], pwcs);
+            assert_eq!(cmp["time_varying_rank"], tv);
+            assert_eq!(cmp["agree"], pwcs == tv, "{m}");
+            let missed = cmp["missed_by_pwcs"].as_array().unwrap();
+            assert_eq!(missed.len(), pwcs - tv, "{m}: {missed:?}");
+        }
+        let o = alignlab(&["observability", "analyses/table1.toml", "--set", &set]);
+        assert!(o.status.success(), "{m}: {}", stderr(&o));
+        let out = stdout(&o);
+        if m == "caged" {
+            assert!(
+                out.contains("PWCS rank 9, time-varying rank 7: the two tests DIFFER")
+                    && out.contains("PWCS rank 12, time-varying rank 10: the two tests DIFFER")
+                    && out.contains("directions the PWCS test misses"),
+                "{out}"
+            );
+        } else {
+            assert!(
+                out.contains("PWCS rank 9, time-varying rank 9: the two tests agree")
+                    && out.contains("PWCS rank 12, time-varying rank 12: the two tests agree"),
+                "{out}"
+            );
+        }
     }
 }
 

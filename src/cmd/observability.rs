@@ -4,7 +4,9 @@ use crate::cli::AnalysisArgs;
 use crate::fmt::{g, rel_diff};
 use alignlab_model::StateSet;
 use alignlab_observability::{
-    Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, TolerancePolicy, analyze,
+    Direction, Gap, ObservabilityAnalysis, ObservabilityProblem, PwcsComparison, SparseDirection,
+    TimeVaryingObservability, TimeVaryingProblem, TolerancePolicy, analyze, analyze_time_varying,
+    compare_with_pwcs,
 };
 use alignlab_scenario::{Analysis, ObservabilityScenario};
 use anyhow::Context as _;
@@ -30,9 +32,17 @@ pub struct ObservabilityReport {
 pub struct CaseResult {
     /// Case name.
     pub name: String,
-    /// The analysis.
+    /// The model the case is about (its mechanisation).
+    pub model: String,
+    /// The PWCS analysis (the paper's test, Eqs. 20-21): its `rank` is the SOM's.
     #[serde(flatten)]
     pub analysis: ObservabilityAnalysis,
+    /// The time-varying system over the run on the same states: the stacked output
+    /// sensitivity sampled at the segment starts.
+    pub time_varying: TimeVaryingObservability,
+    /// The two tests compared: both ranks, whether they agree, and the directions the PWCS
+    /// test misses.
+    pub comparison: PwcsComparison,
     /// The paper's rank, if the file gives it.
     pub paper_rank: Option<usize>,
     /// The paper's singular values, if the file gives them.
@@ -118,9 +128,17 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
         if analysis.rank < analysis.cols {
             analysis.condition_number = f64::INFINITY;
         }
+        let tv_problem = time_varying_problem(&problem);
+        let time_varying = analyze_time_varying(&model, &tv_problem)
+            .map_err(|e| anyhow::anyhow!("case {:?}: {e}", case.name))?;
+        let comparison = compare_with_pwcs(&analysis, &time_varying)
+            .map_err(|e| anyhow::anyhow!("case {:?}: {e}", case.name))?;
         cases.push(CaseResult {
             name: case.name.clone(),
+            model: scenario.model.name().to_owned(),
             analysis,
+            time_varying,
+            comparison,
             paper_rank: case.paper_rank,
             paper_singular_values: case.paper_singular_values.clone(),
         });
@@ -131,6 +149,86 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
         cases,
         units: super::Units::of(&scenario.model),
     })
+}
+
+/// The longest RK4 step of the time-varying check integration, s (the analysed one takes
+/// half of it; module docs of `alignlab_observability::time_varying`).
+pub const TIME_VARYING_STEP_S: f64 = 0.1;
+
+/// The time-varying question beside a PWCS one: the same states, linearisation point and
+/// tolerance policy, the outputs sampled at the segment starts (sorted), propagated in RK4
+/// steps of at most [`TIME_VARYING_STEP_S`].
+pub fn time_varying_problem(problem: &ObservabilityProblem) -> TimeVaryingProblem {
+    let mut times = problem.segment_starts.clone();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let mut longest = times.first().copied().unwrap_or(0.0);
+    for w in times.windows(2) {
+        longest = longest.max(w[1] - w[0]);
+    }
+    // At least one step; the ratio of finite times ≥ 0 is finite.
+    let substeps = ((longest / TIME_VARYING_STEP_S).ceil() as usize).max(1);
+    TimeVaryingProblem {
+        states: problem.states,
+        sample_times: times,
+        substeps,
+        linearization_point: problem.linearization_point.clone(),
+        tolerance: problem.tolerance,
+    }
+}
+
+/// A sparse direction as "1·phi_z +7.3e-05·kg0_y −1·k_x …" (`mul` the multiplication sign).
+pub fn sparse_text(d: &SparseDirection, mul: &str) -> String {
+    let terms: Vec<String> = d
+        .components
+        .iter()
+        .map(|c| {
+            if c.state == d.pivot {
+                format!("1{mul}{}", c.state)
+            } else {
+                let sign = if c.coefficient >= 0.0 { "+" } else { "" };
+                format!("{sign}{}{mul}{}", g(c.coefficient), c.state)
+            }
+        })
+        .collect();
+    terms.join(" ")
+}
+
+/// One line on the two tests: "PWCS rank 9, time-varying rank 7: they differ; the PWCS test
+/// misses 2 directions" or "… they agree".
+pub fn comparison_text(c: &PwcsComparison) -> String {
+    if c.agree {
+        format!(
+            "PWCS rank {}, time-varying rank {}: the two tests agree (same null space)",
+            c.pwcs_rank, c.time_varying_rank
+        )
+    } else {
+        let mut s = format!(
+            "PWCS rank {}, time-varying rank {}: the two tests DIFFER",
+            c.pwcs_rank, c.time_varying_rank
+        );
+        if !c.missed_by_pwcs.is_empty() {
+            let _ = write!(
+                s,
+                "; the PWCS test counts {} unobservable direction{} as observable",
+                c.missed_by_pwcs.len(),
+                if c.missed_by_pwcs.len() == 1 { "" } else { "s" }
+            );
+        }
+        if c.missed_by_time_varying > 0 {
+            let _ = write!(
+                s,
+                "; {} PWCS null direction{} observable in the time-varying system",
+                c.missed_by_time_varying,
+                if c.missed_by_time_varying == 1 {
+                    " is"
+                } else {
+                    "s are"
+                }
+            );
+        }
+        s
+    }
 }
 
 /// "σi / σi+1 = upper / lower = ratio".
@@ -292,8 +390,63 @@ pub fn text(r: &ObservabilityReport) -> String {
                 direction_text(d, " ")
             );
         }
+        time_varying_text(&mut out, res);
     }
     out
+}
+
+/// The time-varying block of one case in the text output.
+fn time_varying_text(out: &mut String, res: &CaseResult) {
+    let t = &res.time_varying;
+    let c = &res.comparison;
+    let _ = writeln!(
+        out,
+        "  time-varying system ({} model; stacked output sensitivity dy/dX(0) at the {} segment starts, {} × {}, columns equilibrated):",
+        res.model, t.samples, t.rows, t.cols
+    );
+    let _ = writeln!(
+        out,
+        "    rank {} (SVD), {} (pivoted QR), {} (eigenvalues of the information); τ = {} on σ̂, {} on λ̂",
+        t.rank,
+        t.qr_rank,
+        t.information_rank,
+        g(t.tolerance),
+        g(t.information_tolerance)
+    );
+    if !t.ranks_agree() {
+        let _ = writeln!(
+            out,
+            "    the rank methods disagree: the SVD's count is the one used (the information's eigenvalues square the singular values and cannot resolve σ̂ below about {})",
+            g(t.information_tolerance.sqrt())
+        );
+    }
+    if let Some(gap) = &t.rank_gap {
+        let _ = writeln!(out, "    gap at the rank: {}", gap_text(gap));
+    }
+    let _ = writeln!(out, "  {}", comparison_text(c));
+    if !c.missed_by_pwcs.is_empty() {
+        let _ = writeln!(
+            out,
+            "  directions the PWCS test misses (unobservable in the time-varying system; SI, at t = 0):"
+        );
+        for d in &c.missed_by_pwcs {
+            let _ = writeln!(
+                out,
+                "    {}   (‖S·v‖/(σ̂₁‖v‖) = {})",
+                sparse_text(d, "·"),
+                g(d.relative_residual)
+            );
+        }
+    }
+    if t.rank < t.cols {
+        let _ = writeln!(
+            out,
+            "  unobservable directions of the time-varying system (sparse basis, SI, at t = 0):"
+        );
+        for d in &t.unobservable_basis {
+            let _ = writeln!(out, "    {}", sparse_text(d, "·"));
+        }
+    }
 }
 
 /// The CSV files of `alignlab observability --csv DIR` (see docs/data.md).
@@ -320,6 +473,10 @@ pub fn csv_files(r: &ObservabilityReport) -> Vec<crate::csv::Csv> {
             "tolerance",
             "condition_number",
             "paper_rank",
+            "model",
+            "time_varying_rank",
+            "tests_agree",
+            "missed_by_pwcs",
         ],
     );
     for c in &r.cases {
@@ -338,6 +495,19 @@ pub fn csv_files(r: &ObservabilityReport) -> Vec<crate::csv::Csv> {
             ]);
         }
         let states = a.states.join(" ");
+        let missed = c
+            .comparison
+            .missed_by_pwcs
+            .iter()
+            .map(|d| {
+                d.components
+                    .iter()
+                    .map(|c| format!("{:+e}*{}", c.coefficient, c.state))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
         cases.row(&[
             Cell::Text(&c.name),
             Cell::Text(&states),
@@ -351,6 +521,10 @@ pub fn csv_files(r: &ObservabilityReport) -> Vec<crate::csv::Csv> {
                 Cell::Num(a.condition_number)
             },
             c.paper_rank.map_or(Cell::Empty, Cell::Int),
+            Cell::Text(&c.model),
+            Cell::Int(c.time_varying.rank),
+            Cell::Bool(c.comparison.agree),
+            Cell::Text(&missed),
         ]);
     }
     vec![sv, cases]

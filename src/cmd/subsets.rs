@@ -81,9 +81,9 @@ pub struct SubsetRowOutput {
     pub estimated: Vec<alignlab_model::State>,
     /// Omitted states, Eq. 18 order.
     pub omitted: Vec<alignlab_model::State>,
-    /// SOM rank (default tolerance).
+    /// PWCS SOM rank (the paper's test; default tolerance).
     pub som_rank: usize,
-    /// SOM smallest singular value.
+    /// PWCS SOM smallest singular value.
     pub som_min_singular_value: f64,
     /// The rank tolerance used.
     pub som_tolerance: f64,
@@ -309,6 +309,10 @@ pub fn text(out: &SubsetsOutput) -> String {
         out.drop_up_to,
         crate::fmt::g(out.table.duration_s),
         out.top
+    );
+    let _ = writeln!(
+        s,
+        "rank and σ_min are the PWCS SOM's (the paper's test, Eqs. 20-21), not the rank of the time-varying system"
     );
     let _ = writeln!(
         s,

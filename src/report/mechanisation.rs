@@ -4,11 +4,15 @@
 //! the SOM rank of each case under every model.
 
 use super::Contribution;
+use crate::cmd::observability::sparse_text;
+use crate::cmd::observability::time_varying_problem;
 use crate::fmt::sci;
 use alignlab_model::mechanisation::{RelabellingCheck, relabelling_check};
 use alignlab_model::units::{ARCSEC, DEG_PER_H};
 use alignlab_model::{ModelKind, State};
-use alignlab_observability::{ObservabilityProblem, analyze};
+use alignlab_observability::{
+    ObservabilityProblem, analyze, analyze_time_varying, compare_with_pwcs,
+};
 use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::ObservabilityScenario;
 use serde::Serialize;
@@ -27,7 +31,8 @@ struct CaseChecks {
     case: String,
     duration_s: f64,
     checks: Vec<RelabellingCheck>,
-    ranks: Vec<(&'static str, usize)>,
+    /// (model, PWCS SOM rank, time-varying rank, φy + Δox at t = 0 estimable).
+    ranks: Vec<(&'static str, usize, usize, bool)>,
 }
 
 /// Markdown of the section, and `<stem>-relabelling.json` beside the page.
@@ -59,16 +64,19 @@ pub fn relabelling_section(
     );
     let mut all = Vec::new();
     let mut t_coning = Vec::new();
+    let mut missed: Vec<[String; 4]> = Vec::new();
     let mut index_table = Table::new([
         "Case",
         "Model",
         "max |ΔIx′ − ΔIx| (°/h)",
         "max |ΔIz′ − ΔIz| (°/h)",
-        "SOM rank",
+        "SOM rank (PWCS)",
+        "Rank (time-varying)",
     ])
     .with_align(&[
         Align::Left,
         Align::Left,
+        Align::Right,
         Align::Right,
         Align::Right,
         Align::Right,
@@ -81,7 +89,9 @@ pub fn relabelling_section(
             "max |ΔIz′ − ΔIz| (°/h)",
             "peak |ΔIx|, |ΔIz| (°/h)",
             "max |φ′ − θ − φ| (″)",
-            "SOM rank",
+            "SOM rank (PWCS)",
+            "Rank (time-varying)",
+            "φy + Δox(0) estimable",
         ])
         .with_align(&[
             Align::Left,
@@ -90,6 +100,8 @@ pub fn relabelling_section(
             Align::Right,
             Align::Right,
             Align::Right,
+            Align::Right,
+            Align::Left,
         ]);
         let mut checks = Vec::new();
         let mut ranks = Vec::new();
@@ -101,7 +113,25 @@ pub fn relabelling_section(
                 tolerance: scenario.tolerance,
                 ..ObservabilityProblem::new(&platform, case.segment_starts_s.clone())
             };
-            let rank = analyze(&platform, &problem)?.rank;
+            let pwcs = analyze(&platform, &problem)?;
+            let rank = pwcs.rank;
+            let tv = analyze_time_varying(&platform, &time_varying_problem(&problem))?;
+            let cmp = compare_with_pwcs(&pwcs, &tv)?;
+            for d in &cmp.missed_by_pwcs {
+                missed.push([
+                    case.name.clone(),
+                    kind.name().to_owned(),
+                    sparse_text(d, "·"),
+                    sci(d.relative_residual),
+                ]);
+            }
+            let mut gyro_azimuth = vec![0.0; tv.cols];
+            for s in [State::PhiY, State::DOx] {
+                if let Some(i) = tv.states.iter().position(|n| n == s.name()) {
+                    gyro_azimuth[i] = 1.0;
+                }
+            }
+            let estimable = tv.estimability(&gyro_azimuth).estimable;
             let d = &check.max_current_difference;
             let s = &check.max_current;
             let cells = [
@@ -111,6 +141,8 @@ pub fn relabelling_section(
                 format!("{}, {}", sci(s[0] / DEG_PER_H), sci(s[1] / DEG_PER_H)),
                 sci(check.max_misalignment_drift / ARCSEC),
                 rank.to_string(),
+                tv.rank.to_string(),
+                if estimable { "yes" } else { "no" }.to_owned(),
             ];
             t.push_row(cells.clone())?;
             index_table.push_row([
@@ -119,8 +151,9 @@ pub fn relabelling_section(
                 cells[1].clone(),
                 cells[2].clone(),
                 cells[5].clone(),
+                cells[6].clone(),
             ])?;
-            ranks.push((kind.name(), rank));
+            ranks.push((kind.name(), rank, tv.rank, estimable));
             checks.push(check);
         }
         let _ = writeln!(
@@ -144,11 +177,33 @@ pub fn relabelling_section(
         md,
         "For scale: the paper's measurement noise is {noise} °/h (1σ). The consistent models' \
          differences are round-off (they are linear in the states and the relabelling is an \
-         exact symmetry of their equations), and the relabelling directions are exactly their \
-         unobservable ones: three of the SOM's null directions are θx, θy, θz, so scheme II \
-         has rank 12 and only relabelling-invariant combinations such as the X-gyro azimuth \
-         φy + Δox are estimable. Results: [{stem}-relabelling.json]({stem}-relabelling.json).\n"
+         exact symmetry of their equations), and the relabelling directions are unobservable \
+         for both: three of the null directions of the SOM and of the time-varying system are \
+         θx, θy, θz, and only relabelling-invariant combinations such as the X-gyro azimuth \
+         φy + Δox can be estimable. {} The last column says whether φy + Δox at t = 0 is \
+         orthogonal to the time-varying null space. Results: \
+         [{stem}-relabelling.json]({stem}-relabelling.json).\n",
+        rank_comparison_text(&all)
     );
+    if !missed.is_empty() {
+        let _ = writeln!(
+            md,
+            "The directions the PWCS test misses (unobservable in the time-varying system, \
+             seen by every frozen segment; sparse basis in SI units at t = 0, reduced modulo \
+             the null directions both tests share):\n"
+        );
+        let mut t = Table::new(["Case", "Model", "Direction", "‖S·v‖/(σ̂₁‖v‖)"]).with_align(&[
+            Align::Left,
+            Align::Left,
+            Align::Left,
+            Align::Right,
+        ]);
+        for row in missed {
+            t.push_row(row)?;
+        }
+        md.push_str(&t.to_markdown());
+        md.push('\n');
+    }
     #[derive(Serialize)]
     struct Relabelling<'a> {
         cases: &'a [CaseChecks],
@@ -163,12 +218,12 @@ pub fn relabelling_section(
             coning: &t_coning,
         },
     )?;
-    c.summary.push(
+    c.summary.push(format!(
         "The relabelling test: the same physical truth described in the platform frame and in \
          the gyro-axes frame predicts different currents under the printed equations and the \
-         same currents under the consistent mechanisations (levelled, caged)."
-            .to_owned(),
-    );
+         same currents under the consistent mechanisations (levelled, caged). {}",
+        rank_comparison_text(&all)
+    ));
     c.tables
         .push(("The relabelling test".to_owned(), index_table));
     Ok(md)
@@ -239,4 +294,36 @@ fn coning_check(
         peak_reflected: other.max_current,
     });
     Ok(text)
+}
+
+/// Per model, whether the PWCS and the time-varying ranks agree over the cases, from the
+/// computed ranks.
+fn rank_comparison_text(all: &[CaseChecks]) -> String {
+    let mut parts = Vec::new();
+    for kind in MODELS {
+        let name = kind.name();
+        let pairs: Vec<(usize, usize)> = all
+            .iter()
+            .flat_map(|c| c.ranks.iter())
+            .filter(|r| r.0 == name)
+            .map(|r| (r.1, r.2))
+            .collect();
+        if pairs.iter().all(|(p, t)| p == t) {
+            parts.push(format!("Under `{name}` the two tests agree on every case."));
+        } else {
+            let list: Vec<String> = all
+                .iter()
+                .filter_map(|c| {
+                    let r = c.ranks.iter().find(|r| r.0 == name)?;
+                    Some(format!("{}: time-varying {}, PWCS {}", c.case, r.2, r.1))
+                })
+                .collect();
+            parts.push(format!(
+                "Under `{name}` the two tests differ ({}): the directions the PWCS test \
+                 misses are named below.",
+                list.join(", ")
+            ));
+        }
+    }
+    parts.join(" ")
 }

@@ -2,7 +2,8 @@
 
 use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::observability::{
-    CaseResult, direction_text, dropped_states, gap_text, run, shown_directions, tolerance_text,
+    CaseResult, TIME_VARYING_STEP_S, comparison_text, direction_text, dropped_states, gap_text,
+    run, shown_directions, sparse_text, tolerance_text,
 };
 use crate::fmt::sci;
 use alignlab_model::{RotationProfile, StateSet};
@@ -57,16 +58,34 @@ pub fn write(
     );
     let _ = writeln!(md, "{settings}\n");
     c.summary.push(settings.clone());
+    let tv_settings = format!(
+        "Model: `{}`. Beside the paper's PWCS test, every case is also tested as the \
+         time-varying system it is: the output sensitivity S_k = ∂y(t_k)/∂X(0) at every \
+         segment start (RK4 steps of at most {TIME_VARYING_STEP_S} s along the nominal \
+         trajectory), stacked over the run, its columns scaled to unit norm (so the decision \
+         does not depend on the states' units), and its rank decided by the same tolerance \
+         policy on the scaled matrix's singular values; the rank is counted three ways (faer's \
+         SVD, faer's column-pivoted QR, and nalgebra's eigenvalues of the information \
+         Ĝ = ŜᵀŜ, the Fisher information without priors). A frozen segment sees a direction \
+         that is invisible only because it turns with the turntable; the time-varying rank \
+         does not.",
+        scenario.model.name()
+    );
+    let _ = writeln!(md, "{tv_settings}\n");
     let mut summary_table = Table::new([
         "Case",
+        "Model",
         "States",
-        "Rank (ours)",
+        "Rank (PWCS)",
+        "Rank (time-varying)",
         "Rank (paper)",
         "Worst |Δ| of counted σ",
         "Smallest σ",
     ])
     .with_align(&[
         Align::Left,
+        Align::Left,
+        Align::Right,
         Align::Right,
         Align::Right,
         Align::Right,
@@ -81,7 +100,7 @@ pub fn write(
         }
         let _ = writeln!(
             md,
-            "Rank **{}** (paper: {}); τ = {}; SOM {} × {}.\n",
+            "PWCS (SOM) rank **{}** (paper: {}); τ = {}; SOM {} × {}.\n",
             a.rank,
             res.paper_rank.map_or("—".into(), |r| r.to_string()),
             sci(a.tolerance),
@@ -135,14 +154,18 @@ pub fn write(
             let note = null_space_section(&mut md, scenario, case, res)?;
             c.summary.push(format!("{}: {note}", case.name));
         }
+        let tv_note = time_varying_section(&mut md, res)?;
+        c.summary.push(format!("{}: {tv_note}", case.name));
         if let Some(note) = table2_note(scenario, case, res)? {
             let _ = writeln!(md, "**Difference from the paper.** {note}\n");
             c.summary.push(format!("{}: {note}", case.name));
         }
         summary_table.push_row([
             case.name.clone(),
+            res.model.clone(),
             a.cols.to_string(),
             a.rank.to_string(),
+            res.time_varying.rank.to_string(),
             res.paper_rank.map_or("—".into(), |r| r.to_string()),
             worst.map_or("—".into(), |(i, r)| {
                 format!("σ{}: {} %", i + 1, crate::fmt::signed(100.0 * r, 1))
@@ -151,7 +174,7 @@ pub fn write(
         ])?;
         if let Some(pr) = res.paper_rank {
             c.claims.push(Claim {
-                claim: format!("{}: SOM rank {pr}", case.name),
+                claim: format!("{}: SOM rank {pr} ({})", case.name, res.model),
                 verdict: if pr == a.rank {
                     Verdict::Holds
                 } else {
@@ -202,6 +225,84 @@ pub fn write(
     });
     super::write_page(dir, stem, &md)?;
     Ok(c)
+}
+
+/// The time-varying test of one case: its ranks, the comparison with the PWCS test, the
+/// directions the PWCS test misses and the time-varying null space. Returns a one-line
+/// summary.
+fn time_varying_section(md: &mut String, res: &CaseResult) -> anyhow::Result<String> {
+    let t = &res.time_varying;
+    let cmp = &res.comparison;
+    let _ = writeln!(
+        md,
+        "**Time-varying system** (`{}`): stacked output sensitivity {} × {} ({} samples); rank \
+         **{}** by the SVD, {} by the pivoted QR, {} by the information's eigenvalues \
+         (τ = {} on the scaled singular values, {} on the eigenvalues){}.\n",
+        res.model,
+        t.rows,
+        t.cols,
+        t.samples,
+        t.rank,
+        t.qr_rank,
+        t.information_rank,
+        sci(t.tolerance),
+        sci(t.information_tolerance),
+        t.rank_gap.as_ref().map_or(String::new(), |g| format!(
+            "; gap at the rank {}",
+            gap_text(g)
+        )),
+    );
+    if !t.ranks_agree() {
+        let _ = writeln!(
+            md,
+            "The three rank methods do not agree: the SVD's count is used; the information's \
+             eigenvalues square the singular values and cannot resolve a scaled σ̂ below about \
+             {}.\n",
+            sci(t.information_tolerance.sqrt())
+        );
+    }
+    let _ = writeln!(md, "{}.\n", comparison_text(cmp));
+    let mut summary = comparison_text(cmp);
+    if !cmp.missed_by_pwcs.is_empty() {
+        let _ = writeln!(
+            md,
+            "Directions the PWCS test misses: unobservable in the time-varying system, counted \
+             as observable by the SOM (each frozen segment sees them, because F is frozen while \
+             the direction turns with the turntable). Sparse basis, SI units, at t = 0, \
+             reduced modulo the directions both tests share:\n"
+        );
+        let mut table =
+            Table::new(["Direction", "‖S·v‖/(σ̂₁‖v‖)"]).with_align(&[Align::Left, Align::Right]);
+        for d in &cmp.missed_by_pwcs {
+            table.push_row([sparse_text(d, "·"), sci(d.relative_residual)])?;
+        }
+        md.push_str(&table.to_markdown());
+        md.push('\n');
+        let _ = write!(
+            summary,
+            "; missed by PWCS: {}",
+            cmp.missed_by_pwcs
+                .iter()
+                .map(|d| sparse_text(d, "·"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    if t.rank < t.cols {
+        let _ = writeln!(
+            md,
+            "Null space of the time-varying system ({} directions; sparse basis, SI, at t = 0):\n",
+            t.cols - t.rank
+        );
+        let mut table =
+            Table::new(["Direction", "‖S·v‖/(σ̂₁‖v‖)"]).with_align(&[Align::Left, Align::Right]);
+        for d in &t.unobservable_basis {
+            table.push_row([sparse_text(d, "·"), sci(d.relative_residual)])?;
+        }
+        md.push_str(&table.to_markdown());
+        md.push('\n');
+    }
+    Ok(summary)
 }
 
 /// Ours beside the paper's, with the worst relative difference among counted values.

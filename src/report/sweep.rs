@@ -168,14 +168,20 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
 
     // References.
     let _ = writeln!(md, "## Reference profiles (same settings and limits)\n");
-    let mut refs =
-        Table::new(["Profile", "φy bound", "T (s)", "SOM rank", "Feasible"]).with_align(&[
-            Align::Left,
-            Align::Right,
-            Align::Right,
-            Align::Right,
-            Align::Left,
-        ]);
+    let mut refs = Table::new([
+        "Profile",
+        "φy bound",
+        "T (s)",
+        "SOM rank (PWCS)",
+        "Feasible",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+    ]);
     for r in &out.reference_profiles {
         let e = &r.evaluation;
         refs.push_row([

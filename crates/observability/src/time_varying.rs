@@ -119,10 +119,16 @@
 //! spaces; a cosine within 1e-6 of 1 is a direction both call unobservable (the common null
 //! space). The tests agree when every direction of both is common. The directions the PWCS
 //! test misses are a complement of the common null space in $\ker\hat{\mathcal S}$: the
-//! vectors of $\ker\hat{\mathcal S}$ that vanish on the pivots of the common null space's
-//! echelon basis, themselves reduced to echelon form (S1) and carried to the states like the
-//! null basis. So each missed direction is named sparsely, without the relabellings (or
-//! other common directions) mixed into it.
+//! sparsest vectors of $\ker\hat{\mathcal S}$ independent of the common null space: the
+//! supports of 1, 2, … 6 states are tried in turn (each size in the model's order), a support
+//! qualifies when $\ker\hat{\mathcal S}$ has a vector on it alone, and that vector is kept
+//! when it is independent (by at least 1e-3 of its norm) of the common null space and of the
+//! directions already kept. Each is scaled to 1 on the first state of its support (the
+//! misalignment, when it has one: φx = 1, φy = tan L for the set-up turned about the earth's
+//! axis) and carried to the states like the null basis. Should the search not reach them all,
+//! the rest are the vectors of $\ker\hat{\mathcal S}$ that vanish on the pivots of the
+//! common null space's echelon basis, in echelon form (S1). So each missed direction is named
+//! sparsely, without the relabellings (or other common directions) mixed into it.
 
 use crate::som::Gap;
 use crate::sparse::{NEGLIGIBLE, SparseDirection, row_echelon_basis};
@@ -531,16 +537,16 @@ impl TimeVaryingObservability {
         x
     }
 
-    /// The sparse directions in the states of vectors `z` of the null space (equilibrated
-    /// coordinates): their row echelon basis (S1), carried to X = D⁻¹z with the pivot kept
+    /// The sparse directions in the states of vectors of the null space (equilibrated
+    /// coordinates), each scaled to 1 on its pivot: carried to X = D⁻¹z with the pivot kept
     /// at 1, the round-off entries left out, each with its residual
     /// $\lVert\hat{\mathcal S}z\rVert/(\hat\sigma_1\lVert z\rVert)$ from the null singular
     /// values ($z$ in the span of the null right singular vectors).
-    fn sparse_directions(&self, z: &[Vec<f64>]) -> Vec<SparseDirection> {
+    fn sparse_from_pivoted(&self, pivoted: Vec<(usize, Vec<f64>)>) -> Vec<SparseDirection> {
         let n = self.cols;
         let sigma_max = self.singular_values.first().copied().unwrap_or(0.0);
         let negligible = self.negligible();
-        row_echelon_basis(z)
+        pivoted
             .into_iter()
             .map(|(p, z)| {
                 let znorm = z.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -727,7 +733,22 @@ pub fn compare_with_pwcs(
             })
             .collect()
     };
-    let missed_by_pwcs = tv.sparse_directions(&missed_z);
+    // The sparsest representatives first (module docs), the echelon complement for any
+    // direction the search does not reach.
+    let mut span = orthonormal(&common_basis, n);
+    let mut pivoted = sparsest_directions(tv, &mut span, missed_dim);
+    if pivoted.len() < missed_dim {
+        for (p, z) in row_echelon_basis(&missed_z) {
+            if pivoted.len() == missed_dim {
+                break;
+            }
+            if let Some(r) = independent_part(&span, &z) {
+                span.push(r);
+                pivoted.push((p, z));
+            }
+        }
+    }
+    let missed_by_pwcs = tv.sparse_from_pivoted(pivoted);
     Ok(PwcsComparison {
         pwcs_rank: pwcs.rank,
         time_varying_rank: tv.rank,
@@ -737,6 +758,117 @@ pub fn compare_with_pwcs(
         missed_by_pwcs,
         missed_by_time_varying: k_p - common,
     })
+}
+
+/// The largest support searched for a sparse missed direction.
+const MAX_SUPPORT: usize = 6;
+
+/// Up to `wanted` vectors of the time-varying null space (in z, scaled to 1 on the first
+/// state of their support, with that state as the pivot), each independent of `span` and of
+/// the earlier ones, found by support size (1, 2, … [`MAX_SUPPORT`] states, each size in the
+/// model's order): the sparsest names of the directions outside `span`. `span` (orthonormal)
+/// grows by each vector found.
+fn sparsest_directions(
+    tv: &TimeVaryingObservability,
+    span: &mut Vec<Vec<f64>>,
+    wanted: usize,
+) -> Vec<(usize, Vec<f64>)> {
+    let n = tv.cols;
+    let t = &tv.null_space;
+    let k_t = t.len();
+    let mut found = Vec::new();
+    if wanted == 0 || k_t == 0 {
+        return found;
+    }
+    let zero = 10.0 * tv.negligible();
+    for size in 1..=MAX_SUPPORT.min(n) {
+        let mut support: Vec<usize> = (0..size).collect();
+        loop {
+            // Vectors T c supported on `support`: the kernel of T's other rows.
+            let outside: Vec<usize> = (0..n).filter(|i| !support.contains(i)).collect();
+            let kernel: Vec<Vec<f64>> = if outside.is_empty() {
+                (0..k_t)
+                    .map(|j| (0..k_t).map(|i| f64::from(u8::from(i == j))).collect())
+                    .collect()
+            } else {
+                let m = Mat::<f64>::from_fn(outside.len(), k_t, |i, j| t[j][outside[i]]);
+                match m.svd() {
+                    Ok(svd) => {
+                        let sv: Vec<f64> =
+                            (0..outside.len().min(k_t)).map(|i| svd.S()[i]).collect();
+                        let v = svd.V();
+                        (0..k_t)
+                            .filter(|&c| sv.get(c).is_none_or(|x| *x <= zero))
+                            .map(|c| (0..k_t).map(|j| v[(j, c)]).collect())
+                            .collect()
+                    }
+                    Err(_) => Vec::new(),
+                }
+            };
+            for c in kernel {
+                let mut z: Vec<f64> = (0..n)
+                    .map(|i| (0..k_t).map(|j| t[j][i] * c[j]).sum())
+                    .collect();
+                for &i in &outside {
+                    z[i] = 0.0;
+                }
+                let p = support[0];
+                if z[p].abs() <= zero {
+                    continue;
+                }
+                let pivot = z[p];
+                for x in &mut z {
+                    *x /= pivot;
+                }
+                if let Some(r) = independent_part(span, &z) {
+                    span.push(r);
+                    found.push((p, z));
+                    if found.len() == wanted {
+                        return found;
+                    }
+                }
+            }
+            if !next_combination(&mut support, n) {
+                break;
+            }
+        }
+    }
+    found
+}
+
+/// The next combination of `c.len()` indices out of 0..n in lexicographic order; false after
+/// the last.
+fn next_combination(c: &mut [usize], n: usize) -> bool {
+    let k = c.len();
+    let mut i = k;
+    while i > 0 {
+        i -= 1;
+        if c[i] < n - k + i {
+            c[i] += 1;
+            for j in i + 1..k {
+                c[j] = c[j - 1] + 1;
+            }
+            return true;
+        }
+    }
+    false
+}
+
+/// The unit part of `z` orthogonal to the orthonormal `span`, when it is at least 1e-3 of
+/// ‖z‖ (z is then well independent of the span).
+fn independent_part(span: &[Vec<f64>], z: &[f64]) -> Option<Vec<f64>> {
+    let norm0 = z.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut w = z.to_vec();
+    for _ in 0..2 {
+        for q in span {
+            let d = dot(q, &w);
+            for (wi, qi) in w.iter_mut().zip(q) {
+                *wi -= d * qi;
+            }
+        }
+    }
+    let norm = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (norm0 > 0.0 && norm > 1e-3 * norm0).then(|| w.iter().map(|x| x / norm).collect())
 }
 
 /// An orthonormal basis (modified Gram-Schmidt, twice) of the span of `vectors` (length n),

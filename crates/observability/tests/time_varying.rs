@@ -139,6 +139,40 @@ fn caged_time_varying_rank_is_two_below_pwcs() {
         assert_eq!(cmp.common_null_dimension, 15 - pwcs);
         assert_eq!(cmp.missed_by_time_varying, 0);
         assert_eq!(cmp.missed_by_pwcs.len(), 2);
+        // Named: the earth-axis turn, and the East turn (under scheme I, whose constant
+        // V = ω + Ω sin L makes kg0_y ≡ V·k_y, with its bias written as the scale factor:
+        // the sparsest name, 4 states either way, first in the model's order).
+        let w = m.site.earth_rate() * lat.cos();
+        let east = if scheme == "I" {
+            let v = 1.0 * DEG_PER_S + m.site.vertical_earth_rate();
+            vec![
+                ("phi_z", 1.0),
+                ("k_x", -lat.tan()),
+                ("k_z", -lat.tan()),
+                ("k_y", w / v),
+            ]
+        } else {
+            vec![
+                ("phi_z", 1.0),
+                ("k_x", -lat.tan()),
+                ("k_z", -lat.tan()),
+                ("kg0_y", w),
+            ]
+        };
+        let earth = vec![("phi_x", 1.0), ("phi_y", lat.tan())];
+        for (d, want) in cmp.missed_by_pwcs.iter().zip([earth, east]) {
+            assert_eq!(d.pivot, want[0].0, "scheme {scheme}: {d:?}");
+            assert_eq!(d.components.len(), want.len(), "scheme {scheme}: {d:?}");
+            for (state, coefficient) in want {
+                let got = d.components.iter().find(|c| c.state == state).unwrap();
+                assert!(
+                    (got.coefficient - coefficient).abs() < 1e-9 * coefficient.abs(),
+                    "scheme {scheme}: {state} {} against {coefficient}",
+                    got.coefficient
+                );
+            }
+            assert!(d.relative_residual < 1e-14, "{d:?}");
+        }
         let s =
             output_sensitivities(&m, &vec![0.0; states.len()], &starts(), 2 * SUBSTEPS).unwrap();
         for (name, v) in [

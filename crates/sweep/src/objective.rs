@@ -223,7 +223,7 @@ impl ObjectiveKind {
                     "1",
                     One,
                     |o| o.som_min_singular_value,
-                    "smallest singular value of the SOM",
+                    "smallest singular value of the PWCS SOM (the paper's test, not the time-varying rank)",
                 ),
                 Self::SomConditionNumber => (
                     1.0,
@@ -231,7 +231,7 @@ impl ObjectiveKind {
                     "1",
                     One,
                     |o| o.som_condition_number,
-                    "condition number of the SOM (empty when infinite)",
+                    "condition number of the PWCS SOM (the paper's test; empty when infinite)",
                 ),
                 Self::PhiYVarianceReduction => (
                     -1.0,
