@@ -71,13 +71,38 @@ impl FileSource for EmbeddedFiles {
     }
 }
 
-/// Read, override and resolve an analysis file.
-pub fn analysis(file: &Path, set: &[String]) -> anyhow::Result<Analysis> {
+/// Read, override and resolve an analysis file; unless `quiet`, write one line on stderr when the file (after the
+/// overrides) names no model: which model it runs under and how to choose one.
+pub fn analysis_noting_model(file: &Path, set: &[String], quiet: bool) -> anyhow::Result<Analysis> {
     let text = read_input(file).map_err(BadInput)?;
     let files = RelativeFiles {
         base: file.parent().map(Path::to_path_buf).unwrap_or_default(),
     };
-    analysis_from_text(&text, file, set, &files)
+    let a = analysis_from_text(&text, file, set, &files)?;
+    if !quiet && a.kind() != "conclusions" {
+        let overrides = set
+            .iter()
+            .map(|s| Override::parse(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        // The file resolved, so it parses and the overrides apply.
+        if !alignlab_scenario::names_model(&text, &overrides).unwrap_or(true) {
+            eprintln!("{}", default_model_note(file));
+        }
+    }
+    Ok(a)
+}
+
+/// The note that `file` names no model: the model it runs under, what that model is, and
+/// how to choose one.
+pub fn default_model_note(file: &Path) -> String {
+    format!(
+        "note: {} names no model, so it runs under model = \"{}\" (a torque-to-level \
+         platform's steady-state currents); choose one with model = \"printed\" (the paper's \
+         equations), \"levelled\" or \"caged\" in the file, or --set model=NAME \
+         (`alignlab models` lists them)",
+        file.display(),
+        alignlab_scenario::DEFAULT_MODEL
+    )
 }
 
 /// Resolve analysis text that came from `origin` (named in messages).

@@ -70,9 +70,10 @@ fn filter_csv_history_matches_the_json_in_field_units() {
     assert_eq!(
         header,
         [
-            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error"
+            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error", "model"
         ]
     );
+    assert!(rows.iter().all(|r| r[8] == "printed"), "the file's model");
     // Every scheme's every estimated state at every time, and nothing else.
     let histories = doc["histories"].as_array().expect("histories");
     let expected: usize = histories
@@ -110,6 +111,21 @@ fn filter_csv_history_matches_the_json_in_field_units() {
     // Units of the other kinds.
     assert!(rows.iter().any(|r| r[2] == "k_x" && r[3] == "ppm"));
     assert!(rows.iter().any(|r| r[2] == "kg0_z" && r[3] == "deg/h"));
+
+    // The target's numbers per scheme, in its unit, with its model.
+    let (header, target_rows) = read_csv(&csv.join("filter_target.csv"));
+    assert_eq!(header[..4], ["scheme", "model", "target", "unit"]);
+    assert_eq!(target_rows.len(), doc["schemes"].as_array().unwrap().len());
+    let t2 = target_rows.iter().find(|r| r[0] == "II").expect("II");
+    assert_eq!(
+        (t2[1].as_str(), t2[2].as_str(), t2[3].as_str()),
+        ("printed", "platform_azimuth", "arcsec")
+    );
+    let b: f64 = t2[header.iter().position(|h| h == "bound").unwrap()]
+        .parse()
+        .unwrap();
+    let si = doc["schemes"][0]["target"]["bound"].as_f64().unwrap();
+    assert!(close(b, si * per_si));
 
     let (header, rows) = read_csv(&csv.join("filter_summary.csv"));
     assert_eq!(header[..4], ["scheme", "state", "unit", "single_run_error"]);

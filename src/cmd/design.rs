@@ -69,6 +69,10 @@ pub struct StudyFlight {
 pub struct DesignOutput {
     /// Always "design".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the bounds are about, when the analysis names one (`target`).
+    pub target: Option<alignlab_model::Target>,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units).
@@ -198,6 +202,8 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
     Ok(DesignOutput {
         consistency,
         analysis: "design",
+        model: s.definition.settings.model,
+        target: None,
         title: s.title.clone(),
         scenario: s.clone(),
         optimal_phi_y_bound: result.optimal_phi_y_bound,
@@ -746,7 +752,8 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
 /// `alignlab design FILE [--json] [--set K=V]…`
 pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
-    let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let analysis =
+        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
     crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
     let Analysis::Design(scenario) = analysis else {
         return Err(super::wrong_kind(file, "design", analysis.kind()));

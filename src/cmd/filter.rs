@@ -5,7 +5,7 @@ use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_filter::{
     FilterError, FrameSummary, HeldValue, History, MonteCarloConfig, SchemeFrame, SchemeReport,
-    StateMap, StateSeries, TransportFrame, analyze_with_progress,
+    StateMap, StateSeries, TargetReport, TransportFrame, analyze_for,
 };
 use alignlab_model::State;
 use alignlab_report::{
@@ -23,6 +23,11 @@ use std::path::Path;
 pub struct FilterOutput {
     /// Always "filter".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity every scheme's target numbers are about (top-level `target`, default
+    /// the platform azimuth φy).
+    pub target: alignlab_model::Target,
     /// The resolved scenario (with `--runs` applied).
     pub scenario: FilterScenario,
     /// One result per scheme, in file order.
@@ -180,7 +185,8 @@ pub struct FilterRun {
 /// `alignlab filter FILE [--json] [--runs N] [--out DIR] [--set K=V]…`
 pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
-    let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let analysis =
+        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
     let estimate = crate::work::estimate(&analysis, args.runs);
     estimate
         .check(limits)
@@ -303,7 +309,7 @@ fn run_with(
             .iter()
             .map(|&i| scenario.schemes[i].scheme.clone())
             .collect();
-        let a = analyze_with_progress(&sim, &schemes, &mc, tick)
+        let a = analyze_for(&sim, &schemes, &mc, &scenario.target, tick)
             .map_err(|e| filter_error(premise, e))?;
         let series = a.mc_rms_histories.iter().zip(&a.bound_histories);
         for (((&i, report), history), (rms, bound)) in idx
@@ -342,6 +348,8 @@ fn run_with(
     Ok(FilterRun {
         output: FilterOutput {
             analysis: "filter",
+            model: scenario.model,
+            target: scenario.target.clone(),
             scenario,
             schemes,
             frames,
@@ -510,6 +518,7 @@ pub fn text(r: &FilterOutput) -> String {
     let s = &r.scenario;
     let mut out = String::new();
     let _ = writeln!(out, "{}", s.title);
+    let _ = writeln!(out, "model {}, target {}", r.model.name(), r.target.label());
     let _ = writeln!(
         out,
         "latitude {}°, {} s at Δt = {} s, noise {} °/h (1σ), {} Monte Carlo runs (seed {}{}), truth premise: {}",
@@ -578,8 +587,64 @@ pub fn text(r: &FilterOutput) -> String {
                 "NOT consistent"
             }
         );
+        let _ = writeln!(out, "  {}", target_text(&rep.target));
     }
     out
+}
+
+/// "estimable", "prior-limited" or "held by the scheme" for a scheme's target.
+#[must_use]
+pub fn target_status(t: &TargetReport) -> &'static str {
+    match t.estimable {
+        None => "held by the scheme",
+        Some(true) => "estimable",
+        Some(false) => "prior-limited",
+    }
+}
+
+/// One line on a scheme's target: its numbers in its unit and whether it is estimable.
+#[must_use]
+pub fn target_text(t: &TargetReport) -> String {
+    let unit = t.target.display_unit();
+    let v = |x: Option<f64>| x.map_or_else(|| "—".to_owned(), |x| num(unit.from_si(x)));
+    if !t.held.is_empty() {
+        let held: Vec<&str> = t.held.iter().map(|s| s.symbol()).collect();
+        return format!(
+            "target {}: not estimated (the scheme holds {})",
+            t.target.symbol(),
+            held.join(", ")
+        );
+    }
+    let nees = t.nees.as_ref().map_or_else(String::new, |n| {
+        format!(
+            ", NEES {} (95 % {} … {}, 1 dof): {}",
+            num(n.mean),
+            num(n.lower),
+            num(n.upper),
+            if n.consistent() {
+                "consistent"
+            } else {
+                "NOT consistent"
+            }
+        )
+    });
+    format!(
+        "target {} ({}): single {}, MC RMS {}, MC mean {}, filter σ {}, bound σ {}{}; {}{}",
+        t.target.symbol(),
+        unit.symbol(),
+        v(t.single_run_error),
+        v(t.mc_rms),
+        v(t.mc_mean),
+        v(t.filter_sigma),
+        v(t.bound),
+        nees,
+        target_status(t),
+        if t.prior_limited {
+            " (not estimable from the outputs: the bound is the prior's along the null direction)"
+        } else {
+            ""
+        }
+    )
 }
 
 pub use super::WrittenFigure;
@@ -836,9 +901,10 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
     let mut hist = Csv::new(
         "filter_history.csv",
         &[
-            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error",
+            "t_s", "scheme", "state", "unit", "estimate", "sigma", "truth", "error", "model",
         ],
     );
+    let model = run.output.model.name();
     for h in &run.histories {
         for (i, name) in h.states.iter().enumerate() {
             let Ok(st) = State::from_name_in(name, run.output.scenario.model.states()) else {
@@ -857,6 +923,7 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
                     Cell::Num(sg * f),
                     Cell::Num(tr * f),
                     Cell::Num((e - tr) * f),
+                    Cell::Text(model),
                 ]);
             }
         }
@@ -874,6 +941,7 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
             "filter_sigma",
             "bound",
             "paper_error",
+            "model",
         ],
     );
     for r in &run.output.schemes {
@@ -895,11 +963,12 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
                 get(&rep.filter_sigma),
                 get(&rep.bound),
                 get(&r.paper_error),
+                Cell::Text(model),
             ]);
         }
     }
     let series_csv = |name: &str, column: &str, list: &[SeriesOutput]| {
-        let mut csv = Csv::new(name, &["t_s", "scheme", "state", "unit", column]);
+        let mut csv = Csv::new(name, &["t_s", "scheme", "state", "unit", column, "model"]);
         for s in list {
             for (state, values) in &s.states.0 {
                 let Ok(st) = State::from_name_in(state, run.output.scenario.model.states()) else {
@@ -914,6 +983,7 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
                         Cell::Text(state),
                         Cell::Text(unit),
                         Cell::Num(v * f),
+                        Cell::Text(model),
                     ]);
                 }
             }
@@ -922,5 +992,56 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
     };
     let rms = series_csv("filter_mc_rms.csv", "rms", &run.output.mc_rms_histories);
     let bound = series_csv("filter_bound.csv", "bound", &run.output.bound_histories);
-    vec![hist, summary, rms, bound]
+    vec![hist, summary, rms, bound, target_csv(run)]
+}
+
+/// `filter_target.csv`: one row per scheme, the target's numbers in its unit.
+fn target_csv(run: &FilterRun) -> Csv {
+    let mut csv = Csv::new(
+        "filter_target.csv",
+        &[
+            "scheme",
+            "model",
+            "target",
+            "unit",
+            "single_run_error",
+            "mc_rms",
+            "mc_mean",
+            "mc_std",
+            "filter_sigma",
+            "bound",
+            "nees_mean",
+            "nees_lower",
+            "nees_upper",
+            "estimable",
+            "prior_limited",
+        ],
+    );
+    let model = run.output.model.name();
+    for r in &run.output.schemes {
+        let t = &r.report.target;
+        let unit = t.target.display_unit();
+        let v = |x: Option<f64>| Cell::opt(x.map(|x| unit.from_si(x)));
+        let n =
+            |f: &dyn Fn(&alignlab_filter::NeesSummary) -> f64| Cell::opt(t.nees.as_ref().map(f));
+        let flag = |b: Option<bool>| Cell::Text(b.map_or("", |b| if b { "true" } else { "false" }));
+        csv.row(&[
+            Cell::Text(&r.report.name),
+            Cell::Text(model),
+            Cell::Text(&t.target.name),
+            Cell::Text(unit.ascii()),
+            v(t.single_run_error),
+            v(t.mc_rms),
+            v(t.mc_mean),
+            v(t.mc_std),
+            v(t.filter_sigma),
+            v(t.bound),
+            n(&|n| n.mean),
+            n(&|n| n.lower),
+            n(&|n| n.upper),
+            flag(t.estimable),
+            flag(t.estimable.map(|e| !e)),
+        ]);
+    }
+    csv
 }

@@ -19,6 +19,10 @@ use std::fmt::Write as _;
 pub struct ObservabilityReport {
     /// Always "observability".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the analysis is about: always `null` here (the rank test is about every state, not one target).
+    pub target: Option<alignlab_model::Target>,
     /// The resolved scenario (SI units).
     pub scenario: ObservabilityScenario,
     /// One result per case.
@@ -51,7 +55,7 @@ pub struct CaseResult {
 
 /// `alignlab observability FILE [--json] [--set K=V]…`
 pub fn main(args: &AnalysisArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    let analysis = crate::load::analysis(&args.file, &args.set)?;
+    let analysis = crate::load::analysis_noting_model(&args.file, &args.set, args.quiet)?;
     crate::work::check(&analysis, None, limits).with_context(|| args.file.display().to_string())?;
     let Analysis::Observability(mut scenario) = analysis else {
         return Err(super::wrong_kind(
@@ -145,6 +149,8 @@ pub fn run(scenario: &ObservabilityScenario) -> anyhow::Result<ObservabilityRepo
     }
     Ok(ObservabilityReport {
         analysis: "observability",
+        model: scenario.model,
+        target: None,
         scenario: scenario.clone(),
         cases,
         units: super::Units::of(&scenario.model),

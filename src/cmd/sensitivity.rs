@@ -19,6 +19,10 @@ use std::path::{Path, PathBuf};
 pub struct SensitivityReport {
     /// Always "sensitivity".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the analysis is about: always `null` here (the sensitivities are of every state, not one target).
+    pub target: Option<alignlab_model::Target>,
     /// The resolved scenario (SI units).
     pub scenario: SensitivityScenario,
     /// times_s, output_sensitivity, nominal_output, characteristic, characteristic_norm,
@@ -32,7 +36,7 @@ pub struct SensitivityReport {
 /// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
 pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let a = &args.analysis;
-    let analysis = crate::load::analysis(&a.file, &a.set)?;
+    let analysis = crate::load::analysis_noting_model(&a.file, &a.set, a.quiet)?;
     crate::work::check(&analysis, None, limits).with_context(|| a.file.display().to_string())?;
     let Analysis::Sensitivity(scenario) = analysis else {
         return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
@@ -75,6 +79,8 @@ pub fn run(scenario: &SensitivityScenario) -> anyhow::Result<SensitivityReport> 
         .map_err(|e| BadInput(format!("sensitivity: {e}")))?;
     Ok(SensitivityReport {
         analysis: "sensitivity",
+        model: scenario.model,
+        target: None,
         scenario: scenario.clone(),
         result,
         units: super::Units::of(&scenario.model),

@@ -8,7 +8,7 @@ use alignlab_filter::nuisance::{NuisanceStudy, nuisance_study};
 use alignlab_model::units::ARCSEC;
 use alignlab_report::{BarChart, Figure};
 use alignlab_scenario::{Analysis, SubsetsScenario};
-use alignlab_sweep::{Candidate, SubsetRow, SubsetTable, drop_up_to, subset_table};
+use alignlab_sweep::{Candidate, SubsetRow, SubsetTable, drop_up_to, subset_table_for};
 use anyhow::Context as _;
 use schemars::JsonSchema;
 use serde::Serialize;
@@ -20,6 +20,11 @@ use std::path::Path;
 pub struct SubsetsOutput {
     /// Always "subsets".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the table's target budget is about and the rows are sorted by
+    /// (top-level `target`, default the platform azimuth φy).
+    pub target: alignlab_model::Target,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units).
@@ -32,8 +37,8 @@ pub struct SubsetsOutput {
     pub top: usize,
     /// Alignment end, s.
     pub duration_s: f64,
-    /// The table's rows, sorted by the total (RSS) of φy, smallest first; the misalignment
-    /// values are maps keyed by state name.
+    /// The table's rows, sorted by the total (RSS) of the target, smallest first; the
+    /// misalignment values are maps keyed by state name.
     pub rows: Vec<SubsetRowOutput>,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,
@@ -95,6 +100,30 @@ pub struct SubsetRowOutput {
     pub model_mismatch: super::Ordered<Option<f64>>,
     /// √(bound² + Σ bias² + mismatch²) of φx, φy, φz, rad.
     pub total_rss: super::Ordered<Option<f64>>,
+    /// The target's budget (`null` when the candidate holds a term of the target).
+    pub target: Option<TargetBudgetOutput>,
+    /// The terms of the target the candidate holds instead of estimating.
+    pub target_held: Vec<alignlab_model::State>,
+}
+
+/// The table's target for one candidate (SI, the target's unit).
+#[derive(Debug, Serialize, JsonSchema)]
+pub struct TargetBudgetOutput {
+    /// Final-time 1σ bound of the target.
+    pub bound: f64,
+    /// Its error caused by the model mismatch.
+    pub model_mismatch: f64,
+    /// √(bound² + Σ bias² + mismatch²).
+    pub total_rss: f64,
+    /// Whether the target is estimable from the outputs for the candidate's states, model
+    /// and profile.
+    pub estimable: bool,
+    /// Whether the bound is set by the prior (the target is not estimable): then it
+    /// measures the prior, not the alignment.
+    pub prior_limited: bool,
+    /// The relative component of the target (carried back to X(0)) along the null space of
+    /// the prior-free information.
+    pub null_component: f64,
 }
 
 /// The error one omitted state causes.
@@ -106,6 +135,9 @@ pub struct ConsiderOutput {
     pub delta: f64,
     /// Final-time error of φx, φy, φz it causes, rad.
     pub bias: super::Ordered<Option<f64>>,
+    /// Final-time error of the target it causes (`null` when the candidate holds a term of
+    /// the target).
+    pub target: Option<f64>,
 }
 
 impl SubsetRowOutput {
@@ -127,10 +159,20 @@ impl SubsetRowOutput {
                     state: c.state,
                     delta: c.delta,
                     bias: misalignment_map(&c.bias),
+                    target: c.target,
                 })
                 .collect(),
             model_mismatch: misalignment_map(&r.model_mismatch),
             total_rss: misalignment_map(&r.total_rss),
+            target: r.target.as_ref().map(|t| TargetBudgetOutput {
+                bound: t.bound,
+                model_mismatch: t.model_mismatch,
+                total_rss: t.total_rss,
+                estimable: t.estimable,
+                prior_limited: t.prior_limited,
+                null_component: t.null_component,
+            }),
+            target_held: r.target_held.clone(),
         }
     }
 }
@@ -170,11 +212,12 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         .into());
     }
     candidates.extend(Candidate::each(generated, scenario.filter.transport_frame));
-    let table = subset_table(
+    let table = subset_table_for(
         &scenario.simulation(),
         &candidates,
         scenario.som_first_s,
         scenario.som_segment_s,
+        &scenario.filter.target,
     )
     .map_err(|e| BadInput(format!("subsets: {e}")))?;
     let nuisance = match &scenario.nuisance {
@@ -213,6 +256,8 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
     };
     Ok(SubsetsOutput {
         analysis: "subsets",
+        model: scenario.filter.model,
+        target: scenario.filter.target.clone(),
         title: scenario.title.clone(),
         named,
         drop_up_to: scenario.drop_up_to,
@@ -229,7 +274,8 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
 /// `alignlab subsets FILE [--json] [--out DIR] [--set K=V]…`
 pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
-    let analysis = crate::load::analysis(file, &args.analysis.set)?;
+    let analysis =
+        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
     crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
     let Analysis::Subsets(scenario) = analysis else {
         return Err(super::wrong_kind(file, "subsets", analysis.kind()));
@@ -275,6 +321,42 @@ pub fn consider_rss(r: &SubsetRow, m: usize) -> Option<f64> {
     )
 }
 
+/// A sentence for captions when a shown row's target is prior-limited, "" otherwise.
+#[must_use]
+pub fn prior_limited_note(out: &SubsetsOutput) -> String {
+    let limited: Vec<String> = shown_rows(out)
+        .iter()
+        .filter(|(_, r)| r.target.as_ref().is_some_and(|t| t.prior_limited))
+        .map(|(k, _)| format!("#{k}"))
+        .collect();
+    if limited.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " Prior-limited (the target {} is not estimable for the subset under model {}; its bound is the prior's): {}.",
+            out.target.symbol(),
+            out.model.name(),
+            limited.join(", ")
+        )
+    }
+}
+
+/// The root-sum-square of the consider biases of the target and of its model-mismatch term
+/// (`None` when the row holds a term of the target).
+#[must_use]
+pub fn target_consider_rss(r: &SubsetRow) -> Option<f64> {
+    let t = r.target.as_ref()?;
+    Some(
+        (r.consider
+            .iter()
+            .filter_map(|c| c.target)
+            .map(|v| v * v)
+            .sum::<f64>()
+            + t.model_mismatch * t.model_mismatch)
+            .sqrt(),
+    )
+}
+
 /// The rows shown: the top `top`, then every named candidate below it (by rank).
 #[must_use]
 pub fn shown_rows(out: &SubsetsOutput) -> Vec<(usize, &SubsetRow)> {
@@ -297,13 +379,33 @@ pub fn label(out: &SubsetsOutput, r: &SubsetRow) -> String {
     }
 }
 
+/// The target in its display unit, "—" when absent.
+pub fn target_value(out: &SubsetsOutput, x: Option<f64>) -> String {
+    x.map_or("—".into(), |v| {
+        crate::fmt::g(out.target.display_unit().from_si(v))
+    })
+}
+
+/// "prior-limited" for a target budget whose target is not estimable, "held" for a
+/// candidate that holds a term of the target, "" otherwise.
+#[must_use]
+pub fn target_flag(r: &SubsetRow) -> &'static str {
+    match &r.target {
+        None => "held",
+        Some(t) if t.prior_limited => "prior-limited",
+        Some(_) => "",
+    }
+}
+
 /// The table printed on stdout.
 pub fn text(out: &SubsetsOutput) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{}", out.title);
     let _ = writeln!(
         s,
-        "{} candidates ({} named, every subset dropping up to {} of the 12 coefficients), alignment {} s; sorted by the φy total; top {} and the named schemes shown",
+        "model {}, target {}; {} candidates ({} named, every subset dropping up to {} of the 12 coefficients), alignment {} s; sorted by the target's total; top {} and the named schemes shown",
+        out.model.name(),
+        out.target.label(),
         out.table.rows.len(),
         out.named.len(),
         out.drop_up_to,
@@ -316,7 +418,7 @@ pub fn text(out: &SubsetsOutput) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>10} | {:>9} {:>9} {:>9}",
+        "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>10} | {:>9} {:>9} {:>9} | {:>10} {:>10} {}",
         "#",
         "subset",
         "states",
@@ -328,12 +430,15 @@ pub fn text(out: &SubsetsOutput) -> String {
         "consider φy",
         "total φx",
         "φy",
-        "φz"
+        "φz",
+        "τ bound",
+        "τ total",
+        "τ"
     );
     for (k, r) in shown_rows(out) {
         let _ = writeln!(
             s,
-            "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>11} | {:>9} {:>9} {:>9}",
+            "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>11} | {:>9} {:>9} {:>9} | {:>10} {:>10} {}",
             k,
             label(out, r),
             r.estimated.len(),
@@ -346,11 +451,17 @@ pub fn text(out: &SubsetsOutput) -> String {
             arcsec(r.total_rss[0]),
             arcsec(r.total_rss[1]),
             arcsec(r.total_rss[2]),
+            target_value(out, r.target.as_ref().map(|t| t.bound)),
+            target_value(out, r.target.as_ref().map(|t| t.total_rss)),
+            target_flag(r),
         );
     }
     let _ = writeln!(
         s,
-        "(″; bound = Cramér-Rao 1σ at the end; consider = RSS of the omitted states' biases at their assumed magnitudes; total = √(bound² + Σ bias²))"
+        "(″, τ = {} in {}; bound = Cramér-Rao 1σ at the end; consider = RSS of the omitted states' biases at their assumed magnitudes; total = √(bound² + Σ bias²); prior-limited: τ is not estimable from the outputs for the subset under model {}, its bound is the prior's; held: the subset holds a term of τ)",
+        out.target.symbol(),
+        out.target.display_unit().symbol(),
+        out.model.name()
     );
     s
 }
@@ -369,23 +480,41 @@ pub fn write_figures(
         .iter()
         .map(|(k, r)| format!("#{k} {}", label(out, r)))
         .collect();
+    let unit = out.target.display_unit();
     let v = |f: &dyn Fn(&SubsetRow) -> Option<f64>| -> Vec<f64> {
         rows.iter()
-            .map(|(_, r)| f(r).map_or(f64::NAN, |x| x / ARCSEC))
+            .map(|(_, r)| f(r).map_or(f64::NAN, |x| unit.from_si(x)))
             .collect()
     };
-    let chart = BarChart::new(categories, "", "φy (″, log scale)")
-        .with_group("bound (1σ)", v(&|r| r.bound[1]))
-        .with_group("consider bias (RSS)", v(&|r| consider_rss(r, 1)))
-        .with_group("total (RSS)", v(&|r| r.total_rss[1]))
-        .log_y();
+    let chart = BarChart::new(
+        categories,
+        "",
+        &format!("{} ({}, log scale)", out.target.symbol(), unit.symbol()),
+    )
+    .with_group("bound (1σ)", v(&|r| r.target.as_ref().map(|t| t.bound)))
+    .with_group("consider bias (RSS)", v(&|r| target_consider_rss(r)))
+    .with_group(
+        "total (RSS)",
+        v(&|r| r.target.as_ref().map(|t| t.total_rss)),
+    )
+    .log_y();
     let caption = format!(
-        "φy at the end of the alignment per state subset, sorted by the total: the Cramér-Rao bound of the estimated states, the bias of the omitted states at their assumed magnitudes, and their root-sum-square. The top {} of {} subsets, then the paper's schemes ranked lower (\"scheme …\", with their rank).",
+        "Model {}. The target {} at the end of the alignment per state subset, sorted by its total: the Cramér-Rao bound of the estimated states, the bias of the omitted states at their assumed magnitudes, and their root-sum-square. The top {} of {} subsets, then the paper's schemes ranked lower (\"scheme …\", with their rank); a subset that holds a term of the target has no bar.{}",
+        out.model.name(),
+        out.target.label(),
         out.top.min(out.table.rows.len()),
-        out.table.rows.len()
+        out.table.rows.len(),
+        prior_limited_note(out)
     );
-    let fig =
-        Figure::bar("φy per state subset: bound, consider bias, total", chart).with_size(1400, 720);
+    let fig = Figure::bar(
+        &format!(
+            "{} per state subset: bound, consider bias, total (model {})",
+            out.target.symbol(),
+            out.model.name()
+        ),
+        chart,
+    )
+    .with_size(1400, 720);
     super::render_figures(vec![(format!("{prefix}-phi-y"), caption, fig)], dir)
 }
 
@@ -408,6 +537,13 @@ pub fn csv_files(out: &SubsetsOutput) -> Vec<crate::csv::Csv> {
             "phi_x_total_arcsec",
             "phi_y_total_arcsec",
             "phi_z_total_arcsec",
+            "model",
+            "target",
+            "target_unit",
+            "target_bound",
+            "target_total",
+            "target_estimable",
+            "target_prior_limited",
         ],
     );
     let mut c = Csv::new(
@@ -420,8 +556,14 @@ pub fn csv_files(out: &SubsetsOutput) -> Vec<crate::csv::Csv> {
             "phi_x_bias_arcsec",
             "phi_y_bias_arcsec",
             "phi_z_bias_arcsec",
+            "model",
+            "target",
+            "target_bias",
         ],
     );
+    let model = out.model.name();
+    let unit = out.target.display_unit();
+    let tv = |v: Option<f64>| Cell::opt(v.map(|v| unit.from_si(v)));
     let arc = |v: Option<f64>| Cell::opt(v.map(|v| v / ARCSEC));
     for (i, r) in out.table.rows.iter().enumerate() {
         let omitted: Vec<&str> = r.omitted.iter().map(|s| s.name()).collect();
@@ -444,6 +586,21 @@ pub fn csv_files(out: &SubsetsOutput) -> Vec<crate::csv::Csv> {
             arc(r.total_rss[0]),
             arc(r.total_rss[1]),
             arc(r.total_rss[2]),
+            Cell::Text(model),
+            Cell::Text(&out.target.name),
+            Cell::Text(unit.ascii()),
+            tv(r.target.as_ref().map(|t| t.bound)),
+            tv(r.target.as_ref().map(|t| t.total_rss)),
+            Cell::Text(match &r.target {
+                None => "",
+                Some(t) if t.estimable => "true",
+                Some(_) => "false",
+            }),
+            Cell::Text(match &r.target {
+                None => "",
+                Some(t) if t.prior_limited => "true",
+                Some(_) => "false",
+            }),
         ]);
         for term in &r.consider {
             c.row(&[
@@ -454,6 +611,9 @@ pub fn csv_files(out: &SubsetsOutput) -> Vec<crate::csv::Csv> {
                 arc(term.bias[0]),
                 arc(term.bias[1]),
                 arc(term.bias[2]),
+                Cell::Text(model),
+                Cell::Text(&out.target.name),
+                tv(term.target),
             ]);
         }
     }

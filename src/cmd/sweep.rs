@@ -52,6 +52,10 @@ pub struct BestProfile {
 pub struct SweepOutput {
     /// Always "sweep".
     pub analysis: &'static str,
+    /// The error model the analysis ran under (`alignlab models` lists them).
+    pub model: alignlab_model::ModelKind,
+    /// The quantity the bounds are about, when the analysis names one (`target`).
+    pub target: Option<alignlab_model::Target>,
     /// The analysis title.
     pub title: String,
     /// The resolved scenario (SI units; for a merge, as the shards echo it).
@@ -328,8 +332,15 @@ fn assemble(
         super::Units::of(&alignlab_model::ModelKind::default()),
         |(_, r, _)| super::Units::of(&r.definition.settings.model),
     );
+    let model = results
+        .first()
+        .map_or(alignlab_model::ModelKind::default(), |(_, r, _)| {
+            r.definition.settings.model
+        });
     Ok(SweepOutput {
         analysis: "sweep",
+        model,
+        target: None,
         title: title.to_owned(),
         scenario,
         best,
@@ -397,7 +408,7 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
         )
         .into());
     };
-    let analysis = crate::load::analysis(file, &args.set)?;
+    let analysis = crate::load::analysis_noting_model(file, &args.set, args.quiet)?;
     crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
     let Analysis::Sweep(scenario) = analysis else {
         return Err(super::wrong_kind(file, "sweep", analysis.kind()));

@@ -22,10 +22,15 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
     super::write_json(dir, stem, &out)?;
     let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    let mut c = Contribution::new(scenario.title.clone(), page.clone())
+        .with_model(super::model_label(&out.model, out.target.as_ref()));
     let def = &scenario.definition;
     let d = &out.design;
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut md = format!(
+        "# {}\n\n{}",
+        scenario.title,
+        super::model_line(&out.model, out.target.as_ref())
+    );
     if let Some(desc) = &scenario.description {
         let _ = writeln!(md, "{desc}\n");
     }

@@ -63,6 +63,91 @@ fn label(r: &SchemeResult) -> String {
     }
 }
 
+/// The section on the study's target: its numbers per scheme in its unit, and whether it is
+/// estimable (a bound of a target that is not is labelled prior-limited).
+fn target_section(out: &crate::cmd::filter::FilterOutput) -> anyhow::Result<String> {
+    let target = &out.target;
+    let unit = target.display_unit();
+    let mut md = format!(
+        "## The target {} under model `{}`\n\n",
+        target.label(),
+        out.model.name()
+    );
+    let _ = writeln!(
+        md,
+        "τ = {} at the end of the alignment, in each scheme's frame ({}). Bound σ = √(cᵀPc) of \
+         the bound's final covariance; NEES of τ alone (one degree of freedom) against its 95 % \
+         interval. *Prior-limited*: τ is not estimable from the outputs for the scheme's states \
+         under this model and profile (ΨᵀNc has a component along the null space of the \
+         prior-free information), so its bound and spread measure the prior, not the \
+         alignment.\n",
+        target.symbol(),
+        unit.symbol()
+    );
+    let mut t = Table::new([
+        "Scheme",
+        "Target",
+        "Single run",
+        "MC RMS",
+        "MC mean",
+        "Filter σ",
+        "Bound σ",
+        "NEES (1 dof)",
+        "Estimable",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+        Align::Left,
+    ]);
+    for r in &out.schemes {
+        let tr = &r.report.target;
+        let v = |x: Option<f64>| {
+            x.map_or_else(|| "—".to_owned(), |x| format_compact(unit.from_si(x), 4))
+        };
+        let bound = match (tr.bound, tr.prior_limited) {
+            (Some(b), true) => format!("{} (prior-limited)", format_compact(unit.from_si(b), 4)),
+            (b, _) => v(b),
+        };
+        let nees = tr.nees.as_ref().map_or_else(
+            || "—".to_owned(),
+            |n| {
+                format!(
+                    "{} ({} … {}){}",
+                    format_compact(n.mean, 3),
+                    format_compact(n.lower, 3),
+                    format_compact(n.upper, 3),
+                    if n.consistent() {
+                        ""
+                    } else {
+                        " NOT consistent"
+                    }
+                )
+            },
+        );
+        t.push_row([
+            r.report.name.clone(),
+            target.symbol(),
+            v(tr.single_run_error),
+            v(tr.mc_rms),
+            v(tr.mc_mean),
+            v(tr.filter_sigma),
+            bound,
+            nees,
+            crate::cmd::filter::target_status(tr).to_owned(),
+        ])?;
+    }
+    md.push_str(&t.to_markdown());
+    md.push('\n');
+    Ok(md)
+}
+
 fn rms(r: &SchemeResult, st: State) -> f64 {
     display(&r.report.mc_rms, st)
 }
@@ -84,8 +169,13 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     let out = &result.output;
     let sc = &out.scenario;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(sc.title.clone(), page.clone());
-    let mut md = format!("# {}\n\n", sc.title);
+    let mut c = Contribution::new(sc.title.clone(), page.clone())
+        .with_model(super::model_label(&sc.model, Some(&sc.target)));
+    let mut md = format!(
+        "# {}\n\n{}",
+        sc.title,
+        super::model_line(&sc.model, Some(&sc.target))
+    );
     if let Some(d) = &sc.description {
         let _ = writeln!(md, "{d}\n");
     }
@@ -199,6 +289,7 @@ pub fn write(stem: &str, scenario: &FilterScenario, dir: &Path) -> anyhow::Resul
     }
     md.push_str(&full.to_markdown());
     md.push('\n');
+    md.push_str(&target_section(out)?);
     c.tables.push((
         format!(
             "{}: Monte Carlo RMS of the final misalignment errors ({} runs; relative difference to the paper in brackets)",

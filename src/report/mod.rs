@@ -163,12 +163,59 @@ pub struct Contribution {
     pub figures: Vec<FigureLink>,
     pub claims: Vec<Claim>,
     pub assumptions: Vec<Assumption>,
+    /// The model the page ran under (and its target), named in the index's section title,
+    /// table captions and figure captions; `None` for a page over several models.
+    pub model: Option<String>,
+}
+
+/// The line under a page's title that names the model it ran under and, where the analysis
+/// has one, its target.
+pub fn model_line(
+    model: &alignlab_model::ModelKind,
+    target: Option<&alignlab_model::Target>,
+) -> String {
+    let info = model.info();
+    let target = target.map_or_else(String::new, |t| format!("; target: {}", t.label()));
+    format!(
+        "*Model: `{}` ({}){target}.*\n\n",
+        info.name,
+        info.description.trim_end_matches('.')
+    )
+}
+
+/// The short label of a model and target for captions: `levelled`, `levelled, target gyro
+/// azimuth (φy + Δox)`.
+pub fn model_label(
+    model: &alignlab_model::ModelKind,
+    target: Option<&alignlab_model::Target>,
+) -> String {
+    match target {
+        Some(t) => format!("{}, target {}", model.name(), t.label()),
+        None => model.name().to_owned(),
+    }
 }
 
 impl Contribution {
+    /// Name the model (and target) of the page in the index and the figure captions.
+    #[must_use]
+    pub fn with_model(mut self, label: String) -> Self {
+        self.model = Some(label);
+        self
+    }
+
+    /// `caption` with the page's model in front (when it has one).
+    fn captioned(&self, caption: &str) -> String {
+        match &self.model {
+            Some(m) if !caption.starts_with("Model ") => format!("Model {m}. {caption}"),
+            Some(_) => caption.to_owned(),
+            None => caption.to_owned(),
+        }
+    }
+
     /// Show the figure `paper/<stem>.png` (and its SVG) on the page `md`, and list it for
     /// the index.
     pub fn add_figure(&mut self, md: &mut String, stem: &str, caption: &str) {
+        let caption = &self.captioned(caption);
         md.push_str(&format!(
             "![{caption}]({stem}.png)\n\n*{caption}* ([SVG]({stem}.svg))\n\n"
         ));
@@ -229,6 +276,7 @@ impl Contribution {
             figures: Vec::new(),
             claims: Vec::new(),
             assumptions: Vec::new(),
+            model: None,
         }
     }
 }
@@ -468,13 +516,20 @@ fn write_index(out: &Path, sources: &[Source], parts: &[Contribution]) -> anyhow
 
     // Sections.
     for p in parts {
-        md.push_str(&format!("## {}\n\n", p.title));
+        match &p.model {
+            Some(m) => md.push_str(&format!("## {} (model {m})\n\n", p.title)),
+            None => md.push_str(&format!("## {}\n\n", p.title)),
+        }
         for para in &p.summary {
             md.push_str(para);
             md.push_str("\n\n");
         }
         for (caption, t) in &p.tables {
-            md.push_str(&format!("**{caption}**\n\n{}\n", t.to_markdown()));
+            md.push_str(&format!(
+                "**{}**\n\n{}\n",
+                p.captioned(caption),
+                t.to_markdown()
+            ));
         }
         for f in &p.figures {
             md.push_str(&format!(

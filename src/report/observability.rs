@@ -27,8 +27,13 @@ pub fn write(
     let report = run(scenario)?;
     super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut c = Contribution::new(scenario.title.clone(), page.clone())
+        .with_model(super::model_label(&scenario.model, None));
+    let mut md = format!(
+        "# {}\n\n{}",
+        scenario.title,
+        super::model_line(&scenario.model, None)
+    );
     let first = &scenario.cases[0];
     let starts = &first.segment_starts_s;
     let settings = format!(

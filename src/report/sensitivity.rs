@@ -29,10 +29,15 @@ pub fn write(
     let report = run(scenario)?;
     super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
+    let mut c = Contribution::new(scenario.title.clone(), page.clone())
+        .with_model(super::model_label(&scenario.model, None));
     let res = &report.result;
     let i = &res.integration;
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut md = format!(
+        "# {}\n\n{}",
+        scenario.title,
+        super::model_line(&scenario.model, None)
+    );
     if let Some(d) = &scenario.description {
         let _ = writeln!(md, "{d}\n");
     }

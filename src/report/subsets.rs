@@ -17,15 +17,21 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut c = Contribution::new(scenario.title.clone(), page.clone()).with_model(
+        super::model_label(&scenario.filter.model, Some(&scenario.filter.target)),
+    );
+    let mut md = format!(
+        "# {}\n\n{}",
+        scenario.title,
+        super::model_line(&scenario.filter.model, Some(&scenario.filter.target))
+    );
     if let Some(d) = &scenario.description {
         let _ = writeln!(md, "{d}\n");
     }
     let f = &scenario.filter;
     let settings = format!(
         "{} candidate subsets: the file's named schemes ({}) and every subset of the 15 states that drops up to {} of the 12 gyro coefficients (held at 0). Profile: {} s of the file's profile, gyro outputs every {} s with {} °/h (1σ) noise, latitude {}°, PWCS segments of {} s from {} s. \
-         Bound: Cramér-Rao 1σ of φx, φy, φz at the end, with Table 3's priors. Consider bias: the final misalignment error an omitted state causes when the filter holds it at its assumed value while its true value is Table 3's assumed truth, and the model mismatch (the truth, simulated under the candidate's premise, against the candidate's filter model at the true parameters), as in Table 3's consider budget. Each named scheme runs against its own truth premise (III against the gyro-axes-frame truth, the premise its frame is built on), the generated subsets against the platform-frame truth. Total: √(bound² + Σ bias²). Sorted by the φy total.",
+         Bound: Cramér-Rao 1σ of φx, φy, φz at the end, with Table 3's priors. Consider bias: the final misalignment error an omitted state causes when the filter holds it at its assumed value while its true value is Table 3's assumed truth, and the model mismatch (the truth, simulated under the candidate's premise, against the candidate's filter model at the true parameters), as in Table 3's consider budget. Each named scheme runs against its own truth premise (III against the gyro-axes-frame truth, the premise its frame is built on), the generated subsets against the platform-frame truth. Total: √(bound² + Σ bias²). Sorted by the total of the target {} (its bound √(cᵀPc) and budget in the last columns; prior-limited where the target is not estimable from the outputs for the subset under model `{}`, so that its bound is the prior's).",
         out.table.rows.len(),
         out.named.join(", "),
         out.drop_up_to,
@@ -35,11 +41,16 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         scenario.latitude_deg,
         format_sig(scenario.som_segment_s, 4),
         format_sig(scenario.som_first_s, 4),
+        out.target.label(),
+        out.model.name(),
     );
     let _ = writeln!(md, "{settings}\n");
     c.summary.push(settings);
 
     let _ = writeln!(md, "## Ranking (top {} and the paper's schemes)\n", out.top);
+    let sym = out.target.symbol();
+    let target_bound = format!("Target {sym}: bound");
+    let target_total = format!("Target {sym}: total");
     let mut t = Table::new([
         "#",
         "Subset",
@@ -53,10 +64,14 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         "Total φx",
         "Total φy",
         "Total φz",
+        target_bound.as_str(),
+        target_total.as_str(),
     ])
     .with_align(&[
         Align::Right,
         Align::Left,
+        Align::Right,
+        Align::Right,
         Align::Right,
         Align::Right,
         Align::Right,
@@ -68,6 +83,20 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         Align::Right,
         Align::Right,
     ]);
+    let unit = out.target.display_unit();
+    let tval = |x: Option<f64>, limited: bool| {
+        x.map_or_else(
+            || "— (held)".to_owned(),
+            |v| {
+                format!(
+                    "{}{}{}",
+                    format_sig(unit.from_si(v), 4),
+                    unit.symbol(),
+                    if limited { " (prior-limited)" } else { "" }
+                )
+            },
+        )
+    };
     let mut headline = Table::new([
         "#",
         "Scheme",
@@ -76,10 +105,14 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
         "Bound φy",
         "Consider φy",
         "Total φy",
+        target_bound.as_str(),
+        target_total.as_str(),
     ])
     .with_align(&[
         Align::Right,
         Align::Left,
+        Align::Right,
+        Align::Right,
         Align::Right,
         Align::Right,
         Align::Right,
@@ -110,6 +143,14 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
             sec(r.total_rss[0]),
             sec(r.total_rss[1]),
             sec(r.total_rss[2]),
+            tval(
+                r.target.as_ref().map(|t| t.bound),
+                r.target.as_ref().is_some_and(|t| t.prior_limited),
+            ),
+            tval(
+                r.target.as_ref().map(|t| t.total_rss),
+                r.target.as_ref().is_some_and(|t| t.prior_limited),
+            ),
         ])?;
         if bold {
             headline.push_row([
@@ -120,6 +161,14 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
                 sec(r.bound[1]),
                 sec(consider_rss(r, 1)),
                 sec(r.total_rss[1]),
+                tval(
+                    r.target.as_ref().map(|t| t.bound),
+                    r.target.as_ref().is_some_and(|t| t.prior_limited),
+                ),
+                tval(
+                    r.target.as_ref().map(|t| t.total_rss),
+                    r.target.as_ref().is_some_and(|t| t.prior_limited),
+                ),
             ])?;
         }
     }
@@ -142,10 +191,14 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     let first = out.table.rows.first();
     if let Some(r) = first {
         let s = format!(
-            "Rank 1 of {}: {} (φy total {}).",
+            "Rank 1 of {}: {} (total of the target {}: {}).",
             out.table.rows.len(),
             label(&out, r),
-            sec(r.total_rss[1])
+            out.target.label(),
+            tval(
+                r.target.as_ref().map(|t| t.total_rss),
+                r.target.as_ref().is_some_and(|t| t.prior_limited),
+            )
         );
         let _ = writeln!(md, "{s}\n");
         c.summary.push(s);
@@ -156,11 +209,22 @@ pub fn write(stem: &str, scenario: &SubsetsScenario, dir: &Path) -> anyhow::Resu
     let mut ranks = Vec::new();
     for n in ["II", "III", "IV", "V"] {
         if let Some((k, r)) = out.find(n) {
-            ranks.push(format!("{} #{k} ({})", label(&out, r), sec(r.total_rss[1])));
+            ranks.push(format!(
+                "{} #{k} ({})",
+                label(&out, r),
+                tval(
+                    r.target.as_ref().map(|t| t.total_rss),
+                    r.target.as_ref().is_some_and(|t| t.prior_limited),
+                )
+            ));
         }
     }
     if !ranks.is_empty() {
-        let s = format!("The paper's schemes by φy total: {}.", ranks.join(", "));
+        let s = format!(
+            "The paper's schemes by the total of the target {}: {}.",
+            out.target.symbol(),
+            ranks.join(", ")
+        );
         let _ = writeln!(md, "{s}\n");
         c.summary.push(s);
     }

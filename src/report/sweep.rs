@@ -22,8 +22,13 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
     super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
-    let mut c = Contribution::new(scenario.title.clone(), page.clone());
-    let mut md = format!("# {}\n\n", scenario.title);
+    let mut c = Contribution::new(scenario.title.clone(), page.clone())
+        .with_model(super::model_label(&out.model, out.target.as_ref()));
+    let mut md = format!(
+        "# {}\n\n{}",
+        scenario.title,
+        super::model_line(&out.model, out.target.as_ref())
+    );
     if let Some(d) = &scenario.description {
         let _ = writeln!(md, "{d}\n");
     }

@@ -231,6 +231,9 @@ pub struct SchemeReport {
     /// The linearised final error of this scheme with every earlier scheme it takes values
     /// from on the same data ([`crate::joint`]): its prediction of the Monte Carlo.
     pub linear_prediction: LinearPrediction,
+    /// The study's target: its bound, Monte Carlo, NEES and consider budget, and whether it
+    /// is estimable for this scheme ([`crate::target`]).
+    pub target: crate::target::TargetReport,
 }
 
 /// The linearised error prediction of one scheme ([`crate::joint`], Eq. J4), SI.
@@ -348,6 +351,10 @@ pub struct RunOutcome {
     pub variance: Vec<f64>,
     /// Final NEES.
     pub nees: f64,
+    /// Final error of the study's target, $c^Te$ ([`crate::target`]).
+    pub target_error: f64,
+    /// The filter's final variance of the target, $c^TPc$.
+    pub target_variance: f64,
 }
 
 /// One run: its schemes' filters and the truth it ran against (the nominal `truth` unless
@@ -403,12 +410,22 @@ pub(crate) fn one_run(
     Ok((runs, own))
 }
 
-pub(crate) fn outcome(r: &SchemeRun, final_time: f64) -> Result<RunOutcome, FilterError> {
+/// The final results of one run of one scheme; `target` are the study target's weights over
+/// the model's states.
+pub(crate) fn outcome(
+    r: &SchemeRun,
+    final_time: f64,
+    target: &[f64],
+) -> Result<RunOutcome, FilterError> {
     let t = &r.ekf.covariance;
+    let error = r.final_error();
+    let (target_error, target_variance) = crate::target::run_values(target, &error, t);
     Ok(RunOutcome {
-        error: r.final_error(),
         variance: (0..t.nrows()).map(|i| t[(i, i)]).collect(),
         nees: r.ekf.nees(&r.truth_final, final_time)?,
+        error,
+        target_error,
+        target_variance,
     })
 }
 
@@ -441,12 +458,13 @@ pub fn monte_carlo_with_progress(
     scenario.validate()?;
     validate_schemes(scenario.model.states(), schemes)?;
     check_run_count(mc)?;
+    let c = alignlab_model::Target::default().weights(scenario.model.states())?;
     (0..mc.runs)
         .into_par_iter()
         .map(|r| {
             let (runs, _) = one_run(scenario, schemes, truth, mc, r, false)?;
             let t_end = truth.times.last().copied().unwrap_or(0.0);
-            let out = runs.iter().map(|r| outcome(r, t_end)).collect();
+            let out = runs.iter().map(|r| outcome(r, t_end, &c)).collect();
             done();
             out
         })
@@ -778,7 +796,8 @@ pub struct CovarianceBudget {
 }
 
 /// The full study of `schemes` on `scenario`: truth, single run (run 0, recorded), Monte
-/// Carlo, Fisher bounds, consider terms and the frame diagnostics.
+/// Carlo, Fisher bounds, consider terms and the frame diagnostics, with the default target
+/// φy ([`analyze_for`] for another).
 ///
 /// # Errors
 /// Any scenario, scheme, Monte Carlo or filter error.
@@ -800,15 +819,38 @@ pub fn analyze_with_progress(
     mc: &MonteCarloConfig,
     done: &(dyn Fn() + Sync),
 ) -> Result<FilterAnalysis, FilterError> {
+    analyze_for(
+        scenario,
+        schemes,
+        mc,
+        &alignlab_model::Target::default(),
+        done,
+    )
+}
+
+/// [`analyze_with_progress`] about the target `target` ([`crate::target`]): every scheme's
+/// report carries the target's bound, Monte Carlo, NEES, consider budget and estimability.
+/// The per-state numbers do not depend on the target.
+///
+/// # Errors
+/// As [`analyze`]; [`FilterError::Model`] for a target with a state the model lacks.
+pub fn analyze_for(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+    target: &alignlab_model::Target,
+    done: &(dyn Fn() + Sync),
+) -> Result<FilterAnalysis, FilterError> {
     scenario.validate()?;
     let states = scenario.model.states();
     validate_schemes(states, schemes)?;
+    let weights = target.weights(states)?;
     // The study reports the gyro-axes frame diagnostics: the model must carry the frame's
     // states (misalignments and installation angles).
     let at = FrameStates::of(states)?;
     let truth = simulate_truth(scenario)?;
     let (outcomes, mc_rms_histories) =
-        crate::series::monte_carlo_with_rms(scenario, schemes, &truth, mc, &at, done)?;
+        crate::series::monte_carlo_with_rms(scenario, schemes, &truth, mc, &at, &weights, done)?;
     let (single, single_truth) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut linear: Vec<(String, LinearError)> = Vec::new();
@@ -877,6 +919,26 @@ pub fn analyze_with_progress(
         let nees_mean = outcomes.iter().map(|o| o[j].nees).sum::<f64>() / nf;
         let (lower, upper) = nees_interval(n_runs, set.len());
         let single_err = single[j].final_error();
+        let t_end = truth.times.last().copied().unwrap_or(0.0);
+        let reference = crate::target::reference_information(
+            &scenario.model,
+            &x0,
+            &truth.times[1..],
+            scenario.noise_sigma(),
+            scenario.filter_substeps,
+        )?;
+        let target_report = crate::target::report(
+            target,
+            states,
+            s.frame,
+            &info,
+            Some(&reference),
+            &bound,
+            &consider,
+            &outcomes,
+            j,
+            &outcome(&single[j], t_end, &weights)?,
+        )?;
         reports.push(SchemeReport {
             name: s.name.clone(),
             frame: s.frame,
@@ -900,6 +962,7 @@ pub fn analyze_with_progress(
             consider,
             variance_reduction: StateMap::from_set(set, &variance_reduction),
             linear_prediction: prediction,
+            target: target_report,
         });
         if process_noise {
             let x1 = s

@@ -18,6 +18,10 @@
 //!   Riccati posterior that bounds the final error under process noise.
 //! - [`analysis`]: Monte Carlo and the serialisable report.
 //! - [`noise_fit`]: the noise density printed errors imply (maximum likelihood, χ² interval).
+//! - [`estimability`]: whether a functional of the state is estimable from the outputs (the
+//!   null space of the prior-free information of the run).
+//! - [`target`]: the numbers of the study's target $c^TX(t_N)$ (bound, Monte Carlo, NEES,
+//!   consider budget) and whether it is estimable or its bound prior-limited.
 //!
 //! # A finding the user must know
 //! The printed model (Eqs. 9-12) is not covariant under a change to another frame fixed to
@@ -41,6 +45,7 @@
 pub mod analysis;
 pub mod ekf;
 pub mod error;
+pub mod estimability;
 pub mod frame;
 pub mod information;
 pub mod joint;
@@ -49,14 +54,15 @@ pub mod nuisance;
 pub mod scenario;
 pub mod scheme;
 pub mod series;
+pub mod target;
 pub mod truth;
 
 pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
     CovarianceBudget, FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction,
     MonteCarloConfig, NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze,
-    analyze_with_progress, bounds, chi_square_quantile, covariance_budgets, model_mismatch,
-    monte_carlo, monte_carlo_with_progress, nees_interval,
+    analyze_for, analyze_with_progress, bounds, chi_square_quantile, covariance_budgets,
+    model_mismatch, monte_carlo, monte_carlo_with_progress, nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
@@ -68,6 +74,7 @@ pub use scenario::{
 };
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
 pub use series::StateSeries;
+pub use target::TargetReport;
 pub use truth::{
     Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_noisy_truth,
     simulate_truth,

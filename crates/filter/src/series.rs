@@ -64,7 +64,8 @@ fn block_size(runs: usize) -> usize {
 
 /// The Monte Carlo of [`crate::monte_carlo_with_progress`] (the same runs, the same
 /// outcomes), which also sums the squared error of every estimated state at every time and
-/// returns its RMS (S1) per scheme. `at` places the truth in each scheme's frame.
+/// returns its RMS (S1) per scheme. `at` places the truth in each scheme's frame; `target`
+/// are the study target's weights (model order) for the outcomes' target values.
 ///
 /// # Errors
 /// As [`crate::monte_carlo`].
@@ -74,6 +75,7 @@ pub(crate) fn monte_carlo_with_rms(
     truth: &TruthTrajectory,
     mc: &crate::MonteCarloConfig,
     at: &FrameStates,
+    target: &[f64],
     done: &(dyn Fn() + Sync),
 ) -> Result<(Vec<Vec<RunOutcome>>, Vec<StateSeries>), FilterError> {
     scenario.validate()?;
@@ -126,7 +128,7 @@ pub(crate) fn monte_carlo_with_rms(
                 }
                 outcomes.push(
                     runs.iter()
-                        .map(|run| outcome(run, t_end))
+                        .map(|run| outcome(run, t_end, target))
                         .collect::<Result<Vec<_>, _>>()?,
                 );
                 done();

@@ -97,6 +97,13 @@ pub const DESCRIPTION: &str = "consistent mechanisation, horizontal gimbals cage
 /// The frame in which the equations hold.
 pub const FRAME: &str = crate::levelled::FRAME;
 
+/// What the gyro-axes azimuth φy + Δox is under this model (`alignlab models`).
+pub const GYRO_AZIMUTH: &str = "φy + Δox, the azimuth of the X-gyro input axis; not estimable \
+                                from the currents either: turning the whole set-up about the \
+                                earth's spin axis changes it by tan L times the East tilt of \
+                                the azimuth gimbal axis (the gyrocompass error) and leaves \
+                                every current unchanged";
+
 /// The caged mechanisation of a platform at a site, turned by a rotation profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Caged<'a> {

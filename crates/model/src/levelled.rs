@@ -84,6 +84,11 @@ pub const DESCRIPTION: &str = "consistent mechanisation, tilt held constant by t
 pub const FRAME: &str = "platform (p), any frame fixed to the platform: the equations keep their \
                          form under a relabelling by the installation angles";
 
+/// What the gyro-axes azimuth φy + Δox is under this model (`alignlab models`).
+pub const GYRO_AZIMUTH: &str = "φy + Δox, the azimuth of the X-gyro input axis: unchanged by a \
+                                relabelling of the platform axes, so the currents determine \
+                                it (estimable), while φy alone is not";
+
 /// The levelled mechanisation of a platform at a site, turned by a rotation profile.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Levelled<'a> {

@@ -195,6 +195,9 @@ pub struct ModelInfo {
     pub outputs: Vec<&'static str>,
     /// The frame in which the model's equations hold.
     pub frame: &'static str,
+    /// What the gyro-axes azimuth (the named target `gyro_azimuth`, φy + Δox) is under
+    /// this model, and whether the currents determine it.
+    pub gyro_azimuth: &'static str,
 }
 
 /// Default correlation time of the Gauss-Markov bias states, s (one hour: a typical
@@ -414,10 +417,16 @@ impl ModelKind {
                 gauss_markov::on_caged::FRAME,
             ),
         };
+        let gyro_azimuth = match self {
+            Self::Printed | Self::PrintedGaussMarkov { .. } => printed::GYRO_AZIMUTH,
+            Self::Levelled | Self::LevelledGaussMarkov { .. } => levelled::GYRO_AZIMUTH,
+            Self::Caged | Self::CagedGaussMarkov { .. } => caged::GYRO_AZIMUTH,
+        };
         let states = self.states();
         ModelInfo {
             name: self.name(),
             description,
+            gyro_azimuth,
             states: states.iter().map(|s| s.name()).collect(),
             dynamic_states: self
                 .dynamic_positions()

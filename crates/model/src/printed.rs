@@ -91,6 +91,11 @@ pub const DESCRIPTION: &str = "the paper's error model exactly as printed (Eqs. 
 /// The frame in which the printed equations are taken to hold.
 pub const FRAME: &str = "platform (p): the equations hold in the platform frame";
 
+/// What the gyro-axes azimuth φy + Δox is under this model (`alignlab models`).
+pub const GYRO_AZIMUTH: &str = "φy + Δox, the sum of two states that the printed equations \
+                                estimate separately on a profile that observes all 15 (scheme \
+                                II); φy itself is estimable here";
+
 /// $f(X)$: the misalignment rates $[\dot\varphi_x, \dot\varphi_y, \dot\varphi_z]$
 /// (Eqs. 9, 12, 10, in the state order of Eq. 18).
 ///

@@ -82,7 +82,7 @@ impl NamedTarget {
 }
 
 /// A linear functional $c^T X(T)$ of a model's states (module docs).
-#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct Target {
     /// The target as the file names it: a named target's name, or the expression in
     /// canonical form (`phi_y + d_ox`).

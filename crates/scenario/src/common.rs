@@ -515,7 +515,14 @@ pub fn resolve_states(
     }
 }
 
-/// The model an analysis file names (`model`, default `printed`) with its parameters.
+/// The model a file that names none runs under: `levelled`. A conventional platform levels
+/// itself by torquing its gyros from its accelerometers, and in steady state its currents
+/// are exactly those of the levelled mechanisation; the paper's printed equations are a
+/// model a file chooses on purpose (`model = "printed"`).
+pub const DEFAULT_MODEL: &str = "levelled";
+
+/// The model an analysis file names (`model`, default [`DEFAULT_MODEL`], `levelled`) with
+/// its parameters.
 ///
 /// # Errors
 /// An unknown model name; `bias_correlation_time_s` not finite and positive, or given for a
@@ -524,11 +531,12 @@ pub fn resolve_model(
     model: Option<&str>,
     bias_correlation_time_s: Option<f64>,
 ) -> Result<ModelKind, ScenarioError> {
-    let kind =
-        ModelKind::from_name(model.unwrap_or("printed")).map_err(|e| ScenarioError::Schema {
+    let kind = ModelKind::from_name(model.unwrap_or(DEFAULT_MODEL)).map_err(|e| {
+        ScenarioError::Schema {
             key: "model".into(),
             message: e.to_string(),
-        })?;
+        }
+    })?;
     match (kind.bias_correlation_time_s(), bias_correlation_time_s) {
         (_, None) => Ok(kind),
         (Some(_), Some(tau)) => kind.with_bias_states(tau).map_err(|_| {

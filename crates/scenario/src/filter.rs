@@ -175,8 +175,7 @@ pub struct FilterScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
-    /// The error model (omitted from JSON when it is the default, `printed`).
-    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    /// The error model.
     pub model: ModelKind,
     /// The rotation profile and its end.
     pub profile: ResolvedProfile,
@@ -206,6 +205,9 @@ pub struct FilterScenario {
     pub monte_carlo: MonteCarloConfig,
     /// The schemes, in run order.
     pub schemes: Vec<FilterScheme>,
+    /// The quantity the study is about (top-level `target`, default the platform azimuth
+    /// φy): every scheme reports its bound, Monte Carlo and estimability.
+    pub target: alignlab_model::Target,
     /// The noise-density fit to the paper's errors, when asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub noise_fit: Option<NoiseFitSpec>,
@@ -516,6 +518,7 @@ pub(crate) fn resolve(
         process_noise_psd,
         monte_carlo,
         schemes,
+        target: crate::common::resolve_target(raw.target.as_deref(), model.states())?,
         noise_fit,
     };
     // The filter crate's own constructor, as a backstop (everything above should have

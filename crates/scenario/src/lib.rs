@@ -14,7 +14,9 @@
 //! title = "Table 1"
 //! latitude_deg = 45.0             # required: the paper does not state it
 //! # earth_rate_rad_s = 7.292115e-5
-//! # model = "printed"             # the error model (`alignlab models` lists them)
+//! model = "printed"               # the error model (`alignlab models` lists them; a file
+//!                                 # that names none runs under `levelled`)
+//! # target = "gyro_azimuth"       # filter, subsets: the quantity the bounds are about
 //!
 //! [profile]                       # the default profile of every case
 //! kind = "ramp"                   # constant | ramp | piecewise | indexing | sinusoidal | tabulated
@@ -46,8 +48,8 @@ pub mod subsets;
 pub mod sweep;
 
 pub use common::{
-    FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv, resolve_model,
-    resolve_site, resolve_state_values, resolve_states, resolve_target,
+    DEFAULT_MODEL, FileSource, NoFiles, RawProfile, RawSegment, ResolvedProfile, parse_rate_csv,
+    resolve_model, resolve_site, resolve_state_values, resolve_states, resolve_target,
 };
 pub use conclusions::ConclusionsScenario;
 pub use design::DesignScenario;
@@ -73,7 +75,7 @@ pub const ANALYSIS_KINDS: &[&str] = &[
 ];
 
 /// The analysis kinds that take a `target` (the others refuse the key).
-pub const TARGET_KINDS: &[&str] = &[];
+pub const TARGET_KINDS: &[&str] = &["filter", "subsets"];
 
 /// An analysis file as written (after overrides), before validation.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -89,7 +91,7 @@ pub struct RawFile {
     pub latitude_deg: f64,
     /// Earth rate, rad/s (default 7.292115e-5).
     pub earth_rate_rad_s: Option<f64>,
-    /// The error model (default `printed`).
+    /// The error model (default [`DEFAULT_MODEL`], `levelled`).
     pub model: Option<String>,
     /// Correlation time of the bias-instability states, s (models that have them).
     pub bias_correlation_time_s: Option<f64>,
@@ -173,6 +175,17 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
+}
+
+/// Whether the analysis text, after the overrides, names its model (the top-level `model`).
+/// A file that does not runs under [`DEFAULT_MODEL`]; the command says so.
+///
+/// # Errors
+/// As [`load`] for the syntax and the overrides.
+pub fn names_model(text: &str, overrides: &[Override]) -> Result<bool, ScenarioError> {
+    let mut doc = parse_document(text)?;
+    apply_all(&mut doc, overrides)?;
+    Ok(doc.contains_key("model"))
 }
 
 /// Load an analysis: parse, apply `--set` overrides, validate, resolve.

@@ -115,8 +115,7 @@ pub struct ObservabilityScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
-    /// The error model (omitted from JSON when it is the default, `printed`).
-    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    /// The error model.
     pub model: ModelKind,
     /// Segment length, s (None when explicit starts were given).
     pub segment_s: Option<f64>,

@@ -70,8 +70,7 @@ pub struct SensitivityScenario {
     pub latitude_deg: f64,
     /// The site (latitude in rad, earth rate in rad/s).
     pub site: Site,
-    /// The error model (omitted from JSON when it is the default, `printed`).
-    #[serde(skip_serializing_if = "ModelKind::is_printed")]
+    /// The error model.
     pub model: ModelKind,
     /// The rotation profile and its duration.
     pub profile: ResolvedProfile,

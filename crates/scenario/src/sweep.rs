@@ -326,6 +326,7 @@ pub(crate) fn embedded_filter(
         earth_rate_rad_s: raw.earth_rate_rad_s,
         profile: Some(profile.unwrap_or_else(scheme_ii_profile)),
         filter: Some(section.clone()),
+        target: raw.target.clone(),
         ..RawFile::default()
     };
     crate::filter::resolve(&as_filter, site, model, files).map_err(|e| prefix_key(e, prefix))

@@ -330,3 +330,58 @@ proptest! {
         }
     }
 }
+
+/// The paper's file without its `model` line.
+fn without_model(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.starts_with("model ="))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_file_that_names_no_model_runs_under_levelled() {
+    use alignlab_model::ModelKind;
+    use alignlab_scenario::{DEFAULT_MODEL, names_model};
+    assert_eq!(DEFAULT_MODEL, "levelled");
+    let bare = without_model(TABLE1);
+    assert!(!names_model(&bare, &[]).unwrap());
+    assert_eq!(
+        observability(load_with(&bare, &[]).unwrap()).model,
+        ModelKind::Levelled
+    );
+    // The paper's file names its model; an override names one too.
+    assert!(names_model(TABLE1, &[]).unwrap());
+    let set = [Override::parse("model=caged").unwrap()];
+    assert!(names_model(&bare, &set).unwrap());
+    assert_eq!(
+        observability(load_with(&bare, &["model=caged"]).unwrap()).model,
+        ModelKind::Caged
+    );
+}
+
+#[test]
+fn filter_and_subsets_take_a_target_and_the_others_refuse_it() {
+    use alignlab_model::{NamedTarget, Target};
+    const TABLE3: &str = include_str!("../../../analyses/table3.toml");
+    const SUBSETS: &str = include_str!("../../../analyses/subsets.toml");
+    match load_with(TABLE3, &["target=gyro_azimuth"]).unwrap() {
+        Analysis::Filter(s) => assert_eq!(s.target, Target::named(NamedTarget::GyroAzimuth)),
+        other => panic!("expected a filter analysis, got {}", other.kind()),
+    }
+    match load_with(TABLE3, &[]).unwrap() {
+        Analysis::Filter(s) => assert_eq!(s.target, Target::default()),
+        other => panic!("expected a filter analysis, got {}", other.kind()),
+    }
+    match load_with(SUBSETS, &["target=phi_y + d_ox"]).unwrap() {
+        Analysis::Subsets(s) => {
+            assert_eq!(s.filter.target.name, "phi_y + d_ox");
+            assert_eq!(s.filter.target.terms.len(), 2);
+        }
+        other => panic!("expected a subsets analysis, got {}", other.kind()),
+    }
+    let msg = err(TABLE1, &["target=gyro_azimuth"]);
+    assert!(msg.contains("target"), "{msg}");
+    let msg = err(TABLE3, &["target=phi_y + k_x"]);
+    assert!(msg.contains("target"), "{msg}");
+}

@@ -71,4 +71,7 @@ pub use search::{
     Retention, STREAM_BATCH, Search, ShardResult, ShardSpec, SweepAccumulator, SweepDefinition,
     SweepResult, evaluate_shard, merge_shards, run_sweep,
 };
-pub use subsets::{Candidate, ConsiderTerm, SubsetRow, SubsetTable, drop_up_to, subset_table};
+pub use subsets::{
+    Candidate, ConsiderTerm, SubsetRow, SubsetTable, TargetBudget, drop_up_to, subset_table,
+    subset_table_for,
+};

@@ -13,7 +13,15 @@
 //! - the total root-sum-square per misalignment, treating the omitted errors as independent
 //!   with 1σ |δc|: $\sqrt{\sigma_i^2 + \sum_c b_{c,i}^2}$,
 //!
-//! sorted by the total of φy (smallest first). The paper's schemes II-V are four rows of this
+//! and the same for the table's target $\tau = c^TX(t_N)$ ([`alignlab_model::Target`], the
+//! platform azimuth φy unless the analysis names another): its bound $\sqrt{c_e^TP_Nc_e}$,
+//! each omitted state's bias $c_e^Tb_c$, the model mismatch $c_e^Tm$ and the total
+//! $\sqrt{\sigma_\tau^2 + \sum_c (c_e^Tb_c)^2 + (c_e^Tm)^2}$, with whether the target is
+//! estimable for the candidate (`alignlab_filter::target`: a bound of a target that is not
+//! is prior-limited); a candidate that holds a term of the target has no target budget.
+//!
+//! The rows are sorted by the target's total (smallest first; for the default target φy the
+//! total of φy). The paper's schemes II-V are four rows of this
 //! table ([`Scheme::paper`]); [`drop_up_to`] generates all subsets that drop up to k of the
 //! model's coefficients (every state but the misalignments: the printed model's 12). The table
 //! is computed for the scenario's model, whichever it is.
@@ -33,12 +41,13 @@
 //! [`InformationAnalysis::bound`]: alignlab_filter::InformationAnalysis::bound
 
 use crate::error::SweepError;
+use alignlab_filter::target::{dot, quadratic};
 use alignlab_filter::{
     Bound, FilterSetup, FrameStates, HeldValue, InformationAnalysis, Scheme, SchemeFrame,
     TransportFrame, TruthTrajectory, VirtualFrame, information_analysis, model_mismatch,
     simulate_truth,
 };
-use alignlab_model::{State, StateSet};
+use alignlab_model::{State, StateSet, Target};
 use alignlab_observability::{ObservabilityProblem, analyze, segment_starts};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -52,6 +61,27 @@ pub struct ConsiderTerm {
     pub delta: f64,
     /// Final-time error of φx, φy, φz it causes (`None` for a misalignment not estimated).
     pub bias: [Option<f64>; 3],
+    /// Final-time error of the table's target it causes (`None` when the candidate holds a
+    /// term of the target).
+    pub target: Option<f64>,
+}
+
+/// The table's target for one candidate (SI, the target's unit).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetBudget {
+    /// Final-time 1σ bound of the target.
+    pub bound: f64,
+    /// Its error caused by the model mismatch.
+    pub model_mismatch: f64,
+    /// √(bound² + Σ bias² + mismatch²).
+    pub total_rss: f64,
+    /// Whether the target is estimable from the outputs for the candidate's states.
+    pub estimable: bool,
+    /// Whether the bound is set by the prior (the target is not estimable).
+    pub prior_limited: bool,
+    /// The relative component of $\Psi_N^Tc$ along the null space of the prior-free
+    /// information (0 when estimable).
+    pub null_component: f64,
 }
 
 /// One candidate of the table: a scheme and the truth premise it is analysed against.
@@ -102,13 +132,19 @@ pub struct SubsetRow {
     pub model_mismatch: [Option<f64>; 3],
     /// √(bound² + Σ bias² + mismatch²) of φx, φy, φz, rad.
     pub total_rss: [Option<f64>; 3],
+    /// The target's budget (`None` when the candidate holds a term of the target).
+    pub target: Option<TargetBudget>,
+    /// The terms of the target the candidate holds instead of estimating.
+    pub target_held: Vec<State>,
 }
 
-/// The subset table, sorted by the total of φy.
+/// The subset table, sorted by the total of its target.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SubsetTable {
     /// Alignment end, s.
     pub duration_s: f64,
+    /// The target of the budget and the sort.
+    pub target: Target,
     /// The rows, best first.
     pub rows: Vec<SubsetRow>,
 }
@@ -184,7 +220,8 @@ pub fn drop_up_to(states: &[State], k: usize) -> Result<Vec<Scheme>, SweepError>
 }
 
 /// The subset table of `candidates` on `scenario` (its profile, duration, sampling, noise,
-/// truth and priors), with PWCS segments of `som_segment_s` from `som_first_s`.
+/// truth and priors), with PWCS segments of `som_segment_s` from `som_first_s`, about the
+/// default target φy ([`subset_table_for`] for another).
 ///
 /// # Errors
 /// Scenario and scheme validation errors, an empty candidate list, bad segments, a
@@ -195,6 +232,27 @@ pub fn subset_table(
     som_first_s: f64,
     som_segment_s: f64,
 ) -> Result<SubsetTable, SweepError> {
+    subset_table_for(
+        scenario,
+        candidates,
+        som_first_s,
+        som_segment_s,
+        &Target::default(),
+    )
+}
+
+/// [`subset_table`] about the target `target`: every row carries its budget and the rows
+/// are sorted by its total.
+///
+/// # Errors
+/// As [`subset_table`]; a target with a state the model lacks; a failed estimability test.
+pub fn subset_table_for(
+    scenario: &FilterSetup,
+    candidates: &[Candidate],
+    som_first_s: f64,
+    som_segment_s: f64,
+    target: &Target,
+) -> Result<SubsetTable, SweepError> {
     scenario.validate()?;
     if candidates.is_empty() {
         return Err(SweepError::InvalidCount {
@@ -204,6 +262,9 @@ pub fn subset_table(
         });
     }
     let states = scenario.model.states();
+    target
+        .weights(states)
+        .map_err(alignlab_filter::FilterError::from)?;
     let schemes: Vec<Scheme> = candidates.iter().map(|c| c.scheme.clone()).collect();
     alignlab_filter::scheme::validate_schemes(states, &schemes)?;
     // One truth per premise used (the model-mismatch terms).
@@ -225,7 +286,9 @@ pub fn subset_table(
     let end = times.last().copied().unwrap_or(0.0);
     let starts = segment_starts(som_first_s, som_segment_s, end)?;
     // One information analysis per frame (the virtual frame depends only on the truth).
-    let info_of = |frame: SchemeFrame| -> Result<(InformationAnalysis, Vec<f64>), SweepError> {
+    // Each with the same information at twice the steps, the estimability test's reference.
+    type Infos = (InformationAnalysis, Vec<f64>, InformationAnalysis);
+    let info_of = |frame: SchemeFrame| -> Result<Infos, SweepError> {
         let x0 = match frame {
             SchemeFrame::Platform => scenario.truth.clone(),
             SchemeFrame::GyroAxes => {
@@ -241,8 +304,16 @@ pub fn subset_table(
                 scenario.noise_sigma(),
                 scenario.filter_substeps,
             )?,
+            alignlab_filter::target::reference_information(
+                &scenario.model,
+                &x0,
+                &times,
+                scenario.noise_sigma(),
+                scenario.filter_substeps,
+            )?,
             x0,
         ))
+        .map(|(info, reference, x0)| (info, x0, reference))
     };
     let platform = info_of(SchemeFrame::Platform)?;
     let gyro = if schemes.iter().any(|c| c.frame == SchemeFrame::GyroAxes) {
@@ -259,7 +330,7 @@ pub fn subset_table(
         .par_iter()
         .map(|c| -> Result<_, SweepError> {
             let set = c.state_set(states)?;
-            let (info, _) = pick(c.frame);
+            let (info, _, _) = pick(c.frame);
             let bound = info.bound(set, &scenario.prior_sigma)?;
             let mut problem = ObservabilityProblem::new(&scenario.model, starts.clone());
             problem.states = set;
@@ -276,10 +347,11 @@ pub fn subset_table(
     let mut rows = Vec::with_capacity(candidates.len());
     for (k, (c, cand)) in schemes.iter().zip(candidates).enumerate() {
         let (set, bound, rank, smin, tol) = &computed[k];
-        let (info, x0) = pick(c.frame);
+        let (info, x0, reference) = pick(c.frame);
         let pos = |s: State| set.iter().position(|e| e == s);
         let sigma = bound.final_sigma();
         let b: [Option<f64>; 3] = MISALIGNMENTS.map(|m| pos(m).map(|p| sigma[p]));
+        let ce = alignlab_filter::target::estimated_weights(target, *set, states, c.frame);
         let mut consider = Vec::new();
         for (i, &s) in states
             .iter()
@@ -308,6 +380,7 @@ pub fn subset_table(
                 state: s,
                 delta,
                 bias: MISALIGNMENTS.map(|m| pos(m).map(|p| bias[p])),
+                target: ce.as_ref().ok().map(|ce| dot(ce, &bias)),
             });
         }
         let truth = truth_of(cand.premise);
@@ -332,6 +405,33 @@ pub fn subset_table(
                 .sqrt()
             })
         });
+        let (target_budget, target_held) = match &ce {
+            Err(held) => (None, held.clone()),
+            Ok(ce) => {
+                let sigma = quadratic(&bound.final_covariance, ce).sqrt();
+                let mismatch = dot(ce, &mm);
+                let total_rss = (sigma * sigma
+                    + mismatch * mismatch
+                    + consider
+                        .iter()
+                        .filter_map(|t| t.target)
+                        .map(|v| v * v)
+                        .sum::<f64>())
+                .sqrt();
+                let est = alignlab_filter::target::estimability(info, Some(reference), bound, ce)?;
+                (
+                    Some(TargetBudget {
+                        bound: sigma,
+                        model_mismatch: mismatch,
+                        total_rss,
+                        estimable: est.estimable,
+                        prior_limited: !est.estimable,
+                        null_component: est.null_component,
+                    }),
+                    Vec::new(),
+                )
+            }
+        };
         rows.push(SubsetRow {
             name: c.name.clone(),
             frame: c.frame,
@@ -345,14 +445,17 @@ pub fn subset_table(
             consider,
             model_mismatch: mismatch,
             total_rss,
+            target: target_budget,
+            target_held,
         });
     }
     rows.sort_by(|a, b| {
-        let key = |r: &SubsetRow| r.total_rss[1].unwrap_or(f64::INFINITY);
+        let key = |r: &SubsetRow| r.target.as_ref().map_or(f64::INFINITY, |t| t.total_rss);
         key(a).total_cmp(&key(b)).then_with(|| a.name.cmp(&b.name))
     });
     Ok(SubsetTable {
         duration_s: end,
+        target: target.clone(),
         rows,
     })
 }
