@@ -104,4 +104,7 @@ pub enum FilterError {
     /// An error from the model crate (profile, site, state names).
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The estimability test of a target (the observability crate's time-varying analysis).
+    #[error("target estimability: {0}")]
+    Observability(#[from] alignlab_observability::ObservabilityError),
 }

@@ -18,8 +18,6 @@
 //!   Riccati posterior that bounds the final error under process noise.
 //! - [`analysis`]: Monte Carlo and the serialisable report.
 //! - [`noise_fit`]: the noise density printed errors imply (maximum likelihood, χ² interval).
-//! - [`estimability`]: whether a functional of the state is estimable from the outputs (the
-//!   null space of the prior-free information of the run).
 //! - [`target`]: the numbers of the study's target $c^TX(t_N)$ (bound, Monte Carlo, NEES,
 //!   consider budget) and whether it is estimable or its bound prior-limited.
 //!
@@ -45,7 +43,6 @@
 pub mod analysis;
 pub mod ekf;
 pub mod error;
-pub mod estimability;
 pub mod frame;
 pub mod information;
 pub mod joint;

@@ -28,15 +28,16 @@
 //! $c_0 = \Psi_{N,ee}^T c_e$ (the functional carried back to $X(0)$) has no component along
 //! the null space of the prior-free information $G_{ee} = \sum_k S_{k,e}^TS_{k,e}$, with
 //! $S_k = H_k\Psi_k$ the output sensitivity ([`crate::InformationAnalysis`]). That test is
-//! the time-varying observability of the run ([`crate::estimability`]); when it fails, the bound above
+//! the time-varying observability of the run ([`alignlab_observability::time_varying`]); when it fails, the bound above
 //! is set by the prior along the null direction: it is *prior-limited*, not a statement about
 //! what the rotation determines.
 
 use crate::analysis::{NeesSummary, RunOutcome, nees_interval};
-use crate::estimability::{Estimability, NullSpace};
 use crate::information::{Bound, InformationAnalysis};
 use crate::scheme::SchemeFrame;
 use alignlab_model::{State, StateSet, Target};
+use alignlab_observability::TolerancePolicy;
+use alignlab_observability::time_varying::{Estimability, TimeVaryingObservability};
 use schemars::JsonSchema;
 use serde::Serialize;
 
@@ -154,13 +155,15 @@ pub(crate) fn run_values(
 }
 
 /// The estimability of the target with weights `ce` over the estimated states of `bound`
-/// (module docs), from the output sensitivities and final transition of `info`
-/// ([`crate::estimability`]); `reference` is the same information integrated with another
-/// step ([`reference_information`]), whose difference bounds the integration error.
+/// (module docs): the time-varying observability of the run
+/// ([`alignlab_observability::time_varying`]) on the output sensitivities of `reference`
+/// (the same information integrated with twice the steps, [`reference_information`]), with
+/// those of `info` as the second integration whose difference bounds the integration error
+/// (without a reference, on `info` alone), and the final transition of `info`.
 ///
 /// # Errors
-/// As [`crate::estimability::NullSpace::of_with_error`] (no samples, non-finite
-/// sensitivities, a reference of another shape).
+/// [`crate::FilterError::Observability`]: no samples, non-finite sensitivities, a reference
+/// of another shape.
 pub fn estimability(
     info: &InformationAnalysis,
     reference: Option<&InformationAnalysis>,
@@ -176,9 +179,18 @@ pub fn estimability(
             .map(|sk| nalgebra::DMatrix::from_fn(sk.nrows(), n, |r, j| sk[(r, idx[j])]))
             .collect()
     };
-    let s = columns(info);
-    let r = reference.map(columns);
-    let null = NullSpace::of_with_error(&names, &s, r.as_deref())?;
+    let own = columns(info);
+    let tv = match reference {
+        Some(r) => TimeVaryingObservability::from_sensitivities_with_error(
+            &names,
+            &columns(r),
+            Some(&own),
+            TolerancePolicy::Default,
+        ),
+        None => {
+            TimeVaryingObservability::from_sensitivities(&names, &own, TolerancePolicy::Default)
+        }
+    }?;
     // c0 = Ψ_eeᵀ c_e.
     let c0: Vec<f64> = (0..n)
         .map(|j| {
@@ -187,7 +199,7 @@ pub fn estimability(
                 .sum()
         })
         .collect();
-    Ok(null.estimability(&c0))
+    Ok(tv.estimability(&c0))
 }
 
 /// The information of `model` from `x0` at `times` integrated with twice the `substeps`:
