@@ -81,7 +81,7 @@ pub enum Command {
     /// Design the free-form optimal rotation profile (N knots, exact gradient) under the
     /// turntable's limits, and fly it in the EKF Monte Carlo.
     #[command(after_help = "Example:\n  alignlab design analyses/design-360.toml --json")]
-    Design(FigureArgs),
+    Design(DesignArgs),
     /// Reproduce the paper: run every analysis and write reports/ (index.md, index.html,
     /// paper/*: tables, figures, JSON).
     #[command(
@@ -135,6 +135,18 @@ pub struct FigureArgs {
     /// Write figures (PNG and SVG) and tables into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// `alignlab design`: an analysis with figures, and its progress lines.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    pub figure: FigureArgs,
+    /// Progress lines on stderr (the families searched, each start of the optimiser as it
+    /// ends, the Monte Carlo flights) even when stderr is not a terminal, e.g. a log file;
+    /// on a terminal they appear without it.
+    #[arg(long, conflicts_with = "quiet")]
+    pub progress: bool,
 }
 
 #[derive(Debug, Args)]

@@ -32,6 +32,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of our output has gone (`alignlab … | head`): stop quietly.
         Err(err) if err.chain().any(|e| e.is::<output::ClosedPipe>()) => ExitCode::SUCCESS,
+        // Ctrl-C: the interrupt handler has said so and removes the staging folders.
+        Err(err) if err.chain().any(|e| e.is::<output::Interrupted>()) => ExitCode::from(130),
         Err(err) => {
             // One line: the error and its causes, joined by ": ", control characters
             // escaped.

@@ -439,3 +439,200 @@ fn bias_instability_reaches_the_design_and_is_refused_by_a_sweep() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The limits the former projection refused as "admitting no design" (0.05 and 0.1 °/s²,
+/// a cable wrap of 180° and of 360°, ending at rest, and a wrap within the knot grid's
+/// margin): each designs, the optimum meets every limit, and no start ends above its
+/// projected start. Any Monte Carlo count is flown (here 3 runs), with
+/// finite intervals and the caveat of so few runs in the JSON and the text. `--progress`
+/// writes the stages and the starts on stderr even though it is not a terminal; without it
+/// (and not on a terminal) stderr has only the warnings.
+#[test]
+fn ordinary_limits_design_and_any_run_count_is_flown() {
+    let dir = temp_dir("design-limits");
+    let file = small_file(&dir);
+    let f = file.to_str().unwrap();
+    // The last: a cable wrap of 1°, within the margin α_max Δ²/32 = 2.3° of the 8-knot
+    // grid at 1 °/s²: designed with the acceleration held lower, and said.
+    let cases: [(&str, Option<&str>, bool); 4] = [
+        ("0.05", None, false),
+        ("0.1", Some("180.0"), false),
+        ("0.05", Some("360.0"), true),
+        ("1.0", Some("1.0"), true),
+    ];
+    for (k, (acc, wrap, rest)) in cases.iter().enumerate() {
+        let acc_set = format!("sweep.constraints.max_acceleration_deg_s2={acc}");
+        let rest_set = format!("design.ends_at_rest={rest}");
+        let mut args = vec![
+            "design",
+            f,
+            "--json",
+            "--set",
+            &acc_set,
+            "--set",
+            &rest_set,
+            "--set",
+            "design.monte_carlo_runs=3",
+            "--set",
+            "design.consistency_runs=0",
+        ];
+        let wrap_set = wrap.map(|w| format!("design.max_azimuth_deg={w}"));
+        if let Some(w) = &wrap_set {
+            args.extend(["--set", w]);
+        }
+        if k == 0 {
+            args.push("--progress");
+        }
+        let o = alignlab(&args);
+        assert!(o.status.success(), "case {k}: {}", stderr(&o));
+        let err = stderr(&o);
+        if k == 0 {
+            assert!(err.contains("design: optimising from"), "{err}");
+            assert!(err.contains("design: start 1/"), "{err}");
+            assert!(
+                err.contains("design: Monte Carlo of optimal (3 runs)"),
+                "{err}"
+            );
+        } else {
+            // Not a terminal: no progress; a warning is still said.
+            assert!(!err.contains("design: "), "case {k}: {err}");
+            assert_eq!(err.is_empty(), k != 3, "case {k}: {err}");
+        }
+        let doc: Value = serde_json::from_str(&stdout(&o)).unwrap();
+        let warned = doc["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("within the margin"));
+        assert_eq!(warned, k == 3, "case {k}: {}", doc["warnings"]);
+        let d = &doc["design"];
+        assert_eq!(d["violations"].as_array().unwrap().len(), 0, "case {k}");
+        // Every knot within the limits, recomputed here from the knot rates (rad/s).
+        let knots: Vec<f64> = d["knots"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let times: Vec<f64> = d["knot_times_s"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let acc_rad = acc.parse::<f64>().unwrap() / DEG_PER_RAD;
+        let tol = 1.0 + 1e-9;
+        for (w, t) in knots.windows(2).zip(times.windows(2)) {
+            assert!(
+                (w[1] - w[0]).abs() / (t[1] - t[0]) <= acc_rad * tol,
+                "case {k}"
+            );
+        }
+        assert!(
+            knots.iter().all(|q| q.abs() <= 1.5 / DEG_PER_RAD * tol),
+            "case {k}"
+        );
+        if *rest {
+            assert!(knots.last().unwrap().abs() <= 1e-12, "case {k}");
+        }
+        if let Some(w) = wrap {
+            // The azimuth at the knots (trapezoids of the linear rate).
+            let mut a = 0.0f64;
+            for (q, t) in knots.windows(2).zip(times.windows(2)) {
+                a += 0.5 * (q[0] + q[1]) * (t[1] - t[0]);
+                assert!(
+                    a.abs() <= w.parse::<f64>().unwrap() / DEG_PER_RAD * tol,
+                    "case {k}"
+                );
+            }
+        }
+        for s in d["starts"].as_array().unwrap() {
+            assert!(
+                s["outcome"]["value"].as_f64().unwrap() <= s["start_value"].as_f64().unwrap(),
+                "case {k}: a start ended above its projected start: {}",
+                s["source"]
+            );
+        }
+        let mc = &doc["monte_carlo"][0];
+        assert_eq!(mc["check"]["runs"], 3, "case {k}");
+        let (lo, hi) = (
+            mc["check"]["rms_interval"][0].as_f64().unwrap(),
+            mc["check"]["rms_interval"][1].as_f64().unwrap(),
+        );
+        assert!(
+            lo.is_finite() && lo > 0.0 && hi > lo,
+            "case {k}: ({lo}, {hi})"
+        );
+        assert!(mc["caveat"].as_str().unwrap().contains("3 runs"), "{mc}");
+    }
+    // The text says the caveat too.
+    let o = alignlab(&[
+        "design",
+        f,
+        "--set",
+        "design.monte_carlo_runs=1",
+        "--set",
+        "design.consistency_runs=0",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("caveat: 1 runs"), "{}", stdout(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Ctrl-C during a design: it stops (status 130, "interrupted" on stderr), and the output
+/// folder it was to write does not appear.
+#[test]
+fn an_interrupted_design_stops_and_writes_nothing() {
+    use std::io::{BufRead as _, BufReader};
+    let dir = temp_dir("design-interrupt");
+    let file = small_file(&dir);
+    let out = dir.join("figs");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_alignlab"))
+        .args([
+            "design",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--progress",
+            "--set",
+            "design.max_iterations=300",
+            "--set",
+            "design.random_starts=8",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut said = String::new();
+    // Wait until the optimiser runs.
+    while !said.contains("design: optimising from") {
+        let mut line = String::new();
+        if err.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        said.push_str(&line);
+    }
+    assert!(said.contains("design: optimising from"), "{said}");
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let started = std::time::Instant::now();
+    let status = child.wait().unwrap();
+    let mut rest = String::new();
+    let _ = std::io::Read::read_to_string(&mut err, &mut rest);
+    assert!(
+        started.elapsed().as_secs() < 20,
+        "took {:?}",
+        started.elapsed()
+    );
+    assert_eq!(status.code(), Some(130), "{said}{rest}");
+    assert!(rest.contains("interrupted"), "{rest}");
+    assert!(!out.exists(), "{:?}", files(&out));
+    assert!(leftovers(&out).is_empty(), "{:?}", leftovers(&out));
+    let _ = std::fs::remove_dir_all(&dir);
+}

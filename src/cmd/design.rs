@@ -1,10 +1,13 @@
 //! `alignlab design`: the free-form optimal rotation profile under the turntable's limits,
 //! against schemes I and II and the best member of each family, verified in the EKF.
 
-use crate::cli::FigureArgs;
+use crate::cli::DesignArgs;
 use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
-use alignlab_design::{DesignResult, MonteCarloCheck, VerifyConfig, fly, run_design};
+use alignlab_design::{
+    DesignError, DesignObserver, DesignResult, MonteCarloCheck, TracePoint, VerifyConfig,
+    continue_from, fly, run_design_observed,
+};
 use alignlab_model::RotationProfile;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S};
 use alignlab_report::{Figure, LineChart, LineStyle, Panel, Rgb, Series, format_g, format_sig};
@@ -45,6 +48,10 @@ pub struct Flight {
     pub name: String,
     /// The result.
     pub check: MonteCarloCheck,
+    /// What the run count leaves open, when it is below the count the comparison needs to
+    /// be conclusive (None: enough runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub caveat: Option<String>,
 }
 
 /// One flight of the optimum in the EKF consistency study: the verification flight with
@@ -96,6 +103,9 @@ pub struct DesignOutput {
     /// The EKF consistency study of the optimum (if requested): the optimum flown again with
     /// more runs, a smaller prior, and the truth integrated with the filter's own step.
     pub consistency: Vec<StudyFlight>,
+    /// Warnings of the run (a reference that beat the optimum under the design's own
+    /// objective, and that the optimiser was continued from it), one line each.
+    pub warnings: Vec<String>,
     /// Elapsed time of the design (optimisation) alone, s (text output only: the JSON and
     /// the report stay reproducible).
     #[serde(skip)]
@@ -105,18 +115,198 @@ pub struct DesignOutput {
 /// Samples between the points of the bound-versus-time curves.
 const CURVE_STRIDE: usize = 5;
 
-/// Run the design and its verification.
+/// The observer of the command: progress lines on standard error, and Ctrl-C.
+pub struct Progress {
+    /// Show progress lines (the stages, each start as it ends, an optimiser's iteration
+    /// every [`ITERATION_EVERY`]).
+    pub show: bool,
+    /// Say warnings on standard error (they are in the output either way).
+    pub warn: bool,
+    /// The objective (its values are shown as the sweep displays them).
+    pub objective: ObjectiveKind,
+    /// When the last progress line was said.
+    last: std::sync::Mutex<std::time::Instant>,
+}
+
+/// The shortest time between two lines about the optimiser's iterations.
+const ITERATION_EVERY: std::time::Duration = std::time::Duration::from_secs(10);
+
+impl Progress {
+    /// Progress lines if `show`, warnings if `warn`.
+    #[must_use]
+    pub fn new(show: bool, warn: bool, objective: ObjectiveKind) -> Self {
+        Self {
+            show,
+            warn,
+            objective,
+            last: std::sync::Mutex::new(std::time::Instant::now()),
+        }
+    }
+
+    /// Silent, still cancellable (the report's runs).
+    #[must_use]
+    pub fn quiet(objective: ObjectiveKind) -> Self {
+        Self::new(false, false, objective)
+    }
+
+    /// A progress line, now.
+    fn say(&self, line: &str) {
+        if let Ok(mut last) = self.last.lock() {
+            *last = std::time::Instant::now();
+        }
+        crate::output::note(&format!("design: {line}"));
+    }
+
+    /// An objective value with its unit.
+    fn value(&self, internal: f64) -> String {
+        let unit = if self.objective == ObjectiveKind::PhiYBound {
+            "″"
+        } else {
+            ""
+        };
+        format!(
+            "{} {}{unit}",
+            self.objective.name(),
+            objective_text(self.objective, internal)
+        )
+    }
+
+    /// A warning: on standard error unless quiet.
+    fn warning(&self, line: &str) {
+        if self.warn {
+            crate::output::note(&format!("alignlab: warning: {line}"));
+        }
+    }
+}
+
+impl DesignObserver for Progress {
+    fn stage(&self, what: &str) {
+        if self.show && !self.cancelled() {
+            self.say(what);
+        }
+    }
+
+    fn start_done(&self, done: usize, total: usize, source: &str, result: Result<f64, &str>) {
+        if !self.show || self.cancelled() {
+            return;
+        }
+        self.say(&match result {
+            Ok(v) => format!("start {done}/{total} done: {source}, {}", self.value(v)),
+            Err(why) => format!("start {done}/{total} set aside: {source}: {why}"),
+        });
+    }
+
+    fn iteration(&self, source: &str, point: &TracePoint) {
+        if !self.show || self.cancelled() {
+            return;
+        }
+        let due = self
+            .last
+            .lock()
+            .map(|l| l.elapsed() >= ITERATION_EVERY)
+            .unwrap_or(false);
+        if due {
+            self.say(&format!(
+                "{source}: iteration {}, {}",
+                point.iteration,
+                self.value(point.value)
+            ));
+        }
+    }
+
+    fn cancelled(&self) -> bool {
+        crate::output::interrupted()
+    }
+}
+
+/// A design error as the user reads it (a cancellation is the interrupt's own message).
+fn design_error(what: &str, e: DesignError) -> anyhow::Error {
+    match e {
+        DesignError::Cancelled => crate::output::Interrupted.into(),
+        e => BadInput(format!("{what}: {e}")).into(),
+    }
+}
+
+/// The fewest Monte Carlo runs for which the 95 % intervals of the RMS and the NEES are
+/// narrow enough to call a profile's bound confirmed (the RMS interval then spans about
+/// ±6 % of the bound).
+pub const CONCLUSIVE_RUNS: usize = 500;
+
+/// What a Monte Carlo of `runs` runs leaves open, if fewer than [`CONCLUSIVE_RUNS`].
+fn caveat(check: &MonteCarloCheck) -> Option<String> {
+    (check.runs < CONCLUSIVE_RUNS).then(|| {
+        let (lo, hi) = check.rms_interval;
+        format!(
+            "{} runs: the RMS's 95 % interval spans {} % to +{} % of the bound, so agreement \
+             checks the bound only to that precision (at least {CONCLUSIVE_RUNS} runs for a \
+             conclusive check)",
+            check.runs,
+            format_sig(100.0 * (lo / check.phi_y_bound - 1.0), 2),
+            format_sig(100.0 * (hi / check.phi_y_bound - 1.0), 2),
+        )
+    })
+}
+
+/// Run the design and its verification, reporting to `observer`.
 ///
 /// # Errors
-/// Design or filter errors.
-pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
+/// Design or filter errors; an interrupt.
+pub fn run(s: &DesignScenario, observer: &Progress) -> anyhow::Result<DesignOutput> {
     let def = &s.definition;
     let start = std::time::Instant::now();
-    let result = run_design(def).map_err(|e| BadInput(format!("design: {e}")))?;
-    let design_seconds = start.elapsed().as_secs_f64();
+    let mut result = run_design_observed(def, observer).map_err(|e| design_error("design", e))?;
     let t = def.grid.duration_s;
     let obj = def.design_objective()?;
     let constraints = def.constraints();
+    let mut warnings = Vec::new();
+    let held = def.limits.design_acceleration(&def.grid);
+    if held < def.limits.max_acceleration {
+        let line = format!(
+            "design.max_azimuth_deg = {}° is within the margin α_max Δ²/32 = {}° the {}-knot \
+             grid keeps between knots: the design holds |dω/dt| to {} °/s² instead of {} °/s² \
+             (more design.knots relax this)",
+            format_g(def.limits.max_azimuth.unwrap_or(f64::NAN) / DEG, 6),
+            format_g(def.limits.margin(&def.grid) / DEG, 4),
+            def.grid.knots,
+            format_g(held / DEG, 4),
+            format_g(def.limits.max_acceleration / DEG, 4),
+        );
+        observer.warning(&line);
+        warnings.push(line);
+    }
+    // Under a driving noise: the optimum designed for white noise alone, scored under the
+    // driving noise (what ignoring the bias instability in the design costs). It is a design
+    // of the same grid and limits: if it beats the optimum under the design's own objective
+    // the optimiser is continued from it, so the optimum is never worse than it.
+    let white_optimum = if def.driving_noise.is_some() {
+        let white = alignlab_design::DesignDefinition {
+            driving_noise: None,
+            monte_carlo: None,
+            ..def.clone()
+        };
+        observer.stage("designing for white noise alone (a reference)");
+        let w = run_design_observed(&white, observer)
+            .map_err(|e| design_error("design (white noise)", e))?;
+        let score = obj.value(&w.knots)?;
+        let optimum = result.optimal_internal_value();
+        if score < optimum {
+            let line = format!(
+                "the {WHITE_OPTIMUM} scores {} under the design's objective ({}), better than \
+                 the optimum's {}: the optimiser is continued from it",
+                objective_text(def.objective, score),
+                def.objective.name(),
+                objective_text(def.objective, optimum),
+            );
+            observer.warning(&line);
+            warnings.push(line);
+            result = continue_from(def, result, WHITE_OPTIMUM, w.knots.clone(), observer)
+                .map_err(|e| design_error("design", e))?;
+        }
+        Some(w.profile)
+    } else {
+        None
+    };
+    let design_seconds = start.elapsed().as_secs_f64();
     let mut references = vec![Reference {
         name: "optimal".into(),
         profile: result.profile.clone(),
@@ -139,16 +329,8 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             f.alignment_time_s,
         ));
     }
-    // Under a driving noise: the optimum designed for white noise alone, scored under the
-    // driving noise (what ignoring the bias instability in the design costs).
-    if def.driving_noise.is_some() {
-        let white = alignlab_design::DesignDefinition {
-            driving_noise: None,
-            monte_carlo: None,
-            ..def.clone()
-        };
-        let w = run_design(&white).map_err(|e| BadInput(format!("design (white noise): {e}")))?;
-        own.push((WHITE_OPTIMUM.into(), w.profile, t));
+    if let Some(w) = white_optimum {
+        own.push((WHITE_OPTIMUM.into(), w, t));
     }
     for (name, profile, end) in own {
         let b = obj.bound_of(&profile, end)?;
@@ -167,6 +349,25 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             phi_y_bound: b,
         });
     }
+    // A reference within the limits, flown no longer than T, with a smaller bound than the
+    // optimum's at T: the optimum is not the best profile the limits allow.
+    if def.objective == ObjectiveKind::PhiYBound {
+        let optimum = references[0].phi_y_bound;
+        for r in &references[1..] {
+            if r.within_limits && r.duration_s <= t * (1.0 + 1e-12) && r.phi_y_bound < optimum {
+                let line = format!(
+                    "the reference {} (flown {} s, within the limits) has a φy bound of {}″,                      below the optimum's {}″ at {t} s: the optimiser started from its samples                      at the {} knots and ended above it (more design.knots follow it more                      closely)",
+                    r.name,
+                    format_g(r.duration_s, 4),
+                    arcsec_g(r.phi_y_bound),
+                    arcsec_g(optimum),
+                    def.grid.knots,
+                );
+                observer.warning(&line);
+                warnings.push(line);
+            }
+        }
+    }
     let mut monte_carlo = Vec::new();
     if let Some(cfg) = &def.monte_carlo {
         let best_family = references
@@ -178,6 +379,10 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
             .chain(references.iter().filter(|r| r.name == "scheme II"))
             .collect();
         for r in flights {
+            if observer.cancelled() {
+                return Err(crate::output::Interrupted.into());
+            }
+            observer.stage(&format!("Monte Carlo of {} ({} runs)", r.name, cfg.runs));
             let check = fly(
                 &def.settings,
                 &r.profile,
@@ -186,9 +391,10 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
                 cfg,
                 def.driving_noise.as_ref(),
             )
-            .map_err(|e| BadInput(format!("design: Monte Carlo of {}: {e}", r.name)))?;
+            .map_err(|e| design_error(&format!("design: Monte Carlo of {}", r.name), e))?;
             monte_carlo.push(Flight {
                 name: r.name.clone(),
+                caveat: caveat(&check),
                 check,
             });
         }
@@ -201,6 +407,7 @@ pub fn run(s: &DesignScenario) -> anyhow::Result<DesignOutput> {
     };
     Ok(DesignOutput {
         consistency,
+        warnings,
         analysis: "design",
         model: s.definition.settings.model,
         target: None,
@@ -382,6 +589,9 @@ pub fn text(out: &DesignOutput) -> String {
             format!("VIOLATED: {:?}", d.violations)
         }
     );
+    for w in &out.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
     if let Some(b) = out.best_family_phi_y_bound {
         let _ = writeln!(
             s,
@@ -466,6 +676,9 @@ pub fn text(out: &DesignOutput) -> String {
             format_g(c.nees_interval.0, 4),
             format_g(c.nees_interval.1, 4),
         );
+        if let Some(cv) = &f.caveat {
+            let _ = writeln!(s, "  caveat: {cv}");
+        }
     }
     if !out.consistency.is_empty() {
         let _ = writeln!(
@@ -487,6 +700,11 @@ pub fn text(out: &DesignOutput) -> String {
                 format_g(c.nees_interval.1, 4),
                 states_above(c),
             );
+        }
+        for f in &out.consistency {
+            if let Some(cv) = caveat(&f.check) {
+                let _ = writeln!(s, "  caveat ({}): {cv}", f.case);
+            }
         }
     }
     let knots: Vec<String> = d.knots.iter().map(|v| format_g(v / DEG_PER_S, 3)).collect();
@@ -750,7 +968,9 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
 }
 
 /// `alignlab design FILE [--json] [--set K=V]…`
-pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
+pub fn main(design: &DesignArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
+    use std::io::IsTerminal as _;
+    let args = &design.figure;
     let file = &args.analysis.file;
     let analysis =
         crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
@@ -763,8 +983,13 @@ pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()
         args.analysis.csv.as_deref(),
         args.analysis.force,
     )?;
-    let out = run(&scenario)?;
     let quiet = args.analysis.quiet;
+    let observer = Progress::new(
+        design.progress || (!quiet && std::io::stderr().is_terminal()),
+        !quiet,
+        scenario.definition.objective,
+    );
+    let out = run(&scenario, &observer).with_context(|| file.display().to_string())?;
     super::write_outputs(
         outputs,
         quiet,

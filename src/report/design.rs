@@ -18,7 +18,10 @@ fn arcsec(x: f64) -> String {
 }
 
 pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Result<Contribution> {
-    let out = run(scenario)?;
+    let out = run(
+        scenario,
+        &crate::cmd::design::Progress::quiet(scenario.definition.objective),
+    )?;
     super::write_json(dir, stem, &out)?;
     let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
@@ -201,6 +204,12 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
                     " — the EKF is over-confident on this profile and its φy error exceeds the bound's interval.",
             }
         );
+        if let Some(cv) = &f.caveat {
+            let _ = writeln!(md, "  Caveat: {cv}.");
+        }
+    }
+    for w in &out.warnings {
+        let _ = writeln!(md, "\n**Warning:** {w}.");
     }
     if let (Some(opt), Some(fam)) = (
         out.monte_carlo.iter().find(|f| f.name == "optimal"),

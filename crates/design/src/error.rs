@@ -28,14 +28,6 @@ pub enum DesignError {
         /// The offending count.
         found: usize,
     },
-    /// The limits admit no design (e.g. an acceleration limit that cannot reach rest).
-    #[error("{key}: the limits admit no design: {reason}")]
-    Infeasible {
-        /// The limit that cannot be met.
-        key: String,
-        /// Why.
-        reason: String,
-    },
     /// An objective (or a setting of it) the design cannot differentiate here.
     #[error("{key}: {reason}")]
     Unsupported {
@@ -50,6 +42,9 @@ pub enum DesignError {
         /// What.
         what: &'static str,
     },
+    /// The caller asked the design to stop (its cancellation check answered yes).
+    #[error("cancelled")]
+    Cancelled,
     /// From the model crate.
     #[error(transparent)]
     Model(#[from] ModelError),

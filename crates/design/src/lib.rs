@@ -36,9 +36,12 @@ pub mod verify;
 
 pub use error::DesignError;
 pub use knots::{KNOT_RANGE, KnotGrid};
-pub use limits::{DesignLimits, FeasibleSet, LimitViolation, ProjectionWorkspace};
+pub use limits::{
+    DesignLimits, FeasibleSet, LimitViolation, PROJECTION_TOLERANCE, ProjectionReport,
+    ProjectionWorkspace,
+};
 pub use objective::{DesignObjective, NoiseModel, ValueGradient};
-pub use optimize::{SpgConfig, SpgOutcome, TracePoint, spg};
+pub use optimize::{SpgConfig, SpgObserver, SpgOutcome, TracePoint, spg};
 pub use verify::{ConsistencyConfig, MIN_RUNS, MonteCarloCheck, StateNees, VerifyConfig, fly};
 
 use alignlab_model::{GyroNoise, RotationProfile};
@@ -256,6 +259,46 @@ impl DesignDefinition {
     }
 }
 
+/// What a design reports while it runs, and how its caller stops it: the library never
+/// prints, the caller decides what to show. Every method has a default that does nothing.
+pub trait DesignObserver: Sync {
+    /// A stage begins (`searching family ramp`, `optimising 13 starts`).
+    fn stage(&self, _what: &str) {}
+    /// One start of the optimiser ended, the `done`-th of `total` (in the order they end):
+    /// its source and its final objective (the internal value, smaller is better), or the
+    /// reason it was set aside.
+    fn start_done(&self, _done: usize, _total: usize, _source: &str, _result: Result<f64, &str>) {}
+    /// An iteration of the optimiser from `source` ended (its value is the internal one).
+    /// Starts run in parallel: the calls of different starts interleave.
+    fn iteration(&self, _source: &str, _point: &TracePoint) {}
+    /// Whether to stop now: asked once per optimiser iteration and between the families'
+    /// searches. Yes ends the design with [`DesignError::Cancelled`].
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// One start's view of a [`DesignObserver`]: the optimiser's iterations, labelled.
+struct StartObserver<'a> {
+    observer: &'a dyn DesignObserver,
+    source: &'a str,
+}
+
+impl SpgObserver for StartObserver<'_> {
+    fn iteration(&self, point: &TracePoint) {
+        self.observer.iteration(self.source, point);
+    }
+    fn cancelled(&self) -> bool {
+        self.observer.cancelled()
+    }
+}
+
+/// The observer that shows nothing and never cancels.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Unobserved;
+
+impl DesignObserver for Unobserved {}
+
 /// A random feasible design: a random walk of accelerations within the limits, projected.
 fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) -> Vec<f64> {
     let d = grid.spacing();
@@ -275,6 +318,17 @@ fn random_start(rng: &mut ChaCha8Rng, grid: &KnotGrid, limits: &DesignLimits) ->
 /// # Errors
 /// Invalid definitions; objective, sweep or projection errors.
 pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
+    run_design_observed(def, &Unobserved)
+}
+
+/// [`run_design`], reporting to `observer` and stopping when it says so.
+///
+/// # Errors
+/// As [`run_design`]; [`DesignError::Cancelled`].
+pub fn run_design_observed(
+    def: &DesignDefinition,
+    observer: &dyn DesignObserver,
+) -> Result<DesignResult, DesignError> {
     let grid = def.grid;
     let obj = def.design_objective()?;
     let set = FeasibleSet::new(&grid, &def.limits)?;
@@ -303,6 +357,15 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
                 found: sd.constraints.max_time_s,
             });
         }
+        if observer.cancelled() {
+            return Err(DesignError::Cancelled);
+        }
+        observer.stage(&format!(
+            "searching family {} ({} of {})",
+            fs.name,
+            i + 1,
+            def.families.len()
+        ));
         let r = run_sweep(sd, None)?;
         let Some(best) = r.best else { continue };
         let params: Vec<f64> = best.evaluation.parameters.iter().map(|p| p.value).collect();
@@ -359,22 +422,22 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         let vg = obj.value_gradient(&q)?;
         Ok((vg.value, vg.gradient.iter().map(|g| g * wmax).collect()))
     };
+    if observer.cancelled() {
+        return Err(DesignError::Cancelled);
+    }
+    let total = starts.len();
+    observer.stage(&format!("optimising from {total} starts"));
+    let done = std::sync::atomic::AtomicUsize::new(0);
     let runs: Vec<(String, Result<StartResult, DesignError>)> = starts
         .into_par_iter()
         .map(|(source, q0)| {
-            let run = || -> Result<StartResult, DesignError> {
-                let p0: Vec<f64> = q0.iter().map(|v| v / wmax).collect();
-                let pp = set.project(&p0)?;
-                let start_value = value(&pp)?;
-                let outcome = spg(&set, &pp, &def.spg, &value, &gradient)?;
-                Ok(StartResult {
-                    source: source.clone(),
-                    start_knots: q0.clone(),
-                    start_value,
-                    outcome,
-                })
-            };
-            (source.clone(), run())
+            let r = optimise_start(&set, def, &value, &gradient, observer, &source, q0);
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            match &r {
+                Ok(sr) => observer.start_done(k, total, &source, Ok(sr.outcome.value)),
+                Err(e) => observer.start_done(k, total, &source, Err(&e.to_string())),
+            }
+            (source, r)
         })
         .collect();
     // A start where the objective has no gradient (a rank-deficient SOM, a repeated
@@ -396,6 +459,50 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
             Err(e) => return Err(e),
         }
     }
+    finish(def, &obj, families, results, skipped_starts, first_skip)
+}
+
+/// The optimiser from one start `q0` (knot rates, rad/s).
+fn optimise_start(
+    set: &FeasibleSet,
+    def: &DesignDefinition,
+    value: &dyn Fn(&[f64]) -> Result<f64, DesignError>,
+    gradient: &optimize::GradientFn<'_>,
+    observer: &dyn DesignObserver,
+    source: &str,
+    q0: Vec<f64>,
+) -> Result<StartResult, DesignError> {
+    let wmax = def.limits.max_rate;
+    let p0: Vec<f64> = q0.iter().map(|v| v / wmax).collect();
+    let pp = set.project(&p0)?;
+    let start_value = value(&pp)?;
+    let outcome = spg(
+        set,
+        &pp,
+        &def.spg,
+        value,
+        gradient,
+        &StartObserver { observer, source },
+    )?;
+    Ok(StartResult {
+        source: source.to_owned(),
+        start_knots: q0,
+        start_value,
+        outcome,
+    })
+}
+
+/// The result from the starts that ran: the best is the optimum.
+fn finish(
+    def: &DesignDefinition,
+    obj: &DesignObjective,
+    families: Vec<FamilyBest>,
+    mut results: Vec<StartResult>,
+    skipped_starts: Vec<SkippedStart>,
+    first_skip: Option<DesignError>,
+) -> Result<DesignResult, DesignError> {
+    let grid = def.grid;
+    let wmax = def.limits.max_rate;
     results.sort_by(|a, b| a.outcome.value.total_cmp(&b.outcome.value));
     let Some(best) = results.first() else {
         return Err(first_skip.unwrap_or(DesignError::NonFinite {
@@ -425,4 +532,64 @@ pub fn run_design(def: &DesignDefinition) -> Result<DesignResult, DesignError> {
         starts: results,
         skipped_starts,
     })
+}
+
+impl DesignResult {
+    /// The optimum's internal objective value (smaller is better).
+    #[must_use]
+    pub fn optimal_internal_value(&self) -> f64 {
+        self.starts
+            .first()
+            .map_or(f64::INFINITY, |s| s.outcome.value)
+    }
+}
+
+/// The design `result` of `def` with one more start: the optimiser run from the knot rates
+/// `q0` (rad/s, e.g. a reference that scored better than the optimum under the design's
+/// own objective), labelled `source`. The optimum is then the best of all starts, so it is
+/// never worse than the projected `q0`.
+///
+/// # Errors
+/// As [`run_design_observed`].
+pub fn continue_from(
+    def: &DesignDefinition,
+    result: DesignResult,
+    source: &str,
+    q0: Vec<f64>,
+    observer: &dyn DesignObserver,
+) -> Result<DesignResult, DesignError> {
+    let obj = def.design_objective()?;
+    let set = FeasibleSet::new(&def.grid, &def.limits)?;
+    let wmax = def.limits.max_rate;
+    let value = |p: &[f64]| -> Result<f64, DesignError> {
+        let q: Vec<f64> = p.iter().map(|v| v * wmax).collect();
+        obj.value(&q)
+    };
+    let gradient = |p: &[f64]| -> Result<(f64, Vec<f64>), DesignError> {
+        let q: Vec<f64> = p.iter().map(|v| v * wmax).collect();
+        let vg = obj.value_gradient(&q)?;
+        Ok((vg.value, vg.gradient.iter().map(|g| g * wmax).collect()))
+    };
+    observer.stage(&format!("optimising from {source}"));
+    let DesignResult {
+        families,
+        mut starts,
+        mut skipped_starts,
+        ..
+    } = result;
+    match optimise_start(&set, def, &value, &gradient, observer, source, q0) {
+        Ok(sr) => {
+            observer.start_done(1, 1, source, Ok(sr.outcome.value));
+            starts.push(sr);
+        }
+        Err(e @ DesignError::Unsupported { .. }) => {
+            observer.start_done(1, 1, source, Err(&e.to_string()));
+            skipped_starts.push(SkippedStart {
+                source: source.to_owned(),
+                reason: e.to_string(),
+            });
+        }
+        Err(e) => return Err(e),
+    }
+    finish(def, &obj, families, starts, skipped_starts, None)
 }

@@ -11,10 +11,36 @@
 //! in the knots, (D1)). Between those points A(t) is a quadratic with $|\ddot A| \le
 //! \alpha_{\max}$, which can exceed the larger of its end values by at most
 //! $\alpha_{\max}(\Delta/2)^2/8$; the slabs use $A'_{\max} = A_{\max} - \alpha_{\max}\Delta^2/32$,
-//! so a point of the set satisfies the cable-wrap limit *everywhere*. The set is an
-//! intersection of convex sets; its projection is computed by Dykstra's algorithm (Boyle and
-//! Dykstra 1986), which, unlike plain alternating projections, converges to the projection
-//! itself. Nothing is clipped silently: [`DesignLimits::violations`] checks a design exactly
+//! so a point of the set satisfies the cable-wrap limit *everywhere*. A cable wrap within
+//! that margin ($A_{\max} \le \alpha_{\max}\Delta^2/32$) still admits designs (ω ≡ 0): the
+//! slabs then hold the acceleration to $\alpha' = 16A_{\max}/\Delta^2 < \alpha_{\max}$, whose
+//! margin is half the wrap ([`DesignLimits::design_acceleration`]): a subset of the designs
+//! the limits allow, so every design of it meets them, and the caller says so.
+//!
+//! # The projection
+//! The set is a polytope, an intersection of slabs $|c_r^Tp| \le b_r$ all symmetric about
+//! p = 0, so **it is never empty**: ω ≡ 0 meets every limit (p_{N−1} = 0 included). The
+//! Euclidean projection $\min_x \tfrac12\lVert x - p\rVert^2$ over it is a strictly convex QP,
+//! solved exactly by the primal active-set method (Nocedal and Wright 2006, algorithm 16.3)
+//! from a feasible start (the optimiser's current iterate, or 0): every iterate stays in the
+//! set, the objective decreases strictly at every step that moves, and the method ends, in
+//! finitely many steps, at the point that satisfies the KKT conditions, which for a strictly
+//! convex QP is the projection itself. Unlike alternating projections (Dykstra's algorithm,
+//! whose rate degrades without bound as the nearly parallel cable-wrap slabs meet at small
+//! angles), the number of steps does not depend on the angles between the slabs. A cap of
+//! 20 (rows + N) + 100 steps guards against cycling on a degenerate vertex.
+//!
+//! The solve's point meets every slab to round-off; the excess left is removed by shrinking
+//! the point towards 0 by the largest θ ≤ 1 that meets every slab exactly (0 is in every
+//! slab, so θ p is in the set). The result is therefore **always a point of the set**. It is
+//! the projection when the method ended at its KKT point with an excess of at most
+//! [`PROJECTION_TOLERANCE`]; when it did not (the cap reached: on very thin sets, a cable
+//! wrap within a hair of the grid's margin, where many nearly parallel wrap slabs meet), the
+//! point is the last iterate shrunk onto the set and [`ProjectionReport::exact`] says so;
+//! the optimiser counts such projections ([`crate::SpgOutcome::inexact_projections`]), and
+//! its convergence claim holds only without them.
+//!
+//! Nothing is clipped silently: [`DesignLimits::violations`] checks a design exactly
 //! (ω and A at the knots and at A's interior extrema) and names each violated limit.
 
 use crate::error::DesignError;
@@ -52,49 +78,55 @@ impl DesignLimits {
     /// Check the limits themselves.
     ///
     /// # Errors
-    /// Non-positive or non-finite limits; a cable wrap too tight for the acceleration limit
-    /// on the grid (A'_max ≤ 0).
-    pub fn validate(&self, grid: &KnotGrid) -> Result<(), DesignError> {
-        let positive = |key: &str, v: f64| {
+    /// Non-positive or non-finite limits.
+    pub fn validate(&self) -> Result<(), DesignError> {
+        use alignlab_model::units::{DEG, DEG_PER_S};
+        // Named and valued as the analysis file writes them.
+        let positive = |key: &str, v: f64, unit: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
                 Err(DesignError::InvalidValue {
                     key: key.into(),
                     expected: "a finite value > 0".into(),
-                    found: v,
+                    found: v / unit,
                 })
             }
         };
-        positive("design.limits.max_rate", self.max_rate)?;
-        positive("design.limits.max_acceleration", self.max_acceleration)?;
+        positive("sweep.constraints.max_rate_deg_s", self.max_rate, DEG_PER_S)?;
+        positive(
+            "sweep.constraints.max_acceleration_deg_s2",
+            self.max_acceleration,
+            DEG,
+        )?;
         if let Some(a) = self.max_azimuth {
-            positive("design.limits.max_azimuth", a)?;
-            if self.slab_azimuth(grid).is_none() {
-                return Err(DesignError::Infeasible {
-                    key: "design.limits.max_azimuth".into(),
-                    reason: format!(
-                        "{a:e} rad is not above the margin α_max Δ²/32 = {:e} rad the knot grid \
-                         needs (more knots or a wider limit)",
-                        self.margin(grid)
-                    ),
-                });
-            }
+            positive("design.max_azimuth_deg", a, DEG)?;
         }
         Ok(())
     }
 
-    /// The smallest cable-wrap limit the knot grid admits, α_max Δ²/32, rad.
+    /// The margin α_max Δ²/32 the cable-wrap slabs keep from the limit on the grid, rad
+    /// (with the user's acceleration limit).
     #[must_use]
     pub fn margin(&self, grid: &KnotGrid) -> f64 {
         self.max_acceleration * grid.spacing().powi(2) / 32.0
     }
 
-    /// A'_max of (D5), if positive.
+    /// The acceleration limit the feasible set holds the design to, rad/s²: α_max, or, if
+    /// the cable wrap is within the grid's margin ([`DesignLimits::margin`] ≥ A_max),
+    /// α' = 16 A_max/Δ², whose margin is half the wrap (module docs).
+    #[must_use]
+    pub fn design_acceleration(&self, grid: &KnotGrid) -> f64 {
+        match self.max_azimuth {
+            Some(a) if self.margin(grid) >= a => 16.0 * a / grid.spacing().powi(2),
+            _ => self.max_acceleration,
+        }
+    }
+
+    /// A'_max of (D5): the wrap less the margin of the design's acceleration (> 0).
     fn slab_azimuth(&self, grid: &KnotGrid) -> Option<f64> {
-        self.max_azimuth
-            .map(|a| a - self.margin(grid))
-            .filter(|a| *a > 0.0)
+        let margin = self.design_acceleration(grid) * grid.spacing().powi(2) / 32.0;
+        self.max_azimuth.map(|a| a - margin)
     }
 
     /// Every limit the knot rates `q` violate, exactly (beyond [`FEASIBILITY_TOLERANCE`]).
@@ -145,21 +177,43 @@ impl DesignLimits {
     }
 }
 
-/// The slabs of (D5) in the scaled knots, ready to project onto.
+/// The slabs of (D5) in the scaled knots, ready to project onto. Every row r is a slab
+/// $|c_r^T p| \le b_r$ symmetric about p = 0: the box rows $e_j$ (bound 1; the last one
+/// bound 0, an equality, when the design ends at rest), the rate-difference rows
+/// $(e_{j+1} - e_j)/\sqrt2$ (bound $\delta/\sqrt2$) and the cable-wrap rows $a_m/\lVert a_m\rVert$.
 #[derive(Clone, Debug)]
 pub struct FeasibleSet {
     n: usize,
-    /// Upper bound of p_{N-1} (0 at rest, else 1); the lower is its negative.
-    last_bound: f64,
+    ends_at_rest: bool,
     /// δ of the rate-difference slabs.
     delta: f64,
-    /// Rows a_m of the cable-wrap slabs and their bound.
+    /// Rows a_m/‖a_m‖ of the cable-wrap slabs.
     wrap: Vec<Vec<f64>>,
-    wrap_bound: f64,
+    /// Their bounds A'_max/(ω_max ‖a_m‖).
+    wrap_bound: Vec<f64>,
 }
 
-/// The most Dykstra sweeps of one projection.
-const MAX_SWEEPS: usize = 100_000;
+/// The largest excess over a limit (scaled units) the active-set solve may leave to the
+/// final shrink (round-off); a larger one is an error, never clamped.
+pub const PROJECTION_TOLERANCE: f64 = 1e-9;
+
+/// How one projection went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProjectionReport {
+    /// Active-set iterations (one working-set change or one step each).
+    pub iterations: usize,
+    /// The largest excess $|c_r^T p| - b_r$ of the solve's point before the shrink
+    /// (scaled units, 0 if none).
+    pub excess: f64,
+    /// The factor θ ≤ 1 the point was shrunk by onto the limits (1: untouched).
+    pub shrink: f64,
+    /// Whether the point is the projection (the KKT conditions met within round-off). If
+    /// not — the active-set method cycled on a degenerate vertex of a very thin set, or
+    /// left an excess above [`PROJECTION_TOLERANCE`] — the point returned is its last
+    /// iterate shrunk onto the limits: still a point of the set, closer to p than the start
+    /// only in general, and the optimiser counts it.
+    pub exact: bool,
+}
 
 impl FeasibleSet {
     /// The feasible set of `limits` on `grid` (the limits validated).
@@ -167,143 +221,281 @@ impl FeasibleSet {
     /// # Errors
     /// As [`DesignLimits::validate`].
     pub fn new(grid: &KnotGrid, limits: &DesignLimits) -> Result<Self, DesignError> {
-        limits.validate(grid)?;
+        limits.validate()?;
         let n = grid.knots;
         let d = grid.spacing();
         let mut wrap = Vec::new();
-        let mut wrap_bound = f64::INFINITY;
+        let mut wrap_bound = Vec::new();
         if let Some(amax) = limits.slab_azimuth(grid) {
-            wrap_bound = amax / limits.max_rate;
+            let bound = amax / limits.max_rate;
             // A(t_i) = Σ trapezoids; A(t_i + Δ/2) = A(t_i) + Δ(3 q_i + q_{i+1})/8.
             let mut knot = vec![0.0; n];
+            let mut push = |row: &[f64]| {
+                let norm = dot(row, row).sqrt();
+                wrap.push(row.iter().map(|v| v / norm).collect());
+                wrap_bound.push(bound / norm);
+            };
             for i in 0..n - 1 {
                 let mut mid = knot.clone();
                 mid[i] += 3.0 * d / 8.0;
                 mid[i + 1] += d / 8.0;
-                wrap.push(mid);
+                push(&mid);
                 knot[i] += 0.5 * d;
                 knot[i + 1] += 0.5 * d;
-                wrap.push(knot.clone());
+                push(&knot);
             }
         }
         Ok(Self {
             n,
-            last_bound: if limits.ends_at_rest { 0.0 } else { 1.0 },
-            delta: limits.max_acceleration * d / limits.max_rate,
+            ends_at_rest: limits.ends_at_rest,
+            delta: limits.design_acceleration(grid) * d / limits.max_rate,
             wrap,
             wrap_bound,
         })
     }
 
-    /// Whether the scaled knots satisfy every set to `tol`.
-    fn contains(&self, p: &[f64], tol: f64) -> bool {
-        p[..self.n - 1].iter().all(|v| v.abs() <= 1.0 + tol)
-            && p[self.n - 1].abs() <= self.last_bound + tol
-            && p.windows(2)
-                .all(|w| (w[1] - w[0]).abs() <= self.delta + tol)
-            && self
-                .wrap
-                .iter()
-                .all(|a| dot(a, p).abs() <= self.wrap_bound + tol)
+    /// Number of knots.
+    #[must_use]
+    pub fn knots(&self) -> usize {
+        self.n
     }
 
-    /// The Euclidean projection of the scaled knots `p` (Dykstra's algorithm).
+    /// Number of slabs (rows).
+    fn rows(&self) -> usize {
+        2 * self.n - 1 + self.wrap.len()
+    }
+
+    /// Whether row r is the equality p_{N−1} = 0.
+    fn is_equality(&self, r: usize) -> bool {
+        self.ends_at_rest && r == self.n - 1
+    }
+
+    /// $c_r^T v$.
+    fn row_dot(&self, r: usize, v: &[f64]) -> f64 {
+        let n = self.n;
+        if r < n {
+            v[r]
+        } else if r < 2 * n - 1 {
+            let j = r - n;
+            (v[j + 1] - v[j]) * std::f64::consts::FRAC_1_SQRT_2
+        } else {
+            dot(&self.wrap[r - (2 * n - 1)], v)
+        }
+    }
+
+    /// $b_r$.
+    fn bound(&self, r: usize) -> f64 {
+        let n = self.n;
+        if r < n {
+            if self.is_equality(r) { 0.0 } else { 1.0 }
+        } else if r < 2 * n - 1 {
+            self.delta * std::f64::consts::FRAC_1_SQRT_2
+        } else {
+            self.wrap_bound[r - (2 * n - 1)]
+        }
+    }
+
+    /// `out` = sign · c_r (dense).
+    fn row_into(&self, r: usize, sign: f64, out: &mut [f64]) {
+        let n = self.n;
+        out.fill(0.0);
+        if r < n {
+            out[r] = sign;
+        } else if r < 2 * n - 1 {
+            let j = r - n;
+            out[j] = -sign * std::f64::consts::FRAC_1_SQRT_2;
+            out[j + 1] = sign * std::f64::consts::FRAC_1_SQRT_2;
+        } else {
+            for (o, a) in out.iter_mut().zip(&self.wrap[r - (2 * n - 1)]) {
+                *o = sign * a;
+            }
+        }
+    }
+
+    /// The largest excess $|c_r^T p| - b_r$ over every slab (≤ 0 inside the set).
+    #[must_use]
+    pub fn excess(&self, p: &[f64]) -> f64 {
+        (0..self.rows()).fold(f64::NEG_INFINITY, |m, r| {
+            m.max(self.row_dot(r, p).abs() - self.bound(r))
+        })
+    }
+
+    /// The Euclidean projection of the scaled knots `p` onto the set (the exact solution
+    /// of the QP, module docs), started from the feasible point 0.
     ///
     /// # Errors
-    /// [`DesignError::Infeasible`] when the sweeps do not converge to a point of the set
-    /// (the limits admit no design, e.g. ends at rest with too small an acceleration).
+    /// None in practice (the signature is shared with the optimiser's calls); the point is
+    /// always in the set (module docs).
     pub fn project(&self, p: &[f64]) -> Result<Vec<f64>, DesignError> {
         let mut x = Vec::new();
-        self.project_into(p, &mut x, &mut ProjectionWorkspace::default())?;
+        self.project_into(p, None, &mut x, &mut ProjectionWorkspace::default())?;
         Ok(x)
     }
 
-    /// [`FeasibleSet::project`] into `x`, with the buffers of `ws` (no allocation once they
-    /// have grown to the set's size).
+    /// [`FeasibleSet::project`] into `x` with the buffers of `ws`, started from `start` if
+    /// it is a point of the set (a warm start: the optimiser's current iterate, whose
+    /// active limits are near those of the projection), else from 0.
     ///
-    /// Dykstra keeps one increment per set; the increment of a set is zero outside the
-    /// coordinates its projection moves, so the rate-difference slab of knots (j, j + 1)
-    /// keeps two numbers, the box and the cable-wrap slabs N each (the same arithmetic as
-    /// full-length increments, bit for bit).
+    /// The primal active-set method for $\min \tfrac12\lVert x - p\rVert^2$ subject to the
+    /// slabs (Nocedal and Wright 2006, algorithm 16.3), with the working set's Gram matrix
+    /// $C_WC_W^T$ kept as a Cholesky factor (a row appended in O(|W|n); rebuilt when one
+    /// leaves). Iteration: the equality-constrained minimiser $x^* = p - C_W^T\mu$ with
+    /// $C_WC_W^T\mu = C_Wp - b_W$; if $x^* = x$ and every inequality's μ ≥ 0 the point is the
+    /// projection (KKT), else the most negative μ leaves the working set; if $x^* \ne x$, the
+    /// longest feasible step towards $x^*$ is taken and the slab that stops it joins.
     ///
     /// # Errors
     /// As [`FeasibleSet::project`].
     pub fn project_into(
         &self,
         p: &[f64],
+        start: Option<&[f64]>,
         x: &mut Vec<f64>,
         ws: &mut ProjectionWorkspace,
-    ) -> Result<(), DesignError> {
+    ) -> Result<ProjectionReport, DesignError> {
         let n = self.n;
+        let rows = self.rows();
         x.clear();
-        x.extend_from_slice(p);
-        // Increments: the box (n), the n − 1 slabs (2 each), the cable-wrap slabs (n each).
-        let len = n + 2 * (n - 1) + n * self.wrap.len();
-        ws.incr.clear();
-        ws.incr.resize(len, 0.0);
-        ws.w.clear();
-        ws.w.resize(n, 0.0);
-        let (boxed, rest) = ws.incr.split_at_mut(n);
-        let (slabs, wraps) = rest.split_at_mut(2 * (n - 1));
-        let w = &mut ws.w;
-        for _ in 0..MAX_SWEEPS {
-            let mut moved = 0.0f64;
-            // The box.
-            for (i, (xi, inc)) in x.iter_mut().zip(boxed.iter_mut()).enumerate() {
-                let wi = *xi + *inc;
-                let l = if i + 1 == n { self.last_bound } else { 1.0 };
-                let projected = wi.clamp(-l, l);
-                *inc = wi - projected;
-                moved = moved.max((projected - *xi).abs());
-                *xi = projected;
-            }
-            // |x_{j+1} − x_j| ≤ δ.
-            for (j, inc) in slabs.chunks_exact_mut(2).enumerate() {
-                let (w0, w1) = (x[j] + inc[0], x[j + 1] + inc[1]);
-                let diff = w1 - w0;
-                let excess = diff.abs() - self.delta;
-                let (n0, n1) = if excess > 0.0 {
-                    let shift = 0.5 * excess * diff.signum();
-                    (w0 + shift, w1 - shift)
-                } else {
-                    (w0, w1)
-                };
-                inc[0] = w0 - n0;
-                inc[1] = w1 - n1;
-                moved = moved.max((n0 - x[j]).abs()).max((n1 - x[j + 1]).abs());
-                x[j] = n0;
-                x[j + 1] = n1;
-            }
-            // |a_m^T x| ≤ A'_max / ω_max.
-            for (a, inc) in self.wrap.iter().zip(wraps.chunks_exact_mut(n)) {
-                for ((wi, xi), ii) in w.iter_mut().zip(x.iter()).zip(inc.iter()) {
-                    *wi = xi + ii;
-                }
-                let aw = dot(a, w);
-                let excess = aw.abs() - self.wrap_bound;
-                let k = if excess > 0.0 {
-                    excess * aw.signum() / dot(a, a)
-                } else {
-                    0.0
-                };
-                for (((xi, ii), wi), ai) in x.iter_mut().zip(inc.iter_mut()).zip(w.iter()).zip(a) {
-                    let projected = wi - k * ai;
-                    *ii = wi - projected;
-                    moved = moved.max((projected - *xi).abs());
-                    *xi = projected;
+        match start {
+            Some(s) if s.len() == n && self.excess(s) <= PROJECTION_TOLERANCE => {
+                x.extend_from_slice(s);
+                if self.ends_at_rest {
+                    x[n - 1] = 0.0;
                 }
             }
-            if moved <= 1e-14 && self.contains(x, 1e-12) {
-                return Ok(());
+            _ => x.resize(n, 0.0),
+        }
+        ws.reset(n, rows);
+        // The equality, then the slabs active at the start.
+        if self.ends_at_rest {
+            ws.add(self, n - 1, 1.0);
+        }
+        for r in 0..rows {
+            if self.is_equality(r) {
+                continue;
+            }
+            let v = self.row_dot(r, x);
+            if v.abs() >= self.bound(r) - 1e-12 {
+                ws.add(self, r, v.signum());
             }
         }
-        Err(DesignError::Infeasible {
-            key: "design.limits".into(),
-            reason: format!(
-                "the projection onto the limits did not converge in {MAX_SWEEPS} sweeps \
-                 (no design meets every limit at once?)"
-            ),
+        let cap = 20 * (rows + n) + 100;
+        // A step below round-off of the point's scale is no step.
+        let still = 1e-14 * p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        let mut iterations = 0;
+        let mut exact = true;
+        loop {
+            iterations += 1;
+            if iterations > cap {
+                exact = false;
+                break;
+            }
+            ws.solve(p);
+            let mut step = 0.0f64;
+            for ((si, t), xi) in ws.s.iter_mut().zip(&ws.target).zip(x.iter()) {
+                *si = t - xi;
+                step = step.max(si.abs());
+            }
+            if step <= still {
+                // KKT: leave if every inequality multiplier is ≥ 0, else drop the most
+                // negative one.
+                let worst = ws
+                    .active
+                    .iter()
+                    .zip(&ws.mu)
+                    .enumerate()
+                    .filter(|(_, ((r, _), _))| !self.is_equality(*r))
+                    .min_by(|a, b| a.1.1.total_cmp(b.1.1))
+                    .map(|(k, (_, m))| (k, *m));
+                match worst {
+                    Some((k, m)) if m < -1e-12 => {
+                        ws.remove(self, k);
+                        // A row set aside as dependent on the old working set may not be
+                        // on the new one.
+                        ws.ignored.fill(false);
+                    }
+                    _ => break,
+                }
+                continue;
+            }
+            let s_norm = dot(&ws.s, &ws.s).sqrt();
+            let mut alpha = 1.0;
+            let mut block = None;
+            for r in 0..rows {
+                if ws.member[r] || ws.ignored[r] {
+                    continue;
+                }
+                let cs = self.row_dot(r, &ws.s);
+                if cs.abs() <= 1e-12 * s_norm {
+                    continue;
+                }
+                let side = cs.signum();
+                let slack = (self.bound(r) - side * self.row_dot(r, x)).max(0.0);
+                let a = slack / cs.abs();
+                if a < alpha {
+                    alpha = a;
+                    block = Some((r, side));
+                }
+            }
+            for (xi, si) in x.iter_mut().zip(&ws.s) {
+                *xi += alpha * si;
+            }
+            // A blocking row numerically dependent on the working set (the step barely
+            // moves along it) is left out of this solve; any excess it leaves is measured
+            // below.
+            if let Some((r, side)) = block
+                && !ws.add(self, r, side)
+            {
+                ws.ignored[r] = true;
+            }
+        }
+        if self.ends_at_rest {
+            x[n - 1] = 0.0;
+        }
+        // Round-off: the point may exceed a slab by a few ulps. It is shrunk towards 0 (a
+        // point of every slab, all symmetric about 0) by the largest θ ≤ 1 that meets every
+        // slab exactly; an excess beyond PROJECTION_TOLERANCE marks the point inexact.
+        let excess = self.excess(x).max(0.0);
+        if excess > PROJECTION_TOLERANCE {
+            exact = false;
+        }
+        let shrink = self.shrink_onto(x);
+        Ok(ProjectionReport {
+            iterations,
+            excess,
+            shrink,
+            exact,
         })
+    }
+}
+
+impl FeasibleSet {
+    /// Shrink `x` towards 0 by the largest θ ≤ 1 that meets every slab exactly (0 meets
+    /// them all, so θ exists); returns θ (1: `x` was in the set). The optimiser applies it
+    /// to its steps, convex combinations of points of the set that round-off may push a few
+    /// ulps out.
+    pub fn shrink_onto(&self, x: &mut Vec<f64>) -> f64 {
+        if self.excess(x) <= 0.0 {
+            return 1.0;
+        }
+        let mut theta = 1.0f64;
+        for r in 0..self.rows() {
+            let v = self.row_dot(r, x).abs();
+            if v > self.bound(r) {
+                theta = theta.min(self.bound(r) / v);
+            }
+        }
+        // θ from the ratios leaves at most an ulp or two: shrink by 2ᵏ ulps more until
+        // every slab holds (0 holds them all, so this ends).
+        let mut y: Vec<f64> = x.iter().map(|v| v * theta).collect();
+        let mut ulps = 2.0;
+        while self.excess(&y) > 0.0 {
+            theta *= 1.0 - ulps * f64::EPSILON;
+            ulps *= 2.0;
+            y = x.iter().map(|v| v * theta).collect();
+        }
+        *x = y;
+        theta
     }
 }
 
@@ -311,8 +503,129 @@ impl FeasibleSet {
 /// (the optimiser projects two or three times per iteration).
 #[derive(Clone, Debug, Default)]
 pub struct ProjectionWorkspace {
-    incr: Vec<f64>,
-    w: Vec<f64>,
+    n: usize,
+    /// The working set: (row, sign) with sign · c_r^T x ≤ b_r active.
+    active: Vec<(usize, f64)>,
+    /// Its signed dense rows, |W| × n.
+    dense: Vec<f64>,
+    /// Its bounds b_r.
+    bounds: Vec<f64>,
+    /// Lower-triangular Cholesky factor of C_W C_W^T, row k holding k + 1 entries, packed.
+    chol: Vec<f64>,
+    member: Vec<bool>,
+    ignored: Vec<bool>,
+    mu: Vec<f64>,
+    target: Vec<f64>,
+    s: Vec<f64>,
+    row: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl ProjectionWorkspace {
+    fn reset(&mut self, n: usize, rows: usize) {
+        self.n = n;
+        self.active.clear();
+        self.dense.clear();
+        self.bounds.clear();
+        self.chol.clear();
+        self.member.clear();
+        self.member.resize(rows, false);
+        self.ignored.clear();
+        self.ignored.resize(rows, false);
+        self.s.clear();
+        self.s.resize(n, 0.0);
+        self.target.clear();
+        self.target.resize(n, 0.0);
+        self.row.clear();
+        self.row.resize(n, 0.0);
+    }
+
+    /// Append row r with `sign` to the working set and the factor; false (and nothing
+    /// changed) if it is numerically dependent on the rows already there.
+    fn add(&mut self, set: &FeasibleSet, r: usize, sign: f64) -> bool {
+        let n = self.n;
+        let k = self.active.len();
+        let mut row = std::mem::take(&mut self.row);
+        set.row_into(r, sign, &mut row);
+        // l = L⁻¹ C_W c by forward substitution.
+        self.tmp.clear();
+        let mut off = 0;
+        for i in 0..k {
+            let ci = &self.dense[i * n..(i + 1) * n];
+            let mut v = dot(ci, &row);
+            for j in 0..i {
+                v -= self.chol[off + j] * self.tmp[j];
+            }
+            v /= self.chol[off + i];
+            self.tmp.push(v);
+            off += i + 1;
+        }
+        let cc = dot(&row, &row);
+        let d2 = cc - dot(&self.tmp, &self.tmp);
+        let ok = d2 > 1e-12 * cc;
+        if ok {
+            self.chol.extend_from_slice(&self.tmp);
+            self.chol.push(d2.sqrt());
+            self.dense.extend_from_slice(&row);
+            self.bounds.push(set.bound(r));
+            self.active.push((r, sign));
+            self.member[r] = true;
+        }
+        self.row = row;
+        ok
+    }
+
+    /// Remove the k-th member of the working set (the factor rebuilt).
+    fn remove(&mut self, set: &FeasibleSet, k: usize) {
+        let mut keep = std::mem::take(&mut self.active);
+        let (r, _) = keep.remove(k);
+        self.member[r] = false;
+        for (rr, _) in &keep {
+            self.member[*rr] = false;
+        }
+        self.dense.clear();
+        self.bounds.clear();
+        self.chol.clear();
+        for (rr, sign) in keep {
+            // Independent before, independent now (a subset).
+            let _ = self.add(set, rr, sign);
+        }
+    }
+
+    /// μ of the working set and x* = p − C_Wᵀμ into `target`.
+    fn solve(&mut self, p: &[f64]) {
+        let n = self.n;
+        let k = self.active.len();
+        // y = L⁻¹ (C_W p − b_W), then μ = L⁻ᵀ y.
+        self.mu.clear();
+        let mut off = 0;
+        for i in 0..k {
+            let ci = &self.dense[i * n..(i + 1) * n];
+            let mut v = dot(ci, p) - self.bounds[i];
+            for j in 0..i {
+                v -= self.chol[off + j] * self.mu[j];
+            }
+            v /= self.chol[off + i];
+            self.mu.push(v);
+            off += i + 1;
+        }
+        // Back substitution with Lᵀ (row i of L starts at i(i+1)/2).
+        for i in (0..k).rev() {
+            let mut v = self.mu[i];
+            for j in i + 1..k {
+                v -= self.chol[j * (j + 1) / 2 + i] * self.mu[j];
+            }
+            self.mu[i] = v / self.chol[i * (i + 1) / 2 + i];
+        }
+        self.target.copy_from_slice(p);
+        for i in 0..k {
+            let ci = &self.dense[i * n..(i + 1) * n];
+            let m = self.mu[i];
+            for (t, c) in self.target.iter_mut().zip(ci) {
+                *t -= m * c;
+            }
+        }
+    }
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -320,7 +633,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn limits() -> DesignLimits {
@@ -377,7 +690,7 @@ mod tests {
             let p: Vec<f64> = (0..12)
                 .map(|j| 1.5 * ((j as f64) * 0.7 + f64::from(k)).sin())
                 .collect();
-            set.project_into(&p, &mut x, &mut ws).unwrap();
+            set.project_into(&p, None, &mut x, &mut ws).unwrap();
             assert_eq!(x, set.project(&p).unwrap(), "point {k}");
         }
     }
@@ -396,6 +709,207 @@ mod tests {
                 "max_azimuth",
                 "ends_at_rest"
             ]
+        );
+    }
+    /// The limit sets of [`limit_sets`] that are not random: the issue's cases.
+    pub(crate) const FIXED_CASES: usize = 52;
+
+    /// Shrink `z` towards 0 onto every slab (0 is in each): a point of the set built
+    /// without the projection.
+    pub(crate) fn shrunk_into(set: &FeasibleSet, z: &[f64]) -> Vec<f64> {
+        let mut theta = 1.0f64;
+        for r in 0..set.rows() {
+            let v = set.row_dot(r, z).abs();
+            if v > set.bound(r) {
+                theta = theta.min(set.bound(r) / v);
+            }
+        }
+        let mut y: Vec<f64> = z.iter().map(|v| v * theta * (1.0 - 1e-12)).collect();
+        if set.ends_at_rest {
+            let n = y.len();
+            y[n - 1] = 0.0;
+            // Re-shrink: zeroing the last knot moves its difference and wrap rows.
+            let e = set.excess(&y);
+            if e > 0.0 {
+                return shrunk_into(set, &y);
+            }
+        }
+        y
+    }
+
+    /// The limit sets of the sweep: the cases that defeated alternating projections first
+    /// (rate 1.5 °/s, T = 360 s, N = 32, accelerations 0.01-0.1 °/s², cable wraps of 180°
+    /// and 360°, N = 124-128, T = 10 s, a rate of 1e6 °/s, 0.8 °/s with 0.03-0.08 °/s²
+    /// over 600 s), then random ones (log-uniform rate, acceleration, T; N in 8-128; no
+    /// wrap, or a wrap from just above the grid's margin to 1000 revolutions; at rest or
+    /// not), with the at-rest corners: too little acceleration to reach the rate limit and
+    /// come back (δ(N − 1) < 2), a wrap a hair above the margin, and one within it.
+    pub(crate) fn limit_sets() -> Vec<(KnotGrid, DesignLimits)> {
+        use rand::{Rng, SeedableRng};
+        let deg = std::f64::consts::PI / 180.0;
+        let mut out = Vec::new();
+        let case = |n: usize, t: f64, rate: f64, acc: f64, wrap: Option<f64>, rest: bool| {
+            (
+                KnotGrid::new(n, t).unwrap(),
+                DesignLimits {
+                    max_rate: rate * deg,
+                    max_acceleration: acc * deg,
+                    max_azimuth: wrap.map(|w| w * deg),
+                    ends_at_rest: rest,
+                },
+            )
+        };
+        for acc in [0.01, 0.02, 0.03, 0.05, 0.08, 0.1, 0.2, 1.0] {
+            for (wrap, rest) in [(None, false), (Some(180.0), false), (Some(360.0), true)] {
+                out.push(case(32, 360.0, 1.5, acc, wrap, rest));
+            }
+            out.push(case(32, 600.0, 0.8, acc, None, false));
+            out.push(case(32, 600.0, 0.8, acc, Some(360.0), true));
+        }
+        for n in 124..=128 {
+            out.push(case(n, 360.0, 1.5, 1.0, None, false));
+            out.push(case(n, 360.0, 1.5, 0.1, Some(360.0), true));
+        }
+        out.push(case(32, 10.0, 1.5, 1.0, None, true));
+        out.push(case(32, 360.0, 1e6, 1.0, Some(720.0), false));
+        assert_eq!(out.len(), FIXED_CASES);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let log = |rng: &mut rand_chacha::ChaCha8Rng, lo: f64, hi: f64| {
+            (rng.random_range(lo.ln()..hi.ln())).exp()
+        };
+        while out.len() < 260 {
+            let n = rng.random_range(8..=128usize);
+            let t = log(&mut rng, 10.0, 3000.0);
+            let rate = log(&mut rng, 1e-3, 1e6);
+            let rest = rng.random_bool(0.5);
+            let grid = KnotGrid::new(n, t).unwrap();
+            let d = grid.spacing();
+            // Sometimes the at-rest corner: δ(N − 1) below 2 (δ = α Δ / ω_max).
+            let acc = if rng.random_bool(0.2) {
+                rate * rng.random_range(0.05..2.0) / (d * (n - 1) as f64)
+            } else {
+                log(&mut rng, 1e-3, 10.0)
+            };
+            let margin = acc * deg * d * d / 32.0 / deg;
+            let wrap = match rng.random_range(0..5) {
+                0 => None,
+                1 => Some(margin * (1.0 + log(&mut rng, 1e-6, 1e-2))),
+                // Within the margin: the acceleration is held to α' (module docs).
+                2 => Some(margin * log(&mut rng, 1e-4, 1.0)),
+                _ => Some(log(&mut rng, margin * 1.01, margin.max(1.0) * 3.6e5)),
+            };
+            out.push(case(n, t, rate, acc, wrap, rest));
+        }
+        out
+    }
+
+    /// Every limit set: the projection's point is in the set and meets the limits of
+    /// [`DesignLimits::violations`], always. Where it is exact (every fixed case; all but
+    /// the thinnest random cable wraps, at most a tenth of the points, listed on stderr) it
+    /// met every slab after at most a round-off shrink (excess before it ≤ 1e-10 of the
+    /// point's scale), is idempotent, and satisfies the variational
+    /// inequality that characterises the Euclidean projection onto a convex set,
+    /// (p − x)ᵀ(y − x) ≤ 0 for every y of the set (here: 0, points built by shrinking, and
+    /// the other projections).
+    #[test]
+    fn the_projection_meets_every_feasible_limit_set() {
+        use rand::{Rng, SeedableRng};
+        let sets = limit_sets();
+        assert!(sets.len() >= 200);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut worst_excess = 0.0f64;
+        let mut most_iterations = 0;
+        let mut inexact = Vec::new();
+        'set: for (k, (grid, lim)) in sets.iter().enumerate() {
+            let set = FeasibleSet::new(grid, lim).unwrap_or_else(|e| panic!("set {k}: {e}"));
+            let n = grid.knots;
+            let mut ws = ProjectionWorkspace::default();
+            let points: Vec<Vec<f64>> = (0..4)
+                .map(|i| {
+                    let scale = [0.5, 2.0, 30.0, 1e3][i];
+                    (0..n)
+                        .map(|_| scale * rng.random_range(-1.0..1.0))
+                        .collect()
+                })
+                .collect();
+            let mut projected = Vec::new();
+            for (i, p) in points.iter().enumerate() {
+                let mut x = Vec::new();
+                let warm = projected.last().map(Vec::as_slice);
+                let rep = set
+                    .project_into(p, warm, &mut x, &mut ws)
+                    .unwrap_or_else(|e| panic!("set {k} ({grid:?}, {lim:?}) point {i}: {e}"));
+                // Whatever the solve did, the point is in the set.
+                assert!(set.excess(&x) <= 0.0, "set {k} point {i}: not in the set");
+                let q: Vec<f64> = x.iter().map(|v| v * lim.max_rate).collect();
+                let v = lim.violations(grid, &q);
+                assert!(v.is_empty(), "set {k} point {i}: {v:?}");
+                if !rep.exact {
+                    assert!(k >= FIXED_CASES, "set {k} point {i}: not exact");
+                    inexact.push((k, i));
+                    continue 'set;
+                }
+                worst_excess = worst_excess.max(rep.excess);
+                most_iterations = most_iterations.max(rep.iterations);
+                let scale = p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                assert!(
+                    rep.excess <= 1e-10 * scale,
+                    "set {k} point {i}: excess {}",
+                    rep.excess
+                );
+                // Cold and warm starts agree.
+                let cold = set.project(p).unwrap();
+                let gap = cold
+                    .iter()
+                    .zip(&x)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(
+                    gap <= 1e-6 * scale,
+                    "set {k} point {i}: warm and cold differ by {gap}"
+                );
+                let again = set.project(&x).unwrap();
+                let gap = again
+                    .iter()
+                    .zip(&x)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(
+                    gap <= 1e-6 * scale,
+                    "set {k} point {i}: not idempotent ({gap})"
+                );
+                projected.push(x);
+            }
+            let mut others: Vec<Vec<f64>> = vec![vec![0.0; n]];
+            others.extend(points.iter().map(|z| shrunk_into(&set, z)));
+            others.extend(projected.iter().cloned());
+            for y in &others {
+                assert!(set.excess(y) <= 0.0, "set {k}: a test point is outside");
+            }
+            for (i, (p, x)) in points.iter().zip(&projected).enumerate() {
+                let scale = p.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for y in &others {
+                    let vi: f64 = p
+                        .iter()
+                        .zip(x)
+                        .zip(y)
+                        .map(|((pi, xi), yi)| (pi - xi) * (yi - xi))
+                        .sum();
+                    assert!(
+                        vi <= 1e-5 * scale,
+                        "set {k} point {i}: (p − x)ᵀ(y − x) = {vi}"
+                    );
+                }
+            }
+        }
+        eprintln!(
+            "{} limit sets: worst excess before the shrink {worst_excess:e}, most iterations \
+             {most_iterations}; inexact (set, point): {inexact:?}",
+            sets.len()
+        );
+        // The random thin wraps aside, every projection is exact.
+        assert!(
+            inexact.len() * 10 <= sets.len(),
+            "{} inexact",
+            inexact.len()
         );
     }
 }

@@ -9,23 +9,27 @@
 //! $$ \sigma\sqrt{\chi^2_{n,0.025}/n} \le \mathrm{RMS} \le \sigma\sqrt{\chi^2_{n,0.975}/n}
 //!    \quad (D6) $$
 //!
-//! (Wilson-Hilferty quantiles, [`chi_square_quantile`]). The NEES of the estimated states
-//! is reported with its own interval ([`nees_interval`]), and so is every state's own
+//! (Wilson-Hilferty quantiles, [`chi_square_quantile`], from 100 degrees of freedom on;
+//! below, where the approximation loses accuracy and at one degree of freedom turns
+//! negative, the exact quantiles, [`chi_square_quantile_exact`]: any run count has its
+//! interval). The NEES of the estimated states is reported with its own interval (the
+//! filter's [`alignlab_filter::nees_interval`], with the same quantiles), and so is every state's own
 //! normalised error $\overline{e_i^2/P_{ii}}$ (one degree of freedom per run: its 95 %
 //! interval is $\chi^2_{n,0.025}/n$ to $\chi^2_{n,0.975}/n$), which tells *which* states
 //! carry an excess of the NEES.
 
 use crate::error::DesignError;
+use alignlab_filter::noise_fit::chi_square_quantile_exact;
 use alignlab_filter::{
-    FilterSetup, MonteCarloConfig, Scheme, chi_square_quantile, monte_carlo, nees_interval,
-    simulate_truth,
+    FilterSetup, MonteCarloConfig, Scheme, chi_square_quantile, monte_carlo, simulate_truth,
 };
 use alignlab_model::{PlatformModel, RotationProfile, State};
 use alignlab_sweep::EvalSettings;
 use serde::{Deserialize, Serialize};
 
-/// The fewest runs a verification may have.
-pub const MIN_RUNS: usize = 500;
+/// The fewest runs a verification may have. Any count is flown; the intervals it returns
+/// say how much so few runs can show (the caller states the caveat for small counts).
+pub const MIN_RUNS: usize = 1;
 
 /// Monte Carlo settings of the verification.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -143,9 +147,8 @@ pub fn fly(
     let n = out.len() as f64;
     let ms = out.iter().map(|r| r[0].error[py].powi(2)).sum::<f64>() / n;
     let rms = ms.sqrt();
-    const Z975: f64 = 1.959_964;
-    let lo = phi_y_bound * (chi_square_quantile(n, -Z975) / n).sqrt();
-    let hi = phi_y_bound * (chi_square_quantile(n, Z975) / n).sqrt();
+    let (lo, hi) = interval(config.runs, 1);
+    let (lo, hi) = (phi_y_bound * lo.sqrt(), phi_y_bound * hi.sqrt());
     let nees_mean = out.iter().map(|r| r[0].nees).sum::<f64>() / n;
     let state_nees = settings
         .estimated
@@ -167,12 +170,35 @@ pub fn fly(
         rms_interval: (lo, hi),
         agrees: (lo..=hi).contains(&rms),
         nees_mean,
-        nees_interval: nees_interval(config.runs, settings.estimated.len()),
+        nees_interval: interval(config.runs, settings.estimated.len()),
         phi_y_mean: out.iter().map(|r| r[0].error[py]).sum::<f64>() / n,
         phi_y_filter_sigma: (out.iter().map(|r| r[0].variance[py]).sum::<f64>() / n).sqrt(),
         state_nees,
-        state_nees_interval: nees_interval(config.runs, 1),
+        state_nees_interval: interval(config.runs, 1),
     })
+}
+
+/// The 95 % interval of the mean of `runs` draws of χ² with `states` degrees of freedom
+/// each (the NEES; φy's RMS² / σ² with one): χ²_{ν,0.025}/n to χ²_{ν,0.975}/n with
+/// ν = runs × states, by Wilson-Hilferty from ν = 100 on (as the filter's
+/// [`alignlab_filter::nees_interval`]) and exactly below.
+#[must_use]
+pub fn interval(runs: usize, states: usize) -> (f64, f64) {
+    const Z975: f64 = 1.959_964;
+    let nu = runs.saturating_mul(states);
+    let n = runs as f64;
+    if nu >= 100 {
+        let nu = nu as f64;
+        (
+            chi_square_quantile(nu, -Z975) / n,
+            chi_square_quantile(nu, Z975) / n,
+        )
+    } else {
+        (
+            chi_square_quantile_exact(nu, 0.025) / n,
+            chi_square_quantile_exact(nu, 0.975) / n,
+        )
+    }
 }
 
 /// The study of the EKF's consistency on the optimum: the optimum flown again with one

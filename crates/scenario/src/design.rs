@@ -13,7 +13,8 @@
 //! seed = 1
 //! max_iterations = 300             # SPG iterations per start
 //! tolerance = 1e-6                 # projected-gradient norm that ends a start
-//! monte_carlo_runs = 500           # EKF runs flying the optimum (≥ 500; 0: none)
+//! monte_carlo_runs = 500           # EKF runs flying the optimum (0: none; below 500 the
+//!                                  # report states how little so few runs can confirm)
 //! truth_substeps = 10
 //! consistency_runs = 2000          # the optimum's NEES study (default 0: none)
 //! consistency_prior_scale = 0.1    # its flight with every prior σ scaled by this
@@ -32,7 +33,7 @@
 use crate::error::ScenarioError;
 use crate::{FileSource, RawFile};
 use alignlab_design::{
-    ConsistencyConfig, DesignDefinition, DesignLimits, FamilySearch, KnotGrid, MIN_RUNS, SpgConfig,
+    ConsistencyConfig, DesignDefinition, DesignLimits, FamilySearch, KnotGrid, SpgConfig,
     VerifyConfig,
 };
 use alignlab_model::units::DEG;
@@ -154,19 +155,9 @@ pub(crate) fn resolve(
         max_azimuth,
         ends_at_rest: d.ends_at_rest.unwrap_or(false),
     };
-    limits.validate(&grid).map_err(|e| match e {
-        // The only infeasible limit is the cable wrap: named and stated as the user wrote it.
-        alignlab_design::DesignError::Infeasible { .. } => ScenarioError::invalid(
-            "design.max_azimuth_deg",
-            format!(
-                "a limit above the margin α_max Δ²/32 = {} ° the knot grid needs (more knots \
-                 or a wider limit)",
-                limits.margin(&grid) / DEG
-            ),
-            d.max_azimuth_deg.unwrap_or(f64::NAN),
-        ),
-        other => ScenarioError::invalid("design", "valid limits", other),
-    })?;
+    limits
+        .validate()
+        .map_err(|e| ScenarioError::invalid("design", "valid limits", e))?;
     let tolerance = d.tolerance.unwrap_or(1e-6);
     if !(tolerance.is_finite() && tolerance > 0.0) {
         return Err(ScenarioError::invalid(
@@ -176,13 +167,6 @@ pub(crate) fn resolve(
         ));
     }
     let runs = count("monte_carlo_runs", d.monte_carlo_runs, 500, 0, 1_000_000)?;
-    if runs != 0 && runs < MIN_RUNS {
-        return Err(ScenarioError::invalid(
-            "design.monte_carlo_runs",
-            format!("0 (no verification) or at least {MIN_RUNS}"),
-            runs,
-        ));
-    }
     let seed = |key: &str, v: Option<i64>, default: i64| {
         let v = v.unwrap_or(default);
         u64::try_from(v)
@@ -222,13 +206,6 @@ pub(crate) fn resolve(
                 "design.consistency_runs",
                 "0 when there is no Monte Carlo (design.monte_carlo_runs = 0)",
                 study_runs,
-            ));
-        }
-        (n, _) if n < MIN_RUNS => {
-            return Err(ScenarioError::invalid(
-                "design.consistency_runs",
-                format!("0 (no study) or at least {MIN_RUNS}"),
-                n,
             ));
         }
         (n, _) => Some(ConsistencyConfig {
