@@ -86,7 +86,7 @@ pub fn analysis_noting_model(file: &Path, set: &[String], quiet: bool) -> anyhow
             .collect::<Result<Vec<_>, _>>()?;
         // The file resolved, so it parses and the overrides apply.
         if !alignlab_scenario::names_model(&text, &overrides).unwrap_or(true) {
-            eprintln!("{}", default_model_note(file));
+            crate::output::note(&default_model_note(file));
         }
     }
     Ok(a)

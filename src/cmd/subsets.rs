@@ -418,7 +418,7 @@ pub fn text(out: &SubsetsOutput) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>10} | {:>9} {:>9} {:>9} | {:>10} {:>10} {}",
+        "  {:>4}  {:<28} {:>6} {:>4} {:>10} | {:>9} {:>9} {:>9} | {:>10} | {:>9} {:>9} {:>9} | {:>10} {:>10} τ",
         "#",
         "subset",
         "states",
@@ -433,7 +433,6 @@ pub fn text(out: &SubsetsOutput) -> String {
         "φz",
         "τ bound",
         "τ total",
-        "τ"
     );
     for (k, r) in shown_rows(out) {
         let _ = writeln!(
@@ -489,7 +488,7 @@ pub fn write_figures(
     let chart = BarChart::new(
         categories,
         "",
-        &format!("{} ({}, log scale)", out.target.symbol(), unit.symbol()),
+        format!("{} ({}, log scale)", out.target.symbol(), unit.symbol()),
     )
     .with_group("bound (1σ)", v(&|r| r.target.as_ref().map(|t| t.bound)))
     .with_group("consider bias (RSS)", v(&|r| target_consider_rss(r)))
@@ -507,7 +506,7 @@ pub fn write_figures(
         prior_limited_note(out)
     );
     let fig = Figure::bar(
-        &format!(
+        format!(
             "{} per state subset: bound, consider bias, total (model {})",
             out.target.symbol(),
             out.model.name()
