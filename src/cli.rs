@@ -72,7 +72,7 @@ pub enum Command {
     /// Sweep rotation profiles to maximise the observability of the azimuth misalignment φy.
     #[command(
         args_conflicts_with_subcommands = true,
-        after_help = "Examples:\n  alignlab sweep analyses/sweep-ramp.toml --csv ramp/\n  alignlab sweep analyses/sweep-ramp.toml --shard 1/3 --json > s1.json\n  alignlab sweep merge s1.json s2.json s3.json"
+        after_help = "Examples:\n  alignlab sweep analyses/sweep-ramp.toml --csv ramp/\n  alignlab sweep analyses/sweep-ramp.toml --shard 1/3 --json > s1.json\n  alignlab sweep merge s1.json s2.json s3.json\n  alignlab sweep plan analyses/sweep-ramp.toml --shards 64 --dir ramp-slurm"
     )]
     Sweep(SweepArgs),
     /// Compare candidate state subsets: rank, bound, consider bias of the omitted states.
@@ -198,8 +198,20 @@ pub enum SweepCommand {
     /// Combine shard outputs (JSON from --shard runs) into exactly the unsharded result.
     Merge {
         /// The shard JSON files.
-        #[arg(required = true)]
+        #[arg(required_unless_present = "shard_dir")]
         shards: Vec<PathBuf>,
+        /// Read the shards shard-1.json … shard-N.json of this folder (as a plan's tasks
+        /// write them) instead of a list of files; needs --shards N.
+        #[arg(
+            long,
+            value_name = "DIR",
+            requires = "count",
+            conflicts_with = "shards"
+        )]
+        shard_dir: Option<PathBuf>,
+        /// N, the number of shards in --shard-dir.
+        #[arg(long = "shards", id = "count", value_name = "N")]
+        count: Option<usize>,
         /// Print the merged JSON instead of the table.
         #[arg(long)]
         json: bool,
@@ -211,6 +223,48 @@ pub enum SweepCommand {
         #[arg(long)]
         force: bool,
     },
+    /// Write a Slurm job array (auto-split at MaxArraySize) and its dependent merge for the
+    /// sweep in shards, with the work, time and output to expect; --missing resumes it.
+    Plan(PlanArgs),
+}
+
+/// `alignlab sweep plan FILE`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  alignlab sweep plan analyses/sweep-ramp.toml --shards 64 --dir ramp-slurm\n  alignlab sweep plan big.toml --task-minutes 30 --cpus-per-task 8 --dir big\n  alignlab sweep plan big.toml --dir big --missing"
+)]
+pub struct PlanArgs {
+    /// The sweep's analysis file (TOML); the tasks read it at its absolute path.
+    pub file: PathBuf,
+    /// Split into N shards (one array task each).
+    #[arg(long, value_name = "N")]
+    pub shards: Option<usize>,
+    /// Or: as many shards as it takes for each task to need at most this long, by the work
+    /// estimate's upper end (minutes).
+    #[arg(long, value_name = "MINUTES", allow_negative_numbers = true)]
+    pub task_minutes: Option<f64>,
+    /// The cluster's MaxArraySize (scontrol show config | grep MaxArraySize): array task ids
+    /// must be below it; larger plans are split into several arrays.
+    #[arg(long, default_value_t = crate::cmd::plan::DEFAULT_MAX_ARRAY_SIZE, value_name = "SIZE")]
+    pub max_array_size: usize,
+    /// CPUs per task (sbatch --cpus-per-task; the task's threads).
+    #[arg(long, default_value_t = 1, value_name = "CPUS")]
+    pub cpus_per_task: usize,
+    /// The plan folder: scripts, shards/, logs/, and the merged sweep.json.
+    #[arg(long, default_value = "slurm", value_name = "DIR")]
+    pub dir: PathBuf,
+    /// The alignlab command on the cluster's nodes.
+    #[arg(long, default_value = "alignlab", value_name = "COMMAND")]
+    pub alignlab: String,
+    /// Find the shards in DIR/shards that are absent or damaged and write DIR/resume.sh,
+    /// which reruns only those tasks and the merge (the plan's N, arrays and overrides are
+    /// read from DIR/plan.json).
+    #[arg(long, conflicts_with_all = ["shards", "task_minutes"])]
+    pub missing: bool,
+    /// Override a key of the file in every task (see `alignlab observability --help`).
+    /// Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 #[derive(Debug, Args)]

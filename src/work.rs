@@ -103,6 +103,13 @@ impl Estimate {
         self.parts.iter().map(|p| p.work).sum()
     }
 
+    /// Scale every part's work by `f` (a shard does `1/N` of a sweep's evaluations).
+    pub fn scale_work(&mut self, f: f64) {
+        for p in &mut self.parts {
+            p.work *= f;
+        }
+    }
+
     fn push(&mut self, key: String, what: String, memory: f64, work: f64) {
         self.parts.push(Part {
             key,

@@ -4,6 +4,7 @@ pub mod design;
 pub mod filter;
 pub mod models;
 pub mod observability;
+pub mod plan;
 pub mod sensitivity;
 pub mod subsets;
 pub mod sweep;

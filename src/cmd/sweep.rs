@@ -168,7 +168,7 @@ impl Bar {
     }
 }
 
-fn total_candidates(families: &[SweepFamily]) -> anyhow::Result<usize> {
+pub fn total_candidates(families: &[SweepFamily]) -> anyhow::Result<usize> {
     let mut n = 0;
     for f in families {
         n += f
@@ -384,15 +384,24 @@ fn csv_done(csv: Option<CsvStream>, outputs: super::Outputs, quiet: bool) -> any
 
 /// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
 pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
+    if let Some(SweepCommand::Plan(plan)) = &args.merge {
+        return super::plan::main(plan);
+    }
     if let Some(SweepCommand::Merge {
         shards,
+        shard_dir,
+        count,
         json,
         csv,
         force,
     }) = &args.merge
     {
+        let shards = match (shard_dir, count) {
+            (Some(dir), Some(n)) => super::plan::shard_files(dir, *n)?,
+            _ => shards.clone(),
+        };
         let outputs = super::outputs(None, csv.as_deref(), *force)?;
-        let out = merge(shards, outputs.csv_dir())?;
+        let out = merge(&shards, outputs.csv_dir())?;
         csv_done(out.1, outputs, args.quiet)?;
         let out = out.0;
         return if *json {
@@ -409,13 +418,24 @@ pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()>
         .into());
     };
     let analysis = crate::load::analysis_noting_model(file, &args.set, args.quiet)?;
-    crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|spec| ShardSpec::parse(spec).map_err(|e| BadInput(format!("--shard: {e}"))))
+        .transpose()?;
+    // A shard does 1/N of the sweep's evaluations (the merge does the rest).
+    let mut estimate = crate::work::estimate(&analysis, None);
+    if let Some(s) = shard {
+        estimate.scale_work(1.0 / s.count as f64);
+    }
+    estimate
+        .check(limits)
+        .with_context(|| file.display().to_string())?;
     let Analysis::Sweep(scenario) = analysis else {
         return Err(super::wrong_kind(file, "sweep", analysis.kind()));
     };
     let params = parameter_columns(scenario.families.iter().map(|f| &f.definition));
-    if let Some(spec) = &args.shard {
-        let shard = ShardSpec::parse(spec).map_err(|e| BadInput(format!("--shard: {e}")))?;
+    if let Some(shard) = shard {
         if args.out.is_some() {
             return Err(BadInput(
                 "--out with --shard: figures need the whole sweep; merge the shards first".into(),
@@ -464,6 +484,7 @@ pub fn merge(
     csv: Option<&Path>,
 ) -> anyhow::Result<(SweepOutput, Option<CsvStream>)> {
     let headers = super::sweep_stream::shard_headers(paths)?;
+    super::plan::check_shard_set(&headers)?;
     let (first_path, first) = &headers[0];
     let mut csv = csv
         .map(|p| {
