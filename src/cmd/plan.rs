@@ -521,13 +521,13 @@ fn resume(args: &PlanArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let analysis = crate::load::analysis(&args.file, &old.set)?;
+    let analysis = crate::load::analysis_noting_model(&args.file, &old.set, false)?;
     let Analysis::Sweep(scenario) = &analysis else {
         return Err(super::wrong_kind(&args.file, "sweep", analysis.kind()));
     };
     let mut text = String::new();
     let n = old.shards;
-    let missing = missing_shards(&dir.join("shards"), scenario, n);
+    let missing = missing_shards(&dir.join("shards"), scenario.as_ref(), n);
     if missing.is_empty() {
         let _ = writeln!(
             text,
@@ -567,11 +567,11 @@ pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
     if args.missing {
         return resume(args);
     }
-    let analysis = crate::load::analysis(&args.file, &args.set)?;
+    let analysis = crate::load::analysis_noting_model(&args.file, &args.set, false)?;
     let Analysis::Sweep(scenario) = &analysis else {
         return Err(super::wrong_kind(&args.file, "sweep", analysis.kind()));
     };
-    let p = plan(&args.file, &analysis, scenario, args)?;
+    let p = plan(&args.file, &analysis, scenario.as_ref(), args)?;
     let name = format!(
         "alignlab-{}",
         args.file
