@@ -17,7 +17,10 @@ fn arcsec(x: f64) -> String {
 }
 
 pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Result<Contribution> {
-    let out = run(scenario)?;
+    let out = run(
+        scenario,
+        &crate::cmd::design::Progress::quiet(scenario.definition.objective),
+    )?;
     super::write_json(dir, stem, &out)?;
     let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
@@ -28,10 +31,14 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
         scenario.title,
         out.model.name()
     );
-    let mut c = Contribution::new(title.clone(), page.clone());
+    let mut c = Contribution::new(title.clone(), page.clone())
+        .with_model(super::model_label(&out.model, out.target.as_ref()));
     let def = &scenario.definition;
     let d = &out.design;
-    let mut md = format!("# {title}\n\n");
+    let mut md = format!(
+        "# {title}\n\n{}",
+        super::model_line(&out.model, out.target.as_ref())
+    );
     if let Some(desc) = &scenario.description {
         let _ = writeln!(md, "{desc}\n");
     }
@@ -215,6 +222,12 @@ pub fn write(stem: &str, scenario: &DesignScenario, dir: &Path) -> anyhow::Resul
                     " — the EKF is over-confident on this profile and its error exceeds the bound's interval.",
             }
         );
+        if let Some(cv) = &f.caveat {
+            let _ = writeln!(md, "  Caveat: {cv}.");
+        }
+    }
+    for w in &out.warnings {
+        let _ = writeln!(md, "\n**Warning:** {w}.");
     }
     if let Some(line) = optimum_against_families(&out) {
         let _ = writeln!(md, "\n{line}\n");

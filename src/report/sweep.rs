@@ -32,8 +32,12 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         scenario.title,
         out.model.name()
     );
-    let mut c = Contribution::new(title.clone(), page.clone());
-    let mut md = format!("# {title}\n\n");
+    let mut c = Contribution::new(title.clone(), page.clone())
+        .with_model(super::model_label(&out.model, out.target.as_ref()));
+    let mut md = format!(
+        "# {title}\n\n{}",
+        super::model_line(&out.model, out.target.as_ref())
+    );
     if let Some(d) = &scenario.description {
         let _ = writeln!(md, "{d}\n");
     }
@@ -188,7 +192,7 @@ pub fn write(stem: &str, scenario: &SweepScenario, dir: &Path) -> anyhow::Result
         "Profile",
         ref_header.as_str(),
         "T (s)",
-        "SOM rank",
+        "SOM rank (PWCS)",
         "Feasible",
     ])
     .with_align(&[
