@@ -74,8 +74,11 @@ pub struct BestProfile {
     /// Where the best profile comes from (`candidate` or `refined`).
     pub source: Option<String>,
     /// The best feasible profile's evaluation (parameters SI, φy bound, alignment time);
-    /// `None` when no candidate is feasible.
+    /// `None` when no candidate is feasible, or when φy is not estimable under the model.
     pub best: Option<Evaluation>,
+    /// Why the family was not optimised: φy is not estimable under this model (the sweep
+    /// refuses to optimise a prior), with the unobservable direction.
+    pub not_estimable: Option<String>,
 }
 
 /// What limits the full-state scheme's φy bound under one model, at the first reading
@@ -273,8 +276,22 @@ pub fn run(s: &ConclusionsScenario) -> anyhow::Result<ConclusionsOutput> {
     let mut best_profiles = Vec::new();
     for (model, sw) in s.models.iter().zip(&s.sweep) {
         for f in &sw.families {
-            let r = run_sweep(&f.definition, None)
-                .map_err(|e| anyhow::anyhow!("sweep {} under {model}: {e}", f.name))?;
+            let r = match run_sweep(&f.definition, None) {
+                Ok(r) => r,
+                Err(e @ alignlab_sweep::SweepError::NotEstimable { .. }) => {
+                    best_profiles.push(BestProfile {
+                        model: model.clone(),
+                        family: f.name.clone(),
+                        candidates: 0,
+                        refinement_evaluations: 0,
+                        source: None,
+                        best: None,
+                        not_estimable: Some(e.to_string()),
+                    });
+                    continue;
+                }
+                Err(e) => return Err(anyhow::anyhow!("sweep {} under {model}: {e}", f.name)),
+            };
             let b = r.best.as_ref();
             best_profiles.push(BestProfile {
                 model: model.clone(),
@@ -283,6 +300,7 @@ pub fn run(s: &ConclusionsScenario) -> anyhow::Result<ConclusionsOutput> {
                 refinement_evaluations: r.refinements.iter().map(|x| x.cost_evaluations).sum(),
                 source: b.map(|b| b.source.clone()),
                 best: b.map(|b| b.evaluation.clone()),
+                not_estimable: None,
             });
         }
     }
@@ -755,9 +773,18 @@ fn profile_notes(out: &ConclusionsOutput, notes: &mut Vec<String>) {
     };
     let mut orders = Vec::new();
     for m in &models {
-        let mut fams: Vec<&BestProfile> =
-            out.best_profiles.iter().filter(|p| p.model == *m).collect();
+        let all = out.best_profiles.iter().filter(|p| p.model == *m).count();
+        let mut fams: Vec<&BestProfile> = out
+            .best_profiles
+            .iter()
+            .filter(|p| p.model == *m && p.not_estimable.is_none())
+            .collect();
         if fams.is_empty() {
+            if all > 0 {
+                orders.push(format!(
+                    "{m}: φy is not estimable, so no family is optimised for it"
+                ));
+            }
             continue;
         }
         fams.sort_by(|a, b| bound(a).total_cmp(&bound(b)));
@@ -1218,6 +1245,10 @@ pub fn write(stem: &str, s: &ConclusionsScenario, dir: &Path) -> anyhow::Result<
                 .best_profiles
                 .iter()
                 .find(|p| &p.model == m && &p.family == fam);
+            if cell.is_some_and(|p| p.not_estimable.is_some()) {
+                row.push("φy not estimable: not optimised (its bound is its prior's)".to_owned());
+                continue;
+            }
             row.push(match cell.and_then(|p| p.best.as_ref()) {
                 Some(e) => format!(
                     "{}″ ({})",
