@@ -100,9 +100,20 @@ fn conclusions_agree_with_the_single_analyses() {
     assert_eq!(sens[0]["coefficient_ranking"].as_array().unwrap().len(), 12);
     let best = c["best_profiles"].as_array().unwrap();
     assert_eq!(best.len(), 21);
-    // The ramp family (scheme II's) has feasible profiles on any grid of its ranges.
+    // The ramp family (scheme II's) has feasible profiles on any grid of its ranges; under the
+    // consistent models φy is not estimable, and the sweep refuses to optimise it.
     for b in best.iter().filter(|b| b["family"] == best[0]["family"]) {
-        assert!(!b["best"].is_null(), "{}", b["model"]);
+        if b["model"] == "printed" {
+            assert!(!b["best"].is_null(), "{}", b["model"]);
+            assert!(b["not_estimable"].is_null(), "{}", b["model"]);
+        } else {
+            assert!(b["best"].is_null(), "{}", b["model"]);
+            let why = b["not_estimable"].as_str().unwrap();
+            assert!(
+                why.contains("not estimable") && why.contains("phi_y"),
+                "{why}"
+            );
+        }
     }
     assert_eq!(c["sweep_budget"]["grid_points"], 2);
     assert!(

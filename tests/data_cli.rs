@@ -144,7 +144,11 @@ fn filter_csv_history_matches_the_json_in_field_units() {
         ("filter_bound.csv", "bound_histories", "bound", "bound"),
     ] {
         let (header, rows) = read_csv(&csv.join(file));
-        assert_eq!(header, ["t_s", "scheme", "state", "unit", col], "{file}");
+        assert_eq!(
+            header,
+            ["t_s", "scheme", "state", "unit", col, "model"],
+            "{file}"
+        );
         let series = doc[key].as_array().expect(key);
         let expected: usize = series
             .iter()

@@ -14,7 +14,7 @@ fn table3() -> PathBuf {
 /// A small analysis: the paper's profile, two schemes, everything else defaulted.
 fn small_file(dir: &Path, filter_body: &str) -> PathBuf {
     let text = format!(
-        "analysis = \"filter\"\nlatitude_deg = 45.0\n\n[profile]\nkind = \"ramp\"\ninitial_rate_deg_s = 0.5\nacceleration_deg_s2 = 0.002777777777777778\n\n[filter]\n{filter_body}\n"
+        "analysis = \"filter\"\nmodel = \"printed\"\nlatitude_deg = 45.0\n\n[profile]\nkind = \"ramp\"\ninitial_rate_deg_s = 0.5\nacceleration_deg_s2 = 0.002777777777777778\n\n[filter]\n{filter_body}\n"
     );
     let path = dir.join("small.toml");
     std::fs::write(&path, text).expect("write analysis");

@@ -212,6 +212,7 @@ fn interrupted_sensitivity_figures_are_the_old_or_the_complete_new_ones() {
 /// start, five iterations), without the Monte Carlo.
 const SMALL: &str = r#"
 analysis = "design"
+model = "printed"
 title = "Small design"
 latitude_deg = 45.0
 
@@ -302,6 +303,7 @@ fn small_sweep(dir: &Path) -> PathBuf {
     std::fs::write(
         &p,
         r#"analysis = "sweep"
+model = "printed"
 latitude_deg = 45.0
 [sweep]
 objectives = ["phi_y_bound"]

@@ -94,6 +94,14 @@ fn sensitivity_filter_subsets_and_sweep_run_under_the_consistent_models() {
             ["sweep", "analyses/sweep-ramp.toml"],
         ] {
             let o = alignlab(&[args[0], args[1], "--set", &set, "--json"]);
+            if args[0] == "sweep" && m != "printed" {
+                // φy is not estimable under the consistent models: the sweep refuses to
+                // optimise its prior, in one line naming the direction.
+                assert_eq!(o.status.code(), Some(2), "{m} {args:?}: {}", stderr(&o));
+                let e = stderr(&o);
+                assert!(e.contains("not estimable"), "{m}: {e}");
+                continue;
+            }
             assert!(o.status.success(), "{m} {args:?}: {}", stderr(&o));
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
             assert!(v.is_object(), "{m} {args:?}");

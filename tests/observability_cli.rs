@@ -192,7 +192,7 @@ fn tabulated_profile_from_csv() {
         csv.push_str(&format!("{t}, {}\n", 0.5 + t / 360.0));
     }
     std::fs::write(dir.join("ramp.csv"), csv).unwrap();
-    let toml = "analysis = \"observability\"\nlatitude_deg = 45.0\n\
+    let toml = "analysis = \"observability\"\nmodel = \"printed\"\nlatitude_deg = 45.0\n\
                 [profile]\nkind = \"tabulated\"\ncsv = \"ramp.csv\"\n\
                 [observability]\nfirst_s = 2.0\nsegment_s = 2.0\n\
                 [[case]]\nname = \"tabulated ramp\"\n";

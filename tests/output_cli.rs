@@ -38,6 +38,7 @@ fn small_sweep(dir: &Path) -> String {
     std::fs::write(
         &p,
         r#"analysis = "sweep"
+model = "printed"
 latitude_deg = 45.0
 [sweep]
 objectives = ["phi_y_bound"]

@@ -28,6 +28,7 @@ fn definition() -> DesignDefinition {
         families: Vec::new(),
         monte_carlo: None,
         driving_noise: None,
+        reference_model: None,
     }
 }
 

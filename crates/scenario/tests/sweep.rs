@@ -37,7 +37,8 @@ fn defaults_and_field_units() {
     assert_eq!(d.constraints, Constraints::default());
     assert_eq!(d.refine.starts, 3);
     assert_eq!(d.settings.estimated.len(), 15);
-    assert_eq!(d.settings.compute.len(), ObjectiveKind::ALL.len());
+    // Every objective but the target bound, which needs a target.
+    assert_eq!(d.settings.compute.len(), ObjectiveKind::ALL.len() - 1);
     let Search::Grid { ranges } = &d.search else {
         panic!("grid by default")
     };

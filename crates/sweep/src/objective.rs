@@ -1900,7 +1900,7 @@ mod tests {
         assert_eq!(ObjectiveKind::PhiYBound.unit(), "rad");
         assert_eq!(ObjectiveKind::PhiYCharacteristic.unit(), "(rad/s)/rad");
         let signs: Vec<f64> = ObjectiveKind::ALL.map(ObjectiveKind::display_sign).to_vec();
-        assert_eq!(signs, [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0]);
+        assert_eq!(signs, [1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 1.0]);
         let columns: Vec<String> = Objectives::COLUMNS.iter().map(Quantity::column).collect();
         assert_eq!(
             columns,
@@ -1917,6 +1917,7 @@ mod tests {
                 "d_optimality",
                 "a_optimality",
                 "e_optimality",
+                "target_bound_arcsec",
             ]
         );
         let o = Objectives {
