@@ -361,10 +361,8 @@ fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<()> {
 }
 
 /// Shards `1…n` that `dir` does not hold whole: absent, unreadable, truncated, or a shard of
-/// another sweep or of another N. Returns (index, why) in index order.
-///
-/// # Errors
-/// None of its own: every problem with a file is a reason in the list.
+/// another sweep or of another N. Returns (index, why) in index order; every problem with a
+/// file is a reason in the list.
 pub fn missing_shards(dir: &Path, scenario: &SweepScenario, n: usize) -> Vec<(usize, String)> {
     let fingerprints: Vec<String> = scenario
         .families
