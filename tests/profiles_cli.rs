@@ -620,3 +620,142 @@ fn profiles_are_written_as_attrottt_rows_and_tables_that_fly_the_same() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A gnss-ins-sim motion definition of the 4-position indexing scheme (type-1 yaw-rate
+/// commands, docs/examples) and PSINS `attrottt` rows in their 6- and 7-column shorthand
+/// (rests of 10 s; the rest after equal to the rest before) give the bounds of the built-in
+/// profiles they describe. A moving, tilted or turned start, a type-2 command, a pitch rate
+/// and a latitude other than the analysis's are refused, naming the line and column.
+#[test]
+fn gnss_ins_sim_motions_and_short_attrottt_rows_give_the_built_in_bounds() {
+    let dir = temp_dir("profile-motion");
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/examples");
+    let motion = std::fs::read_to_string(examples.join("indexing-4.gnss-ins-sim.csv")).unwrap();
+    write(&dir, "motion.csv", &motion);
+    let built_in = write(
+        &dir,
+        "built-in.toml",
+        &filter_text(
+            "kind = \"indexing\"\npositions = 4\ndwell_s = 30\nslew_rate_deg_s = 7.5\nduration_s = 198",
+        ),
+    );
+    let from_motion = write(
+        &dir,
+        "motion.toml",
+        &filter_text("kind = \"gnss-ins-sim\"\ncsv = \"motion.csv\"\nduration_s = 198"),
+    );
+    // 6 columns: rests of 10 s before and after each turn; 7: after = before.
+    let six = write(
+        &dir,
+        "six.toml",
+        &filter_text(
+            "kind = \"attrottt\"\nrows = [[1, 0, 0, -1, 90, 12], [2, 0, 0, -1, 90, 12]]\nduration_s = 88",
+        ),
+    );
+    let six_built_in = write(
+        &dir,
+        "six-built-in.toml",
+        &filter_text(
+            "kind = \"piecewise\"\nsegments = [{ duration_s = 10, rate_deg_s = 0 }, { duration_s = 12, rate_deg_s = 7.5 }, { duration_s = 20, rate_deg_s = 0 }, { duration_s = 12, rate_deg_s = 7.5 }, { duration_s = 10, rate_deg_s = 0 }]\nduration_s = 64",
+        ),
+    );
+    write(
+        &dir,
+        "seven.csv",
+        "k, ux, uy, uz, angle_deg, t_rotate_s, t_before_s\n1, 0, 0, -1, 90, 12, 5\n2, 0, 0, -1, 90, 12, 5\n",
+    );
+    let seven = write(
+        &dir,
+        "seven.toml",
+        &filter_text("kind = \"attrottt\"\ncsv = \"seven.csv\"\nduration_s = 44"),
+    );
+    let seven_built_in = write(
+        &dir,
+        "seven-built-in.toml",
+        &filter_text(
+            "kind = \"piecewise\"\nsegments = [{ duration_s = 5, rate_deg_s = 0 }, { duration_s = 12, rate_deg_s = 7.5 }, { duration_s = 10, rate_deg_s = 0 }, { duration_s = 12, rate_deg_s = 7.5 }, { duration_s = 5, rate_deg_s = 0 }]\nduration_s = 44",
+        ),
+    );
+    // The six-column rows end at 2 × (10 + 12 + 10) = 64 s: flying 88 s is refused.
+    let o = alignlab(&["filter", six.to_str().unwrap()]);
+    assert_bad(&o, &["profile.duration_s", "64 s", "88 s"]);
+    let o = alignlab(&[
+        "filter",
+        six.to_str().unwrap(),
+        "--set",
+        "profile.duration_s=64",
+        "--json",
+        "-q",
+    ]);
+    let six_bound = json(&o)["schemes"][0]["bound"]["phi_y"].as_f64().unwrap();
+    for (got, want) in [
+        (filter_bounds(&from_motion), filter_bounds(&built_in)),
+        ((six_bound, 0.0), (filter_bounds(&six_built_in).0, 0.0)),
+        (filter_bounds(&seven), filter_bounds(&seven_built_in)),
+    ] {
+        for (g, w) in [(got.0, want.0), (got.1, want.1)] {
+            assert!((g - w).abs() <= 1e-9 * w.abs(), "{g} vs {w}");
+        }
+    }
+    // Bad motion definitions: one line naming the file, the line and the column.
+    let lines: Vec<&str> = motion.lines().collect();
+    let with = |line: usize, text: &str| {
+        let mut l = lines.clone();
+        l[line] = text;
+        l.join("\n")
+    };
+    for (name, text, wants) in [
+        (
+            "moving.csv",
+            with(1, "45,0,0,10,0,0,0,0,0"),
+            vec!["line 2, column ini vx_body (m/s)", "stationary"],
+        ),
+        (
+            "turned.csv",
+            with(1, "45,0,0,0,0,0,90,0,0"),
+            vec!["line 2, column ini yaw (deg)", "starts at 0"],
+        ),
+        (
+            "tilted.csv",
+            with(1, "45,0,0,0,0,0,0,2,0"),
+            vec!["line 2, column ini pitch (deg)", "level"],
+        ),
+        (
+            "type2.csv",
+            with(4, "2,90,0,0,0,0,0,12,0"),
+            vec!["line 5, column command type", "type 1"],
+        ),
+        (
+            "pitch.csv",
+            with(4, "1,7.5,1,0,0,0,0,12,0"),
+            vec!["line 5, column pitch (deg)", "must be 0"],
+        ),
+        (
+            "short.csv",
+            with(4, "1,7.5,0,0,0,0,0,12"),
+            vec!["line 5: 8 fields"],
+        ),
+        (
+            "nan.csv",
+            with(4, "1,NaN,0,0,0,0,0,12,0"),
+            vec!["line 5, column yaw (deg)"],
+        ),
+        (
+            "elsewhere.csv",
+            with(1, "30,0,0,0,0,0,0,0,0"),
+            vec!["latitude_deg = 45", "ini lat (deg) = 30"],
+        ),
+    ] {
+        write(&dir, name, &text);
+        let o = alignlab(&[
+            "filter",
+            from_motion.to_str().unwrap(),
+            "--set",
+            &format!("profile.csv={name}"),
+        ]);
+        let mut w = vec!["profile.csv", name];
+        w.extend(wants);
+        assert_bad(&o, &w);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -37,7 +37,8 @@ impl FileSource for NoFiles {
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawProfile {
-    /// `constant`, `ramp`, `piecewise`, `indexing`, `sinusoidal`, `tabulated` or `attrottt`.
+    /// `constant`, `ramp`, `piecewise`, `indexing`, `sinusoidal`, `tabulated`, `attrottt` or
+    /// `gnss-ins-sim` (a motion-definition file).
     pub kind: String,
     pub rate_deg_s: Option<f64>,
     pub initial_rate_deg_s: Option<f64>,
@@ -56,7 +57,8 @@ pub struct RawProfile {
     /// Tabulated azimuths, ° (linear between the times: a piecewise-constant rate).
     pub azimuths_deg: Option<Vec<f64>>,
     /// PSINS `attrottt` stages written inline: `[k, ux, uy, uz, angle_deg, t_rotate_s,
-    /// t_before_s, t_after_s]` each.
+    /// t_before_s, t_after_s]` each (or its first 6 or 7 numbers, with `attrottt`'s
+    /// defaults: rests of 10 s, the rest after equal to the rest before).
     pub rows: Option<Vec<Vec<f64>>>,
     /// Revolutions the alignment lasts (default 1, unless `duration_s` is given).
     pub revolutions: Option<f64>,
@@ -141,10 +143,11 @@ impl RawProfile {
             ],
             "tabulated" => &["csv", "times_s", "rates_deg_s", "azimuths_deg"],
             "attrottt" => &["csv", "rows"],
+            "gnss-ins-sim" => &["csv"],
             other => {
                 return Err(ScenarioError::invalid(
                     format!("{key}.kind"),
-                    "one of constant, ramp, piecewise, indexing, sinusoidal, tabulated, attrottt",
+                    "one of constant, ramp, piecewise, indexing, sinusoidal, tabulated, attrottt, gnss-ins-sim",
                     format!("{other:?}"),
                 ));
             }
@@ -233,6 +236,7 @@ impl RawProfile {
                 self.phase_deg.unwrap_or(0.0) * DEG,
             ),
             "attrottt" => Ok(self.attrottt_profile(key, files)?),
+            "gnss-ins-sim" => Ok(self.motion_profile(key, files)?),
             _ => Ok(self.tabulated_profile(key, files)?),
         }
         .map_err(model_err)?;
@@ -471,6 +475,27 @@ impl RawProfile {
         })
     }
 
+    fn motion_profile(
+        &self,
+        key: &str,
+        files: &dyn FileSource,
+    ) -> Result<RotationProfile, ScenarioError> {
+        let Some(path) = &self.csv else {
+            return Err(ScenarioError::Schema {
+                key: format!("{key}.csv"),
+                message: "missing; kind = \"gnss-ins-sim\" needs csv = \"FILE\" (a gnss-ins-sim motion definition)".into(),
+            });
+        };
+        let file_err = |reason: String| ScenarioError::File {
+            key: format!("{key}.csv"),
+            path: path.clone(),
+            reason,
+        };
+        let text = self.table_text(key, path, files)?;
+        let def = crate::profile_table::parse_motion_definition(&text).map_err(file_err)?;
+        def.profile().map(|(p, _)| p).map_err(file_err)
+    }
+
     fn attrottt_profile(
         &self,
         key: &str,
@@ -499,8 +524,11 @@ impl RawProfile {
                             m,
                         )
                     };
-                    if r.len() != 8 {
-                        return Err(bad(format!("{} numbers", r.len())));
+                    if !(6..=8).contains(&r.len()) {
+                        return Err(bad(format!(
+                            "{} numbers (6, 7 or 8: attrottt's rests default to 10 s, and t_after_s to t_before_s)",
+                            r.len()
+                        )));
                     }
                     if let Some(v) = r.iter().find(|v| !v.is_finite()) {
                         return Err(bad(format!("{v}")));
@@ -508,14 +536,9 @@ impl RawProfile {
                     if r[0].fract() != 0.0 || r[0].abs() > 1e15 {
                         return Err(bad(format!("k = {}", r[0])));
                     }
-                    let row = AttrotttRow {
-                        k: r[0] as i64,
-                        axis: [r[1], r[2], r[3]],
-                        angle: r[4] * DEG,
-                        rotate_s: r[5],
-                        before_s: r[6],
-                        after_s: r[7],
-                    };
+                    let mut v = r.clone();
+                    v[4] *= DEG;
+                    let row = crate::profile_table::attrottt_row_from(&v).expect("6 to 8 numbers");
                     check_attrottt_row(&at, &row, rows.last().map(|r| r.k)).map_err(|m| {
                         ScenarioError::Schema {
                             key: at.clone(),
@@ -631,6 +654,65 @@ fn seconds(v: f64) -> String {
 /// `v` as a message shows it: exponent form when it would print long.
 fn short(v: f64) -> String {
     crate::error::short_number(format!("{v}"))
+}
+
+/// Every gnss-ins-sim motion definition a document names (a table with `kind =
+/// "gnss-ins-sim"` and a `csv`, at any depth) must start at the analysis's latitude: the
+/// file states one, and flying it elsewhere would silently change the site. Files that
+/// cannot be read or parsed are left to the profile's own resolution, which says why.
+///
+/// # Errors
+/// [`ScenarioError::Invalid`] on the table's `csv` key, naming both latitudes.
+pub fn check_motion_latitudes(
+    doc: &toml::Table,
+    latitude_deg: f64,
+    files: &dyn FileSource,
+) -> Result<(), ScenarioError> {
+    fn walk(
+        v: &toml::Value,
+        path: &str,
+        latitude_deg: f64,
+        files: &dyn FileSource,
+    ) -> Result<(), ScenarioError> {
+        match v {
+            toml::Value::Table(t) => {
+                if t.get("kind").and_then(toml::Value::as_str) == Some("gnss-ins-sim")
+                    && let Some(csv) = t.get("csv").and_then(toml::Value::as_str)
+                    && let Ok(text) = files.read_to_string(csv)
+                    && let Ok(def) = crate::profile_table::parse_motion_definition(&text)
+                    && (def.latitude_deg - latitude_deg).abs() > 1e-9
+                {
+                    return Err(ScenarioError::invalid(
+                        format!("{path}.csv"),
+                        format!(
+                            "a motion definition at the analysis's latitude_deg = {latitude_deg}"
+                        ),
+                        format!("{csv} starts at ini lat (deg) = {}", def.latitude_deg),
+                    ));
+                }
+                for (k, x) in t {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(x, &p, latitude_deg, files)?;
+                }
+                Ok(())
+            }
+            toml::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    walk(x, &format!("{path}.{i}"), latitude_deg, files)?;
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+    for (k, v) in doc {
+        walk(v, k, latitude_deg, files)?;
+    }
+    Ok(())
 }
 
 /// A latitude in degrees, checked, as a site.

@@ -203,9 +203,10 @@ pub fn load(
 ) -> Result<Analysis, ScenarioError> {
     let mut doc = parse_document(text)?;
     apply_all(&mut doc, overrides)?;
-    let raw: RawFile =
-        serde_path_to_error::deserialize(toml::Value::Table(doc)).map_err(common::schema_error)?;
+    let raw: RawFile = serde_path_to_error::deserialize(toml::Value::Table(doc.clone()))
+        .map_err(common::schema_error)?;
     let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
+    common::check_motion_latitudes(&doc, raw.latitude_deg, files)?;
     let model = resolve_model(raw.model.as_deref(), raw.bias_correlation_time_s)?;
     if raw.target.is_some() {
         resolve_target(raw.target.as_deref(), model.states())?;

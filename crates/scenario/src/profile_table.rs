@@ -20,6 +20,27 @@
 //! can fly rows about ±z only; any other axis is refused. PSINS smooths the angle of each
 //! stage with a first-order filter of time constant 10·ts and cuts each time to whole
 //! sampling intervals; here the stages are flown as stated (constant rates, exact times).
+//!
+//! PSINS also takes shorter rows, and so does this reader: six columns (no rests given)
+//! mean rests of 10 s before and after every turn, seven columns (`t_before_s` given) a rest
+//! after equal to the rest before — `attrottt`'s own defaults. A CSV header names the first
+//! 6, 7 or 8 columns, and every row has that many fields.
+//!
+//! # gnss-ins-sim motion definitions
+//! The motion-definition CSV of gnss-ins-sim: a header line, one line of initial states
+//! `lat (deg), lon (deg), alt (m), vx, vy, vz (m/s, body), yaw, pitch, roll (deg)`, a
+//! second header line, then one command per line: `command type, yaw, pitch, roll, vx, vy,
+//! vz, command duration (s), GPS visibility`. Its frame is NED and its yaw is the ZYX Euler
+//! angle about down, positive from north towards east, so a yaw rate is this workbench's
+//! azimuth rate as it stands. Command type 1 gives the Euler-angle rates (°/s) and the body
+//! velocity's rates for the command's duration: a stage at a constant yaw rate. A platform
+//! on a stationary base levelled by its gimbals can fly only those rows with pitch, roll
+//! and velocity rates of zero, from rest (initial velocity zero) and level (initial pitch
+//! and roll zero), starting at yaw 0 (the azimuth's zero). Types 2-5 (attitudes to reach)
+//! are flown by gnss-ins-sim's own manoeuvre limits (its `mode`), so the time history they
+//! give is gnss-ins-sim's, not the file's: they are refused, with the advice to write type
+//! 1 rates. The GPS visibility column plays no part in a stationary alignment; it must
+//! still be a number. The file's initial latitude must be the analysis's.
 
 use alignlab_model::units::{DEG, DEG_PER_S};
 use alignlab_model::{RateSegment, RotationProfile};
@@ -264,6 +285,30 @@ pub const ATTROTTT_HEADER: [&str; 8] = [
     "t_after_s",
 ];
 
+/// The rests `attrottt` gives a row of six columns, before and after the turn, s.
+pub const ATTROTTT_DEFAULT_REST_S: f64 = 10.0;
+
+/// One stage from the 6, 7 or 8 numbers of an `attrottt` row (angle already in rad), with
+/// `attrottt`'s defaults for the columns left out (see the module documentation). `None`
+/// for another width.
+#[must_use]
+pub fn attrottt_row_from(v: &[f64]) -> Option<AttrotttRow> {
+    let (before_s, after_s) = match *v {
+        [_, _, _, _, _, _] => (ATTROTTT_DEFAULT_REST_S, ATTROTTT_DEFAULT_REST_S),
+        [_, _, _, _, _, _, b] => (b, b),
+        [_, _, _, _, _, _, b, a] => (b, a),
+        _ => return None,
+    };
+    Some(AttrotttRow {
+        k: v[0] as i64,
+        axis: [v[1], v[2], v[3]],
+        angle: v[4],
+        rotate_s: v[5],
+        before_s,
+        after_s,
+    })
+}
+
 /// Check one stage: an integer k above the previous one, an axis along ±z, times in range.
 /// `at` names where the row is (`line 3`, `rows[2]`) for messages.
 ///
@@ -334,7 +379,8 @@ pub fn parse_attrottt_csv(text: &str) -> Result<Vec<AttrotttRow>, String> {
             ));
         }
     };
-    let names_ok = header.len() == 8
+    let width = header.len();
+    let names_ok = (6..=8).contains(&width)
         && header
             .iter()
             .zip(ATTROTTT_HEADER)
@@ -342,33 +388,30 @@ pub fn parse_attrottt_csv(text: &str) -> Result<Vec<AttrotttRow>, String> {
             .all(|(i, (h, w))| i == 4 || h == w);
     if !names_ok {
         return Err(format!(
-            "line {hline}: expected the header `{want}` (or angle_rad), found {:?}",
+            "line {hline}: expected the header `{want}` (or angle_rad; or its first 6 or 7 columns), found {:?}",
             header.join(",")
         ));
     }
     let mut rows = Vec::new();
     for (line, fields) in lines {
-        if fields.len() != 8 {
+        if fields.len() != width {
             return Err(format!(
-                "line {line}: {} fields, expected the 8 of `{want}`",
+                "line {line}: {} fields, expected the {width} of the header",
                 fields.len()
             ));
         }
-        let v = |i: usize| cell(line, &header[i], fields[i]);
-        let k = v(0)?;
+        let mut v = Vec::with_capacity(width);
+        for (i, f) in fields.iter().enumerate() {
+            v.push(cell(line, &header[i], f)?);
+        }
+        let k = v[0];
         if k.fract() != 0.0 || k.abs() > 1e15 {
             return Err(format!(
                 "line {line}, column k: the stage number must be an integer, found {k}"
             ));
         }
-        let row = AttrotttRow {
-            k: k as i64,
-            axis: [v(1)?, v(2)?, v(3)?],
-            angle: v(4)? * angle_scale,
-            rotate_s: v(5)?,
-            before_s: v(6)?,
-            after_s: v(7)?,
-        };
+        v[4] *= angle_scale;
+        let row = attrottt_row_from(&v).expect("6 to 8 columns");
         check_attrottt_row(
             &format!("line {line}"),
             &row,
@@ -410,6 +453,160 @@ pub fn attrottt_profile(rows: &[AttrotttRow]) -> Result<(RotationProfile, f64), 
     let end = segments.iter().map(|s| s.duration_s).sum();
     let p = RotationProfile::piecewise(segments).map_err(|e| e.to_string())?;
     Ok((p, end))
+}
+
+/// A gnss-ins-sim motion definition read as a profile (see the module documentation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotionDefinition {
+    /// The initial latitude of the file, °.
+    pub latitude_deg: f64,
+    /// The yaw-rate stages (duration, azimuth rate in rad/s).
+    pub segments: Vec<RateSegment>,
+}
+
+impl MotionDefinition {
+    /// The piecewise-constant profile of the stages, and where it ends, s.
+    ///
+    /// # Errors
+    /// The model's checks (one line).
+    pub fn profile(&self) -> Result<(RotationProfile, f64), String> {
+        let end = self.segments.iter().map(|s| s.duration_s).sum();
+        let p = RotationProfile::piecewise(self.segments.clone()).map_err(|e| e.to_string())?;
+        Ok((p, end))
+    }
+}
+
+/// Parse a gnss-ins-sim motion definition (see the module documentation).
+///
+/// # Errors
+/// One line naming the line and the column: a missing line, a row of another width, a bad
+/// cell, a moving or tilted start, a command type other than 1, a pitch, roll or velocity
+/// rate, a duration that is not > 0, no commands.
+pub fn parse_motion_definition(text: &str) -> Result<MotionDefinition, String> {
+    const INITIAL: [&str; 9] = [
+        "ini lat (deg)",
+        "ini lon (deg)",
+        "ini alt (m)",
+        "ini vx_body (m/s)",
+        "ini vy_body (m/s)",
+        "ini vz_body (m/s)",
+        "ini yaw (deg)",
+        "ini pitch (deg)",
+        "ini roll (deg)",
+    ];
+    const COMMAND: [&str; 9] = [
+        "command type",
+        "yaw (deg)",
+        "pitch (deg)",
+        "roll (deg)",
+        "vx_body (m/s)",
+        "vy_body (m/s)",
+        "vz_body (m/s)",
+        "command duration (s)",
+        "GPS visibility",
+    ];
+    let mut lines = data_lines(text);
+    let values = |line: usize, fields: &[&str], names: &[&str; 9]| -> Result<[f64; 9], String> {
+        if fields.len() != 9 {
+            return Err(format!(
+                "line {line}: {} fields, expected the 9 of a gnss-ins-sim motion definition",
+                fields.len()
+            ));
+        }
+        let mut v = [0.0; 9];
+        for (i, f) in fields.iter().enumerate() {
+            v[i] = cell(line, names[i], f)?;
+        }
+        Ok(v)
+    };
+    match lines.next() {
+        None => {
+            return Err("no initial-state header line: not a gnss-ins-sim motion definition".into());
+        }
+        Some((l, f)) if f.len() != 9 => {
+            return Err(format!(
+                "line {l}: {} fields in the initial-state header line, expected the 9 of a gnss-ins-sim motion definition",
+                f.len()
+            ));
+        }
+        Some(_) => {}
+    }
+    let (line, fields) = lines
+        .next()
+        .ok_or("no initial-state line: not a gnss-ins-sim motion definition")?;
+    let ini = values(line, &fields, &INITIAL)?;
+    for i in 3..6 {
+        if ini[i] != 0.0 {
+            return Err(format!(
+                "line {line}, column {}: the base is stationary, so the initial velocity must be 0, found {}",
+                INITIAL[i], ini[i]
+            ));
+        }
+    }
+    if ini[6] != 0.0 {
+        return Err(format!(
+            "line {line}, column {}: the azimuth starts at 0 (north), found {} (turn the commands to start from yaw 0)",
+            INITIAL[6], ini[6]
+        ));
+    }
+    for i in 7..9 {
+        if ini[i] != 0.0 {
+            return Err(format!(
+                "line {line}, column {}: the gimballed platform is level, so it must be 0, found {}",
+                INITIAL[i], ini[i]
+            ));
+        }
+    }
+    if ini[0].abs() > 90.0 {
+        return Err(format!(
+            "line {line}, column {}: a latitude within ±90°, found {}",
+            INITIAL[0], ini[0]
+        ));
+    }
+    let Some((cline, cfields)) = lines.next() else {
+        return Err("no command header line: not a gnss-ins-sim motion definition".into());
+    };
+    if cfields.len() != 9 {
+        return Err(format!(
+            "line {cline}: {} fields in the command header line, expected 9",
+            cfields.len()
+        ));
+    }
+    let mut segments = Vec::new();
+    for (line, fields) in lines {
+        let v = values(line, &fields, &COMMAND)?;
+        if v[0] != 1.0 {
+            return Err(format!(
+                "line {line}, column command type: type {} gives an attitude to reach, which gnss-ins-sim flies by its own manoeuvre limits; write the stage as type 1 (a yaw rate for a duration)",
+                v[0]
+            ));
+        }
+        for i in 2..7 {
+            if v[i] != 0.0 {
+                return Err(format!(
+                    "line {line}, column {}: the platform turns about its azimuth only, on a stationary base, so this rate must be 0, found {}",
+                    COMMAND[i], v[i]
+                ));
+            }
+        }
+        if v[7] <= 0.0 {
+            return Err(format!(
+                "line {line}, column {}: a duration > 0 s, found {}",
+                COMMAND[7], v[7]
+            ));
+        }
+        segments.push(RateSegment {
+            duration_s: v[7],
+            rate: v[1] * DEG_PER_S,
+        });
+    }
+    if segments.is_empty() {
+        return Err("no commands: a motion definition needs at least one command line".into());
+    }
+    Ok(MotionDefinition {
+        latitude_deg: ini[0],
+        segments,
+    })
 }
 
 /// Where a profile's own definition ends, s: the last row of a table, the last segment of
@@ -683,6 +880,35 @@ mod tests {
     }
 
     #[test]
+    fn attrottt_short_rows_take_psins_defaults() {
+        let full = parse_attrottt_csv(
+            "k,ux,uy,uz,angle_deg,t_rotate_s,t_before_s,t_after_s\n1,0,0,-1,90,9,10,10\n2,0,0,-1,180,18,10,10\n",
+        )
+        .unwrap();
+        let six =
+            parse_attrottt_csv("k,ux,uy,uz,angle_deg,t_rotate_s\n1,0,0,-1,90,9\n2,0,0,-1,180,18\n")
+                .unwrap();
+        assert_eq!(six, full);
+        let seven = parse_attrottt_csv(
+            "k,ux,uy,uz,angle_deg,t_rotate_s,t_before_s\n1,0,0,-1,90,9,10\n2,0,0,-1,180,18,10\n",
+        )
+        .unwrap();
+        assert_eq!(seven, full);
+        let seven =
+            parse_attrottt_csv("k,ux,uy,uz,angle_deg,t_rotate_s,t_before_s\n1,0,0,-1,90,9,3\n")
+                .unwrap();
+        assert_eq!((seven[0].before_s, seven[0].after_s), (3.0, 3.0));
+        // Every row has the header's width; a header of 5 columns is not attrottt.
+        let e =
+            parse_attrottt_csv("k,ux,uy,uz,angle_deg,t_rotate_s\n1,0,0,-1,90,9,10\n").unwrap_err();
+        assert!(e.contains("line 2: 7 fields, expected the 6"), "{e}");
+        let e = parse_attrottt_csv("k,ux,uy,uz,angle_deg\n1,0,0,-1,90\n").unwrap_err();
+        assert!(e.contains("line 1: expected the header"), "{e}");
+        assert!(attrottt_row_from(&[1.0; 5]).is_none());
+        assert!(attrottt_row_from(&[1.0; 9]).is_none());
+    }
+
+    #[test]
     fn attrottt_rows_read_refuse_other_axes_and_round_trip() {
         let text = "k,ux,uy,uz,angle_deg,t_rotate_s,t_before_s,t_after_s\n\
                     1,0,0,-1,90,9,30,0\n2,0,0,-1,90,9,30,0\n3,0,0,1,-90,9,30,0\n4,0,0,-2,90,9,30,30\n";
@@ -715,7 +941,7 @@ mod tests {
             ("1,0,0,1,90,9,-1,0\n", "line 2, column t_before_s"),
             ("1,0,0,1,90,9,1,0\n1,0,0,1,90,9,1,0\n", "line 3, column k"),
             ("1.5,0,0,1,90,9,1,0\n", "line 2, column k"),
-            ("1,0,0,1,90,9,1\n", "line 2: 7 fields"),
+            ("1,0,0,1,90,9,1\n", "line 2: 7 fields, expected the 8"),
             ("1,0,0,0,90,9,1,0\n", "(0, 0, 0)"),
         ] {
             let e = parse_attrottt_csv(&format!(
