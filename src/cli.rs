@@ -23,11 +23,11 @@ pub struct Cli {
 #[derive(Clone, Copy, Debug, Args)]
 pub struct LimitArgs {
     /// Refuse analyses estimated to need more memory than this, MB.
-    #[arg(long, value_name = "MB", default_value_t = crate::work::DEFAULT_MAX_MEMORY_MB, global = true, value_parser = limit, allow_negative_numbers = true)]
+    #[arg(long, value_name = "MB", default_value_t = alignlab_app::work::DEFAULT_MAX_MEMORY_MB, global = true, value_parser = limit, allow_negative_numbers = true)]
     pub max_memory_mb: f64,
     /// Refuse analyses estimated to need more work than this, in work units (3·10⁹ ≈ 1 s
     /// of one core).
-    #[arg(long, value_name = "UNITS", default_value_t = crate::work::DEFAULT_MAX_WORK, global = true, value_parser = limit, allow_negative_numbers = true)]
+    #[arg(long, value_name = "UNITS", default_value_t = alignlab_app::work::DEFAULT_MAX_WORK, global = true, value_parser = limit, allow_negative_numbers = true)]
     pub max_work: f64,
 }
 
@@ -43,8 +43,8 @@ fn limit(text: &str) -> Result<f64, String> {
 impl LimitArgs {
     /// The limits.
     #[must_use]
-    pub fn limits(&self) -> crate::work::Limits {
-        crate::work::Limits {
+    pub fn limits(&self) -> alignlab_app::work::Limits {
+        alignlab_app::work::Limits {
             max_memory_mb: self.max_memory_mb,
             max_work: self.max_work,
         }
@@ -135,7 +135,7 @@ pub enum Command {
     )]
     Schema {
         /// The document.
-        document: crate::schema::Document,
+        document: DocumentArg,
     },
 }
 
@@ -362,7 +362,7 @@ pub struct PlanArgs {
     pub task_minutes: Option<f64>,
     /// The cluster's MaxArraySize (scontrol show config | grep MaxArraySize): array task ids
     /// must be below it; larger plans are split into several arrays.
-    #[arg(long, default_value_t = crate::cmd::plan::DEFAULT_MAX_ARRAY_SIZE, value_name = "SIZE")]
+    #[arg(long, default_value_t = alignlab_app::cmd::plan::DEFAULT_MAX_ARRAY_SIZE, value_name = "SIZE")]
     pub max_array_size: usize,
     /// CPUs per task (sbatch --cpus-per-task; the task's threads).
     #[arg(long, default_value_t = 1, value_name = "CPUS")]
@@ -444,4 +444,28 @@ pub struct AnalysisArgs {
     /// Nothing on stderr but errors: no progress bar, no "wrote FILE" lines.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// A document of `alignlab schema DOCUMENT`, by its name.
+#[derive(Clone, Copy, Debug)]
+pub struct DocumentArg(pub alignlab_app::schema::Document);
+
+impl clap::ValueEnum for DocumentArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        use std::sync::OnceLock;
+        static ALL: OnceLock<Vec<DocumentArg>> = OnceLock::new();
+        ALL.get_or_init(|| {
+            alignlab_app::schema::Document::ALL
+                .iter()
+                .map(|&d| DocumentArg(d))
+                .collect()
+        })
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(
+            clap::builder::PossibleValue::new(self.0.name())
+                .help(format!("`{}`", self.0.command())),
+        )
+    }
 }

@@ -2,25 +2,24 @@
 //! self-alignment by rotation about the azimuth axis.
 //!
 //! The binary parses the command line, loads analysis files, calls the library crates and
-//! writes what they return; all numerics live in `crates/*`. Everything it writes goes
+//! writes what they return; the analyses run in `alignlab_app` (crates/app) and all numerics
+//! live in `crates/*`. Everything it writes goes
 //! through [`output`] (standard output, standard error, files and folders), so that a closed
 //! pipe, a full disk or Ctrl-C can never panic or leave half-written output.
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod cli;
-mod cmd;
-mod csv;
-mod fmt;
-mod load;
+mod commands;
 mod output;
-mod report;
-mod schema;
-mod work;
+mod terminal;
+
+use alignlab_app::{load, work};
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     output::install_interrupt_handler();
+    alignlab_app::observe::install(std::sync::Arc::new(terminal::Terminal::new()));
     let result = try_main();
     work::write_usage_file();
     // After SIGINT or SIGTERM: one line and status 130, whatever the main thread was doing
@@ -50,7 +49,7 @@ fn try_main() -> anyhow::Result<()> {
         Ok(args) => args,
         Err(e) => return clap_error(&e),
     };
-    cmd::run(args)
+    commands::run(args)
 }
 
 /// Help and version go to standard output; a usage error becomes one line, status 2.

@@ -27,17 +27,14 @@
 //!   the old or the complete new folder — removes the staging folders and exits. Either way
 //!   the program says `interrupted` on one line and exits with status 130.
 
-use crate::load::BadInput;
+use alignlab_app::load::BadInput;
 use anyhow::Context as _;
 use std::io::Write as _;
 use std::path::{Component, Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Standard output was closed by the reader: stop quietly.
-#[derive(Debug, thiserror::Error)]
-#[error("standard output closed")]
-pub struct ClosedPipe;
+pub use alignlab_app::observe::{ClosedPipe, Interrupted, escape};
 
 /// Write `text` to standard output and flush.
 ///
@@ -64,33 +61,6 @@ pub fn stdout_line(text: &str) -> anyhow::Result<()> {
 pub fn note(line: &str) {
     let _ = writeln!(std::io::stderr().lock(), "{}", escape(line));
 }
-
-/// `s` with newlines, tabs and every other control character escaped (`\n`, `\t`,
-/// `\u{1b}`), so that what a user typed can never break a one-line message or drive the
-/// terminal.
-#[must_use]
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '\n' => out.push_str("\\n"),
-            '\r' => out.push_str("\\r"),
-            '\t' => out.push_str("\\t"),
-            c if c.is_control()
-                || matches!(c, '\u{2028}' | '\u{2029}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}') =>
-            {
-                out.push_str(&format!("\\u{{{:x}}}", u32::from(c)));
-            }
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// The program was interrupted (SIGINT, SIGTERM) before it could commit its output.
-#[derive(Debug, thiserror::Error)]
-#[error("interrupted; no output written")]
-pub struct Interrupted;
 
 /// Set by the interrupt handler, read by every commit.
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);

@@ -1,7 +1,6 @@
 //! `alignlab design`: the free-form optimal rotation profile under the turntable's limits,
 //! against schemes I and II and the best member of each family, verified in the EKF.
 
-use crate::cli::DesignArgs;
 use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_design::{
@@ -11,9 +10,8 @@ use alignlab_design::{
 use alignlab_model::RotationProfile;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S};
 use alignlab_report::{Figure, LineChart, LineStyle, Panel, Rgb, Series, format_g, format_sig};
-use alignlab_scenario::{Analysis, DesignScenario};
+use alignlab_scenario::DesignScenario;
 use alignlab_sweep::ObjectiveKind;
-use anyhow::Context as _;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -185,6 +183,7 @@ pub struct DesignOutput {
 const CURVE_STRIDE: usize = 5;
 
 /// The observer of the command: progress lines on standard error, and Ctrl-C.
+#[derive(Debug)]
 pub struct Progress {
     /// Show progress lines (the stages, each start as it ends, an optimiser's iteration
     /// every [`ITERATION_EVERY`]).
@@ -223,7 +222,7 @@ impl Progress {
         if let Ok(mut last) = self.last.lock() {
             *last = std::time::Instant::now();
         }
-        crate::output::note(&format!("design: {line}"));
+        crate::observe::note(&format!("design: {line}"));
     }
 
     /// An objective value with its unit.
@@ -243,7 +242,7 @@ impl Progress {
     /// A warning: on standard error unless quiet.
     fn warning(&self, line: &str) {
         if self.warn {
-            crate::output::note(&format!("alignlab: warning: {line}"));
+            crate::observe::note(&format!("alignlab: warning: {line}"));
         }
     }
 }
@@ -284,14 +283,14 @@ impl DesignObserver for Progress {
     }
 
     fn cancelled(&self) -> bool {
-        crate::output::interrupted()
+        crate::observe::interrupted()
     }
 }
 
 /// A design error as the user reads it (a cancellation is the interrupt's own message).
 fn design_error(what: &str, e: DesignError) -> anyhow::Error {
     match e {
-        DesignError::Cancelled => crate::output::Interrupted.into(),
+        DesignError::Cancelled => crate::observe::Interrupted.into(),
         e if beyond_precision(&e) => BadInput(format!("{what}: {e}{PRECISION}")).into(),
         e => BadInput(format!("{what}: {e}")).into(),
     }
@@ -496,7 +495,7 @@ fn run_checked(s: &DesignScenario, observer: &Progress) -> anyhow::Result<Design
         };
         for r in flights {
             if observer.cancelled() {
-                return Err(crate::output::Interrupted.into());
+                return Err(crate::observe::Interrupted.into());
             }
             observer.stage(&format!("Monte Carlo of {} ({} runs)", r.name, cfg.runs));
             let check = fly(
@@ -1145,42 +1144,6 @@ pub fn csv_files(out: &DesignOutput) -> Vec<Csv> {
     let mut files = vec![profiles, bound, knots, trace, summary, mc, states];
     files.extend(optimal);
     files
-}
-
-/// `alignlab design FILE [--json] [--set K=V]…`
-pub fn main(design: &DesignArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    use std::io::IsTerminal as _;
-    let args = &design.figure;
-    let file = &args.analysis.file;
-    let analysis =
-        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
-    crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
-    let Analysis::Design(scenario) = analysis else {
-        return Err(super::wrong_kind(file, "design", analysis.kind()));
-    };
-    let outputs = super::outputs(
-        args.out.as_deref(),
-        args.analysis.csv.as_deref(),
-        args.analysis.force,
-    )?;
-    let quiet = args.analysis.quiet;
-    let observer = Progress::new(
-        design.progress || (!quiet && std::io::stderr().is_terminal()),
-        !quiet,
-        scenario.definition.objective,
-    );
-    let out = run(&scenario, &observer).with_context(|| file.display().to_string())?;
-    super::write_outputs(
-        outputs,
-        quiet,
-        || csv_files(&out),
-        |dir| write_figures(&out, dir, "design"),
-    )?;
-    if args.analysis.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
-    } else {
-        crate::output::stdout(&text(&out))
-    }
 }
 
 #[cfg(test)]

@@ -1,33 +1,14 @@
-//! `alignlab profile`: the rotation profile an analysis file flies, written as a profile
-//! table (`t_s, rate_deg_s` or `t_s, azimuth_deg`) and, where it is a sequence of
-//! constant-rate turns, as PSINS `attrottt` rows — the formats the `[profile]` kinds
-//! `tabulated` and `attrottt` read (docs/data.md).
+//! `alignlab profile`: its arguments in, its document and files out (see `alignlab_app::cmd::profile`).
 
 use crate::cli::ProfileArgs;
-use crate::load::BadInput;
+use alignlab_app::cmd::profile::*;
+use alignlab_app::load::BadInput;
 use alignlab_scenario::profile_table::{attrottt_csv, export_table, table_csv, to_attrottt};
-use alignlab_scenario::{Analysis, ResolvedProfile};
 use std::fmt::Write as _;
-
-/// The profiles of an analysis, by name: the `[profile]` of a filter or sensitivity file,
-/// every case of an observability file, every profile of a subsets file.
-fn profiles(a: &Analysis) -> Vec<(String, ResolvedProfile)> {
-    match a {
-        Analysis::Filter(f) => vec![("profile".into(), f.profile.clone())],
-        Analysis::Sensitivity(s) => vec![("profile".into(), s.profile.clone())],
-        Analysis::Observability(o) => o
-            .cases
-            .iter()
-            .map(|c| (c.name.clone(), c.profile.clone()))
-            .collect(),
-        Analysis::Subsets(s) => vec![("profile".into(), s.filter.profile.clone())],
-        _ => Vec::new(),
-    }
-}
 
 /// `alignlab profile FILE [--case NAME] [--table FILE] [--attrottt FILE]`.
 pub fn main(args: &ProfileArgs) -> anyhow::Result<()> {
-    let a = crate::load::analysis_noting_model(&args.file, &args.set, true)?;
+    let a = alignlab_app::load::analysis_noting_model(&args.file, &args.set, true)?;
     let all = profiles(&a);
     if all.is_empty() {
         return Err(BadInput(format!(

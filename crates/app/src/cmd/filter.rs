@@ -1,6 +1,5 @@
 //! `alignlab filter`: Table 3 and Figs. 7-11 (the Kalman-filter simulations of Sec. 4).
 
-use crate::cli::FilterArgs;
 use crate::csv::{Cell, Csv};
 use crate::load::BadInput;
 use alignlab_filter::{
@@ -11,7 +10,7 @@ use alignlab_model::State;
 use alignlab_report::{
     Envelope, EnvelopeStyle, Figure, LineChart, Panel, Series, SharedY, format_rel_diff,
 };
-use alignlab_scenario::{Analysis, FilterScenario};
+use alignlab_scenario::FilterScenario;
 use anyhow::Context as _;
 use schemars::JsonSchema;
 use serde::Serialize;
@@ -184,38 +183,6 @@ pub struct FilterRun {
     pub histories: Vec<History>,
 }
 
-/// `alignlab filter FILE [--json] [--runs N] [--out DIR] [--set K=V]…`
-pub fn main(args: &FilterArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    let file = &args.analysis.file;
-    let analysis =
-        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
-    let estimate = crate::work::estimate(&analysis, args.runs);
-    estimate
-        .check(limits)
-        .with_context(|| file.display().to_string())?;
-    let Analysis::Filter(scenario) = analysis else {
-        return Err(super::wrong_kind(file, "filter", analysis.kind()));
-    };
-    let quiet = args.analysis.quiet;
-    let outputs = super::outputs(
-        args.out.as_deref(),
-        args.analysis.csv.as_deref(),
-        args.analysis.force,
-    )?;
-    let result = run_with_progress(&scenario, args.runs, quiet)?;
-    super::write_outputs(
-        outputs,
-        quiet,
-        || csv_files(&result),
-        |dir| write_figures(&result, dir),
-    )?;
-    if args.analysis.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&result.output)?)
-    } else {
-        crate::output::stdout(&text(&result.output))
-    }
-}
-
 fn filter_error(premise: TransportFrame, e: FilterError) -> anyhow::Error {
     let msg = format!("filter (truth premise {}): {e}", premise_name(premise));
     match e {
@@ -248,39 +215,31 @@ pub fn run(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<Fil
     run_with(scenario, runs, &|| {})
 }
 
-/// [`run`] with a progress bar of the Monte Carlo runs on stderr: only on a terminal, not
-/// when `quiet`, and only once the run has taken a second.
+/// [`run`], telling the observer the progress of the Monte Carlo runs (the CLI draws a bar
+/// on stderr: only on a terminal, and only once the run has taken a second); nothing is told
+/// when `quiet`.
 pub fn run_with_progress(
     scenario: &FilterScenario,
     runs: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<FilterRun> {
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-    use std::io::IsTerminal as _;
-    use std::sync::atomic::{AtomicBool, Ordering};
-    let per_group = runs.unwrap_or(scenario.monte_carlo.runs);
-    let total = per_group.saturating_mul(scenario.groups().len());
-    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
-    if let Ok(style) =
-        ProgressStyle::with_template("Monte Carlo [{bar:40}] {pos}/{len} runs, {eta} left")
-    {
-        bar.set_style(style.progress_chars("=> "));
+    use std::sync::atomic::{AtomicU64, Ordering};
+    if quiet {
+        return run(scenario, runs);
     }
-    let enabled = !quiet && std::io::stderr().is_terminal();
-    let shown = AtomicBool::new(false);
-    let start = std::time::Instant::now();
+    let per_group = runs.unwrap_or(scenario.monte_carlo.runs);
+    let total = per_group.saturating_mul(scenario.groups().len()) as u64;
+    let done = AtomicU64::new(0);
     let tick = || {
-        bar.inc(1);
-        if enabled
-            && !shown.load(Ordering::Relaxed)
-            && start.elapsed() > std::time::Duration::from_secs(1)
-            && !shown.swap(true, Ordering::Relaxed)
-        {
-            bar.set_draw_target(ProgressDrawTarget::stderr());
-        }
+        crate::observe::progress(crate::observe::Progress {
+            task: "Monte Carlo",
+            unit: "runs",
+            done: done.fetch_add(1, Ordering::Relaxed) + 1,
+            total,
+        });
     };
     let out = run_with(scenario, runs, &tick);
-    bar.finish_and_clear();
+    crate::observe::progress_done();
     out
 }
 

@@ -98,6 +98,7 @@ pub fn dictionary(params: &[String]) -> Vec<(String, String, String)> {
 }
 
 /// `sweep_evaluations.csv` written row by row into a staged folder as the sweep runs.
+#[derive(Debug)]
 pub struct CsvStream {
     params: Vec<String>,
     out: std::io::BufWriter<std::fs::File>,
@@ -493,7 +494,7 @@ impl Serialize for EvaluationsOut<'_, '_, '_> {
 /// whatever the shard's size. The bytes are those of `ShardFile` serialised whole.
 ///
 /// # Errors
-/// Sweep errors, a CSV or standard output that cannot be written ([`crate::output::ClosedPipe`]
+/// Sweep errors, a CSV or standard output that cannot be written ([`crate::observe::ClosedPipe`]
 /// when the reader has gone).
 pub fn write_shard(
     scenario: &SweepScenario,
@@ -521,7 +522,7 @@ pub fn write_shard(
     match r {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
-            Err(crate::output::ClosedPipe.into())
+            Err(crate::observe::ClosedPipe.into())
         }
         Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
     }

@@ -1,11 +1,11 @@
-//! Embeds every file of `analyses/` in the binary, so `alignlab report` and `alignlab init`
+//! Embeds every file of `analyses/` in the application crate (and so in the binary), so `alignlab report` and `alignlab init`
 //! work from any folder after `cargo install`.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("analyses");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../analyses");
     println!("cargo:rerun-if-changed={}", dir.display());
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .map(|rd| {

@@ -1,6 +1,5 @@
 //! `alignlab observability`: Tables 1 and 2.
 
-use crate::cli::AnalysisArgs;
 use crate::fmt::{g, rel_diff};
 use alignlab_model::StateSet;
 use alignlab_observability::{
@@ -8,8 +7,7 @@ use alignlab_observability::{
     TimeVaryingObservability, TimeVaryingProblem, TolerancePolicy, analyze, analyze_time_varying,
     compare_with_pwcs,
 };
-use alignlab_scenario::{Analysis, ObservabilityScenario};
-use anyhow::Context as _;
+use alignlab_scenario::ObservabilityScenario;
 use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -53,36 +51,6 @@ pub struct CaseResult {
     pub paper_rank: Option<usize>,
     /// The paper's singular values, if the file gives them.
     pub paper_singular_values: Option<Vec<f64>>,
-}
-
-/// `alignlab observability FILE [--json] [--set K=V]…`
-pub fn main(args: &AnalysisArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    let analysis = crate::load::analysis_noting_model(&args.file, &args.set, args.quiet)?;
-    crate::work::check(&analysis, None, limits).with_context(|| args.file.display().to_string())?;
-    let Analysis::Observability(mut scenario) = analysis else {
-        return Err(super::wrong_kind(
-            &args.file,
-            "observability",
-            analysis.kind(),
-        ));
-    };
-    forget_paper_values(&mut scenario, &args.set);
-    let outputs = super::outputs(None, args.csv.as_deref(), args.force)?;
-    let result = run(&scenario)?;
-    if outputs.csv_dir().is_some() {
-        let written = outputs.write_csv(&csv_files(&result))?;
-        outputs.commit()?;
-        if !args.quiet {
-            for p in &written {
-                crate::output::note(&format!("wrote {}", p.display()));
-            }
-        }
-    }
-    if args.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&result)?)
-    } else {
-        crate::output::stdout(&text(&result))
-    }
 }
 
 /// Whether the override `KEY=VALUE` changes the computation (not only a name or a title).

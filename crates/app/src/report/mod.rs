@@ -16,7 +16,6 @@ mod subsets;
 mod sweep;
 
 use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
-use crate::output::{Kind, ScratchDir, Staged, list_files};
 use crate::work::Limits;
 use alignlab_report::{Table, format_compact};
 use alignlab_scenario::{Analysis, FileSource};
@@ -87,6 +86,16 @@ pub struct Source {
     pub set: Vec<String>,
 }
 
+impl std::fmt::Debug for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Source")
+            .field("name", &self.name)
+            .field("origin", &self.origin)
+            .field("set", &self.set)
+            .finish_non_exhaustive()
+    }
+}
+
 /// Whether the TOML document `doc` has the dotted key `path` (array components by index).
 fn has_key(doc: &toml::Value, path: &[String]) -> bool {
     let Some((first, rest)) = path.split_first() else {
@@ -149,6 +158,7 @@ impl Verdict {
 }
 
 /// One of the paper's claims, checked.
+#[derive(Debug)]
 pub struct Claim {
     pub claim: String,
     pub verdict: Verdict,
@@ -158,6 +168,7 @@ pub struct Claim {
 }
 
 /// A value the paper does not state, and what we chose.
+#[derive(Debug)]
 pub struct Assumption {
     pub what: String,
     pub value: String,
@@ -165,6 +176,7 @@ pub struct Assumption {
 }
 
 /// A figure written by an analysis, relative to the report folder.
+#[derive(Debug)]
 pub struct FigureLink {
     pub png: String,
     pub svg: String,
@@ -172,6 +184,7 @@ pub struct FigureLink {
 }
 
 /// What one analysis contributes to the report.
+#[derive(Debug)]
 pub struct Contribution {
     pub title: String,
     /// The analysis page, relative to the report folder.
@@ -421,7 +434,7 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
                     Err(n) if n.to_string_lossy().ends_with(".toml") => {
                         return Err(BadInput(format!(
                             "{}: the file name is not UTF-8; rename it to run it in the report",
-                            crate::output::escape(&dir.join(&n).display().to_string())
+                            crate::observe::escape(&dir.join(&n).display().to_string())
                         ))
                         .into());
                     }
@@ -475,40 +488,13 @@ pub fn sources(dir: Option<&Path>) -> anyhow::Result<Vec<Source>> {
     Ok(out)
 }
 
-/// Write `alignlab init DIR`: the embedded analysis files, for editing. Every target is
-/// checked before any is written: without `force`, nothing is written if one exists.
-pub fn init(dir: &Path, force: bool) -> anyhow::Result<Vec<PathBuf>> {
-    let staged = Staged::new(dir, Kind::Files, force)?;
-    let mut written = Vec::new();
-    for (name, text) in EMBEDDED_ANALYSES {
-        let path = staged.path().join(name);
-        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        written.push(dir.join(name));
-    }
-    staged.commit()?;
-    Ok(written)
-}
-
-/// Run every analysis and write the report into `out`: built in a staging folder next to
-/// it and renamed into place only once every analysis has succeeded.
-pub fn write_report(
+/// Run every analysis and write the report's files into the folder `out`.
+pub fn build_report(
     out: &Path,
     sources: &[Source],
     quiet: bool,
-    force: bool,
     limits: Limits,
 ) -> anyhow::Result<()> {
-    let staged = Staged::new(out, Kind::Report, force)?;
-    build_report(staged.path(), sources, quiet, limits)?;
-    staged.commit()?;
-    if !quiet {
-        crate::output::note(&format!("report written to {}", out.display()));
-    }
-    Ok(())
-}
-
-/// Run every analysis and write the report's files into the folder `out`.
-fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> anyhow::Result<()> {
     // Load and estimate everything before running anything.
     let mut analyses = Vec::with_capacity(sources.len());
     // The files each analysis reads (a tabulated profile's CSV), copied beside it below.
@@ -527,7 +513,7 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
     let mut contributions = Vec::new();
     let total = Instant::now();
     for (i, (src, analysis)) in sources.iter().zip(&analyses).enumerate() {
-        crate::output::check_interrupt()?;
+        crate::observe::check_interrupt()?;
         let start = Instant::now();
         // The paper's claims are judged, and its values compared, on its own files only.
         let of_paper = paper_file(&src.text).is_some();
@@ -542,7 +528,7 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
         }
         .with_context(|| src.origin.display().to_string())?;
         if !quiet {
-            crate::output::note(&format!(
+            crate::observe::note(&format!(
                 "[{}/{}] {} ({}) … {:.2} s",
                 i + 1,
                 sources.len(),
@@ -569,12 +555,12 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
                 continue;
             }
             let Some(rel) = inside_report(path) else {
-                crate::output::note(&format!(
+                crate::observe::note(&format!(
                     "warning: {}: the file it reads, {}, lies outside the report folder's \
                      reach from analyses/, so it is not copied; the copy of the analysis runs \
                      only where that path resolves",
                     src.origin.display(),
-                    crate::output::escape(path)
+                    crate::observe::escape(path)
                 ));
                 continue;
             };
@@ -587,11 +573,11 @@ fn build_report(out: &Path, sources: &[Source], quiet: bool, limits: Limits) -> 
     }
     alignlab_report::write_text(
         &out.join("installation-angles.svg"),
-        include_str!("../../docs/installation-angles.svg"),
+        include_str!("../../../../docs/installation-angles.svg"),
     )?;
     write_index(out, sources, &contributions, &copied)?;
     if !quiet {
-        crate::output::note(&format!(
+        crate::observe::note(&format!(
             "report built in {:.2} s",
             total.elapsed().as_secs_f64()
         ));
@@ -855,45 +841,6 @@ fn link_text(target: &str) -> String {
 /// The conventions (frames, signs, units, indices, state mappings): `docs/conventions.md`
 /// without its title, shown on the report's first page and in the README.
 pub fn conventions_body() -> &'static str {
-    let text = include_str!("../../docs/conventions.md");
+    let text = include_str!("../../../../docs/conventions.md");
     text.split_once("\n\n").map_or(text, |(_, body)| body)
-}
-
-/// `--check`: regenerate into a temporary folder and compare with the files the report in
-/// `out` lists in its manifest (every file of a report written before manifests). The
-/// temporary folder is removed on every path (error, success, interrupt).
-pub fn check(out: &Path, sources: &[Source], limits: Limits) -> anyhow::Result<()> {
-    let scratch = ScratchDir::new("check")?;
-    let tmp = scratch.path();
-    build_report(tmp, sources, true, limits)?;
-    // An interrupted build is no verdict.
-    crate::output::check_interrupt()?;
-    let fresh = list_files(tmp)?;
-    // What the last report wrote (its manifest): the files of the user's beside it are not
-    // the report's.
-    let committed = crate::output::previous_output(out)?;
-    let mut differ = Vec::new();
-    for f in &fresh {
-        let a = std::fs::read(tmp.join(f))?;
-        match std::fs::read(out.join(f)) {
-            Ok(b) if a == b => {}
-            Ok(_) => differ.push(format!("{} (differs)", f.display())),
-            Err(_) => differ.push(format!("{} (missing)", f.display())),
-        }
-    }
-    for f in &committed {
-        if !fresh.contains(f) {
-            differ.push(format!("{} (not produced any more)", f.display()));
-        }
-    }
-    drop(scratch);
-    if differ.is_empty() {
-        Ok(())
-    } else {
-        anyhow::bail!(
-            "{} is stale; regenerate it with `alignlab report`: {}",
-            out.display(),
-            differ.join(", ")
-        )
-    }
 }

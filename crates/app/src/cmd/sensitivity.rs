@@ -1,12 +1,11 @@
 //! `alignlab sensitivity`: the output-sensitivity ranking (Eqs. 22-26) and Figs. 2-6.
 
-use crate::cli::FigureArgs;
 use crate::fmt::g;
 use crate::load::BadInput;
 use alignlab_model::State;
 use alignlab_model::units::DEG_PER_H;
 use alignlab_report::{BarChart, Figure, LineChart, Panel, Series, SharedY};
-use alignlab_scenario::{Analysis, SensitivityScenario};
+use alignlab_scenario::SensitivityScenario;
 use alignlab_sensitivity::{SensitivityProblem, SensitivityResult};
 use anyhow::Context;
 use schemars::JsonSchema;
@@ -33,43 +32,6 @@ pub struct SensitivityReport {
     pub result: SensitivityResult,
     /// The SI unit of each quantity and the factor to its field unit.
     pub units: super::Units,
-}
-
-/// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
-pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    let a = &args.analysis;
-    let analysis = crate::load::analysis_noting_model(&a.file, &a.set, a.quiet)?;
-    crate::work::check(&analysis, None, limits).with_context(|| a.file.display().to_string())?;
-    let Analysis::Sensitivity(scenario) = analysis else {
-        return Err(super::wrong_kind(&a.file, "sensitivity", analysis.kind()));
-    };
-    let outputs = super::outputs(args.out.as_deref(), a.csv.as_deref(), a.force)?;
-    let report = run(&scenario)?;
-    let csv_written = match outputs.csv_dir() {
-        Some(_) => outputs.write_csv(&csv_files(&report))?,
-        None => Vec::new(),
-    };
-    let figures = outputs
-        .figures_dir()
-        .map(|dir| write_figures(&report, dir))
-        .transpose()?;
-    outputs.commit()?;
-    if let (Some(dir), Some(written), false) = (&args.out, figures, a.json || a.quiet) {
-        for p in written {
-            let name = p.file_name().map(PathBuf::from).unwrap_or_default();
-            crate::output::note(&format!("wrote {}", dir.join(name).display()));
-        }
-    }
-    if !a.quiet {
-        for p in &csv_written {
-            crate::output::note(&format!("wrote {}", p.display()));
-        }
-    }
-    if a.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&report)?)
-    } else {
-        crate::output::stdout(&text(&report))
-    }
 }
 
 /// Run a resolved sensitivity analysis.
@@ -396,7 +358,7 @@ pub fn figures(r: &SensitivityReport) -> Vec<(String, Figure, String)> {
 pub fn write_figures(r: &SensitivityReport, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for (stem, fig, _) in figures(r) {
-        crate::output::check_interrupt()?;
+        crate::observe::check_interrupt()?;
         let paths = alignlab_report::render(&fig, dir, &stem)
             .with_context(|| format!("cannot write figure {stem} into {}", dir.display()))?;
         written.extend(paths);

@@ -1,27 +1,22 @@
 //! `alignlab sweep` and `alignlab sweep merge`: rotation-profile sweeps.
 
 use super::sweep_stream::{CsvStream, FamilyStats, parameter_columns};
-use crate::cli::{SweepArgs, SweepCommand};
 use crate::load::BadInput;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{
     BestCell, Figure, HeatMap, HeatMark, LineChart, LineStyle, Panel, Scale, ScatterPlot, Series,
 };
+use alignlab_scenario::SweepScenario;
 use alignlab_scenario::sweep::{LensSpec, SweepFamily};
-use alignlab_scenario::{Analysis, SweepScenario};
 use alignlab_sweep::{
     EdgeParameter, Evaluation, EvaluationStream, LensReport, ProfileRecord, Retention, ShardSpec,
     SweepAccumulator, SweepError, SweepResult, lens_study_with, on_edge,
 };
-use anyhow::Context as _;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// One family's sweep in the output.
 #[derive(Debug, Serialize, JsonSchema)]
@@ -120,57 +115,48 @@ fn sweep_error(family: &str, e: SweepError) -> anyhow::Error {
     BadInput(format!("sweep family {family:?}: {e}")).into()
 }
 
-/// The progress bar: drawn on stderr only if it is a terminal, not `--quiet`, and only once
-/// the run has taken a second (short runs stay silent). It follows the candidates of every
+/// The progress of a sweep, told to the observer (the CLI draws it as a bar on stderr, only
+/// on a terminal and once the run has taken a second). It follows the candidates of every
 /// family, then each family's refinement (cost evaluations, with their upper bound: a
 /// converged start stops early) and the lens study (profiles simulated).
+#[derive(Debug)]
 pub struct Bar {
-    bar: ProgressBar,
-    shown: AtomicBool,
     enabled: bool,
-    start: Instant,
     total: u64,
     /// Candidates of the families before the current one.
     before: AtomicU64,
+    /// The current task (family), its unit and its number of steps.
+    stage: std::sync::Mutex<(String, String, u64)>,
 }
 
 impl Bar {
-    /// A bar over `total` candidates.
+    /// Progress over `total` candidates; nothing is told if `quiet`.
     pub fn new(total: usize, quiet: bool) -> Self {
-        let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::hidden());
-        if let Ok(style) =
-            ProgressStyle::with_template("{prefix} [{bar:40}] {pos}/{len} {msg}, {eta} left")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        bar.set_message("profiles");
         Self {
-            bar,
-            shown: AtomicBool::new(false),
-            enabled: !quiet && std::io::stderr().is_terminal(),
-            start: Instant::now(),
+            enabled: !quiet,
             total: total as u64,
             before: AtomicU64::new(0),
+            stage: std::sync::Mutex::new((String::new(), "profiles".into(), total as u64)),
+        }
+    }
+
+    fn set_stage(&self, task: &str, unit: &str, len: u64) {
+        if let Ok(mut s) = self.stage.lock() {
+            *s = (task.to_owned(), unit.to_owned(), len);
         }
     }
 
     /// The candidates of `family`, which start after `before` others.
     pub(crate) fn candidates(&self, family: &str, before: usize) {
-        self.bar.set_prefix(family.to_owned());
-        self.bar.set_message("profiles");
-        self.bar.set_length(self.total);
-        self.bar.set_position(before as u64);
-        self.bar.reset_eta();
+        self.set_stage(family, "profiles", self.total);
         self.before.store(before as u64, Ordering::Relaxed);
+        self.set(before as u64);
     }
 
     /// A stage after the candidates: `what` of `family`, `len` steps.
     pub(crate) fn stage(&self, family: &str, what: &str, len: usize) {
-        self.bar.set_prefix(family.to_owned());
-        self.bar.set_message(what.to_owned());
-        self.bar.set_position(0);
-        self.bar.set_length(len as u64);
-        self.bar.reset_eta();
+        self.set_stage(family, what, len as u64);
+        self.set(0);
     }
 
     /// `done` steps of the current family's candidates.
@@ -179,19 +165,24 @@ impl Bar {
     }
 
     pub(crate) fn set(&self, pos: u64) {
-        self.bar.set_position(pos);
-        if self.enabled
-            && !self.shown.load(Ordering::Relaxed)
-            && self.start.elapsed() > Duration::from_secs(1)
-            && !self.shown.swap(true, Ordering::Relaxed)
-        {
-            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+        if !self.enabled {
+            return;
+        }
+        if let Ok(s) = self.stage.lock() {
+            crate::observe::progress(crate::observe::Progress {
+                task: &s.0,
+                unit: &s.1,
+                done: pos,
+                total: s.2,
+            });
         }
     }
 
-    /// Clear the bar.
+    /// The sweep is over.
     pub fn finish(&self) {
-        self.bar.finish_and_clear();
+        if self.enabled {
+            crate::observe::progress_done();
+        }
     }
 }
 
@@ -247,7 +238,7 @@ fn finish_family(
 
 /// Run every family, streaming each evaluation into the sweep's summaries, the binary's
 /// summaries and the CSV (if any), so nothing holds the evaluations of a large sweep.
-fn run_with(
+pub fn run_with(
     scenario: &SweepScenario,
     bar: Option<&Bar>,
     mut csv: Option<&mut CsvStream>,
@@ -394,35 +385,6 @@ fn assemble(
 /// The fewest feasible profiles a lens study ranks (Spearman's ρ needs three).
 const LENS_MIN_FEASIBLE: usize = 3;
 
-/// Close the CSV stream, move the folders into place together, say which CSV files were
-/// written.
-fn csv_done(
-    csv: Option<CsvStream>,
-    outputs: super::Outputs,
-    quiet: bool,
-    extra: &[crate::csv::Csv],
-) -> anyhow::Result<()> {
-    if let Some(c) = csv {
-        c.finish()?;
-    }
-    outputs.write_csv(extra)?;
-    let dir = outputs.csv().map(Path::to_path_buf);
-    outputs.commit()?;
-    if let (Some(dir), false) = (dir, quiet) {
-        let names = [
-            super::sweep_stream::EVALUATIONS_CSV,
-            super::sweep_stream::COLUMNS_CSV,
-        ];
-        for f in names
-            .into_iter()
-            .chain(extra.iter().map(|c| c.name.as_str()))
-        {
-            crate::output::note(&format!("wrote {}", dir.join(f).display()));
-        }
-    }
-    Ok(())
-}
-
 /// The name of the best profile's table in `--csv DIR`.
 pub const BEST_PROFILE_CSV: &str = "sweep_best_profile.csv";
 
@@ -457,107 +419,6 @@ pub fn best_profile_csv(out: &SweepOutput) -> anyhow::Result<Vec<crate::csv::Csv
             t,
         )]),
         alignlab_sweep::Built::Unrealisable { .. } => Ok(Vec::new()),
-    }
-}
-
-/// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
-pub fn main(args: &SweepArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    if let Some(SweepCommand::Plan(plan)) = &args.merge {
-        return super::plan::main(plan);
-    }
-    if let Some(SweepCommand::Merge {
-        shards,
-        shard_dir,
-        count,
-        json,
-        csv,
-        force,
-    }) = &args.merge
-    {
-        let shards = match (shard_dir, count) {
-            (Some(dir), Some(n)) => super::plan::shard_files(dir, *n)?,
-            _ => shards.clone(),
-        };
-        let outputs = super::outputs(None, csv.as_deref(), *force)?;
-        let out = merge(&shards, outputs.csv_dir())?;
-        let best = best_profile_csv(&out.0)?;
-        csv_done(out.1, outputs, args.quiet, &best)?;
-        let out = out.0;
-        return if *json {
-            crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
-        } else {
-            crate::output::stdout(&text(&out))
-        };
-    }
-    let Some(file) = &args.file else {
-        return Err(BadInput(
-            "alignlab sweep: give an analysis file (alignlab sweep FILE.toml) or `merge SHARD.json…`"
-                .into(),
-        )
-        .into());
-    };
-    let analysis = crate::load::analysis_noting_model(file, &args.set, args.quiet)?;
-    let shard = args
-        .shard
-        .as_deref()
-        .map(|spec| ShardSpec::parse(spec).map_err(|e| BadInput(format!("--shard: {e}"))))
-        .transpose()?;
-    // A shard does 1/N of the sweep's evaluations (the merge does the rest).
-    let mut estimate = crate::work::estimate(&analysis, None);
-    if let Some(s) = shard {
-        estimate.scale_work(1.0 / s.count as f64);
-    }
-    estimate
-        .check(limits)
-        .with_context(|| file.display().to_string())?;
-    let Analysis::Sweep(scenario) = analysis else {
-        return Err(super::wrong_kind(file, "sweep", analysis.kind()));
-    };
-    let params = parameter_columns(scenario.families.iter().map(|f| &f.definition));
-    if let Some(shard) = shard {
-        if args.out.is_some() {
-            return Err(BadInput(
-                "--out with --shard: figures need the whole sweep; merge the shards first".into(),
-            )
-            .into());
-        }
-        let outputs = super::outputs(None, args.csv.as_deref(), args.force)?;
-        let mut csv = outputs
-            .csv_dir()
-            .map(|p| CsvStream::new(p, params))
-            .transpose()?;
-        let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-        let r = super::sweep_stream::write_shard(&scenario, shard, &bar, csv.as_mut());
-        bar.finish();
-        r?;
-        return csv_done(csv, outputs, args.quiet, &[]);
-    }
-    let outputs = super::outputs(args.out.as_deref(), args.csv.as_deref(), args.force)?;
-    let mut csv = outputs
-        .csv_dir()
-        .map(|p| CsvStream::new(p, params))
-        .transpose()?;
-    let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-    let out = run_with(&scenario, Some(&bar), csv.as_mut());
-    bar.finish();
-    let out = out?;
-    let figures = outputs
-        .figures_dir()
-        .map(|dir| write_figures(&out, dir, "sweep"))
-        .transpose()?;
-    let best = if outputs.csv().is_some() {
-        best_profile_csv(&out)?
-    } else {
-        Vec::new()
-    };
-    csv_done(csv, outputs, args.quiet, &best)?;
-    if let (Some(dir), Some(written), false) = (&args.out, figures, args.quiet) {
-        super::wrote(dir, written.into_iter().map(|f| f.stem));
-    }
-    if args.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
-    } else {
-        crate::output::stdout(&text(&out))
     }
 }
 

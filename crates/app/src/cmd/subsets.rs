@@ -1,15 +1,13 @@
 //! `alignlab subsets`: which states should the filter carry? SOM rank and σ_min, the bound
 //! of the misalignments, the consider bias of the omitted states and their total.
 
-use crate::cli::FigureArgs;
 use crate::load::BadInput;
 use alignlab_filter::information_analysis;
 use alignlab_filter::nuisance::{NuisanceStudy, nuisance_study};
 use alignlab_model::units::ARCSEC;
 use alignlab_report::{BarChart, Figure};
-use alignlab_scenario::{Analysis, SubsetsScenario};
+use alignlab_scenario::SubsetsScenario;
 use alignlab_sweep::{Candidate, SubsetRow, SubsetTable, drop_up_to, subset_table_for};
-use anyhow::Context as _;
 use schemars::JsonSchema;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -272,35 +270,6 @@ pub fn run(scenario: &SubsetsScenario) -> anyhow::Result<SubsetsOutput> {
         nuisance,
         table,
     })
-}
-
-/// `alignlab subsets FILE [--json] [--out DIR] [--set K=V]…`
-pub fn main(args: &FigureArgs, limits: crate::work::Limits) -> anyhow::Result<()> {
-    let file = &args.analysis.file;
-    let analysis =
-        crate::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
-    crate::work::check(&analysis, None, limits).with_context(|| file.display().to_string())?;
-    let Analysis::Subsets(scenario) = analysis else {
-        return Err(super::wrong_kind(file, "subsets", analysis.kind()));
-    };
-    let outputs = super::outputs(
-        args.out.as_deref(),
-        args.analysis.csv.as_deref(),
-        args.analysis.force,
-    )?;
-    let out = run(&scenario)?;
-    let quiet = args.analysis.quiet;
-    super::write_outputs(
-        outputs,
-        quiet,
-        || csv_files(&out),
-        |dir| write_figures(&out, dir, "subsets"),
-    )?;
-    if args.analysis.json {
-        crate::output::stdout_line(&serde_json::to_string_pretty(&out)?)
-    } else {
-        crate::output::stdout(&text(&out))
-    }
 }
 
 /// `x` (rad) in ″, `%g` style to four significant digits, "—" when absent.

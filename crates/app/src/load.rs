@@ -68,6 +68,14 @@ pub struct Recording<'a> {
     pub read: std::cell::RefCell<Vec<(String, String)>>,
 }
 
+impl std::fmt::Debug for Recording<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recording")
+            .field("read", &self.read)
+            .finish_non_exhaustive()
+    }
+}
+
 impl<'a> Recording<'a> {
     pub fn new(inner: &'a dyn FileSource) -> Self {
         Self {
@@ -115,7 +123,7 @@ pub fn analysis_noting_model(file: &Path, set: &[String], quiet: bool) -> anyhow
             .collect::<Result<Vec<_>, _>>()?;
         // The file resolved, so it parses and the overrides apply.
         if !alignlab_scenario::names_model(&text, &overrides).unwrap_or(true) {
-            crate::output::note(&default_model_note(file));
+            crate::observe::note(&default_model_note(file));
         }
     }
     Ok(a)

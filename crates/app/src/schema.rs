@@ -24,43 +24,32 @@ use serde_json::Value;
 
 /// The documents with a schema: the `--json` output of each command (`sweep merge` writes
 /// the `sweep` document; `sweep --shard I/N` writes `sweep_shard`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Document {
     /// `alignlab observability --json`.
-    #[value(name = "observability")]
     Observability,
     /// `alignlab sensitivity --json`.
-    #[value(name = "sensitivity")]
     Sensitivity,
     /// `alignlab filter --json`.
-    #[value(name = "filter")]
     Filter,
     /// `alignlab sweep --json` and `alignlab sweep merge --json`.
-    #[value(name = "sweep")]
     Sweep,
     /// `alignlab sweep --shard I/N --json`.
-    #[value(name = "sweep_shard")]
     SweepShard,
     /// `alignlab subsets --json`.
-    #[value(name = "subsets")]
     Subsets,
     /// `alignlab design --json`.
-    #[value(name = "design")]
     Design,
     /// `alignlab models --json`.
-    #[value(name = "models")]
     Models,
     /// `alignlab allan FILE --json`.
-    #[value(name = "allan")]
     Allan,
     /// `alignlab estimate FILE --record CSV --json`.
-    #[value(name = "estimate")]
     Estimate,
 }
 
 impl Document {
     /// Every document, in the order of `docs/json.md`.
-    #[cfg(test)]
     pub const ALL: [Document; 10] = [
         Document::Observability,
         Document::Sensitivity,

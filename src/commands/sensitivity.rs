@@ -1,0 +1,49 @@
+//! `alignlab sensitivity`: its arguments in, its document and files out (see `alignlab_app::cmd::sensitivity`).
+
+use crate::cli::FigureArgs;
+use alignlab_app::cmd::sensitivity::*;
+use alignlab_scenario::Analysis;
+use anyhow::Context;
+use std::path::PathBuf;
+
+/// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
+pub fn main(args: &FigureArgs, limits: alignlab_app::work::Limits) -> anyhow::Result<()> {
+    let a = &args.analysis;
+    let analysis = alignlab_app::load::analysis_noting_model(&a.file, &a.set, a.quiet)?;
+    alignlab_app::work::check(&analysis, None, limits)
+        .with_context(|| a.file.display().to_string())?;
+    let Analysis::Sensitivity(scenario) = analysis else {
+        return Err(alignlab_app::cmd::wrong_kind(
+            &a.file,
+            "sensitivity",
+            analysis.kind(),
+        ));
+    };
+    let outputs = super::outputs(args.out.as_deref(), a.csv.as_deref(), a.force)?;
+    let report = run(&scenario)?;
+    let csv_written = match outputs.csv_dir() {
+        Some(_) => outputs.write_csv(&csv_files(&report))?,
+        None => Vec::new(),
+    };
+    let figures = outputs
+        .figures_dir()
+        .map(|dir| write_figures(&report, dir))
+        .transpose()?;
+    outputs.commit()?;
+    if let (Some(dir), Some(written), false) = (&args.out, figures, a.json || a.quiet) {
+        for p in written {
+            let name = p.file_name().map(PathBuf::from).unwrap_or_default();
+            crate::output::note(&format!("wrote {}", dir.join(name).display()));
+        }
+    }
+    if !a.quiet {
+        for p in &csv_written {
+            crate::output::note(&format!("wrote {}", p.display()));
+        }
+    }
+    if a.json {
+        crate::output::stdout_line(&serde_json::to_string_pretty(&report)?)
+    } else {
+        crate::output::stdout(&text(&report))
+    }
+}
