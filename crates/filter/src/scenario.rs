@@ -12,7 +12,7 @@
 //! $t_0 = 0$.
 
 use crate::error::FilterError;
-use alignlab_model::units::{ARCMIN, DEG, DEG_PER_H};
+use alignlab_model::units::{ARCMIN, ARCSEC, DEG, DEG_PER_H};
 use alignlab_model::{GyroNoise, PlatformModel, RotationProfile, Site, State};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -207,6 +207,9 @@ pub fn default_truth(s: State) -> f64 {
         State::DSx | State::DSy | State::DOx | State::DOy => ARCMIN,
         State::DSz | State::DOz => -ARCMIN,
         State::BX | State::BY | State::BZ => 0.0,
+        // The level loop starts 30″ off its equilibrium about each axis (chosen).
+        State::DPhiX => 30.0 * ARCSEC,
+        State::DPhiZ => -30.0 * ARCSEC,
     }
 }
 

@@ -129,14 +129,7 @@ impl<'a> Caged<'a> {
         x: &[D; N_STATES],
         k: &Kinematics<K>,
     ) -> [D; 2] {
-        // ω = V − Ω sin L, written so that V may carry derivatives.
-        let earth = D::from(self.vertical_earth_rate);
-        let (phi_x, phi_z, d_sy, d_oy) = (x[0], x[2], x[10], x[13]);
-        let (a, b) = (phi_z + d_oy, phi_x + d_sy);
-        [
-            -(a * k.vertical_rate - a * earth),
-            b * k.vertical_rate - b * earth,
-        ]
+        coning_rate(x, k, self.vertical_earth_rate)
     }
 
     /// f (C1, C2), for kinematics of either scalar.
@@ -166,6 +159,24 @@ impl<'a> Caged<'a> {
         let o = gyro_output_errors(x, k, d_omega);
         [o[0], o[2]]
     }
+}
+
+/// (C1): the coning rates $[-\omega(\varphi_z + \Delta_{oy}),\ \omega(\varphi_x +
+/// \Delta_{sy})]$ of the 15 states `x` of Eq. 18, with ω = V − Ω sin L (`vertical_earth_rate`
+/// = Ω sin L), written so that V may carry derivatives. Shared with [`crate::level_loop`].
+#[inline]
+pub(crate) fn coning_rate<D: Scalar + KinematicOps<K>, K: KinematicScalar>(
+    x: &[D; N_STATES],
+    k: &Kinematics<K>,
+    vertical_earth_rate: f64,
+) -> [D; 2] {
+    let earth = D::from(vertical_earth_rate);
+    let (phi_x, phi_z, d_sy, d_oy) = (x[0], x[2], x[10], x[13]);
+    let (a, b) = (phi_z + d_oy, phi_x + d_sy);
+    [
+        -(a * k.vertical_rate - a * earth),
+        b * k.vertical_rate - b * earth,
+    ]
 }
 
 impl AlignmentModel<N_STATES, N_OUTPUTS, N_DYNAMIC, N_ACTIVE> for Caged<'_> {

@@ -23,7 +23,8 @@
 //! - [`mechanisation`]: the set-up's mechanisation derived from first principles (frames,
 //!   gyros, loops, the relabelling symmetry), shared by the consistent models:
 //!   [`levelled`] (tilt held by the levelling loops) and [`caged`] (horizontal gimbals
-//!   caged to the base).
+//!   caged to the base), and [`level_loop`] between them (levelling loops of finite
+//!   bandwidth, the loop time constant a parameter).
 //! - [`tangent`]: the printed model's Jacobians in closed form for hot loops.
 //! - [`propagate`]: the one RK4 integrator of state and trajectory sensitivity.
 //! - [`kinematics`]: site, turntable and the rotation kinematics of a time (one place).
@@ -36,6 +37,7 @@ pub mod caged;
 pub mod error;
 pub mod gauss_markov;
 pub mod kinematics;
+pub mod level_loop;
 pub mod levelled;
 pub mod mechanisation;
 pub mod model;

@@ -26,7 +26,7 @@
 use crate::kinematics::{Kinematics, Site, Turntable};
 use crate::profile::RotationProfile;
 use crate::state::{Output, State};
-use crate::{ModelError, caged, gauss_markov, levelled, printed};
+use crate::{ModelError, caged, gauss_markov, level_loop, levelled, printed};
 use nalgebra::SMatrix;
 use num_dual::{DualNum, DualSVec64};
 use schemars::JsonSchema;
@@ -90,6 +90,14 @@ pub trait AlignmentModel<const NX: usize, const NY: usize, const ND: usize, cons
     #[inline]
     fn kinematics(&self, t: f64) -> Kinematics {
         self.turntable().at(t)
+    }
+
+    /// The longest RK4 step, s, that integrates the model's fastest mode accurately; the
+    /// integrator ([`crate::propagate`]) splits a longer step into equal parts. Unbounded
+    /// (the default) for models without a stiff mode.
+    #[inline]
+    fn max_step(&self) -> f64 {
+        f64::INFINITY
     }
 
     /// f(X): the rates of the dynamic states, in the order of [`Self::DYNAMIC`].
@@ -175,6 +183,12 @@ pub enum ModelKind {
         /// Correlation time τ of the three bias processes, s.
         bias_correlation_time_s: f64,
     },
+    /// A consistent mechanisation between the two: levelling loops of finite bandwidth pull
+    /// the caged coning tilt to the accelerometer equilibrium ([`crate::level_loop`]).
+    LevelLoop {
+        /// The loop's time constant T = 1/K, s.
+        loop_time_constant_s: f64,
+    },
 }
 
 /// What `alignlab models` lists of a model.
@@ -211,13 +225,14 @@ pub const GAUSS_MARKOV_TAU_RANGE_S: (f64, f64) = (1.0, 1e16);
 
 impl ModelKind {
     /// The names of every model, in a fixed order.
-    pub const NAMES: [&'static str; 6] = [
+    pub const NAMES: [&'static str; 7] = [
         "printed",
         "printed_gauss_markov",
         "levelled",
         "caged",
         "levelled_gauss_markov",
         "caged_gauss_markov",
+        "level_loop",
     ];
 
     /// The model called `name`, with its parameters at their defaults.
@@ -237,6 +252,9 @@ impl ModelKind {
             }),
             "caged_gauss_markov" => Ok(Self::CagedGaussMarkov {
                 bias_correlation_time_s: DEFAULT_BIAS_CORRELATION_TIME_S,
+            }),
+            "level_loop" => Ok(Self::LevelLoop {
+                loop_time_constant_s: level_loop::DEFAULT_LOOP_TIME_CONSTANT_S,
             }),
             _ => Err(ModelError::UnknownModel {
                 name: name.to_owned(),
@@ -259,8 +277,16 @@ impl ModelKind {
     ///
     /// # Errors
     /// A correlation time outside [`GAUSS_MARKOV_TAU_RANGE_S`] (not finite, or so short that
-    /// the bias decay −b/τ is stiff against the integration steps and overflows).
+    /// the bias decay −b/τ is stiff against the integration steps and overflows);
+    /// [`ModelError::InvalidParameter`] for the level loop, which has no Gauss-Markov variant.
     pub fn with_bias_states(self, tau_s: f64) -> Result<Self, ModelError> {
+        if matches!(self, Self::LevelLoop { .. }) {
+            return Err(ModelError::InvalidParameter {
+                name: "bias_correlation_time_s",
+                value: tau_s,
+                expected: "no value: model level_loop has no bias-instability states",
+            });
+        }
         let (lo, hi) = GAUSS_MARKOV_TAU_RANGE_S;
         if !(tau_s.is_finite() && (lo..=hi).contains(&tau_s)) {
             return Err(ModelError::InvalidParameter {
@@ -291,7 +317,29 @@ impl ModelKind {
             Self::Printed | Self::PrintedGaussMarkov { .. } => Self::Printed,
             Self::Levelled | Self::LevelledGaussMarkov { .. } => Self::Levelled,
             Self::Caged | Self::CagedGaussMarkov { .. } => Self::Caged,
+            Self::LevelLoop { .. } => self,
         }
+    }
+
+    /// The loop time constant of the level-loop model, s (`None`: another model).
+    #[must_use]
+    pub fn loop_time_constant_s(&self) -> Option<f64> {
+        match *self {
+            Self::LevelLoop {
+                loop_time_constant_s,
+            } => Some(loop_time_constant_s),
+            _ => None,
+        }
+    }
+
+    /// The level-loop model with loop time constant `t_s`.
+    ///
+    /// # Errors
+    /// A time constant outside [`level_loop::LOOP_TIME_CONSTANT_RANGE_S`].
+    pub fn level_loop(t_s: f64) -> Result<Self, ModelError> {
+        Ok(Self::LevelLoop {
+            loop_time_constant_s: level_loop::check_time_constant(t_s)?,
+        })
     }
 
     /// The correlation time of the model's bias-instability states, s (`None`: it has none).
@@ -307,16 +355,20 @@ impl ModelKind {
             | Self::CagedGaussMarkov {
                 bias_correlation_time_s,
             } => Some(bias_correlation_time_s),
-            Self::Printed | Self::Levelled | Self::Caged => None,
+            Self::Printed | Self::Levelled | Self::Caged | Self::LevelLoop { .. } => None,
         }
     }
 
     /// Whether the model's parameters are valid (a bias correlation time in
-    /// [`GAUSS_MARKOV_TAU_RANGE_S`] for a model with bias states).
+    /// [`GAUSS_MARKOV_TAU_RANGE_S`] for a model with bias states, a loop time constant in
+    /// [`level_loop::LOOP_TIME_CONSTANT_RANGE_S`] for the level loop).
     ///
     /// # Errors
     /// As [`Self::with_bias_states`].
     pub fn validated(self) -> Result<Self, ModelError> {
+        if let Some(t) = self.loop_time_constant_s() {
+            return Self::level_loop(t);
+        }
         match self.bias_correlation_time_s() {
             Some(tau) => self.with_bias_states(tau),
             None => Ok(self),
@@ -348,6 +400,7 @@ impl ModelKind {
             Self::Caged => Self::NAMES[3],
             Self::LevelledGaussMarkov { .. } => Self::NAMES[4],
             Self::CagedGaussMarkov { .. } => Self::NAMES[5],
+            Self::LevelLoop { .. } => Self::NAMES[6],
         }
     }
 
@@ -361,6 +414,7 @@ impl ModelKind {
             Self::Caged => &caged::STATES,
             Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::STATES,
             Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::STATES,
+            Self::LevelLoop { .. } => &level_loop::STATES,
         }
     }
 
@@ -374,6 +428,7 @@ impl ModelKind {
             Self::Caged => &caged::OUTPUTS,
             Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::OUTPUTS,
             Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::OUTPUTS,
+            Self::LevelLoop { .. } => &level_loop::OUTPUTS,
         }
     }
 
@@ -387,6 +442,7 @@ impl ModelKind {
             Self::Caged => &caged::DYNAMIC,
             Self::LevelledGaussMarkov { .. } => &gauss_markov::on_levelled::DYNAMIC,
             Self::CagedGaussMarkov { .. } => &gauss_markov::on_caged::DYNAMIC,
+            Self::LevelLoop { .. } => &level_loop::DYNAMIC,
         }
     }
 
@@ -416,11 +472,13 @@ impl ModelKind {
                 gauss_markov::on_caged::DESCRIPTION,
                 gauss_markov::on_caged::FRAME,
             ),
+            Self::LevelLoop { .. } => (level_loop::DESCRIPTION, level_loop::FRAME),
         };
         let gyro_azimuth = match self {
             Self::Printed | Self::PrintedGaussMarkov { .. } => printed::GYRO_AZIMUTH,
             Self::Levelled | Self::LevelledGaussMarkov { .. } => levelled::GYRO_AZIMUTH,
             Self::Caged | Self::CagedGaussMarkov { .. } => caged::GYRO_AZIMUTH,
+            Self::LevelLoop { .. } => level_loop::GYRO_AZIMUTH,
         };
         let states = self.states();
         ModelInfo {
@@ -559,6 +617,16 @@ macro_rules! with_model {
                     &platform.site,
                     &platform.profile,
                     bias_correlation_time_s,
+                );
+                $body
+            }
+            $crate::ModelKind::LevelLoop {
+                loop_time_constant_s,
+            } => {
+                let $m = $crate::level_loop::LevelLoop::new(
+                    &platform.site,
+                    &platform.profile,
+                    loop_time_constant_s,
                 );
                 $body
             }

@@ -279,7 +279,10 @@ impl GyroNoise {
                 | State::DSz
                 | State::DOx
                 | State::DOy
-                | State::DOz => 0.0,
+                | State::DOz
+                // The level loop's error is driven by the accelerometers, not the gyros.
+                | State::DPhiX
+                | State::DPhiZ => 0.0,
             })
             .collect()
     }

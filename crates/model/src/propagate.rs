@@ -38,12 +38,57 @@ pub enum Midpoint {
     AngleAddition,
 }
 
+/// How many equal RK4 steps a step of `h` s takes for `model` ([`AlignmentModel::max_step`]):
+/// 1 unless the model's fastest mode needs shorter ones.
+#[inline]
+fn split<M, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    h: f64,
+) -> usize
+where
+    M: AlignmentModel<NX, NY, ND, NA>,
+{
+    let m = model.max_step();
+    if h.abs() <= m {
+        1
+    } else {
+        // max_step is positive and h finite for any model of this crate; the count is
+        // bounded by the models' parameter ranges.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = (h.abs() / m).ceil() as usize;
+        n.max(1)
+    }
+}
+
 /// One classic RK4 step of the dynamic states of `x` from `t` to `t + dt`; the constant
-/// states are left as they are.
+/// states are left as they are. A step longer than the model's [`AlignmentModel::max_step`]
+/// is taken as that many equal steps.
 ///
 /// Generic over the scalar: with f64 this is the truth simulation, with dual numbers it
 /// differentiates the step (the reference the variational integration is tested against).
 pub fn rk4_step<M, D, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
+    model: &M,
+    x: &mut [D; NX],
+    t: f64,
+    dt: f64,
+) where
+    M: AlignmentModel<NX, NY, ND, NA>,
+    D: Scalar,
+{
+    let n = split(model, dt);
+    if n == 1 {
+        rk4_single(model, x, t, dt);
+    } else {
+        let h = dt / n as f64;
+        for i in 0..n {
+            let a = t + i as f64 * h;
+            let b = if i + 1 == n { t + dt } else { a + h };
+            rk4_single(model, x, a, b - a);
+        }
+    }
+}
+
+fn rk4_single<M, D, const NX: usize, const NY: usize, const ND: usize, const NA: usize>(
     model: &M,
     x: &mut [D; NX],
     t: f64,
@@ -192,9 +237,27 @@ where
         }
     }
 
-    /// One RK4 step from `t0` (kinematics `k0`) to `t1`; returns the kinematics at `t1`.
+    /// One RK4 step from `t0` (kinematics `k0`) to `t1`; returns the kinematics at `t1`. A
+    /// step longer than the model's [`AlignmentModel::max_step`] is taken as that many
+    /// equal steps.
     #[inline]
     pub fn step(&self, z: &mut Augmented<ND, NA>, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
+        let n = split(self.model, t1 - t0);
+        if n == 1 {
+            return self.single(z, k0, t0, t1);
+        }
+        let h = (t1 - t0) / n as f64;
+        let mut kin = *k0;
+        for i in 0..n {
+            let a = t0 + i as f64 * h;
+            let b = if i + 1 == n { t1 } else { a + h };
+            kin = self.single(z, &kin, a, b);
+        }
+        kin
+    }
+
+    #[inline]
+    fn single(&self, z: &mut Augmented<ND, NA>, k0: &Kinematics, t0: f64, t1: f64) -> Kinematics {
         let h = t1 - t0;
         let tt = self.model.turntable();
         let km = match self.midpoint {

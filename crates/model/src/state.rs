@@ -59,6 +59,13 @@ pub enum State {
     BY,
     /// b_z, Z-gyro bias instability: a first-order Gauss-Markov process.
     BZ,
+    /// δφx, the levelling loop's error about X: the tilt φx minus its accelerometer
+    /// equilibrium ([`crate::level_loop`]).
+    #[serde(rename = "dphi_x")]
+    DPhiX,
+    /// δφz, the levelling loop's error about Z ([`crate::level_loop`]).
+    #[serde(rename = "dphi_z")]
+    DPhiZ,
 }
 
 /// What kind of quantity a state is; decides its display unit.
@@ -98,7 +105,7 @@ impl StateKind {
 }
 
 /// Every quantity of the catalogue, in catalogue order.
-const CATALOGUE: [State; 18] = [
+const CATALOGUE: [State; 20] = [
     State::PhiX,
     State::PhiY,
     State::PhiZ,
@@ -117,6 +124,8 @@ const CATALOGUE: [State; 18] = [
     State::BX,
     State::BY,
     State::BZ,
+    State::DPhiX,
+    State::DPhiZ,
 ];
 
 /// One measured output a model can have.
@@ -168,7 +177,8 @@ impl std::fmt::Display for Output {
 
 /// The default a-priori 1σ of a state (SI), for every analysis that needs a prior and is not
 /// given one: φx, φz 10′ (after coarse levelling), φy 1° (coarse azimuth), scale factors
-/// 200 ppm, biases 0.1 °/h, installation angles 5′, bias instability 0.01 °/h — a
+/// 200 ppm, biases 0.1 °/h, installation angles 5′, bias instability 0.01 °/h, the level
+/// loop's initial error from its equilibrium 1′ (a loop settled before the rotation) — a
 /// navigation-grade platform before calibration. The paper states no prior; the analysis
 /// files state theirs.
 #[must_use]
@@ -181,6 +191,7 @@ pub fn default_prior_sigma(s: State) -> f64 {
         State::Kg0X | State::Kg0Y | State::Kg0Z => 0.1 * DEG_PER_H,
         State::DSx | State::DSy | State::DSz | State::DOx | State::DOy | State::DOz => 5.0 * ARCMIN,
         State::BX | State::BY | State::BZ => 0.01 * DEG_PER_H,
+        State::DPhiX | State::DPhiZ => ARCMIN,
     }
 }
 
@@ -218,7 +229,7 @@ impl State {
     pub fn name(self) -> &'static str {
         [
             "phi_x", "phi_y", "phi_z", "k_x", "k_y", "k_z", "kg0_x", "kg0_y", "kg0_z", "d_sx",
-            "d_sy", "d_sz", "d_ox", "d_oy", "d_oz", "b_x", "b_y", "b_z",
+            "d_sy", "d_sz", "d_ox", "d_oy", "d_oz", "b_x", "b_y", "b_z", "dphi_x", "dphi_z",
         ][self.catalogue_index()]
     }
 
@@ -227,7 +238,7 @@ impl State {
     pub fn symbol(self) -> &'static str {
         [
             "φx", "φy", "φz", "kx", "ky", "kz", "kg0x", "kg0y", "kg0z", "Δsx", "Δsy", "Δsz", "Δox",
-            "Δoy", "Δoz", "bx", "by", "bz",
+            "Δoy", "Δoz", "bx", "by", "bz", "δφx", "δφz",
         ][self.catalogue_index()]
     }
 
@@ -250,7 +261,9 @@ impl State {
     #[must_use]
     pub fn kind(self) -> StateKind {
         match self {
-            Self::PhiX | Self::PhiY | Self::PhiZ => StateKind::Misalignment,
+            Self::PhiX | Self::PhiY | Self::PhiZ | Self::DPhiX | Self::DPhiZ => {
+                StateKind::Misalignment
+            }
             Self::KX | Self::KY | Self::KZ => StateKind::ScaleFactor,
             Self::Kg0X | Self::Kg0Y | Self::Kg0Z | Self::BX | Self::BY | Self::BZ => {
                 StateKind::Bias

@@ -961,17 +961,40 @@ pub const DEFAULT_MODEL: &str = "levelled";
 ///
 /// # Errors
 /// An unknown model name; `bias_correlation_time_s` not finite and positive, or given for a
-/// model that has no bias states.
+/// model that has no bias states; `loop_time_constant_s` outside its range (1e-3 s to
+/// 1e12 s), or given for a model other than `level_loop`.
 pub fn resolve_model(
     model: Option<&str>,
     bias_correlation_time_s: Option<f64>,
+    loop_time_constant_s: Option<f64>,
 ) -> Result<ModelKind, ScenarioError> {
-    let kind = ModelKind::from_name(model.unwrap_or(DEFAULT_MODEL)).map_err(|e| {
+    let mut kind = ModelKind::from_name(model.unwrap_or(DEFAULT_MODEL)).map_err(|e| {
         ScenarioError::Schema {
             key: "model".into(),
             message: e.to_string(),
         }
     })?;
+    match (kind.loop_time_constant_s(), loop_time_constant_s) {
+        (_, None) => {}
+        (Some(_), Some(t)) => {
+            kind = ModelKind::level_loop(t).map_err(|_| {
+                ScenarioError::invalid(
+                    "loop_time_constant_s",
+                    "a loop time constant from 1e-3 s to 1e12 s",
+                    t,
+                )
+            })?;
+        }
+        (None, Some(_)) => {
+            return Err(ScenarioError::Schema {
+                key: "loop_time_constant_s".into(),
+                message: format!(
+                    "not used by model = {:?} (only level_loop has a levelling loop)",
+                    kind.name()
+                ),
+            });
+        }
+    }
     match (kind.bias_correlation_time_s(), bias_correlation_time_s) {
         (_, None) => Ok(kind),
         (Some(_), Some(tau)) => kind.with_bias_states(tau).map_err(|_| {

@@ -99,6 +99,8 @@ pub struct RawFile {
     pub model: Option<String>,
     /// Correlation time of the bias-instability states, s (models that have them).
     pub bias_correlation_time_s: Option<f64>,
+    /// Time constant T = 1/K of the levelling loops, s (model `level_loop`).
+    pub loop_time_constant_s: Option<f64>,
     /// The quantity the analysis is about: a state, a combination of states of one unit, or
     /// a named target (default: the platform azimuth φy). See [`resolve_target`].
     pub target: Option<String>,
@@ -207,7 +209,11 @@ pub fn load(
         .map_err(common::schema_error)?;
     let site = resolve_site(raw.latitude_deg, raw.earth_rate_rad_s)?;
     common::check_motion_latitudes(&doc, raw.latitude_deg, files)?;
-    let model = resolve_model(raw.model.as_deref(), raw.bias_correlation_time_s)?;
+    let model = resolve_model(
+        raw.model.as_deref(),
+        raw.bias_correlation_time_s,
+        raw.loop_time_constant_s,
+    )?;
     if raw.target.is_some() {
         resolve_target(raw.target.as_deref(), model.states())?;
         if !TARGET_KINDS.contains(&raw.analysis.as_str()) {

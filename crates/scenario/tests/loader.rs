@@ -385,3 +385,34 @@ fn filter_and_subsets_take_a_target_and_the_others_refuse_it() {
     let msg = err(TABLE3, &["target=phi_y + k_x"]);
     assert!(msg.contains("target"), "{msg}");
 }
+
+/// The level loop's time constant: taken by `level_loop` only, in its documented range, and
+/// a bad value refused naming the key.
+#[test]
+fn the_loop_time_constant_is_checked() {
+    use alignlab_model::ModelKind;
+    let s = observability(
+        load_with(
+            TABLE1,
+            &["model=\"level_loop\"", "loop_time_constant_s=2.5"],
+        )
+        .unwrap(),
+    );
+    assert_eq!(s.model, ModelKind::level_loop(2.5).unwrap());
+    assert_eq!(s.cases[0].states.len(), 17);
+    for bad in ["0", "-1", "1e-4", "1e13", "nan", "inf"] {
+        let set = format!("loop_time_constant_s={bad}");
+        let m = err(TABLE1, &["model=\"level_loop\"", &set]);
+        assert!(m.starts_with("loop_time_constant_s"), "{bad}: {m}");
+    }
+    let m = err(TABLE1, &["model=\"caged\"", "loop_time_constant_s=10"]);
+    assert!(
+        m.starts_with("loop_time_constant_s") && m.contains("level_loop"),
+        "{m}"
+    );
+    let m = err(
+        TABLE1,
+        &["model=\"level_loop\"", "bias_correlation_time_s=600"],
+    );
+    assert!(m.starts_with("bias_correlation_time_s"), "{m}");
+}
