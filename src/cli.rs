@@ -165,7 +165,8 @@ pub struct EstimateArgs {
     /// The filter analysis (profile, sampling, noise, prior; its first scheme is flown).
     pub file: PathBuf,
     /// The recording: CSV `t_s, dix_deg_h, diz_deg_h` (the X and Z torque-current errors as
-    /// the rates they command, °/h; docs/data.md).
+    /// the rates they command, °/h), optionally with the azimuth or rate flown as a fourth
+    /// column (`azimuth_deg`, `rate_deg_s`, …; docs/data.md).
     #[arg(long, value_name = "CSV")]
     pub record: PathBuf,
     /// The candidate models, comma-separated.
@@ -177,9 +178,21 @@ pub struct EstimateArgs {
     /// Override a key of the analysis file (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Write the figures (estimate_innovations, estimate_states; PNG and SVG) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write estimate_history.csv and estimate_innovations.csv into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub csv: Option<PathBuf>,
+    /// Write into a non-empty folder that is not alignlab output (only our files are replaced).
+    #[arg(long)]
+    pub force: bool,
     /// One JSON document on stdout (SI units).
     #[arg(long)]
     pub json: bool,
+    /// Nothing on stderr but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// `alignlab allan`.

@@ -521,7 +521,9 @@ pub fn parse_motion_definition(text: &str) -> Result<MotionDefinition, String> {
     };
     match lines.next() {
         None => {
-            return Err("no initial-state header line: not a gnss-ins-sim motion definition".into());
+            return Err(
+                "no initial-state header line: not a gnss-ins-sim motion definition".into(),
+            );
         }
         Some((l, f)) if f.len() != 9 => {
             return Err(format!(
