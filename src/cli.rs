@@ -157,6 +157,9 @@ pub struct ProfileArgs {
     /// Override a key of the analysis file (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Replace a file that exists at --table or --attrottt.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `alignlab estimate`.
@@ -227,7 +230,8 @@ pub struct AllanArgs {
     /// Write allan_deviation.csv and allan_fit.csv into DIR.
     #[arg(long, value_name = "DIR")]
     pub csv: Option<PathBuf>,
-    /// Write into a non-empty folder that is not alignlab output (only our files are replaced).
+    /// Write into a non-empty folder that is not alignlab output (only our files are
+    /// replaced), and replace a file that exists at --noise.
     #[arg(long)]
     pub force: bool,
     /// One JSON document on stdout (SI units).

@@ -884,6 +884,48 @@ impl Drop for ScratchDir {
     }
 }
 
+/// Write one file the user named (`--table FILE`, `--noise FILE`, …) in full or not at all:
+/// the bytes go to a hidden file beside it, synced, then renamed over it, so an interrupt or
+/// a full disk leaves the old file or the complete new one (the hidden file is removed on
+/// Ctrl-C). An existing file is replaced only with `force`: it may be the user's own.
+///
+/// # Errors
+/// [`BadInput`] naming `flag` and the path: the file exists (without `force`), or cannot be
+/// written.
+pub fn write_file(path: &Path, bytes: &[u8], flag: &str, force: bool) -> anyhow::Result<()> {
+    let bad = |why: String| -> anyhow::Error { BadInput(format!("{flag}: {why}")).into() };
+    if !force && std::fs::symlink_metadata(path).is_ok() {
+        return Err(bad(format!(
+            "{} exists (give --force to replace it)",
+            path.display()
+        )));
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| bad(format!("{} is not a file name", path.display())))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = dir.join(format!(
+        ".{}.alignlab-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    register(&tmp);
+    let written = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    unregister(&tmp);
+    written.map_err(|e| bad(format!("cannot write {}: {e}", path.display())))
+}
+
 /// Every file below `root`, relative to it (links are not followed).
 pub fn list_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut out = Vec::new();

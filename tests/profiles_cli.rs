@@ -618,6 +618,39 @@ fn profiles_are_written_as_attrottt_rows_and_tables_that_fly_the_same() {
             "a ramp is not a sequence of constant-rate turns",
         ],
     );
+    // A file that exists is the user's until --force: refused, and left as it was; with
+    // --force it is replaced whole, and no hidden temporary file is left beside it.
+    std::fs::write(&table, "the user's own table\n").unwrap();
+    let again = |force: bool| {
+        let mut a = vec![
+            "profile",
+            built_in.to_str().unwrap(),
+            "--table",
+            table.to_str().unwrap(),
+        ];
+        if force {
+            a.push("--force");
+        }
+        alignlab(&a)
+    };
+    assert_bad(&again(false), &["--table", "table.csv exists", "--force"]);
+    assert_eq!(
+        std::fs::read_to_string(&table).unwrap(),
+        "the user's own table\n"
+    );
+    let o = again(true);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(&table)
+            .unwrap()
+            .starts_with("t_s,azimuth_deg\n")
+    );
+    let hidden: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(hidden.is_empty(), "{hidden:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

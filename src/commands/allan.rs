@@ -120,8 +120,7 @@ pub fn main(args: &AllanArgs) -> anyhow::Result<()> {
     );
     let block = noise_block(&fit, &origin);
     if let Some(path) = &args.noise {
-        std::fs::write(path, &block)
-            .map_err(|e| BadInput(format!("--noise: cannot write {}: {e}", path.display())))?;
+        crate::output::write_file(path, block.as_bytes(), "--noise", args.force)?;
     }
     let out = AllanOutput {
         analysis: "allan",

@@ -60,8 +60,7 @@ pub fn main(args: &ProfileArgs) -> anyhow::Result<()> {
         if table.exact { "" } else { ", sampled" }
     );
     if let Some(path) = &args.table {
-        std::fs::write(path, table_csv(&table))
-            .map_err(|e| BadInput(format!("--table: cannot write {}: {e}", path.display())))?;
+        crate::output::write_file(path, table_csv(&table).as_bytes(), "--table", args.force)?;
         let _ = writeln!(
             s,
             "wrote {} (kind = \"tabulated\"; fly it for duration_s = {})",
@@ -73,9 +72,12 @@ pub fn main(args: &ProfileArgs) -> anyhow::Result<()> {
         Ok(rows) => {
             let _ = writeln!(s, "as PSINS attrottt rows: {} stage(s)", rows.len());
             if let Some(path) = &args.attrottt {
-                std::fs::write(path, attrottt_csv(&rows)).map_err(|e| {
-                    BadInput(format!("--attrottt: cannot write {}: {e}", path.display()))
-                })?;
+                crate::output::write_file(
+                    path,
+                    attrottt_csv(&rows).as_bytes(),
+                    "--attrottt",
+                    args.force,
+                )?;
                 let _ = writeln!(s, "wrote {} (kind = \"attrottt\")", path.display());
             }
         }
