@@ -187,7 +187,8 @@ pub struct FeasibleSet {
     ends_at_rest: bool,
     /// δ of the rate-difference slabs.
     delta: f64,
-    /// Rows a_m/‖a_m‖ of the cable-wrap slabs.
+    /// Rows a_m/‖a_m‖ of the cable-wrap slabs, each up to its last non-zero (the rest of
+    /// the row is zero).
     wrap: Vec<Vec<f64>>,
     /// Their bounds A'_max/(ω_max ‖a_m‖).
     wrap_bound: Vec<f64>,
@@ -232,7 +233,10 @@ impl FeasibleSet {
             let mut knot = vec![0.0; n];
             let mut push = |row: &[f64]| {
                 let norm = dot(row, row).sqrt();
-                wrap.push(row.iter().map(|v| v / norm).collect());
+                // Stored without the row's trailing zeros (A(t) depends on the knots up to
+                // t only): the products with it skip terms that are exact zeros.
+                let len = nonzero_span(row).1;
+                wrap.push(row[..len].iter().map(|v| v / norm).collect());
                 wrap_bound.push(bound / norm);
             };
             for i in 0..n - 1 {
@@ -279,7 +283,8 @@ impl FeasibleSet {
             let j = r - n;
             (v[j + 1] - v[j]) * std::f64::consts::FRAC_1_SQRT_2
         } else {
-            dot(&self.wrap[r - (2 * n - 1)], v)
+            // The row's stored part (+ 0.0: a zero sum signed as the full row's).
+            dot(&self.wrap[r - (2 * n - 1)], v) + 0.0
         }
     }
 
@@ -306,8 +311,13 @@ impl FeasibleSet {
             out[j] = -sign * std::f64::consts::FRAC_1_SQRT_2;
             out[j + 1] = sign * std::f64::consts::FRAC_1_SQRT_2;
         } else {
-            for (o, a) in out.iter_mut().zip(&self.wrap[r - (2 * n - 1)]) {
+            let a = &self.wrap[r - (2 * n - 1)];
+            for (o, a) in out.iter_mut().zip(a) {
                 *o = sign * a;
+            }
+            // The zeros past the stored part, signed as the product with them.
+            for o in &mut out[a.len()..] {
+                *o = sign * 0.0;
             }
         }
     }
@@ -508,6 +518,10 @@ pub struct ProjectionWorkspace {
     active: Vec<(usize, f64)>,
     /// Its signed dense rows, |W| × n.
     dense: Vec<f64>,
+    /// The range `lo..hi` outside which each of those rows is zero (a box row has one
+    /// non-zero, a difference row two, a cable-wrap row a prefix): the products with it
+    /// skip the zeros, whose terms change no sum.
+    span: Vec<(usize, usize)>,
     /// Its bounds b_r.
     bounds: Vec<f64>,
     /// Lower-triangular Cholesky factor of C_W C_W^T, row k holding k + 1 entries, packed.
@@ -526,6 +540,7 @@ impl ProjectionWorkspace {
         self.n = n;
         self.active.clear();
         self.dense.clear();
+        self.span.clear();
         self.bounds.clear();
         self.chol.clear();
         self.member.clear();
@@ -547,12 +562,13 @@ impl ProjectionWorkspace {
         let k = self.active.len();
         let mut row = std::mem::take(&mut self.row);
         set.row_into(r, sign, &mut row);
+        let span = nonzero_span(&row);
         // l = L⁻¹ C_W c by forward substitution.
         self.tmp.clear();
         let mut off = 0;
         for i in 0..k {
             let ci = &self.dense[i * n..(i + 1) * n];
-            let mut v = dot(ci, &row);
+            let mut v = span_dot(ci, &row, self.span[i], span);
             for j in 0..i {
                 v -= self.chol[off + j] * self.tmp[j];
             }
@@ -567,6 +583,7 @@ impl ProjectionWorkspace {
             self.chol.extend_from_slice(&self.tmp);
             self.chol.push(d2.sqrt());
             self.dense.extend_from_slice(&row);
+            self.span.push(span);
             self.bounds.push(set.bound(r));
             self.active.push((r, sign));
             self.member[r] = true;
@@ -575,18 +592,22 @@ impl ProjectionWorkspace {
         ok
     }
 
-    /// Remove the k-th member of the working set (the factor rebuilt).
+    /// Remove the k-th member of the working set (the factor rebuilt from its k-th row:
+    /// row i of the factor depends only on the members before it, so rows 0..k are those a
+    /// rebuild from scratch would give, bit for bit).
     fn remove(&mut self, set: &FeasibleSet, k: usize) {
-        let mut keep = std::mem::take(&mut self.active);
-        let (r, _) = keep.remove(k);
+        let n = self.n;
+        let mut rest = self.active.split_off(k);
+        let (r, _) = rest.remove(0);
         self.member[r] = false;
-        for (rr, _) in &keep {
+        for (rr, _) in &rest {
             self.member[*rr] = false;
         }
-        self.dense.clear();
-        self.bounds.clear();
-        self.chol.clear();
-        for (rr, sign) in keep {
+        self.dense.truncate(k * n);
+        self.span.truncate(k);
+        self.bounds.truncate(k);
+        self.chol.truncate(k * (k + 1) / 2);
+        for (rr, sign) in rest {
             // Independent before, independent now (a subset).
             let _ = self.add(set, rr, sign);
         }
@@ -630,6 +651,28 @@ impl ProjectionWorkspace {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The range `lo..hi` outside which `row` is zero (`0..0` if it is zero).
+fn nonzero_span(row: &[f64]) -> (usize, usize) {
+    match row.iter().position(|v| *v != 0.0) {
+        Some(lo) => (
+            lo,
+            row.iter().rposition(|v| *v != 0.0).map_or(lo, |h| h + 1),
+        ),
+        None => (0, 0),
+    }
+}
+
+/// `dot(a, b)` over the overlap of their non-zero ranges: the same sum, the same value
+/// (the terms left out are exact zeros, which change no partial sum; + 0.0 gives an empty
+/// or zero sum the sign the full sum's leading +0 terms give it).
+fn span_dot(a: &[f64], b: &[f64], sa: (usize, usize), sb: (usize, usize)) -> f64 {
+    let (lo, hi) = (sa.0.max(sb.0), sa.1.min(sb.1));
+    if lo >= hi {
+        return 0.0;
+    }
+    dot(&a[lo..hi], &b[lo..hi]) + 0.0
 }
 
 #[cfg(test)]
