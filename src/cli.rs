@@ -134,8 +134,17 @@ pub enum Command {
         after_help = "Example:\n  alignlab schema filter > docs/schema/filter.json"
     )]
     Schema {
-        /// The document.
-        document: DocumentArg,
+        /// The document (without one: the names of every document, one a line).
+        document: Option<DocumentArg>,
+    },
+    /// List the analysis kinds (the `analysis` values of analysis files), the command that
+    /// runs each and the schema of its document. For developers and front ends: hidden from
+    /// the help.
+    #[command(hide = true, after_help = "Example:\n  alignlab kinds --json")]
+    Kinds {
+        /// The list as JSON.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -472,9 +481,9 @@ impl clap::ValueEnum for DocumentArg {
         use std::sync::OnceLock;
         static ALL: OnceLock<Vec<DocumentArg>> = OnceLock::new();
         ALL.get_or_init(|| {
-            alignlab_app::schema::Document::ALL
-                .iter()
-                .map(|&d| DocumentArg(d))
+            alignlab_app::schema::Document::all()
+                .into_iter()
+                .map(DocumentArg)
                 .collect()
         })
     }

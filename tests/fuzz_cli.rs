@@ -13,6 +13,7 @@
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 /// The longest any case may run.
@@ -97,16 +98,43 @@ fn keys_of(name: &str) -> Vec<String> {
     keys
 }
 
-/// The command that runs files of `name`'s kind.
-fn command_of(name: &str) -> &'static str {
-    match name {
-        "table1.toml" | "table2.toml" => "observability",
-        "figs2-6.toml" => "sensitivity",
-        "table3.toml" => "filter",
-        "subsets.toml" => "subsets",
-        "design-360.toml" | "design-600.toml" => "design",
-        _ => "sweep",
+/// The analysis kinds as the binary's registry lists them (`alignlab kinds --json`).
+fn kinds() -> &'static [serde_json::Value] {
+    static KINDS: OnceLock<Vec<serde_json::Value>> = OnceLock::new();
+    KINDS.get_or_init(|| {
+        let o = Command::new(env!("CARGO_BIN_EXE_alignlab"))
+            .args(["kinds", "--json"])
+            .output()
+            .expect("spawn");
+        assert!(o.status.success(), "alignlab kinds --json failed");
+        serde_json::from_slice(&o.stdout).expect("a JSON list")
+    })
+}
+
+/// The command that runs files of `name`'s kind: its `analysis` value, looked up in the
+/// registry.
+fn command_of(name: &str) -> String {
+    let doc: toml::Table = toml::from_str(&text_of(name)).expect("valid TOML");
+    let kind = doc["analysis"].as_str().expect("an analysis kind");
+    kinds()
+        .iter()
+        .find(|k| k["name"] == kind)
+        .and_then(|k| k["command"].as_str())
+        .unwrap_or_else(|| panic!("{name}: no command runs analysis = {kind:?}"))
+        .to_owned()
+}
+
+#[test]
+fn the_fuzzed_files_have_commands_and_the_registry_lists_every_kind_once() {
+    for name in FILES {
+        assert!(!command_of(name).is_empty());
     }
+    let mut names: Vec<&str> = kinds().iter().filter_map(|k| k["name"].as_str()).collect();
+    let n = names.len();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), n, "{names:?}");
+    assert!(names.contains(&"observability") && names.contains(&"conclusions"));
 }
 
 /// Run alignlab with `args` under the deadline; check the properties.
@@ -223,7 +251,7 @@ proptest! {
                                wrong_command in 0u8..8) {
         let name = FILES[file];
         let mut args = vec![
-            if wrong_command == 0 { "observability" } else { command_of(name) }.to_owned(),
+            if wrong_command == 0 { "observability".to_owned() } else { command_of(name) },
             format!("analyses/{name}"),
         ];
         args.extend(overrides(name, &picks));
@@ -244,7 +272,7 @@ proptest! {
         let name = FILES[file];
         let dir = scratch("mut");
         let p = write(&dir, name, &mutate_text(&text_of(name), line, how, &junk));
-        run_checked(&[command_of(name).to_owned(), p.display().to_string()])?;
+        run_checked(&[command_of(name), p.display().to_string()])?;
         let _ = std::fs::remove_dir_all(&dir);
     }
 
@@ -286,7 +314,7 @@ proptest! {
     fn random_overrides(file in 0usize..FILES.len(), key in "[a-z_.0-9]{1,24}", value in "\\PC{0,16}") {
         let name = FILES[file];
         run_checked(&[
-            command_of(name).to_owned(), format!("analyses/{name}"),
+            command_of(name), format!("analyses/{name}"),
             "--set".to_owned(), format!("{key}={value}"),
         ])?;
     }

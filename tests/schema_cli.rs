@@ -9,19 +9,13 @@ use common::{alignlab, stderr, stdout, temp_dir};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
-/// Every document with a schema (the `schema` command's names).
-const DOCUMENTS: [&str; 10] = [
-    "observability",
-    "sensitivity",
-    "filter",
-    "sweep",
-    "sweep_shard",
-    "subsets",
-    "design",
-    "models",
-    "allan",
-    "estimate",
-];
+/// Every document with a schema, as the binary lists them (`alignlab schema` without a
+/// name: the registry's analysis kinds, then the tools').
+fn documents() -> Vec<String> {
+    let o = alignlab(&["schema"]);
+    assert!(o.status.success(), "schema: {}", stderr(&o));
+    stdout(&o).lines().map(str::to_owned).collect()
+}
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -78,7 +72,10 @@ fn json(args: &[&str]) -> Value {
 
 #[test]
 fn committed_schemas_are_what_the_types_give() {
-    for name in DOCUMENTS {
+    let documents = documents();
+    assert!(documents.len() >= 10, "{documents:?}");
+    for name in &documents {
+        let name = name.as_str();
         let o = alignlab(&["schema", name]);
         assert!(o.status.success(), "schema {name}: {}", stderr(&o));
         let generated = stdout(&o);
@@ -94,7 +91,7 @@ fn committed_schemas_are_what_the_types_give() {
         .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
         .collect();
     files.sort();
-    let mut want: Vec<String> = DOCUMENTS.iter().map(|n| format!("{n}.json")).collect();
+    let mut want: Vec<String> = documents.iter().map(|n| format!("{n}.json")).collect();
     want.sort();
     assert_eq!(files, want, "docs/schema holds one file per document");
 }
@@ -300,6 +297,7 @@ fn the_committed_report_documents_match_their_schemas() {
     // The report's JSON files are the commands' documents at full size (200 Monte Carlo
     // runs, whole sweeps, 32-knot designs).
     let mut checked = 0;
+    let documents = documents();
     for entry in std::fs::read_dir(repo().join("reports").join("paper")).expect("reports/paper") {
         let p = entry.expect("entry").path();
         if p.extension().is_none_or(|e| e != "json") {
@@ -310,7 +308,7 @@ fn the_committed_report_documents_match_their_schemas() {
         let Some(kind) = doc.get("analysis").and_then(Value::as_str) else {
             continue;
         };
-        if DOCUMENTS.contains(&kind) {
+        if documents.iter().any(|d| d == kind) {
             assert_valid(kind, &doc, &p.display().to_string());
             checked += 1;
         }

@@ -2,7 +2,7 @@
 
 use crate::cli::DesignArgs;
 use alignlab_app::cmd::design::*;
-use alignlab_scenario::Analysis;
+use alignlab_app::kinds::{self, Design};
 use anyhow::Context as _;
 
 /// `alignlab design FILE [--json] [--set K=V]…`
@@ -10,17 +10,8 @@ pub fn main(design: &DesignArgs, limits: alignlab_app::work::Limits) -> anyhow::
     use std::io::IsTerminal as _;
     let args = &design.figure;
     let file = &args.analysis.file;
-    let analysis =
-        alignlab_app::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
-    alignlab_app::work::check(&analysis, None, limits)
-        .with_context(|| file.display().to_string())?;
-    let Analysis::Design(scenario) = analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            file,
-            "design",
-            analysis.kind(),
-        ));
-    };
+    let analysis = kinds::open(file, &args.analysis.set, args.analysis.quiet, limits, None)?;
+    let scenario = kinds::scenario_as::<Design>(&analysis, file)?;
     let outputs = super::outputs(
         args.out.as_deref(),
         args.analysis.csv.as_deref(),
@@ -32,7 +23,7 @@ pub fn main(design: &DesignArgs, limits: alignlab_app::work::Limits) -> anyhow::
         !quiet,
         scenario.definition.objective,
     );
-    let out = run(&scenario, &observer).with_context(|| file.display().to_string())?;
+    let out = run(scenario, &observer).with_context(|| file.display().to_string())?;
     super::write_outputs(
         outputs,
         quiet,

@@ -2,32 +2,24 @@
 
 use crate::cli::FilterArgs;
 use alignlab_app::cmd::filter::*;
-use alignlab_scenario::Analysis;
-use anyhow::Context as _;
+use alignlab_app::kinds::{self, Filter, Kind as _, RunOptions};
 
 /// `alignlab filter FILE [--json] [--runs N] [--out DIR] [--set K=V]…`
 pub fn main(args: &FilterArgs, limits: alignlab_app::work::Limits) -> anyhow::Result<()> {
     let file = &args.analysis.file;
-    let analysis =
-        alignlab_app::load::analysis_noting_model(file, &args.analysis.set, args.analysis.quiet)?;
-    let estimate = alignlab_app::work::estimate(&analysis, args.runs);
-    estimate
-        .check(limits)
-        .with_context(|| file.display().to_string())?;
-    let Analysis::Filter(scenario) = analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            file,
-            "filter",
-            analysis.kind(),
-        ));
-    };
     let quiet = args.analysis.quiet;
+    let analysis = kinds::open(file, &args.analysis.set, quiet, limits, args.runs)?;
+    let scenario = kinds::scenario_as::<Filter>(&analysis, file)?;
     let outputs = super::outputs(
         args.out.as_deref(),
         args.analysis.csv.as_deref(),
         args.analysis.force,
     )?;
-    let result = run_with_progress(&scenario, args.runs, quiet)?;
+    let options = RunOptions {
+        runs: args.runs,
+        quiet,
+    };
+    let result = Filter::run(scenario, &options)?;
     super::write_outputs(
         outputs,
         quiet,

@@ -59,8 +59,34 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             clap_complete::generate(shell, &mut cmd, "alignlab", &mut buf);
             crate::output::stdout(&String::from_utf8(buf)?)
         }
-        Command::Schema { document } => {
-            crate::output::stdout(&alignlab_app::schema::text(document.0))
+        Command::Schema {
+            document: Some(document),
+        } => crate::output::stdout(&alignlab_app::schema::text(document.0)),
+        Command::Schema { document: None } => {
+            let mut names = String::new();
+            for d in alignlab_app::schema::Document::all() {
+                names.push_str(d.name());
+                names.push('\n');
+            }
+            crate::output::stdout(&names)
+        }
+        Command::Kinds { json } => {
+            let infos = alignlab_app::kinds::infos();
+            if json {
+                return crate::output::stdout_line(&serde_json::to_string_pretty(&infos)?);
+            }
+            let mut text = String::new();
+            for k in &infos {
+                text.push_str(&format!(
+                    "{:<14} {}\n",
+                    k.name,
+                    k.command.map_or_else(
+                        || "alignlab report --analyses DIR".to_owned(),
+                        |c| format!("alignlab {c} FILE")
+                    )
+                ));
+            }
+            crate::output::stdout(&text)
         }
         Command::Man => {
             use clap::CommandFactory;

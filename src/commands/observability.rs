@@ -2,24 +2,14 @@
 
 use crate::cli::AnalysisArgs;
 use alignlab_app::cmd::observability::*;
-use alignlab_scenario::Analysis;
-use anyhow::Context as _;
+use alignlab_app::kinds::{self, Kind as _, Observability, RunOptions};
 
 /// `alignlab observability FILE [--json] [--set K=V]…`
 pub fn main(args: &AnalysisArgs, limits: alignlab_app::work::Limits) -> anyhow::Result<()> {
-    let analysis = alignlab_app::load::analysis_noting_model(&args.file, &args.set, args.quiet)?;
-    alignlab_app::work::check(&analysis, None, limits)
-        .with_context(|| args.file.display().to_string())?;
-    let Analysis::Observability(mut scenario) = analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            &args.file,
-            "observability",
-            analysis.kind(),
-        ));
-    };
-    forget_paper_values(&mut scenario, &args.set);
+    let analysis = kinds::open(&args.file, &args.set, args.quiet, limits, None)?;
+    let scenario = kinds::scenario_as::<Observability>(&analysis, &args.file)?;
     let outputs = super::outputs(None, args.csv.as_deref(), args.force)?;
-    let result = run(&scenario)?;
+    let result = Observability::run(scenario, &RunOptions::default())?;
     if outputs.csv_dir().is_some() {
         let written = outputs.write_csv(&csv_files(&result))?;
         outputs.commit()?;

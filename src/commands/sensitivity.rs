@@ -2,25 +2,16 @@
 
 use crate::cli::FigureArgs;
 use alignlab_app::cmd::sensitivity::*;
-use alignlab_scenario::Analysis;
-use anyhow::Context;
+use alignlab_app::kinds::{self, Kind as _, RunOptions, Sensitivity};
 use std::path::PathBuf;
 
 /// `alignlab sensitivity FILE [--json] [--out DIR] [--set K=V]…`
 pub fn main(args: &FigureArgs, limits: alignlab_app::work::Limits) -> anyhow::Result<()> {
     let a = &args.analysis;
-    let analysis = alignlab_app::load::analysis_noting_model(&a.file, &a.set, a.quiet)?;
-    alignlab_app::work::check(&analysis, None, limits)
-        .with_context(|| a.file.display().to_string())?;
-    let Analysis::Sensitivity(scenario) = analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            &a.file,
-            "sensitivity",
-            analysis.kind(),
-        ));
-    };
+    let analysis = kinds::open(&a.file, &a.set, a.quiet, limits, None)?;
+    let scenario = kinds::scenario_as::<Sensitivity>(&analysis, &a.file)?;
     let outputs = super::outputs(args.out.as_deref(), a.csv.as_deref(), a.force)?;
-    let report = run(&scenario)?;
+    let report = Sensitivity::run(scenario, &RunOptions::default())?;
     let csv_written = match outputs.csv_dir() {
         Some(_) => outputs.write_csv(&csv_files(&report))?,
         None => Vec::new(),

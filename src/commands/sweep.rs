@@ -4,7 +4,6 @@ use crate::cli::{SweepArgs, SweepCommand};
 use alignlab_app::cmd::sweep::*;
 use alignlab_app::cmd::sweep_stream::{CsvStream, parameter_columns};
 use alignlab_app::load::BadInput;
-use alignlab_scenario::Analysis;
 use alignlab_sweep::ShardSpec;
 use anyhow::Context as _;
 use std::path::Path;
@@ -59,13 +58,7 @@ pub fn main(args: &SweepArgs, limits: alignlab_app::work::Limits) -> anyhow::Res
     estimate
         .check(limits)
         .with_context(|| file.display().to_string())?;
-    let Analysis::Sweep(scenario) = analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            file,
-            "sweep",
-            analysis.kind(),
-        ));
-    };
+    let scenario = alignlab_app::kinds::scenario_as::<alignlab_app::kinds::Sweep>(&analysis, file)?;
     let params = parameter_columns(scenario.families.iter().map(|f| &f.definition));
     if let Some(shard) = shard {
         if args.out.is_some() {
@@ -80,7 +73,7 @@ pub fn main(args: &SweepArgs, limits: alignlab_app::work::Limits) -> anyhow::Res
             .map(|p| CsvStream::new(p, params))
             .transpose()?;
         let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-        let r = alignlab_app::cmd::sweep_stream::write_shard(&scenario, shard, &bar, csv.as_mut());
+        let r = alignlab_app::cmd::sweep_stream::write_shard(scenario, shard, &bar, csv.as_mut());
         bar.finish();
         r?;
         return csv_done(csv, outputs, args.quiet, &[]);
@@ -91,7 +84,7 @@ pub fn main(args: &SweepArgs, limits: alignlab_app::work::Limits) -> anyhow::Res
         .map(|p| CsvStream::new(p, params))
         .transpose()?;
     let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-    let out = run_with(&scenario, Some(&bar), csv.as_mut());
+    let out = run_with(scenario, Some(&bar), csv.as_mut());
     bar.finish();
     let out = out?;
     let figures = outputs

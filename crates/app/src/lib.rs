@@ -13,8 +13,12 @@
 pub mod cmd;
 pub mod csv;
 pub mod fmt;
+pub mod kinds;
 pub mod load;
 pub mod observe;
 pub mod report;
 pub mod schema;
 pub mod work;
+
+pub use kinds::{KINDS, Kind, Request, Response, RunOptions, run, run_as};
+pub use observe::Observer;

@@ -47,6 +47,29 @@ pub fn install(observer: Arc<dyn Observer>) {
     }
 }
 
+/// Held by [`scoped`] for its run.
+static RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Run `f` with `observer` as the process's observer, then give the previous one back (on
+/// every path). One run at a time: a concurrent call waits until the run before it is over
+/// (`f` must not call `scoped` itself).
+pub fn scoped<R>(observer: Arc<dyn Observer>, f: impl FnOnce() -> R) -> R {
+    let _one_at_a_time = RUN
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    struct Restore(Option<Arc<dyn Observer>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            if let Ok(mut o) = OBSERVER.write() {
+                *o = self.0.take();
+            }
+        }
+    }
+    let previous = OBSERVER.write().ok().and_then(|mut o| o.replace(observer));
+    let _restore = Restore(previous);
+    f()
+}
+
 fn with<R>(f: impl FnOnce(&dyn Observer) -> R) -> R {
     match OBSERVER.read().ok().as_deref().and_then(Option::as_ref) {
         Some(o) => f(o.as_ref()),

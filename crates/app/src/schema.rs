@@ -22,106 +22,100 @@
 
 use serde_json::Value;
 
-/// The documents with a schema: the `--json` output of each command (`sweep merge` writes
-/// the `sweep` document; `sweep --shard I/N` writes `sweep_shard`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Document {
-    /// `alignlab observability --json`.
-    Observability,
-    /// `alignlab sensitivity --json`.
-    Sensitivity,
-    /// `alignlab filter --json`.
-    Filter,
-    /// `alignlab sweep --json` and `alignlab sweep merge --json`.
-    Sweep,
-    /// `alignlab sweep --shard I/N --json`.
-    SweepShard,
-    /// `alignlab subsets --json`.
-    Subsets,
-    /// `alignlab design --json`.
-    Design,
-    /// `alignlab models --json`.
-    Models,
-    /// `alignlab allan FILE --json`.
-    Allan,
-    /// `alignlab estimate FILE --record CSV --json`.
-    Estimate,
+/// A document with a schema: the `--json` output of a command (`sweep merge` writes the
+/// `sweep` document; `sweep --shard I/N` writes `sweep_shard`). The analysis kinds' come from
+/// the registry ([`crate::kinds::KINDS`]); the tools' (`sweep_shard`, `models`, `allan`,
+/// `estimate`) are listed in [`TOOL_DOCUMENTS`].
+#[derive(Clone, Copy)]
+pub struct Document {
+    name: &'static str,
+    command: &'static str,
+    root: fn(schemars::SchemaGenerator) -> schemars::Schema,
+    has_analysis: bool,
 }
 
-impl Document {
-    /// Every document, in the order of `docs/json.md`.
-    pub const ALL: [Document; 10] = [
-        Document::Observability,
-        Document::Sensitivity,
-        Document::Filter,
-        Document::Sweep,
-        Document::SweepShard,
-        Document::Subsets,
-        Document::Design,
-        Document::Models,
-        Document::Allan,
-        Document::Estimate,
-    ];
+impl std::fmt::Debug for Document {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("Document").field(&self.name).finish()
+    }
+}
 
-    /// The name: the document's `analysis` value and the stem of `docs/schema/NAME.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Document::Observability => "observability",
-            Document::Sensitivity => "sensitivity",
-            Document::Filter => "filter",
-            Document::Sweep => "sweep",
-            Document::SweepShard => "sweep_shard",
-            Document::Subsets => "subsets",
-            Document::Design => "design",
-            Document::Models => "models",
-            Document::Allan => "allan",
-            Document::Estimate => "estimate",
+fn root_for<T: schemars::JsonSchema>(g: schemars::SchemaGenerator) -> schemars::Schema {
+    g.into_root_schema_for::<T>()
+}
+
+/// The `sweep --shard I/N --json` document.
+pub const SWEEP_SHARD: Document = Document::of::<crate::cmd::sweep_stream::ShardFile>(
+    "sweep_shard",
+    "alignlab sweep FILE --shard I/N --json",
+);
+
+/// The documents of the commands that run no analysis kind, after the kinds' in
+/// [`Document::all`].
+pub const TOOL_DOCUMENTS: [Document; 4] = [
+    SWEEP_SHARD,
+    Document {
+        has_analysis: false,
+        ..Document::of::<Vec<alignlab_model::ModelInfo>>("models", "alignlab models --json")
+    },
+    Document::of::<crate::cmd::allan::AllanOutput>("allan", "alignlab allan FILE --json"),
+    Document::of::<crate::cmd::estimate::EstimateOutput>(
+        "estimate",
+        "alignlab estimate FILE --record CSV --json",
+    ),
+];
+
+impl Document {
+    /// The document of type `T`, called `name` (its `analysis` value), written by `command`.
+    #[must_use]
+    pub const fn of<T: schemars::JsonSchema>(name: &'static str, command: &'static str) -> Self {
+        Self {
+            name,
+            command,
+            root: root_for::<T>,
+            has_analysis: true,
         }
     }
 
+    /// Every document: the analysis kinds' (registry order), then the tools'.
+    #[must_use]
+    pub fn all() -> Vec<Document> {
+        crate::kinds::KINDS
+            .iter()
+            .filter_map(|k| k.schema())
+            .chain(TOOL_DOCUMENTS)
+            .collect()
+    }
+
+    /// The document called `name`.
+    #[must_use]
+    pub fn named(name: &str) -> Option<Document> {
+        Self::all().into_iter().find(|d| d.name == name)
+    }
+
+    /// The name: the document's `analysis` value and the stem of `docs/schema/NAME.json`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        self.name
+    }
+
     /// The command that writes the document.
+    #[must_use]
     pub fn command(self) -> &'static str {
-        match self {
-            Document::Observability => "alignlab observability FILE --json",
-            Document::Sensitivity => "alignlab sensitivity FILE --json",
-            Document::Filter => "alignlab filter FILE --json",
-            Document::Sweep => "alignlab sweep FILE --json, alignlab sweep merge SHARDS --json",
-            Document::SweepShard => "alignlab sweep FILE --shard I/N --json",
-            Document::Subsets => "alignlab subsets FILE --json",
-            Document::Design => "alignlab design FILE --json",
-            Document::Models => "alignlab models --json",
-            Document::Allan => "alignlab allan FILE --json",
-            Document::Estimate => "alignlab estimate FILE --record CSV --json",
-        }
+        self.command
     }
 
     /// Whether the document carries `"analysis": NAME` (every one but the models list).
     fn has_analysis(self) -> bool {
-        self != Document::Models
+        self.has_analysis
     }
 }
 
 /// The schema of `doc`, tightened (module docs).
 pub fn schema(doc: Document) -> Value {
-    use crate::cmd;
     let settings = schemars::generate::SchemaSettings::draft2020_12().for_serialize();
     let generator = settings.into_generator();
-    let root = match doc {
-        Document::Observability => {
-            generator.into_root_schema_for::<cmd::observability::ObservabilityReport>()
-        }
-        Document::Sensitivity => {
-            generator.into_root_schema_for::<cmd::sensitivity::SensitivityReport>()
-        }
-        Document::Filter => generator.into_root_schema_for::<cmd::filter::FilterOutput>(),
-        Document::Sweep => generator.into_root_schema_for::<cmd::sweep::SweepOutput>(),
-        Document::SweepShard => generator.into_root_schema_for::<cmd::sweep_stream::ShardFile>(),
-        Document::Subsets => generator.into_root_schema_for::<cmd::subsets::SubsetsOutput>(),
-        Document::Design => generator.into_root_schema_for::<cmd::design::DesignOutput>(),
-        Document::Models => generator.into_root_schema_for::<Vec<alignlab_model::ModelInfo>>(),
-        Document::Allan => generator.into_root_schema_for::<cmd::allan::AllanOutput>(),
-        Document::Estimate => generator.into_root_schema_for::<cmd::estimate::EstimateOutput>(),
-    };
+    let root = (doc.root)(generator);
     let mut v = root.to_value();
     nullable_numbers(&mut v);
     close_objects(&mut v);
@@ -245,7 +239,7 @@ mod tests {
 
     #[test]
     fn every_document_names_its_analysis() {
-        for doc in Document::ALL {
+        for doc in Document::all() {
             let s = schema(doc);
             assert_eq!(s["$schema"], "https://json-schema.org/draft/2020-12/schema");
             if doc.has_analysis() {

@@ -263,15 +263,9 @@ fn short(x: f64) -> String {
 /// The estimate of `analysis` (with `runs` overriding a filter's Monte Carlo runs).
 #[must_use]
 pub fn estimate(analysis: &Analysis, runs: Option<usize>) -> Estimate {
-    match analysis {
-        Analysis::Observability(s) => observability(s),
-        Analysis::Sensitivity(s) => sensitivity(s),
-        Analysis::Filter(s) => filter(s, runs),
-        Analysis::Sweep(s) => sweep(s),
-        Analysis::Subsets(s) => subsets(s),
-        Analysis::Design(s) => design(s),
-        Analysis::Conclusions(s) => conclusions(s),
-    }
+    crate::kinds::entry(analysis)
+        .estimate(analysis, runs)
+        .unwrap_or_default()
 }
 
 /// Estimate `analysis` and check it against `limits`.
@@ -295,7 +289,7 @@ fn som(segments: f64, d: Dims) -> (f64, f64) {
 /// start, integrated twice and stored (four m × n matrices a segment, with their headers),
 /// stacked and decomposed. Measured: about 10 m·n³ units and 7 m·n doubles per segment; the
 /// cases run one after the other, so the memory is the largest case's.
-fn observability(s: &ObservabilityScenario) -> Estimate {
+pub(crate) fn observability(s: &ObservabilityScenario) -> Estimate {
     let mut e = Estimate::default();
     let Dims { n, m } = Dims::of(&s.model);
     let key = match s.segment_s {
@@ -325,7 +319,7 @@ fn observability(s: &ObservabilityScenario) -> Estimate {
     e
 }
 
-fn sensitivity(s: &SensitivityScenario) -> Estimate {
+pub(crate) fn sensitivity(s: &SensitivityScenario) -> Estimate {
     let mut e = Estimate::default();
     let samples = ((s.window_end_s - s.window_start_s) / s.sample_interval_s).max(0.0) + 1.0;
     let substeps = s.substeps as f64;
@@ -399,7 +393,7 @@ fn filter_parts(
 }
 
 /// Every model's SOMs and every model × reading's bounds (no Monte Carlo).
-fn conclusions(s: &ConclusionsScenario) -> Estimate {
+pub(crate) fn conclusions(s: &ConclusionsScenario) -> Estimate {
     let mut e = Estimate::default();
     for o in &s.observability {
         e.parts.extend(observability(o).parts);
@@ -425,7 +419,7 @@ fn conclusions(s: &ConclusionsScenario) -> Estimate {
     e
 }
 
-fn filter(s: &FilterScenario, runs: Option<usize>) -> Estimate {
+pub(crate) fn filter(s: &FilterScenario, runs: Option<usize>) -> Estimate {
     let runs = runs.unwrap_or(s.monte_carlo.runs);
     let mut e = filter_parts(s, runs, "filter", s.schemes.len(), s.groups().len());
     if s.noise_fit.is_some() {
@@ -461,7 +455,7 @@ fn candidates(d: &SweepDefinition) -> f64 {
     }
 }
 
-fn sweep(s: &SweepScenario) -> Estimate {
+pub(crate) fn sweep(s: &SweepScenario) -> Estimate {
     let mut e = Estimate::default();
     let lens = s.lens.as_ref().map(|l| l.family);
     for (i, f) in s.families.iter().enumerate() {
@@ -584,7 +578,7 @@ fn lens_parts(e: &mut Estimate, s: &SweepScenario) {
 /// the references costs about 150 such iterations more; a flight costs about
 /// (truth sub-steps · n² plus 2 n³) a sample; the families' sweeps, the starts' workspaces
 /// and the threads' stores take about 32 MB whatever the size.
-fn design(s: &DesignScenario) -> Estimate {
+pub(crate) fn design(s: &DesignScenario) -> Estimate {
     let d = &s.definition;
     let set = &d.settings;
     let dims = Dims::of(&set.model);
@@ -650,7 +644,7 @@ fn design(s: &DesignScenario) -> Estimate {
     e
 }
 
-fn subsets(s: &SubsetsScenario) -> Estimate {
+pub(crate) fn subsets(s: &SubsetsScenario) -> Estimate {
     let mut e = filter_parts(&s.filter, 0, "subsets.filter", 1, 1);
     let states = s.filter.model.states();
     let dims = Dims::of(&s.filter.model);

@@ -44,10 +44,10 @@ pub fn render_figures(
 }
 
 pub fn wrong_kind(file: &std::path::Path, wanted: &str, found: &str) -> anyhow::Error {
-    if found == "conclusions" {
+    if crate::kinds::by_name(found).is_some_and(|k| k.command().is_none()) {
         // No command of its own: its analysis is a report page.
         return crate::load::BadInput(format!(
-            "{}: analysis = \"conclusions\", but this command runs analysis = {wanted:?} files (conclusions files are run by `alignlab report --analyses DIR`, with DIR the folder that holds it)",
+            "{}: analysis = {found:?}, but this command runs analysis = {wanted:?} files ({found} files are run by `alignlab report --analyses DIR`, with DIR the folder that holds it)",
             file.display()
         ))
         .into();

@@ -1182,8 +1182,12 @@ fn joint_section(j: &JointCheck, md: &mut String, c: &mut Contribution) -> anyho
 ///
 /// # Errors
 /// Any analysis or write error.
-pub fn write(stem: &str, s: &ConclusionsScenario, dir: &Path) -> anyhow::Result<Contribution> {
-    let out = run(s)?;
+pub fn write(
+    stem: &str,
+    s: &ConclusionsScenario,
+    out: ConclusionsOutput,
+    dir: &Path,
+) -> anyhow::Result<Contribution> {
     super::write_json(dir, stem, &out)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(s.title.clone(), page);

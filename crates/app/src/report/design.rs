@@ -4,7 +4,7 @@
 //! again with one thing changed at a time, read off its own numbers).
 
 use super::{Assumption, Contribution};
-use crate::cmd::design::{DesignOutput, StudyFlight, run, states_above};
+use crate::cmd::design::{DesignOutput, StudyFlight, states_above};
 use alignlab_design::Shape;
 use alignlab_model::units::{ARCSEC, DEG, DEG_PER_H, DEG_PER_S};
 use alignlab_report::{Align, Table, format_sig};
@@ -21,13 +21,10 @@ fn arcsec(x: f64) -> String {
 pub fn write(
     stem: &str,
     scenario: &DesignScenario,
+    out: crate::cmd::design::DesignOutput,
     dir: &Path,
     of_paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let out = run(
-        scenario,
-        &crate::cmd::design::Progress::quiet(scenario.definition.objective),
-    )?;
     super::write_json(dir, stem, &out)?;
     let figs = crate::cmd::design::write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");

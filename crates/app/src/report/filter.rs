@@ -156,10 +156,10 @@ fn rms(r: &SchemeResult, st: State) -> f64 {
 pub fn write(
     stem: &str,
     scenario: &FilterScenario,
+    mut result: crate::cmd::filter::FilterRun,
     dir: &Path,
     paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let mut result = run(scenario, None)?;
     // The step-by-step histories (megabytes) stay out of the committed JSON: the page says
     // how to get them.
     let histories = std::mem::take(&mut result.output.histories);

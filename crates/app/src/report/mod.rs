@@ -5,20 +5,20 @@
 //! Deterministic: the same inputs give byte-identical files. No timestamps are written; the
 //! version and a hash of every input file are recorded instead.
 
-mod conclusions;
-mod design;
+pub(crate) mod conclusions;
+pub(crate) mod design;
 mod evidence;
-mod filter;
+pub(crate) mod filter;
 mod mechanisation;
-mod observability;
-mod sensitivity;
-mod subsets;
-mod sweep;
+pub(crate) mod observability;
+pub(crate) mod sensitivity;
+pub(crate) mod subsets;
+pub(crate) mod sweep;
 
 use crate::load::{BadInput, EmbeddedFiles, RelativeFiles};
 use crate::work::Limits;
 use alignlab_report::{Table, format_compact};
-use alignlab_scenario::{Analysis, FileSource};
+use alignlab_scenario::FileSource;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -517,16 +517,10 @@ pub fn build_report(
         let start = Instant::now();
         // The paper's claims are judged, and its values compared, on its own files only.
         let of_paper = paper_file(&src.text).is_some();
-        let contribution = match analysis {
-            Analysis::Observability(s) => observability::write(&src.stem, s, &paper, of_paper),
-            Analysis::Sensitivity(s) => sensitivity::write(&src.stem, s, &paper, of_paper),
-            Analysis::Filter(s) => filter::write(&src.stem, s, &paper, of_paper),
-            Analysis::Sweep(s) => sweep::write(&src.stem, s, &paper, of_paper),
-            Analysis::Subsets(s) => subsets::write(&src.stem, s, &paper, of_paper),
-            Analysis::Design(s) => design::write(&src.stem, s, &paper, of_paper),
-            Analysis::Conclusions(s) => conclusions::write(&src.stem, s, &paper),
-        }
-        .with_context(|| src.origin.display().to_string())?;
+        let contribution = crate::kinds::entry(analysis)
+            .run_page(&src.stem, analysis, &paper, of_paper)
+            .unwrap_or_else(|| unreachable!("entry() holds the analysis"))
+            .with_context(|| src.origin.display().to_string())?;
         if !quiet {
             crate::observe::note(&format!(
                 "[{}/{}] {} ({}) … {:.2} s",

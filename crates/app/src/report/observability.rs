@@ -3,7 +3,7 @@
 use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::observability::{
     CaseResult, TIME_VARYING_STEP_S, comparison_text, direction_text, dropped_states, gap_text,
-    run, shown_directions, sparse_text, tolerance_text,
+    shown_directions, sparse_text, tolerance_text,
 };
 use crate::fmt::sci;
 use alignlab_model::{RotationProfile, StateSet};
@@ -22,10 +22,10 @@ const SUBSEQUENCE_MATCH: f64 = 0.20;
 pub fn write(
     stem: &str,
     scenario: &ObservabilityScenario,
+    report: crate::cmd::observability::ObservabilityReport,
     dir: &Path,
     paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let report = run(scenario)?;
     super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone())

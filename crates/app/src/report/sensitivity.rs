@@ -2,7 +2,7 @@
 //! the figures, and the paper's Sec. 3.2 statements checked against the numbers.
 
 use super::{Assumption, Claim, Contribution, Verdict};
-use crate::cmd::sensitivity::{SensitivityReport, field_factor, field_unit, figures, run, si_unit};
+use crate::cmd::sensitivity::{SensitivityReport, field_factor, field_unit, figures, si_unit};
 use crate::fmt::sci;
 use alignlab_model::units::DEG_PER_H;
 use alignlab_model::{Output, State, StateKind};
@@ -24,10 +24,10 @@ pub(crate) const LOW_FACTOR: f64 = 100.0;
 pub fn write(
     stem: &str,
     scenario: &SensitivityScenario,
+    report: crate::cmd::sensitivity::SensitivityReport,
     dir: &Path,
     paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let report = run(scenario)?;
     super::write_json(dir, stem, &report)?;
     let page = format!("paper/{stem}.md");
     let mut c = Contribution::new(scenario.title.clone(), page.clone())

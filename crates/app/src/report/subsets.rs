@@ -1,7 +1,7 @@
 //! The report page of a subsets analysis: the state-subset ranking with schemes II-V marked.
 
 use super::{Assumption, Claim, Contribution, Verdict};
-use crate::cmd::subsets::{arcsec, consider_rss, label, run, shown_rows, write_figures};
+use crate::cmd::subsets::{arcsec, consider_rss, label, shown_rows, write_figures};
 use alignlab_model::units::DEG_PER_H;
 use alignlab_report::{Align, Table, format_sig};
 use alignlab_scenario::SubsetsScenario;
@@ -17,10 +17,10 @@ const NO_BETTER_MARGIN: f64 = 0.10;
 pub fn write(
     stem: &str,
     scenario: &SubsetsScenario,
+    out: crate::cmd::subsets::SubsetsOutput,
     dir: &Path,
     paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let out = run(scenario)?;
     super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");

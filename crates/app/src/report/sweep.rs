@@ -4,7 +4,7 @@
 use super::{Assumption, Claim, Contribution, Verdict};
 use crate::cmd::sweep::{
     SCHEME_II_RATE_DEG_S, SCHEME_II_TIME_S, best_within, bound_arcsec, infeasible_counts, num,
-    params_text, reference, reference_name, run, write_figures,
+    params_text, reference, reference_name, write_figures,
 };
 use alignlab_model::units::{DEG_PER_H, DEG_PER_S, DEG_PER_S2};
 use alignlab_report::{Align, Table};
@@ -21,10 +21,10 @@ fn som_rank(e: &Evaluation) -> Option<usize> {
 pub fn write(
     stem: &str,
     scenario: &SweepScenario,
+    out: crate::cmd::sweep::SweepOutput,
     dir: &Path,
     of_paper: bool,
 ) -> anyhow::Result<Contribution> {
-    let out = run(scenario)?;
     super::write_json(dir, stem, &out)?;
     let figures = write_figures(&out, dir, stem)?;
     let page = format!("paper/{stem}.md");
