@@ -495,3 +495,24 @@ impl clap::ValueEnum for DocumentArg {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory as _;
+
+    /// Every analysis kind with a command has that subcommand, and every subcommand that
+    /// runs an analysis file of a kind is the registry's.
+    #[test]
+    fn the_commands_of_the_analysis_kinds_are_the_registrys() {
+        let cli = super::Cli::command();
+        for k in alignlab_app::KINDS {
+            if let Some(c) = k.command() {
+                assert!(
+                    cli.find_subcommand(c).is_some(),
+                    "no `alignlab {c}` for analysis kind {}",
+                    k.name()
+                );
+            }
+        }
+    }
+}

@@ -18,6 +18,7 @@ pub fn main(args: &FilterArgs, limits: alignlab_app::work::Limits) -> anyhow::Re
     let options = RunOptions {
         runs: args.runs,
         quiet,
+        rows: false,
     };
     let result = Filter::run(scenario, &options)?;
     super::write_outputs(

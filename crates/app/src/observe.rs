@@ -25,6 +25,10 @@ pub trait Observer: Send + Sync {
     fn progress(&self, _p: Progress<'_>) {}
     /// The long task is over (a progress display is cleared).
     fn progress_done(&self) {}
+    /// A streamed row of a table, as a CSV line without its newline (the sweep's
+    /// evaluations, header first, when the run was asked for them; see
+    /// [`crate::kinds::RunOptions::rows`]).
+    fn row(&self, _line: &str) {}
     /// Whether the caller asks the run to stop (checked between steps).
     fn cancelled(&self) -> bool {
         false
@@ -85,6 +89,11 @@ pub fn note(line: &str) {
 /// Tell the observer a step of a long task.
 pub fn progress(p: Progress<'_>) {
     with(|o| o.progress(p));
+}
+
+/// Tell the observer a streamed row.
+pub fn row(line: &str) {
+    with(|o| o.row(line));
 }
 
 /// Tell the observer the long task is over.

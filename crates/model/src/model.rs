@@ -296,14 +296,16 @@ impl ModelKind {
             });
         }
         let bias_correlation_time_s = tau_s;
-        Ok(match self.base() {
-            Self::Levelled => Self::LevelledGaussMarkov {
+        // Every model, by its base: a new model is a compile error here until it says which
+        // bias-state model it has.
+        Ok(match self {
+            Self::Printed | Self::PrintedGaussMarkov { .. } => Self::PrintedGaussMarkov {
                 bias_correlation_time_s,
             },
-            Self::Caged => Self::CagedGaussMarkov {
+            Self::Levelled | Self::LevelledGaussMarkov { .. } => Self::LevelledGaussMarkov {
                 bias_correlation_time_s,
             },
-            _ => Self::PrintedGaussMarkov {
+            Self::Caged | Self::CagedGaussMarkov { .. } => Self::CagedGaussMarkov {
                 bias_correlation_time_s,
             },
         })

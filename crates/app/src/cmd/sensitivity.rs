@@ -54,10 +54,12 @@ pub fn run(scenario: &SensitivityScenario) -> anyhow::Result<SensitivityReport> 
 
 /// The SI unit of a raw characteristic: rad/s of output per SI unit of the state.
 pub fn si_unit(s: State) -> &'static str {
-    match s.kind().si_unit() {
-        "rad" => "(rad/s)/rad",
-        "rad/s" => "(rad/s)/(rad/s)",
-        _ => "rad/s",
+    use alignlab_model::StateKind;
+    match s.kind() {
+        StateKind::Misalignment | StateKind::InstallationAngle => "(rad/s)/rad",
+        StateKind::Bias => "(rad/s)/(rad/s)",
+        // Dimensionless: rad/s of output per unit of the state.
+        StateKind::ScaleFactor => "rad/s",
     }
 }
 

@@ -97,11 +97,13 @@ pub fn dictionary(params: &[String]) -> Vec<(String, String, String)> {
     d
 }
 
-/// `sweep_evaluations.csv` written row by row into a staged folder as the sweep runs.
+/// `sweep_evaluations.csv` written row by row into a staged folder as the sweep runs, or
+/// its lines told to the observer ([`crate::observe::row`]).
 #[derive(Debug)]
 pub struct CsvStream {
     params: Vec<String>,
-    out: std::io::BufWriter<std::fs::File>,
+    /// The file (`None`: the observer hears the lines).
+    out: Option<std::io::BufWriter<std::fs::File>>,
     path: PathBuf,
     line: String,
 }
@@ -115,12 +117,31 @@ impl CsvStream {
         let path = staging.join(EVALUATIONS_CSV);
         let file = std::fs::File::create(&path)
             .map_err(|e| BadInput(format!("--csv: cannot write {}: {e}", path.display())))?;
-        let mut s = Self {
+        let s = Self {
             params,
-            out: std::io::BufWriter::with_capacity(1 << 16, file),
+            out: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
             path,
             line: String::new(),
         };
+        s.header()
+    }
+
+    /// The same lines (header first), told to the observer as the sweep runs; no file.
+    ///
+    /// # Errors
+    /// None in practice (the observer takes every line).
+    pub fn to_observer(params: Vec<String>) -> anyhow::Result<Self> {
+        Self {
+            params,
+            out: None,
+            path: PathBuf::new(),
+            line: String::new(),
+        }
+        .header()
+    }
+
+    fn header(mut self) -> anyhow::Result<Self> {
+        let s = &mut self;
         let mut h = String::from("family,source,index,");
         for p in &s.params {
             let _ = write!(h, "{p},");
@@ -131,13 +152,19 @@ impl CsvStream {
         }
         h.push('\n');
         s.write(&h)?;
-        Ok(s)
+        Ok(self)
     }
 
     fn write(&mut self, text: &str) -> anyhow::Result<()> {
-        self.out
-            .write_all(text.as_bytes())
-            .map_err(|e| anyhow::anyhow!("--csv: cannot write {}: {e}", self.path.display()))
+        match &mut self.out {
+            Some(out) => out
+                .write_all(text.as_bytes())
+                .map_err(|e| anyhow::anyhow!("--csv: cannot write {}: {e}", self.path.display())),
+            None => {
+                crate::observe::row(text.strip_suffix('\n').unwrap_or(text));
+                Ok(())
+            }
+        }
     }
 
     /// One row.
@@ -186,8 +213,10 @@ impl CsvStream {
     /// # Errors
     /// A file cannot be written.
     pub fn finish(mut self) -> anyhow::Result<()> {
-        self.out
-            .flush()
+        let Some(out) = &mut self.out else {
+            return Ok(());
+        };
+        out.flush()
             .map_err(|e| anyhow::anyhow!("--csv: cannot write {}: {e}", self.path.display()))?;
         let dir = self.path.parent().unwrap_or(Path::new("."));
         let mut d = crate::csv::Csv::new(COLUMNS_CSV, &["column", "unit", "meaning"]);

@@ -43,6 +43,9 @@ pub struct RunOptions {
     pub runs: Option<usize>,
     /// Tell the observer no progress (messages that are results, such as warnings, still go).
     pub quiet: bool,
+    /// Tell the observer the rows a run streams (a sweep's evaluations, as the lines of
+    /// `sweep_evaluations.csv`, header first).
+    pub rows: bool,
 }
 
 /// An analysis kind.
@@ -165,6 +168,7 @@ impl<K: Kind> Entry for Of<K> {
         let options = RunOptions {
             runs: None,
             quiet: true,
+            rows: false,
         };
         Some(K::run(s, &options).and_then(|d| K::page(stem, s, d, dir, of_paper)))
     }
@@ -462,6 +466,7 @@ mod tests {
         let options = RunOptions {
             runs: Some(2),
             quiet: false,
+            rows: false,
         };
         let seen = Arc::new(Counting::default());
         let r = run(&request(text, &[], options), seen.clone()).expect("table3 runs");
@@ -473,9 +478,42 @@ mod tests {
         let options = RunOptions {
             runs: Some(2),
             quiet: true,
+            rows: false,
         };
         run(&request(text, &[], options), quiet.clone()).expect("table3 runs");
         assert_eq!(quiet.steps.load(std::sync::atomic::Ordering::Relaxed), 0);
+    }
+
+    #[test]
+    fn the_observer_hears_the_sweep_rows_when_asked() {
+        #[derive(Default)]
+        struct Rows(std::sync::Mutex<Vec<String>>);
+        impl Observer for Rows {
+            fn row(&self, line: &str) {
+                self.0.lock().expect("rows").push(line.to_owned());
+            }
+        }
+        let text = crate::report::embedded("sweep-ramp.toml").expect("embedded");
+        let set = [
+            "sweep.family.0.ranges.initial_rate_deg_s.points=3".to_owned(),
+            "sweep.family.0.ranges.acceleration_deg_s2.points=2".to_owned(),
+            "sweep.refine=false".to_owned(),
+        ];
+        let rows = Arc::new(Rows::default());
+        let options = RunOptions {
+            quiet: true,
+            rows: true,
+            ..RunOptions::default()
+        };
+        let r = run(&request(text, &set, options), rows.clone()).expect("the small sweep runs");
+        assert_eq!(r.kind, "sweep");
+        let lines = rows.0.lock().expect("rows").clone();
+        assert!(lines[0].starts_with("family,source,index,"), "{lines:?}");
+        assert_eq!(lines.len(), 1 + 3 * 2, "{lines:?}");
+        // Without asking, no rows.
+        let none = Arc::new(Rows::default());
+        run(&request(text, &set, RunOptions::default()), none.clone()).expect("runs");
+        assert!(none.0.lock().expect("rows").is_empty());
     }
 
     #[test]

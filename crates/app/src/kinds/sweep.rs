@@ -32,15 +32,27 @@ impl Kind for Sweep {
         scenario: &SweepScenario,
         options: &RunOptions,
     ) -> anyhow::Result<crate::cmd::sweep::SweepOutput> {
-        if options.quiet {
+        use crate::cmd::sweep_stream::{CsvStream, parameter_columns};
+        if options.quiet && !options.rows {
             return crate::cmd::sweep::run(scenario);
         }
+        let mut rows = options
+            .rows
+            .then(|| {
+                CsvStream::to_observer(parameter_columns(
+                    scenario.families.iter().map(|f| &f.definition),
+                ))
+            })
+            .transpose()?;
         let bar = crate::cmd::sweep::Bar::new(
             crate::cmd::sweep::total_candidates(&scenario.families)?,
-            false,
+            options.quiet,
         );
-        let out = crate::cmd::sweep::run_with(scenario, Some(&bar), None);
+        let out = crate::cmd::sweep::run_with(scenario, Some(&bar), rows.as_mut());
         bar.finish();
+        if let Some(r) = rows {
+            r.finish()?;
+        }
         out
     }
 
