@@ -280,25 +280,10 @@ impl ModelKind {
     /// the bias decay −b/τ is stiff against the integration steps and overflows);
     /// [`ModelError::InvalidParameter`] for the level loop, which has no Gauss-Markov variant.
     pub fn with_bias_states(self, tau_s: f64) -> Result<Self, ModelError> {
-        if matches!(self, Self::LevelLoop { .. }) {
-            return Err(ModelError::InvalidParameter {
-                name: "bias_correlation_time_s",
-                value: tau_s,
-                expected: "no value: model level_loop has no bias-instability states",
-            });
-        }
-        let (lo, hi) = GAUSS_MARKOV_TAU_RANGE_S;
-        if !(tau_s.is_finite() && (lo..=hi).contains(&tau_s)) {
-            return Err(ModelError::InvalidParameter {
-                name: "bias_correlation_time_s",
-                value: tau_s,
-                expected: "a correlation time from 1 s to 1e16 s",
-            });
-        }
         let bias_correlation_time_s = tau_s;
         // Every model, by its base: a new model is a compile error here until it says which
-        // bias-state model it has.
-        Ok(match self {
+        // bias-state model it has (or that it has none).
+        let with_bias = match self {
             Self::Printed | Self::PrintedGaussMarkov { .. } => Self::PrintedGaussMarkov {
                 bias_correlation_time_s,
             },
@@ -308,7 +293,23 @@ impl ModelKind {
             Self::Caged | Self::CagedGaussMarkov { .. } => Self::CagedGaussMarkov {
                 bias_correlation_time_s,
             },
-        })
+            Self::LevelLoop { .. } => {
+                return Err(ModelError::InvalidParameter {
+                    name: "bias_correlation_time_s",
+                    value: tau_s,
+                    expected: "no value: model level_loop has no bias-instability states",
+                });
+            }
+        };
+        let (lo, hi) = GAUSS_MARKOV_TAU_RANGE_S;
+        if !(tau_s.is_finite() && (lo..=hi).contains(&tau_s)) {
+            return Err(ModelError::InvalidParameter {
+                name: "bias_correlation_time_s",
+                value: tau_s,
+                expected: "a correlation time from 1 s to 1e16 s",
+            });
+        }
+        Ok(with_bias)
     }
 
     /// The model without bias-instability states: itself, or the base of a Gauss-Markov
