@@ -71,6 +71,12 @@ pub enum SweepError {
         /// What it found.
         found: String,
     },
+    /// A columnar (Arrow IPC) shard file that cannot be written or read as one.
+    #[error("not a columnar sweep shard: {reason}")]
+    ShardFile {
+        /// What is wrong.
+        reason: String,
+    },
     /// An evaluation needs a state the chosen state set does not estimate.
     #[error("{key}: expected {expected}, found {found}")]
     InvalidStateSet {

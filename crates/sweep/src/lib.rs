@@ -48,6 +48,7 @@
 //!
 //! Everything is SI inside; the library never prints and never touches files.
 
+pub mod columnar;
 pub mod constraints;
 pub mod error;
 pub mod family;
