@@ -343,7 +343,7 @@ pub struct FilterAnalysis {
 }
 
 /// The final results of one scheme in one run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunOutcome {
     /// Final error of every state (0 for held ones; model order).
     pub error: Vec<f64>,
@@ -841,6 +841,31 @@ pub fn analyze_for(
     target: &alignlab_model::Target,
     done: &(dyn Fn() + Sync),
 ) -> Result<FilterAnalysis, FilterError> {
+    let (weights, at, truth) = prepare(scenario, schemes, target)?;
+    let blocks = crate::series::run_blocks(mc.runs).len();
+    let part = crate::series::monte_carlo_part(
+        scenario,
+        schemes,
+        &truth,
+        mc,
+        &at,
+        &weights,
+        0..blocks,
+        done,
+    )?;
+    let (outcomes, rms) = crate::series::combine_parts(scenario, schemes, &truth, mc, vec![part])?;
+    finish(
+        scenario, schemes, mc, target, &weights, &at, &truth, outcomes, rms,
+    )
+}
+
+/// The study's checks, the target's weights over the model's states, the frame states and
+/// the nominal truth.
+fn prepare(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    target: &alignlab_model::Target,
+) -> Result<(Vec<f64>, FrameStates, TruthTrajectory), FilterError> {
     scenario.validate()?;
     let states = scenario.model.states();
     validate_schemes(states, schemes)?;
@@ -849,8 +874,67 @@ pub fn analyze_for(
     // states (misalignments and installation angles).
     let at = FrameStates::of(states)?;
     let truth = simulate_truth(scenario)?;
-    let (outcomes, mc_rms_histories) =
-        crate::series::monte_carlo_with_rms(scenario, schemes, &truth, mc, &at, &weights, done)?;
+    Ok((weights, at, truth))
+}
+
+/// Shard `index` of `count` (1-based) of the Monte Carlo of [`analyze_for`]: its whole
+/// blocks of runs ([`crate::series::shard_blocks`]), each run seeded from `mc.seed` and its
+/// run index, so the parts of every shard, given to [`analyze_parts`], give the analysis of
+/// the unsharded run bit for bit.
+///
+/// # Errors
+/// As [`analyze_for`]; [`FilterError::InvalidCount`] for a shard spec out of range or more
+/// shards than the Monte Carlo has blocks.
+pub fn monte_carlo_shard(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+    target: &alignlab_model::Target,
+    index: usize,
+    count: usize,
+    done: &(dyn Fn() + Sync),
+) -> Result<crate::series::MonteCarloPart, FilterError> {
+    check_run_count(mc)?;
+    let blocks = crate::series::shard_blocks(mc.runs, index, count)?;
+    let (weights, at, truth) = prepare(scenario, schemes, target)?;
+    crate::series::monte_carlo_part(scenario, schemes, &truth, mc, &at, &weights, blocks, done)
+}
+
+/// [`analyze_for`] from the Monte Carlo's parts ([`monte_carlo_shard`] of every shard, in
+/// shard order) instead of running it: the same analysis bit for bit.
+///
+/// # Errors
+/// As [`analyze_for`]; [`FilterError::InvalidCount`] for parts that do not tile the Monte
+/// Carlo's blocks or do not fit its schemes, states and times.
+pub fn analyze_parts(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+    target: &alignlab_model::Target,
+    parts: Vec<crate::series::MonteCarloPart>,
+) -> Result<FilterAnalysis, FilterError> {
+    check_run_count(mc)?;
+    let (weights, at, truth) = prepare(scenario, schemes, target)?;
+    let (outcomes, rms) = crate::series::combine_parts(scenario, schemes, &truth, mc, parts)?;
+    finish(
+        scenario, schemes, mc, target, &weights, &at, &truth, outcomes, rms,
+    )
+}
+
+/// Everything of [`analyze_for`] after the Monte Carlo.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    mc: &MonteCarloConfig,
+    target: &alignlab_model::Target,
+    weights: &[f64],
+    at: &FrameStates,
+    truth: &TruthTrajectory,
+    outcomes: Vec<Vec<RunOutcome>>,
+    mc_rms_histories: Vec<crate::StateSeries>,
+) -> Result<FilterAnalysis, FilterError> {
+    let states = scenario.model.states();
     let (single, single_truth) = one_run(scenario, schemes, &truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut linear: Vec<(String, LinearError)> = Vec::new();

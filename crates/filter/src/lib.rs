@@ -59,8 +59,9 @@ pub use alignlab_model::state::default_prior_sigma;
 pub use analysis::{
     CovarianceBudget, FilterAnalysis, FilterReport, FrameSummary, History, LinearPrediction,
     MonteCarloConfig, NamedMaps, NeesSummary, RunOutcome, SchemeReport, StateMap, analyze,
-    analyze_for, analyze_with_progress, bounds, chi_square_quantile, covariance_budgets,
-    model_mismatch, monte_carlo, monte_carlo_with_progress, nees_interval,
+    analyze_for, analyze_parts, analyze_with_progress, bounds, chi_square_quantile,
+    covariance_budgets, model_mismatch, monte_carlo, monte_carlo_shard, monte_carlo_with_progress,
+    nees_interval,
 };
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
@@ -72,7 +73,7 @@ pub use scenario::{
     FilterConfig, FilterSetup, TransportFrame, default_truth, discrete_process_noise,
 };
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
-pub use series::StateSeries;
+pub use series::{MonteCarloPart, StateSeries, run_blocks, shard_blocks};
 pub use target::TargetReport;
 pub use truth::{
     Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_noisy_truth,

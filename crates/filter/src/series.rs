@@ -62,22 +62,81 @@ fn block_size(runs: usize) -> usize {
     runs.div_ceil(256).max(64)
 }
 
-/// The Monte Carlo of [`crate::monte_carlo_with_progress`] (the same runs, the same
-/// outcomes), which also sums the squared error of every estimated state at every time and
-/// returns its RMS (S1) per scheme. `at` places the truth in each scheme's frame; `target`
-/// are the study target's weights (model order) for the outcomes' target values.
+/// The blocks of runs of a Monte Carlo of `runs` runs: `[start, end)` of each, in order.
+#[must_use]
+pub fn run_blocks(runs: usize) -> Vec<(usize, usize)> {
+    let block = block_size(runs);
+    (0..runs)
+        .step_by(block)
+        .map(|a| (a, (a + block).min(runs)))
+        .collect()
+}
+
+/// The blocks (indices into [`run_blocks`]) of shard `index` of `count` (1-based) of a
+/// Monte Carlo of `runs` runs: contiguous slices of whole blocks, so that the RMS sums (S1)
+/// of the shards, added in order, are the unsharded sums bit for bit.
 ///
 /// # Errors
-/// As [`crate::monte_carlo`].
-pub(crate) fn monte_carlo_with_rms(
+/// [`FilterError::InvalidCount`] unless 1 ≤ index ≤ count ≤ the number of blocks.
+pub fn shard_blocks(
+    runs: usize,
+    index: usize,
+    count: usize,
+) -> Result<std::ops::Range<usize>, FilterError> {
+    let blocks = run_blocks(runs).len();
+    if count == 0 || count > blocks {
+        return Err(FilterError::InvalidCount {
+            key: "shards",
+            expected: "1 to the Monte Carlo's blocks of runs (at most 256; runs.div_ceil(256) \
+                       runs, at least 64, per block): a shard holds whole blocks",
+            found: count,
+        });
+    }
+    if index == 0 || index > count {
+        return Err(FilterError::InvalidCount {
+            key: "shard index",
+            expected: "1 ≤ I ≤ N",
+            found: index,
+        });
+    }
+    let at = |k: usize| k * blocks / count;
+    Ok(at(index - 1)..at(index))
+}
+
+/// A slice of a Monte Carlo (whole blocks of runs): what one shard computes and a merge
+/// needs. Merged in block order ([`combine_parts`]) the parts give the outcomes and the RMS
+/// series of the unsharded Monte Carlo bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct MonteCarloPart {
+    /// Runs of the whole Monte Carlo.
+    pub runs: usize,
+    /// The first block of the part (index into [`run_blocks`]).
+    pub first_block: usize,
+    /// The outcomes of the part's runs, `[run][scheme]`, in run order.
+    pub outcomes: Vec<Vec<RunOutcome>>,
+    /// Per block: Σ e² of every estimated state at every time, `[block][scheme][state][time]`,
+    /// each summed in run order.
+    pub sums: Vec<Vec<Vec<Vec<f64>>>>,
+}
+
+/// The Monte Carlo of [`crate::monte_carlo_with_progress`] (the same runs, the same
+/// outcomes) over the blocks `blocks` of [`run_blocks`], which also sums the squared error
+/// of every estimated state at every time, block by block (S1). `at` places the truth in
+/// each scheme's frame; `target` are the study target's weights (model order) for the
+/// outcomes' target values.
+///
+/// # Errors
+/// As [`crate::monte_carlo`]; [`FilterError::InvalidCount`] for blocks past the last.
+pub(crate) fn monte_carlo_part(
     scenario: &FilterSetup,
     schemes: &[Scheme],
     truth: &TruthTrajectory,
     mc: &crate::MonteCarloConfig,
     at: &FrameStates,
     target: &[f64],
+    blocks: std::ops::Range<usize>,
     done: &(dyn Fn() + Sync),
-) -> Result<(Vec<Vec<RunOutcome>>, Vec<StateSeries>), FilterError> {
+) -> Result<MonteCarloPart, FilterError> {
     scenario.validate()?;
     crate::scheme::validate_schemes(scenario.model.states(), schemes)?;
     check_run_count(mc)?;
@@ -88,14 +147,18 @@ pub(crate) fn monte_carlo_with_rms(
         .collect::<Result<_, _>>()?;
     let steps = truth.times.len();
     let t_end = truth.times.last().copied().unwrap_or(0.0);
-    let block = block_size(mc.runs);
-    let blocks: Vec<(usize, usize)> = (0..mc.runs)
-        .step_by(block)
-        .map(|a| (a, (a + block).min(mc.runs)))
-        .collect();
+    let all = run_blocks(mc.runs);
+    let Some(mine) = all.get(blocks.clone()) else {
+        return Err(FilterError::InvalidCount {
+            key: "blocks",
+            expected: "blocks of the Monte Carlo's runs",
+            found: blocks.end,
+        });
+    };
     // Per block: the outcomes of its runs (run order) and Σ e² per scheme, state, time.
     type Block = (Vec<Vec<RunOutcome>>, Vec<Vec<Vec<f64>>>);
-    let parts: Vec<Block> = blocks
+    let parts: Vec<Block> = mine
+        .to_vec()
         .into_par_iter()
         .map(|(a, b)| -> Result<Block, FilterError> {
             let mut outcomes = Vec::with_capacity(b - a);
@@ -136,20 +199,110 @@ pub(crate) fn monte_carlo_with_rms(
             Ok((outcomes, sums))
         })
         .collect::<Result<_, _>>()?;
+    let mut part = MonteCarloPart {
+        runs: mc.runs,
+        first_block: blocks.start,
+        outcomes: Vec::with_capacity(mine.iter().map(|(a, b)| b - a).sum()),
+        sums: Vec::with_capacity(parts.len()),
+    };
+    for (o, sums) in parts {
+        part.outcomes.extend(o);
+        part.sums.push(sums);
+    }
+    Ok(part)
+}
+
+/// The outcomes `[run][scheme]` and the RMS series (S1) of a Monte Carlo from its parts:
+/// the parts must tile its blocks in order (each once); the block sums are added in block
+/// order, as the unsharded Monte Carlo adds them.
+///
+/// # Errors
+/// [`FilterError::InvalidCount`] for parts that do not tile the blocks or whose sizes do
+/// not match the schemes, states and times.
+pub(crate) fn combine_parts(
+    scenario: &FilterSetup,
+    schemes: &[Scheme],
+    truth: &TruthTrajectory,
+    mc: &crate::MonteCarloConfig,
+    parts: Vec<MonteCarloPart>,
+) -> Result<(Vec<Vec<RunOutcome>>, Vec<StateSeries>), FilterError> {
+    let states = scenario.model.states();
+    let sets: Vec<StateSet> = schemes
+        .iter()
+        .map(|s| s.state_set(states))
+        .collect::<Result<_, _>>()?;
+    let steps = truth.times.len();
+    let blocks = run_blocks(mc.runs);
+    let mismatch =
+        |key: &'static str, expected: &'static str, found: usize| FilterError::InvalidCount {
+            key,
+            expected,
+            found,
+        };
     let mut outcomes = Vec::with_capacity(mc.runs);
     let mut total: Vec<Vec<Vec<f64>>> = sets
         .iter()
         .map(|s| vec![vec![0.0; steps]; s.len()])
         .collect();
-    for (o, sums) in parts {
-        outcomes.extend(o);
-        for (tj, sj) in total.iter_mut().zip(&sums) {
-            for (ti, si) in tj.iter_mut().zip(sj) {
-                for (t, s) in ti.iter_mut().zip(si) {
-                    *t += s;
+    let mut next = 0;
+    for part in parts {
+        if part.runs != mc.runs {
+            return Err(mismatch(
+                "runs",
+                "a part of a Monte Carlo of the analysis's runs",
+                part.runs,
+            ));
+        }
+        if part.first_block != next {
+            return Err(mismatch(
+                "first block",
+                "parts that tile the Monte Carlo's blocks in order",
+                part.first_block,
+            ));
+        }
+        let end = next + part.sums.len();
+        let runs: usize = blocks
+            .get(next..end)
+            .ok_or_else(|| mismatch("blocks", "no more blocks than the Monte Carlo's", end))?
+            .iter()
+            .map(|(a, b)| b - a)
+            .sum();
+        if part.outcomes.len() != runs || part.outcomes.iter().any(|o| o.len() != schemes.len()) {
+            return Err(mismatch(
+                "outcomes",
+                "one outcome per scheme for each run of the part's blocks",
+                part.outcomes.len(),
+            ));
+        }
+        for sums in &part.sums {
+            let fits = sums.len() == sets.len()
+                && sums.iter().zip(&sets).all(|(sj, set)| {
+                    sj.len() == set.len() && sj.iter().all(|si| si.len() == steps)
+                });
+            if !fits {
+                return Err(mismatch(
+                    "sums",
+                    "Σ e² per scheme, estimated state and sample time",
+                    sums.len(),
+                ));
+            }
+            for (tj, sj) in total.iter_mut().zip(sums) {
+                for (ti, si) in tj.iter_mut().zip(sj) {
+                    for (t, s) in ti.iter_mut().zip(si) {
+                        *t += s;
+                    }
                 }
             }
         }
+        outcomes.extend(part.outcomes);
+        next = end;
+    }
+    if next != blocks.len() {
+        return Err(mismatch(
+            "blocks",
+            "parts covering every block of the Monte Carlo",
+            next,
+        ));
     }
     let n = mc.runs as f64;
     let rms = schemes

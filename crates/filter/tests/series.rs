@@ -141,3 +141,65 @@ fn bound_history_equals_the_final_bound_of_shorter_runs() {
         }
     }
 }
+
+/// A Monte Carlo in shards (140 runs: blocks of 64, 64 and 12; three shards of one block):
+/// the parts, each through a JSON round trip as a shard file carries them, merged in order
+/// give the unsharded analysis bit for bit (report, RMS series, run 0); parts out of order,
+/// missing, or of another run count are refused, and so are more shards than blocks.
+#[test]
+fn shards_of_the_monte_carlo_merge_to_the_unsharded_analysis() {
+    use alignlab_filter::{MonteCarloPart, analyze_parts, monte_carlo_shard, shard_blocks};
+    let sc = FilterConfig {
+        duration: 20.0,
+        ..FilterConfig::default()
+    }
+    .build()
+    .unwrap();
+    let mc = MonteCarloConfig {
+        runs: 140,
+        seed: 3,
+        randomize_prior: true,
+    };
+    let schemes = Scheme::paper(&STATES);
+    let target = alignlab_model::Target::default();
+    let whole = analyze(&sc, &schemes, &mc).unwrap();
+    let parts: Vec<MonteCarloPart> = (1..=3)
+        .map(|i| {
+            let p = monte_carlo_shard(&sc, &schemes, &mc, &target, i, 3, &|| {}).unwrap();
+            serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap()
+        })
+        .collect();
+    assert_eq!(
+        parts.iter().map(|p| p.outcomes.len()).collect::<Vec<_>>(),
+        [64, 64, 12]
+    );
+    let merged = analyze_parts(&sc, &schemes, &mc, &target, parts.clone()).unwrap();
+    let json = |a: &alignlab_filter::FilterAnalysis| serde_json::to_string(&a.report).unwrap();
+    assert_eq!(json(&merged), json(&whole));
+    assert_eq!(merged.mc_rms_histories, whole.mc_rms_histories);
+    let bits = |a: &alignlab_filter::FilterAnalysis| -> Vec<u64> {
+        a.mc_rms_histories
+            .iter()
+            .flat_map(|s| s.values.iter().flatten().map(|v| v.to_bits()))
+            .collect()
+    };
+    assert_eq!(bits(&merged), bits(&whole));
+    assert_eq!(merged.histories, whole.histories);
+    // Two shards (1 and 2 blocks) give the same again.
+    let two: Vec<MonteCarloPart> = (1..=2)
+        .map(|i| monte_carlo_shard(&sc, &schemes, &mc, &target, i, 2, &|| {}).unwrap())
+        .collect();
+    let m2 = analyze_parts(&sc, &schemes, &mc, &target, two).unwrap();
+    assert_eq!(bits(&m2), bits(&whole));
+    assert_eq!(json(&m2), json(&whole));
+    // Refusals.
+    let swapped = vec![parts[1].clone(), parts[0].clone(), parts[2].clone()];
+    assert!(analyze_parts(&sc, &schemes, &mc, &target, swapped).is_err());
+    assert!(analyze_parts(&sc, &schemes, &mc, &target, parts[..2].to_vec()).is_err());
+    let other = MonteCarloConfig { runs: 139, ..mc };
+    assert!(analyze_parts(&sc, &schemes, &other, &target, parts.clone()).is_err());
+    assert!(shard_blocks(140, 1, 4).is_err(), "4 shards of 3 blocks");
+    assert!(shard_blocks(140, 0, 3).is_err());
+    assert!(shard_blocks(140, 4, 3).is_err());
+    assert_eq!(shard_blocks(140, 2, 3).unwrap(), 1..2);
+}
