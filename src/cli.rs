@@ -67,7 +67,11 @@ pub enum Command {
     Sensitivity(FigureArgs),
     /// Kalman-filter alignment: schemes II-V, Monte Carlo, Cramér-Rao bound, consider
     /// budget (Table 3, Figs. 7-11).
-    #[command(after_help = "Example:\n  alignlab filter analyses/table3.toml --runs 200 --json")]
+    #[command(
+        args_conflicts_with_subcommands = true,
+        subcommand_negates_reqs = true,
+        after_help = "Examples:\n  alignlab filter analyses/table3.toml --runs 200 --json\n  alignlab filter analyses/table3.toml --shard 1/4 > mc-1.json\n  alignlab filter merge analyses/table3.toml mc-1.json mc-2.json mc-3.json mc-4.json\n  alignlab filter plan analyses/table3.toml --shards 4 --dir mc-slurm"
+    )]
     Filter(FilterArgs),
     /// Sweep rotation profiles to maximise the observability of the azimuth misalignment φy.
     #[command(
@@ -294,9 +298,54 @@ pub struct DesignArgs {
 
 #[derive(Debug, Args)]
 pub struct FilterArgs {
+    #[command(subcommand)]
+    pub command: Option<FilterCommand>,
+    /// The analysis and its output options (absent with a subcommand).
+    #[command(flatten)]
+    pub analysis: Option<AnalysisArgs>,
+    /// Monte Carlo runs (overrides the file's filter.monte_carlo.runs).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Write figures (PNG and SVG) and tables into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only shard I of N (1-based) of the Monte Carlo's runs and print it (JSON), for
+    /// array jobs; merge with `alignlab filter merge FILE SHARD…`.
+    #[arg(long, value_name = "I/N", conflicts_with_all = ["out", "csv", "json"])]
+    pub shard: Option<String>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum FilterCommand {
+    /// Finish the study from the Monte Carlo shards of `alignlab filter FILE --shard I/N`:
+    /// exactly the unsharded result (give the same FILE, --set and --runs).
+    Merge(FilterMergeArgs),
+    /// Write a Slurm job array (auto-split at MaxArraySize) of the Monte Carlo in shards and
+    /// its dependent merge, with the work, time and output to expect; --missing resumes it.
+    Plan(PlanArgs),
+}
+
+/// `alignlab filter merge FILE SHARD…`.
+#[derive(Debug, Args)]
+pub struct FilterMergeArgs {
     #[command(flatten)]
     pub analysis: AnalysisArgs,
-    /// Monte Carlo runs (overrides the file's filter.monte_carlo.runs).
+    /// The shard files.
+    #[arg(required_unless_present = "shard_dir")]
+    pub shards: Vec<PathBuf>,
+    /// Read the shards shard-1.json … shard-N.json of this folder (as a plan's tasks write
+    /// them) instead of a list of files; needs --shards N.
+    #[arg(
+        long,
+        value_name = "DIR",
+        requires = "count",
+        conflicts_with = "shards"
+    )]
+    pub shard_dir: Option<PathBuf>,
+    /// N, the number of shards in --shard-dir.
+    #[arg(long = "shards", id = "count", value_name = "N")]
+    pub count: Option<usize>,
+    /// Monte Carlo runs, as the shards were run with.
     #[arg(long)]
     pub runs: Option<usize>,
     /// Write figures (PNG and SVG) and tables into this folder.
@@ -328,6 +377,16 @@ pub struct SweepArgs {
     /// Evaluate only shard I of N (1-based), for array jobs; merge with `alignlab sweep merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// The shard file's format: json (the shard document, about 1.2 kB per profile) or
+    /// arrow (an Arrow IPC file, one row per profile, for large sweeps; pandas, polars and
+    /// DuckDB read it). The merge reads either.
+    #[arg(
+        long,
+        value_name = "FORMAT",
+        default_value = "json",
+        requires = "shard"
+    )]
+    pub shard_format: String,
     /// No progress bar.
     #[arg(long, short, global = true)]
     pub quiet: bool,
@@ -338,13 +397,14 @@ pub struct SweepArgs {
 
 #[derive(Debug, Subcommand)]
 pub enum SweepCommand {
-    /// Combine shard outputs (JSON from --shard runs) into exactly the unsharded result.
+    /// Combine shard outputs (JSON or Arrow files of --shard runs) into exactly the
+    /// unsharded result.
     Merge {
-        /// The shard JSON files.
+        /// The shard files (JSON or Arrow; each file's first bytes tell which).
         #[arg(required_unless_present = "shard_dir")]
         shards: Vec<PathBuf>,
-        /// Read the shards shard-1.json … shard-N.json of this folder (as a plan's tasks
-        /// write them) instead of a list of files; needs --shards N.
+        /// Read the shards shard-1 … shard-N (.arrow or .json) of this folder (as a plan's
+        /// tasks write them) instead of a list of files; needs --shards N.
         #[arg(
             long,
             value_name = "DIR",
@@ -399,6 +459,10 @@ pub struct PlanArgs {
     /// The alignlab command on the cluster's nodes.
     #[arg(long, default_value = "alignlab", value_name = "COMMAND")]
     pub alignlab: String,
+    /// The tasks' shard files: arrow (an Arrow IPC file; the default of a sweep) or json (a
+    /// Monte Carlo's, and a sweep's if asked).
+    #[arg(long, value_name = "FORMAT")]
+    pub shard_format: Option<String>,
     /// Find the shards in DIR/shards that are absent or damaged and write DIR/resume.sh,
     /// which reruns only those tasks and the merge (the plan's N, arrays and overrides are
     /// read from DIR/plan.json).

@@ -1,11 +1,13 @@
-//! `alignlab sweep plan` on a real Slurm: a one-node cluster (Debian's slurmctld, slurmd,
-//! slurm-client and munge) is started on loopback from a generated slurm.conf
-//! (`tests/slurm/cluster.sh`), the planned arrays and their merge are submitted, and the
-//! merged document is compared byte for byte with the unsharded run. One task is made to
-//! fail; `plan --missing` finds it and its resume script reruns only it.
+//! `alignlab sweep plan` and `alignlab filter plan` on a real Slurm: a one-node cluster
+//! (Debian's slurmctld, slurmd, slurm-client and munge) is started on loopback from a
+//! generated slurm.conf (`tests/slurm/cluster.sh`), the planned arrays and their merge are
+//! submitted, and the merged documents are compared byte for byte with the unsharded runs.
+//! One sweep task is made to fail; `plan --missing` finds it and its resume script reruns
+//! only it. The sweep's shards are Arrow files (a plan's default), the Monte Carlo's JSON.
 //!
-//! The cluster's MaxArraySize is set to 3, so the plan's 5 shards must be split into three
-//! arrays (2 + 2 + 1 tasks); an unsplit array is refused by this Slurm, as on a real cluster.
+//! The cluster's MaxArraySize is set to 3, so the sweep plan's 5 shards must be split into
+//! three arrays (2 + 2 + 1 tasks) and the Monte Carlo's 4 into two; an unsplit array is
+//! refused by this Slurm, as on a real cluster.
 //!
 //! This test does not skip: where Slurm is not installed or does not start, it fails and says
 //! why (`.ci/run` installs the packages).
@@ -126,6 +128,30 @@ ranges.acceleration_deg_s2 = { min = -0.002777777777777778, max = 0.002777777777
     path
 }
 
+/// A small filter study: the paper's profile over 60 s, 256 runs (4 blocks of 64).
+fn monte_carlo_file(dir: &Path) -> PathBuf {
+    let text = r#"analysis = "filter"
+model = "printed"
+latitude_deg = 45.0
+
+[profile]
+kind = "ramp"
+initial_rate_deg_s = 0.5
+acceleration_deg_s2 = 0.002777777777777778
+
+[filter]
+duration_s = 60.0
+
+[filter.monte_carlo]
+runs = 256
+seed = 11
+randomize_prior = true
+"#;
+    let path = dir.join("mc.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task() {
     let dir = temp_dir("slurm");
@@ -173,7 +199,7 @@ fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task
     );
 
     // Shard 4 fails on purpose: a folder where its output file goes.
-    std::fs::create_dir_all(plan.join("shards/shard-4.json.part/x")).unwrap();
+    std::fs::create_dir_all(plan.join("shards/shard-4.arrow.part/x")).unwrap();
     let o = cluster.run("bash", &["submit.sh"], &plan);
     assert!(
         o.status.success(),
@@ -219,10 +245,10 @@ fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task
     );
 
     // Damage another shard: plan --missing finds both, and resume.sh reruns only them.
-    let s2 = plan.join("shards/shard-2.json");
-    let text = std::fs::read_to_string(&s2).unwrap();
-    std::fs::write(&s2, &text[..text.len() / 2]).unwrap();
-    std::fs::remove_dir_all(plan.join("shards/shard-4.json.part")).unwrap();
+    let s2 = plan.join("shards/shard-2.arrow");
+    let bytes = std::fs::read(&s2).unwrap();
+    std::fs::write(&s2, &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::remove_dir_all(plan.join("shards/shard-4.arrow.part")).unwrap();
     let o = alignlab(&[
         "sweep",
         "plan",
@@ -240,7 +266,7 @@ fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task
     assert!(resume.contains("--array=2 array-1.sbatch"), "{resume}");
     assert!(resume.contains("--array=2 array-2.sbatch"), "{resume}");
     assert!(!resume.contains("array-3.sbatch"), "{resume}");
-    let before = std::fs::metadata(plan.join("shards/shard-1.json"))
+    let before = std::fs::metadata(plan.join("shards/shard-1.arrow"))
         .unwrap()
         .modified()
         .unwrap();
@@ -252,7 +278,7 @@ fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task
         stderr(&o)
     );
     cluster.wait_idle(Duration::from_secs(300), "resume");
-    let after = std::fs::metadata(plan.join("shards/shard-1.json"))
+    let after = std::fs::metadata(plan.join("shards/shard-1.arrow"))
         .unwrap()
         .modified()
         .unwrap();
@@ -274,6 +300,59 @@ fn a_planned_slurm_array_merges_to_the_unsharded_sweep_and_resumes_a_failed_task
         "the merged sweep differs from the unsharded run"
     );
     assert!(plan.join("sweep/sweep_evaluations.csv").is_file());
+
+    // The Monte Carlo: 256 runs (4 blocks of 64) in 4 shards, two arrays under
+    // MaxArraySize = 3, merged by the dependent job into the unsharded filter document.
+    let mc_file = monte_carlo_file(&dir);
+    let mc = mc_file.to_str().unwrap();
+    let whole = alignlab(&["filter", mc, "--json", "--quiet"]);
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    let mc_plan = dir.join("mc-plan");
+    let o = alignlab(&[
+        "filter",
+        "plan",
+        mc,
+        "--shards",
+        "4",
+        "--max-array-size",
+        "3",
+        "--dir",
+        mc_plan.to_str().unwrap(),
+        "--alignlab",
+        bin,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("in 4 shards: 2 job arrays"),
+        "{}",
+        stdout(&o)
+    );
+    let o = cluster.run("bash", &["submit.sh"], &mc_plan);
+    assert!(
+        o.status.success(),
+        "submit.sh: {}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+    cluster.wait_idle(Duration::from_secs(300), "the Monte Carlo");
+    let merged = std::fs::read(mc_plan.join("filter.json")).unwrap_or_else(|e| {
+        panic!(
+            "the Monte Carlo's merge job wrote no filter.json ({e}):\n{}",
+            std::fs::read_dir(mc_plan.join("logs"))
+                .into_iter()
+                .flatten()
+                .flatten()
+                .map(|f| std::fs::read_to_string(f.path()).unwrap_or_default())
+                .collect::<String>()
+        )
+    });
+    assert!(
+        merged == whole.stdout,
+        "the merged Monte Carlo differs from the unsharded run"
+    );
+    for i in 1..=4 {
+        assert!(mc_plan.join(format!("shards/shard-{i}.json")).is_file());
+    }
     drop(cluster);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -294,7 +373,8 @@ fn plans_split_at_max_array_size_and_refuse_bad_limits() {
     assert_eq!(json["arrays"].as_array().unwrap().len(), 1);
     let a = std::fs::read_to_string(plan.join("array-1.sbatch")).unwrap();
     assert!(a.contains("#SBATCH --array=1-12"), "{a}");
-    assert!(a.contains("--shard \"$I/$N\""), "{a}");
+    assert!(a.contains("--shard \"$I/$N\" --shard-format arrow"), "{a}");
+    assert!(a.contains("shards/shard-$I.arrow.part"), "{a}");
 
     let o = alignlab(&["sweep", "plan", f, "--shards", "2500", "--dir", p]);
     assert!(o.status.success(), "{}", stderr(&o));

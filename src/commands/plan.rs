@@ -9,25 +9,49 @@ use std::path::Path;
 
 /// What `--missing` needs of a plan folder's `plan.json`.
 #[derive(Debug, serde::Deserialize)]
-struct Planned {
+struct PlanFile {
     analysis: String,
     set: Vec<String>,
     shards: usize,
     arrays: Vec<Array>,
 }
 
-/// `alignlab sweep plan FILE --missing --dir DIR`: the shards to rerun and `resume.sh`.
-fn resume(args: &PlanArgs) -> anyhow::Result<()> {
+/// The analysis of `file` (with `set`) as the plan's kind needs it.
+fn load(file: &Path, set: &[String], kind: Kind) -> anyhow::Result<Analysis> {
+    let analysis = alignlab_app::load::analysis_noting_model(file, set, false)?;
+    match (&analysis, kind) {
+        (Analysis::Sweep(_), Kind::Sweep) | (Analysis::Filter(_), Kind::Filter) => Ok(analysis),
+        _ => Err(alignlab_app::cmd::wrong_kind(
+            file,
+            kind.command(),
+            analysis.kind(),
+        )),
+    }
+}
+
+fn planned(analysis: &Analysis) -> Planned<'_> {
+    match analysis {
+        Analysis::Sweep(s) => Planned::Sweep(s.as_ref()),
+        Analysis::Filter(s) => Planned::Filter(s.as_ref()),
+        _ => unreachable!("checked by load"),
+    }
+}
+
+/// `alignlab sweep|filter plan FILE --missing --dir DIR`: the shards to rerun and
+/// `resume.sh`.
+fn resume(args: &PlanArgs, kind: Kind) -> anyhow::Result<()> {
     let dir = &args.dir;
     let plan_file = dir.join("plan.json");
-    let old: Planned = std::fs::read_to_string(&plan_file)
+    let old: PlanFile = std::fs::read_to_string(&plan_file)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
-        .filter(|p: &Planned| p.analysis == "sweep_plan")
+        .filter(|p: &PlanFile| p.analysis == kind.document())
         .ok_or_else(|| {
             BadInput(format!(
-                "--missing: {} is not a plan folder (no readable plan.json); run `alignlab sweep plan` into it first",
-                dir.display()
+                "--missing: {} is not a plan folder of `alignlab {} plan` (no readable plan.json of one); run `alignlab {} plan` into it first",
+                dir.display(),
+                kind.command(),
+                kind.command()
             ))
         })?;
     // The tasks ran with the plan's overrides: the fingerprints are checked against those.
@@ -39,22 +63,16 @@ fn resume(args: &PlanArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    let analysis = alignlab_app::load::analysis_noting_model(&args.file, &old.set, false)?;
-    let Analysis::Sweep(scenario) = &analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            &args.file,
-            "sweep",
-            analysis.kind(),
-        ));
-    };
+    let analysis = load(&args.file, &old.set, kind)?;
     let mut text = String::new();
     let n = old.shards;
-    let missing = missing_shards(&dir.join("shards"), scenario.as_ref(), n);
+    let missing = missing_shards(&dir.join("shards"), planned(&analysis), n);
     if missing.is_empty() {
         let _ = writeln!(
             text,
-            "all {n} shards are in {}; submit merge.sbatch if sweep.json is not there yet",
-            dir.join("shards").display()
+            "all {n} shards are in {}; submit merge.sbatch if {}.json is not there yet",
+            dir.join("shards").display(),
+            kind.command()
         );
         return crate::output::stdout(&text);
     }
@@ -74,7 +92,11 @@ fn resume(args: &PlanArgs) -> anyhow::Result<()> {
         };
         per[k].push(i - old.arrays[k].offset);
     }
-    write(dir, "resume.sh", &submit_script(&old.arrays, Some(&per)))?;
+    write(
+        dir,
+        "resume.sh",
+        &submit_script(kind, &old.arrays, Some(&per)),
+    )?;
     let _ = writeln!(
         text,
         "{} of {n} shards to rerun; wrote {}: it resubmits only those tasks and the merge",
@@ -108,20 +130,19 @@ fn write(dir: &Path, name: &str, text: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `alignlab sweep plan FILE …`.
-pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
+/// `alignlab sweep plan FILE …` or `alignlab filter plan FILE …`.
+pub fn main(args: &PlanArgs, kind: Kind) -> anyhow::Result<()> {
     if args.missing {
-        return resume(args);
+        return resume(args, kind);
     }
-    let analysis = alignlab_app::load::analysis_noting_model(&args.file, &args.set, false)?;
-    let Analysis::Sweep(scenario) = &analysis else {
-        return Err(alignlab_app::cmd::wrong_kind(
-            &args.file,
-            "sweep",
-            analysis.kind(),
-        ));
+    let analysis = load(&args.file, &args.set, kind)?;
+    let shard_format = match (&args.shard_format, kind) {
+        (Some(f), _) => alignlab_app::cmd::sweep_stream::ShardFormat::parse(f)?,
+        (None, Kind::Sweep) => alignlab_app::cmd::sweep_stream::ShardFormat::Arrow,
+        (None, Kind::Filter) => alignlab_app::cmd::sweep_stream::ShardFormat::Json,
     };
     let options = PlanOptions {
+        shard_format,
         shards: args.shards,
         task_minutes: args.task_minutes,
         max_array_size: args.max_array_size,
@@ -129,13 +150,13 @@ pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
         alignlab: args.alignlab.clone(),
         set: args.set.clone(),
     };
-    let p = plan(&args.file, &analysis, scenario.as_ref(), &options)?;
+    let p = plan(&args.file, &analysis, planned(&analysis), &options)?;
     let name = format!(
         "alignlab-{}",
         args.file
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "sweep".into())
+            .unwrap_or_else(|| kind.command().into())
     );
     let dir = &args.dir;
     std::fs::create_dir_all(dir).map_err(|e| BadInput(format!("--dir {}: {e}", dir.display())))?;
@@ -143,7 +164,7 @@ pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
         write(dir, &a.script, &array_script(&p, a, &name))?;
     }
     write(dir, "merge.sbatch", &merge_script(&p, &name))?;
-    write(dir, "submit.sh", &submit_script(&p.arrays, None))?;
+    write(dir, "submit.sh", &submit_script(kind, &p.arrays, None))?;
     write(
         dir,
         "plan.json",
@@ -152,8 +173,9 @@ pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "{} candidates in {} shard{}: {} job array{} of at most {} tasks (MaxArraySize {}), then a merge",
+        "{} {} in {} shard{}: {} job array{} of at most {} tasks (MaxArraySize {}), then a merge",
         p.candidates,
+        kind.items(),
         p.shards,
         if p.shards == 1 { "" } else { "s" },
         p.arrays.len(),
@@ -171,23 +193,34 @@ pub fn main(args: &PlanArgs) -> anyhow::Result<()> {
         if p.cpus_per_task == 1 { "" } else { "s" },
         slurm_time(p.task_limit_s)
     );
-    if args.task_minutes.is_some() && p.shards == p.candidates {
+    if args.task_minutes.is_some() && kind == Kind::Sweep && p.shards == p.candidates {
         let _ = writeln!(
             text,
             "(one candidate per shard: more shards than candidates would be empty)"
         );
     }
+    if args.task_minutes.is_some()
+        && kind == Kind::Filter
+        && p.shards == alignlab_filter::run_blocks(p.candidates).len()
+    {
+        let _ = writeln!(
+            text,
+            "(one block of runs per shard: a shard holds whole blocks, so there are no more shards)"
+        );
+    }
     let _ = writeln!(
         text,
-        "shard files: about {} in all ({} per shard)",
+        "shard files ({}): about {} in all ({} per shard)",
+        p.shard_format.extension(),
         bytes(p.shard_bytes),
         bytes(p.shard_bytes / p.shards as f64)
     );
     let _ = writeln!(
         text,
-        "wrote {}: run `{}` on the cluster's login node; if a task fails, `alignlab sweep plan {} --dir {} --missing` finds the shards to rerun",
+        "wrote {}: run `{}` on the cluster's login node; if a task fails, `alignlab {} plan {} --dir {} --missing` finds the shards to rerun",
         dir.display(),
         dir.join("submit.sh").display(),
+        kind.command(),
         args.file.display(),
         dir.display(),
     );

@@ -2,7 +2,7 @@
 
 use crate::cli::{SweepArgs, SweepCommand};
 use alignlab_app::cmd::sweep::*;
-use alignlab_app::cmd::sweep_stream::{CsvStream, parameter_columns};
+use alignlab_app::cmd::sweep_stream::{CsvStream, ShardFormat, parameter_columns};
 use alignlab_app::load::BadInput;
 use alignlab_sweep::ShardSpec;
 use anyhow::Context as _;
@@ -11,7 +11,7 @@ use std::path::Path;
 /// `alignlab sweep FILE …` and `alignlab sweep merge SHARD…`.
 pub fn main(args: &SweepArgs, limits: alignlab_app::work::Limits) -> anyhow::Result<()> {
     if let Some(SweepCommand::Plan(plan)) = &args.merge {
-        return super::plan::main(plan);
+        return super::plan::main(plan, alignlab_app::cmd::plan::Kind::Sweep);
     }
     if let Some(SweepCommand::Merge {
         shards,
@@ -72,8 +72,27 @@ pub fn main(args: &SweepArgs, limits: alignlab_app::work::Limits) -> anyhow::Res
             .csv_dir()
             .map(|p| CsvStream::new(p, params))
             .transpose()?;
+        let format = ShardFormat::parse(&args.shard_format)?;
+        if format == ShardFormat::Arrow && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+            return Err(BadInput(
+                "--shard-format arrow: the shard is a binary file; redirect standard output to one (> shard-I.arrow)"
+                    .into(),
+            )
+            .into());
+        }
         let bar = Bar::new(total_candidates(&scenario.families)?, args.quiet);
-        let r = alignlab_app::cmd::sweep_stream::write_shard(scenario, shard, &bar, csv.as_mut());
+        let r = match format {
+            ShardFormat::Json => {
+                alignlab_app::cmd::sweep_stream::write_shard(scenario, shard, &bar, csv.as_mut())
+            }
+            ShardFormat::Arrow => alignlab_app::cmd::sweep_stream::write_shard_arrow(
+                scenario,
+                shard,
+                &bar,
+                csv.as_mut(),
+                std::io::stdout().lock(),
+            ),
+        };
         bar.finish();
         r?;
         return csv_done(csv, outputs, args.quiet, &[]);

@@ -1,7 +1,8 @@
-//! Sweep shards as Arrow IPC files (the Feather v2 format): one row per evaluated profile,
-//! every number an `f64` (or `u64`) column, so the floats a merge reads are the bits the
-//! shard computed, and pandas (`read_feather`), polars (`read_ipc`), pyarrow and the other
-//! Arrow readers open the file as a table.
+//! Sweep shards as Arrow IPC files (the Feather v2 format, record batches LZ4-frame
+//! compressed as Feather v2 files are by default): one row per evaluated profile, every
+//! number an `f64` (or `u64`) column, so the floats a merge reads are the bits the shard
+//! computed, and pandas (`read_feather`), polars (`read_ipc`), pyarrow and the other Arrow
+//! readers open the file as a table.
 //!
 //! | column | type | unit |
 //! |---|---|---|
@@ -306,7 +307,11 @@ impl<W: Write> ColumnarWriter<W> {
     pub fn new(out: W, families: Vec<ColumnarFamily>, header: &str) -> Result<Self, SweepError> {
         let schema = Arc::new(shard_schema(&families, header)?);
         let params = parameter_columns(&families)?;
-        let out = arrow_ipc::writer::FileWriter::try_new(out, &schema).map_err(arrow)?;
+        let options = arrow_ipc::writer::IpcWriteOptions::default()
+            .try_with_compression(Some(arrow_ipc::CompressionType::LZ4_FRAME))
+            .map_err(arrow)?;
+        let out = arrow_ipc::writer::FileWriter::try_new_with_options(out, &schema, options)
+            .map_err(arrow)?;
         Ok(Self {
             out,
             schema,

@@ -13,9 +13,9 @@ use alignlab_report::{
 use alignlab_scenario::FilterScenario;
 use anyhow::Context as _;
 use schemars::JsonSchema;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The JSON document of `alignlab filter --json` (SI units, maps from state name).
 #[derive(Debug, Serialize, JsonSchema)]
@@ -243,11 +243,8 @@ pub fn run_with_progress(
     out
 }
 
-fn run_with(
-    scenario: &FilterScenario,
-    runs: Option<usize>,
-    tick: &(dyn Fn() + Sync),
-) -> anyhow::Result<FilterRun> {
+/// `scenario` with `runs` (if given) as its Monte Carlo size.
+fn with_runs(scenario: &FilterScenario, runs: Option<usize>) -> anyhow::Result<FilterScenario> {
     let mut scenario = scenario.clone();
     if let Some(n) = runs {
         if n == 0 || n > 100_000_000 {
@@ -257,6 +254,14 @@ fn run_with(
         }
         scenario.monte_carlo.runs = n;
     }
+    Ok(scenario)
+}
+
+/// The scenario the study runs (the fitted noise density when the file asks for a fit) and
+/// the fit.
+fn fitted(
+    mut scenario: FilterScenario,
+) -> anyhow::Result<(FilterScenario, Option<NoiseFitOutput>)> {
     let noise_fit = match &scenario.noise_fit {
         None => None,
         Some(spec) => {
@@ -269,7 +274,37 @@ fn run_with(
             Some(fit)
         }
     };
+    Ok((scenario, noise_fit))
+}
+
+/// Where the Monte Carlo of a study comes from.
+enum MonteCarlo {
+    /// Run it.
+    Run,
+    /// The parts of its shards, per truth premise (in [`FilterScenario::groups`] order), each
+    /// in shard order.
+    Parts(Vec<Vec<alignlab_filter::MonteCarloPart>>),
+}
+
+fn run_with(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    tick: &(dyn Fn() + Sync),
+) -> anyhow::Result<FilterRun> {
+    study(with_runs(scenario, runs)?, MonteCarlo::Run, tick)
+}
+
+fn study(
+    scenario: FilterScenario,
+    monte_carlo: MonteCarlo,
+    tick: &(dyn Fn() + Sync),
+) -> anyhow::Result<FilterRun> {
+    let (scenario, noise_fit) = fitted(scenario)?;
     let mc: MonteCarloConfig = scenario.monte_carlo;
+    let mut parts = match monte_carlo {
+        MonteCarlo::Run => None,
+        MonteCarlo::Parts(p) => Some(p.into_iter()),
+    };
     let n = scenario.schemes.len();
     type Slot = (SchemeResult, History, SeriesOutput, SeriesOutput);
     let mut results: Vec<Option<Slot>> = (0..n).map(|_| None).collect();
@@ -280,8 +315,16 @@ fn run_with(
             .iter()
             .map(|&i| scenario.schemes[i].scheme.clone())
             .collect();
-        let a = analyze_for(&sim, &schemes, &mc, &scenario.target, tick)
-            .map_err(|e| filter_error(premise, e))?;
+        let a = match parts.as_mut() {
+            None => analyze_for(&sim, &schemes, &mc, &scenario.target, tick),
+            Some(p) => {
+                let p = p
+                    .next()
+                    .context("the shards hold a part for every truth premise (checked)")?;
+                alignlab_filter::analyze_parts(&sim, &schemes, &mc, &scenario.target, p)
+            }
+        }
+        .map_err(|e| filter_error(premise, e))?;
         let series = a.mc_rms_histories.iter().zip(&a.bound_histories);
         for (((&i, report), history), (rms, bound)) in idx
             .iter()
@@ -333,6 +376,310 @@ fn run_with(
         },
         histories,
     })
+}
+
+/// The document of `alignlab filter FILE --shard I/N`: the Monte Carlo parts of one shard,
+/// for every truth premise of the study (SI units; floats printed exactly).
+#[derive(Debug, Serialize, Deserialize)]
+pub struct FilterShard {
+    /// Always "filter_shard".
+    pub analysis: String,
+    /// The alignlab version that wrote the shard.
+    pub alignlab_version: String,
+    /// The analysis title.
+    pub title: String,
+    /// The fingerprint of the resolved analysis ([`fingerprint`]): a merge checks it
+    /// against the file it is given.
+    pub fingerprint: String,
+    /// Which shard: I (1-based).
+    pub index: usize,
+    /// Of N.
+    pub count: usize,
+    /// Monte Carlo runs of the whole study.
+    pub runs: usize,
+    /// Per truth premise, in the study's order: its part of the Monte Carlo.
+    pub groups: Vec<FilterShardGroup>,
+}
+
+/// One truth premise of a [`FilterShard`].
+#[derive(Debug, Serialize, Deserialize)]
+pub struct FilterShardGroup {
+    /// The truth premise (`platform` or `gyro_axes`).
+    pub transport_frame: String,
+    /// The shard's runs of this premise's schemes.
+    pub part: alignlab_filter::MonteCarloPart,
+}
+
+/// The fingerprint of a resolved filter analysis (its JSON and the alignlab version): the
+/// shards of one study share it.
+#[must_use]
+pub fn fingerprint(scenario: &FilterScenario) -> String {
+    let json = serde_json::to_string(scenario).unwrap_or_default();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in concat!("alignlab-filter/", env!("CARGO_PKG_VERSION"), "/")
+        .bytes()
+        .chain(json.bytes())
+    {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// Parse a `--shard I/N` spec for a Monte Carlo of `runs` runs.
+///
+/// # Errors
+/// Not `I/N` with 1 ≤ I ≤ N, or more shards than the Monte Carlo has blocks of runs.
+pub fn shard_spec(spec: &str, runs: usize) -> anyhow::Result<(usize, usize)> {
+    let s =
+        alignlab_sweep::ShardSpec::parse(spec).map_err(|e| BadInput(format!("--shard: {e}")))?;
+    let blocks = alignlab_filter::run_blocks(runs).len();
+    if s.count > blocks {
+        return Err(BadInput(format!(
+            "--shard {spec}: a Monte Carlo of {runs} runs has {blocks} blocks of runs and a shard holds whole blocks (their sums keep the merge exact): at most {blocks} shards"
+        ))
+        .into());
+    }
+    Ok((s.index, s.count))
+}
+
+/// `alignlab filter FILE --shard I/N`: the Monte Carlo runs of shard I of N, for every
+/// truth premise; `runs` overrides the Monte Carlo size (the merge must be given the same).
+///
+/// # Errors
+/// As [`run`]; a shard spec out of range.
+pub fn shard(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    spec: &str,
+    quiet: bool,
+) -> anyhow::Result<FilterShard> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let scenario = with_runs(scenario, runs)?;
+    let (index, count) = shard_spec(spec, scenario.monte_carlo.runs)?;
+    let print = fingerprint(&scenario);
+    let title = scenario.title.clone();
+    let (scenario, _) = fitted(scenario)?;
+    let mc = scenario.monte_carlo;
+    let blocks = alignlab_filter::shard_blocks(mc.runs, index, count)
+        .map_err(|e| BadInput(format!("--shard {spec}: {e}")))?;
+    let mine: usize = alignlab_filter::run_blocks(mc.runs)[blocks]
+        .iter()
+        .map(|(a, b)| b - a)
+        .sum();
+    let total = (mine * scenario.groups().len()) as u64;
+    let done = AtomicU64::new(0);
+    let tick = || {
+        if !quiet {
+            crate::observe::progress(crate::observe::Progress {
+                task: "Monte Carlo",
+                unit: "runs",
+                done: done.fetch_add(1, Ordering::Relaxed) + 1,
+                total,
+            });
+        }
+    };
+    let mut groups = Vec::new();
+    for (premise, idx) in scenario.groups() {
+        let sim = scenario.simulation(premise);
+        let schemes: Vec<_> = idx
+            .iter()
+            .map(|&i| scenario.schemes[i].scheme.clone())
+            .collect();
+        let part = alignlab_filter::monte_carlo_shard(
+            &sim,
+            &schemes,
+            &mc,
+            &scenario.target,
+            index,
+            count,
+            &tick,
+        )
+        .map_err(|e| filter_error(premise, e))?;
+        let finite = part.outcomes.iter().flatten().all(|o| {
+            o.error.iter().chain(&o.variance).all(|v| v.is_finite())
+                && [o.nees, o.target_error, o.target_variance]
+                    .iter()
+                    .all(|v| v.is_finite())
+        }) && part
+            .sums
+            .iter()
+            .flatten()
+            .flatten()
+            .flatten()
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(BadInput(format!(
+                "filter (truth premise {}): a Monte Carlo run of shard {index}/{count} left the finite numbers; a JSON shard cannot hold it (run the study unsharded to see where)",
+                premise_name(premise)
+            ))
+            .into());
+        }
+        groups.push(FilterShardGroup {
+            transport_frame: premise_name(premise).to_owned(),
+            part,
+        });
+    }
+    if !quiet {
+        crate::observe::progress_done();
+    }
+    Ok(FilterShard {
+        analysis: "filter_shard".into(),
+        alignlab_version: super::VERSION.into(),
+        title,
+        fingerprint: print,
+        index,
+        count,
+        runs: mc.runs,
+        groups,
+    })
+}
+
+/// Read the filter shard at `path`.
+///
+/// # Errors
+/// Unreadable, truncated or not a filter shard: one line naming the file.
+pub fn read_shard(path: &Path) -> anyhow::Result<FilterShard> {
+    let f = std::fs::File::open(path)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+    let s: FilterShard = serde_json::from_reader(std::io::BufReader::with_capacity(1 << 16, f))
+        .map_err(|e| {
+            BadInput(format!(
+                "{}: not a shard of `alignlab filter --shard I/N` ({e})",
+                path.display()
+            ))
+        })?;
+    if s.analysis != "filter_shard" {
+        return Err(BadInput(format!(
+            "{}: analysis = {:?}, expected \"filter_shard\"",
+            path.display(),
+            s.analysis
+        ))
+        .into());
+    }
+    Ok(s)
+}
+
+/// Why the filter shard at `path` is not shard `i` of `n` of the study `scenario` (with
+/// `runs`), `None` when it is.
+#[must_use]
+pub fn shard_problem(
+    path: &Path,
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    i: usize,
+    n: usize,
+) -> Option<String> {
+    let ours = with_runs(scenario, runs).map(|s| fingerprint(&s));
+    match (read_shard(path), ours) {
+        (Err(e), _) | (_, Err(e)) => Some(format!("damaged ({e:#})")),
+        (Ok(s), Ok(fp)) if s.fingerprint != fp => Some("a shard of another analysis".into()),
+        (Ok(s), _) if s.index != i || s.count != n => {
+            Some(format!("holds shard {}/{}", s.index, s.count))
+        }
+        _ => None,
+    }
+}
+
+/// `alignlab filter merge FILE SHARD…`: the study of `scenario` (with `runs`) from the
+/// Monte Carlo shards at `paths`, bit for bit the unsharded run.
+///
+/// # Errors
+/// Unreadable or foreign shards (another analysis, another run count or N), shards missing
+/// or given twice (named), and the errors of [`run`].
+pub fn merge(
+    scenario: &FilterScenario,
+    runs: Option<usize>,
+    paths: &[PathBuf],
+) -> anyhow::Result<FilterRun> {
+    let scenario = with_runs(scenario, runs)?;
+    let ours = fingerprint(&scenario);
+    if paths.is_empty() {
+        return Err(BadInput("filter merge: no shard files given".into()).into());
+    }
+    let mut shards: Vec<(PathBuf, FilterShard)> = Vec::with_capacity(paths.len());
+    for p in paths {
+        let s = read_shard(p)?;
+        if s.fingerprint != ours {
+            return Err(BadInput(format!(
+                "{}: a shard of another analysis (fingerprint {} ≠ {ours}: another file, --set, --runs or alignlab version; {} ran {} runs)",
+                p.display(),
+                s.fingerprint,
+                s.title,
+                s.runs
+            ))
+            .into());
+        }
+        shards.push((p.clone(), s));
+    }
+    let n = shards[0].1.count;
+    let mut seen: Vec<Option<&Path>> = vec![None; n];
+    for (p, s) in &shards {
+        if s.count != n {
+            return Err(BadInput(format!(
+                "{} is shard {}/{} but {} is of {n} shards: every shard of a merge is of the same N",
+                p.display(),
+                s.index,
+                s.count,
+                shards[0].0.display()
+            ))
+            .into());
+        }
+        match seen.get_mut(s.index.wrapping_sub(1)) {
+            Some(Some(other)) => {
+                return Err(BadInput(format!(
+                    "shard {}/{n} given twice: {} and {}",
+                    s.index,
+                    other.display(),
+                    p.display()
+                ))
+                .into());
+            }
+            Some(slot) => *slot = Some(p),
+            None => {
+                return Err(BadInput(format!(
+                    "{}: shard {}/{n} is not a shard of 1…{n}",
+                    p.display(),
+                    s.index
+                ))
+                .into());
+            }
+        }
+    }
+    let absent: Vec<usize> = (1..=n).filter(|i| seen[i - 1].is_none()).collect();
+    if !absent.is_empty() {
+        return Err(BadInput(format!(
+            "shard{} {} of {n} {} missing ({} of {n} given)",
+            if absent.len() == 1 { "" } else { "s" },
+            super::plan::array_spec(&absent),
+            if absent.len() == 1 { "is" } else { "are" },
+            shards.len()
+        ))
+        .into());
+    }
+    shards.sort_by_key(|(_, s)| s.index);
+    let premises = scenario.groups();
+    let mut parts: Vec<Vec<alignlab_filter::MonteCarloPart>> =
+        premises.iter().map(|_| Vec::with_capacity(n)).collect();
+    for (p, s) in shards {
+        let names: Vec<&str> = s
+            .groups
+            .iter()
+            .map(|g| g.transport_frame.as_str())
+            .collect();
+        let want: Vec<&str> = premises.iter().map(|(t, _)| premise_name(*t)).collect();
+        if names != want {
+            return Err(BadInput(format!(
+                "{}: its truth premises {names:?} are not the study's {want:?}",
+                p.display()
+            ))
+            .into());
+        }
+        for (slot, g) in parts.iter_mut().zip(s.groups) {
+            slot.push(g.part);
+        }
+    }
+    study(scenario, MonteCarlo::Parts(parts), &|| {})
 }
 
 /// The bound of `spec.state` of each fitted scheme at the white-noise density `density`

@@ -21,8 +21,9 @@
 //! damaged (unreadable, truncated, of another sweep or another N) and writes `resume.sh`,
 //! which resubmits only those tasks (`sbatch --array=3,7-9 array-1.sbatch`) and the merge.
 
+use super::sweep_stream::ShardFormat;
 use crate::load::BadInput;
-use alignlab_scenario::{Analysis, SweepScenario};
+use alignlab_scenario::{Analysis, FilterScenario, SweepScenario};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -32,6 +33,17 @@ pub const DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
 /// Bytes of shard JSON per evaluated profile, about (measured: 1.1-1.3 kB on the paper's
 /// families, pretty-printed, four to six parameters).
 const SHARD_BYTES_PER_PROFILE: f64 = 1200.0;
+
+/// Bytes of an Arrow shard (LZ4-compressed record batches) per evaluated profile, about
+/// (measured: 88-91 B on the paper's families and the ramp sweep, a third to two thirds of
+/// them infeasible), and of its header (the scenario and definitions, in the schema at the
+/// file's start and again in its footer: about 114 kB for seven families).
+const ARROW_BYTES_PER_PROFILE: f64 = 100.0;
+const ARROW_BYTES_PER_SHARD: f64 = 120e3;
+
+/// Bytes of a filter shard per Monte Carlo run and scheme, about (compact JSON: the final
+/// error and variance of every state, the NEES and the target's two numbers).
+const FILTER_BYTES_PER_RUN_SCHEME: f64 = 900.0;
 
 /// Seconds per 10⁹ work units on one core: the upper end of the work estimate's calibration
 /// (0.05 to 0.5 s), so a task's time limit errs long.
@@ -51,10 +63,48 @@ pub struct Array {
     pub size: usize,
 }
 
-/// A planned sweep.
+/// What a plan shards: a sweep's candidates or a filter study's Monte Carlo runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `alignlab sweep plan`.
+    Sweep,
+    /// `alignlab filter plan`.
+    Filter,
+}
+
+impl Kind {
+    /// The command's name.
+    #[must_use]
+    pub fn command(self) -> &'static str {
+        match self {
+            Self::Sweep => "sweep",
+            Self::Filter => "filter",
+        }
+    }
+
+    /// The plan document's `analysis`.
+    #[must_use]
+    pub fn document(self) -> &'static str {
+        match self {
+            Self::Sweep => "sweep_plan",
+            Self::Filter => "filter_plan",
+        }
+    }
+
+    /// What is split: `candidates` or `runs`.
+    #[must_use]
+    pub fn items(self) -> &'static str {
+        match self {
+            Self::Sweep => "candidates",
+            Self::Filter => "Monte Carlo runs",
+        }
+    }
+}
+
+/// A planned sweep or Monte Carlo.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Plan {
-    /// Always "sweep_plan".
+    /// "sweep_plan" or "filter_plan".
     pub analysis: &'static str,
     /// The alignlab version that wrote the document.
     pub alignlab_version: &'static str,
@@ -64,8 +114,10 @@ pub struct Plan {
     pub set: Vec<String>,
     /// Shards N.
     pub shards: usize,
-    /// Candidates of the whole sweep.
+    /// Candidates of the whole sweep, or runs of the whole Monte Carlo.
     pub candidates: usize,
+    /// The shard files' format.
+    pub shard_format: ShardFormat,
     /// The job arrays.
     pub arrays: Vec<Array>,
     /// CPUs per task.
@@ -185,6 +237,28 @@ pub struct PlanOptions {
     pub alignlab: String,
     /// The overrides every task applies to the file.
     pub set: Vec<String>,
+    /// The shard files' format (a Monte Carlo's are JSON).
+    pub shard_format: ShardFormat,
+}
+
+/// What is planned: the sweep's or the filter study's resolved analysis.
+#[derive(Clone, Copy, Debug)]
+pub enum Planned<'a> {
+    /// A sweep.
+    Sweep(&'a SweepScenario),
+    /// A filter study.
+    Filter(&'a FilterScenario),
+}
+
+impl Planned<'_> {
+    /// Its kind.
+    #[must_use]
+    pub fn kind(&self) -> Kind {
+        match self {
+            Self::Sweep(_) => Kind::Sweep,
+            Self::Filter(_) => Kind::Filter,
+        }
+    }
 }
 
 /// The plan of `scenario` (from `file`, with `set`) for the cluster limits in `args`.
@@ -194,10 +268,27 @@ pub struct PlanOptions {
 pub fn plan(
     file: &Path,
     analysis: &Analysis,
-    scenario: &SweepScenario,
+    what: Planned<'_>,
     args: &PlanOptions,
 ) -> anyhow::Result<Plan> {
-    let candidates = super::sweep::total_candidates(&scenario.families)?;
+    let kind = what.kind();
+    let (candidates, most) = match what {
+        Planned::Sweep(scenario) => {
+            let c = super::sweep::total_candidates(&scenario.families)?;
+            (c, c.max(1))
+        }
+        Planned::Filter(scenario) => {
+            if args.shard_format != ShardFormat::Json {
+                return Err(BadInput(
+                    "--shard-format arrow: a Monte Carlo's shards are JSON (give --shard-format json or leave it out)"
+                        .into(),
+                )
+                .into());
+            }
+            let r = scenario.monte_carlo.runs;
+            (r, alignlab_filter::run_blocks(r).len())
+        }
+    };
     if args.cpus_per_task == 0 {
         return Err(BadInput("--cpus-per-task = 0: a task needs at least one CPU".into()).into());
     }
@@ -218,7 +309,17 @@ pub fn plan(
             .into());
         }
         (Some(0), None) => {
-            return Err(BadInput("--shards = 0: a sweep needs at least one shard".into()).into());
+            return Err(BadInput(format!(
+                "--shards = 0: a {} needs at least one shard",
+                kind.command()
+            ))
+            .into());
+        }
+        (Some(n), None) if kind == Kind::Filter && n > most => {
+            return Err(BadInput(format!(
+                "--shards = {n}: a Monte Carlo of {candidates} runs has {most} blocks of runs and a shard holds whole blocks (their sums keep the merge exact): at most {most} shards"
+            ))
+            .into());
         }
         (Some(n), None) => n,
         (None, Some(m)) if !(m.is_finite() && m > 0.0) => {
@@ -229,17 +330,13 @@ pub fn plan(
         }
         (None, Some(m)) => {
             let n = (seconds(work).1 / (m * 60.0)).ceil().max(1.0);
-            if n > candidates as f64 {
-                candidates.max(1)
-            } else {
-                n as usize
-            }
+            if n > most as f64 { most } else { n as usize }
         }
         (None, None) => {
-            return Err(BadInput(
-                "sweep plan: give --shards N or --task-minutes M (the time one task may take)"
-                    .into(),
-            )
+            return Err(BadInput(format!(
+                "{} plan: give --shards N or --task-minutes M (the time one task may take)",
+                kind.command()
+            ))
             .into());
         }
     };
@@ -247,34 +344,74 @@ pub fn plan(
     let task_seconds = seconds(task_work);
     let file =
         std::path::absolute(file).map_err(|e| BadInput(format!("{}: {e}", file.display())))?;
+    let shard_bytes = match what {
+        Planned::Sweep(_) => {
+            candidates as f64
+                * match args.shard_format {
+                    ShardFormat::Json => SHARD_BYTES_PER_PROFILE,
+                    ShardFormat::Arrow => ARROW_BYTES_PER_PROFILE,
+                }
+                + match args.shard_format {
+                    ShardFormat::Json => 0.0,
+                    ShardFormat::Arrow => ARROW_BYTES_PER_SHARD * shards as f64,
+                }
+        }
+        Planned::Filter(s) => {
+            candidates as f64 * s.schemes.len() as f64 * FILTER_BYTES_PER_RUN_SCHEME
+        }
+    };
     Ok(Plan {
-        analysis: "sweep_plan",
+        analysis: kind.document(),
         alignlab_version: super::VERSION,
         file,
         set: args.set.clone(),
         shards,
         candidates,
+        shard_format: args.shard_format,
         arrays: arrays(shards, args.max_array_size)?,
         cpus_per_task: args.cpus_per_task,
         task_work,
         task_seconds,
         task_limit_s: (2.0 * task_seconds.1).max(MIN_TASK_LIMIT_S),
-        shard_bytes: candidates as f64 * SHARD_BYTES_PER_PROFILE,
+        shard_bytes,
         alignlab: args.alignlab.clone(),
     })
 }
 
-/// The sweep command of one task, for shard `"$I"`.
-fn task_command(p: &Plan) -> String {
+impl Plan {
+    /// Its kind.
+    #[must_use]
+    pub fn kind(&self) -> Kind {
+        if self.analysis == Kind::Filter.document() {
+            Kind::Filter
+        } else {
+            Kind::Sweep
+        }
+    }
+}
+
+/// `alignlab sweep FILE --set …` or `alignlab filter FILE --set …` as the plan runs it.
+fn command_of(p: &Plan, sub: &str) -> String {
     let mut c = format!(
-        "{} sweep {}",
+        "{} {}{sub} {}",
         sh(&p.alignlab),
+        p.kind().command(),
         sh(&p.file.to_string_lossy())
     );
     for s in &p.set {
         let _ = write!(c, " --set {}", sh(s));
     }
-    let _ = write!(c, " --shard \"$I/$N\" --quiet");
+    c
+}
+
+/// The command of one task, for shard `"$I"`.
+fn task_command(p: &Plan) -> String {
+    let mut c = command_of(p, "");
+    let _ = write!(c, " --shard \"$I/$N\"");
+    if p.shard_format == ShardFormat::Arrow {
+        c.push_str(" --shard-format arrow");
+    }
+    c.push_str(" --quiet");
     c
 }
 
@@ -287,15 +424,17 @@ pub fn array_script(p: &Plan, a: &Array, name: &str) -> String {
 #SBATCH --cpus-per-task={cpus}
 #SBATCH --time={time}
 #SBATCH --output=logs/shard-%A_%a.log
-# Shards {first}-{last} of {n}; written by `alignlab sweep plan`. Run from the plan folder.
+# Shards {first}-{last} of {n}; written by `alignlab {kind} plan`. Run from the plan folder.
 set -euo pipefail
 N={n}
 I=$(({offset} + SLURM_ARRAY_TASK_ID))
 export RAYON_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-{cpus}}}\"
 mkdir -p shards
-{cmd} > \"shards/shard-$I.json.part\"
-mv \"shards/shard-$I.json.part\" \"shards/shard-$I.json\"
+{cmd} > \"shards/shard-$I.{ext}.part\"
+mv \"shards/shard-$I.{ext}.part\" \"shards/shard-$I.{ext}\"
 ",
+        kind = p.kind().command(),
+        ext = p.shard_format.extension(),
         size = a.size,
         cpus = p.cpus_per_task,
         time = slurm_time(p.task_limit_s),
@@ -308,34 +447,56 @@ mv \"shards/shard-$I.json.part\" \"shards/shard-$I.json\"
 }
 
 pub fn merge_script(p: &Plan, name: &str) -> String {
+    let (what, command, out) = match p.kind() {
+        Kind::Sweep => (
+            "sweep.json and the CSV folder sweep/",
+            format!(
+                "{} sweep merge --shard-dir shards --shards {} --json --csv sweep --force",
+                sh(&p.alignlab),
+                p.shards
+            ),
+            "sweep.json",
+        ),
+        Kind::Filter => (
+            "filter.json",
+            format!(
+                "{} --shard-dir shards --shards {} --json",
+                command_of(p, " merge"),
+                p.shards
+            ),
+            "filter.json",
+        ),
+    };
     format!(
         "#!/bin/bash
 #SBATCH --job-name={name}-merge
 #SBATCH --cpus-per-task={cpus}
 #SBATCH --output=logs/merge-%j.log
-# Merges the {n} shards into sweep.json and the CSV folder sweep/; written by `alignlab sweep plan`.
+# Merges the {n} shards into {what}; written by `alignlab {kind} plan`.
 set -euo pipefail
 export RAYON_NUM_THREADS=\"${{SLURM_CPUS_PER_TASK:-{cpus}}}\"
-{alignlab} sweep merge --shard-dir shards --shards {n} --json --csv sweep --force > sweep.json.part
-mv sweep.json.part sweep.json
+{command} > {out}.part
+mv {out}.part {out}
 ",
         cpus = p.cpus_per_task,
         n = p.shards,
-        alignlab = sh(&p.alignlab),
+        kind = p.kind().command(),
     )
 }
 
 /// `submit.sh` (every array) or `resume.sh` (`only`: the task ids to rerun per array).
-pub fn submit_script(arrays: &[Array], only: Option<&[Vec<usize>]>) -> String {
-    let mut s = String::from(
+pub fn submit_script(kind: Kind, arrays: &[Array], only: Option<&[Vec<usize>]>) -> String {
+    let mut s = format!(
         "#!/bin/bash
-# Submits the sweep's job arrays and the merge that waits for all of them; written by
-# `alignlab sweep plan`.
+# Submits the {}'s job arrays and the merge that waits for all of them; written by
+# `alignlab {} plan`.
 set -euo pipefail
 cd \"$(dirname \"$0\")\"
 mkdir -p logs shards
 deps=\"\"
 ",
+        kind.command(),
+        kind.command()
     );
     for (k, a) in arrays.iter().enumerate() {
         let spec = match only {
@@ -355,10 +516,36 @@ deps=\"\"
     s
 }
 
+/// The file of shard `i` in `dir`: `shard-I.arrow` or `shard-I.json`, whichever exists
+/// (the Arrow file when both do), else the `.json` name.
+#[must_use]
+pub fn shard_path(dir: &Path, i: usize) -> PathBuf {
+    let arrow = dir.join(format!("shard-{i}.arrow"));
+    if arrow.exists() {
+        arrow
+    } else {
+        dir.join(format!("shard-{i}.json"))
+    }
+}
+
 /// Shards `1…n` that `dir` does not hold whole: absent, unreadable, truncated, or a shard of
-/// another sweep or of another N. Returns (index, why) in index order; every problem with a
-/// file is a reason in the list.
-pub fn missing_shards(dir: &Path, scenario: &SweepScenario, n: usize) -> Vec<(usize, String)> {
+/// another analysis or of another N. Returns (index, why) in index order; every problem with
+/// a file is a reason in the list.
+pub fn missing_shards(dir: &Path, what: Planned<'_>, n: usize) -> Vec<(usize, String)> {
+    let scenario = match what {
+        Planned::Sweep(s) => s,
+        Planned::Filter(s) => {
+            return (1..=n)
+                .filter_map(|i| {
+                    let path = shard_path(dir, i);
+                    if !path.exists() {
+                        return Some((i, "absent".to_owned()));
+                    }
+                    super::filter::shard_problem(&path, s, None, i, n).map(|why| (i, why))
+                })
+                .collect();
+        }
+    };
     let fingerprints: Vec<String> = scenario
         .families
         .iter()
@@ -366,7 +553,7 @@ pub fn missing_shards(dir: &Path, scenario: &SweepScenario, n: usize) -> Vec<(us
         .collect();
     let mut out = Vec::new();
     for i in 1..=n {
-        let path = dir.join(format!("shard-{i}.json"));
+        let path = shard_path(dir, i);
         if !path.exists() {
             out.push((i, "absent".to_owned()));
             continue;
@@ -396,21 +583,19 @@ pub fn missing_shards(dir: &Path, scenario: &SweepScenario, n: usize) -> Vec<(us
     out
 }
 
-/// The shard files `dir/shard-1.json … dir/shard-n.json`.
+/// The shard files `dir/shard-1 … dir/shard-n` (`.arrow` or `.json`, [`shard_path`]).
 ///
 /// # Errors
 /// `n = 0`, or shards absent from `dir` (named, as an array spec).
 pub fn shard_files(dir: &Path, n: usize) -> anyhow::Result<Vec<PathBuf>> {
     if n == 0 {
-        return Err(BadInput("--shards = 0: a sweep has at least one shard".into()).into());
+        return Err(BadInput("--shards = 0: a merge has at least one shard".into()).into());
     }
-    let files: Vec<PathBuf> = (1..=n)
-        .map(|i| dir.join(format!("shard-{i}.json")))
-        .collect();
+    let files: Vec<PathBuf> = (1..=n).map(|i| shard_path(dir, i)).collect();
     let absent: Vec<usize> = (1..=n).filter(|i| !files[i - 1].is_file()).collect();
     if !absent.is_empty() {
         return Err(BadInput(format!(
-            "--shard-dir {}: shard{} {} of {n} {} absent (`alignlab sweep plan FILE --missing` writes a script that reruns them)",
+            "--shard-dir {}: shard{} {} of {n} {} absent (`alignlab sweep plan FILE --missing` or `alignlab filter plan FILE --missing` writes a script that reruns them)",
             dir.display(),
             if absent.len() == 1 { "" } else { "s" },
             array_spec(&absent),

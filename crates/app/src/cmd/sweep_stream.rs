@@ -557,6 +557,108 @@ pub fn write_shard(
     }
 }
 
+/// Records the kind of the last error of the writer it wraps (the Arrow writer's errors
+/// are text).
+struct Watched<W> {
+    inner: W,
+    kind: std::rc::Rc<std::cell::Cell<Option<std::io::ErrorKind>>>,
+}
+
+impl<W: std::io::Write> std::io::Write for Watched<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.inner
+            .write(buf)
+            .inspect_err(|e| self.kind.set(Some(e.kind())))
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner
+            .flush()
+            .inspect_err(|e| self.kind.set(Some(e.kind())))
+    }
+}
+
+/// `alignlab sweep FILE --shard I/N --shard-format arrow`: the shard as an Arrow IPC file
+/// ([`alignlab_sweep::columnar`]) into `to`, one record batch of evaluations at a time as
+/// they are computed (and their CSV rows); the header (title, scenario, each family's
+/// definition, fingerprint and place) is the JSON shard's without its evaluations.
+///
+/// # Errors
+/// As [`write_shard`].
+pub fn write_shard_arrow(
+    scenario: &SweepScenario,
+    shard: ShardSpec,
+    bar: &Bar,
+    mut csv: Option<&mut CsvStream>,
+    to: impl std::io::Write,
+) -> anyhow::Result<()> {
+    use alignlab_sweep::columnar::{ColumnarFamily, ColumnarWriter};
+    let cb = |done: usize, _: usize| bar.candidate_done(done);
+    let mut streams = Vec::with_capacity(scenario.families.len());
+    let mut layout = Vec::with_capacity(scenario.families.len());
+    let mut header = Vec::with_capacity(scenario.families.len());
+    for f in &scenario.families {
+        let stream = EvaluationStream::new(&f.definition, shard, Some(&cb))
+            .map_err(|e| BadInput(format!("sweep family {:?}: {e}", f.name)))?;
+        layout.push(ColumnarFamily::new(
+            &f.name,
+            &f.definition.family.parameters(),
+            stream.len(),
+        ));
+        header.push(ShardFamily {
+            name: f.name.clone(),
+            definition: f.definition.clone(),
+            shard: alignlab_sweep::ShardResult {
+                fingerprint: f.definition.fingerprint(),
+                shard,
+                total_candidates: stream.total_candidates(),
+                start: stream.range().start,
+                evaluations: Vec::new(),
+            },
+        });
+        streams.push(stream);
+    }
+    let header = serde_json::to_string(&ShardFile {
+        analysis: "sweep_shard".into(),
+        alignlab_version: super::VERSION.into(),
+        title: scenario.title.clone(),
+        scenario: serde_json::to_value(scenario)?,
+        shard,
+        lens: scenario.lens.clone(),
+        families: header,
+    })?;
+    let kind = std::rc::Rc::new(std::cell::Cell::new(None));
+    let sink = std::io::BufWriter::with_capacity(
+        1 << 16,
+        Watched {
+            inner: to,
+            kind: kind.clone(),
+        },
+    );
+    let written = (|| -> anyhow::Result<()> {
+        let mut w = ColumnarWriter::new(sink, layout, &header)?;
+        let mut before = 0;
+        for (k, (stream, f)) in streams.into_iter().zip(&scenario.families).enumerate() {
+            bar.candidates(&f.name, before);
+            before += stream.total_candidates();
+            for e in stream {
+                if let Some(c) = csv.as_deref_mut() {
+                    c.row(&f.name, "candidate", &e)?;
+                }
+                w.push(k, e)?;
+            }
+        }
+        let mut sink = w.finish()?;
+        std::io::Write::flush(&mut sink)?;
+        Ok(())
+    })();
+    match (written, kind.get()) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Some(std::io::ErrorKind::BrokenPipe)) => Err(crate::observe::ClosedPipe.into()),
+        (Err(e), Some(_)) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+        (Err(e), None) => Err(e),
+    }
+}
+
 /// The shard file `out` into `to`, pretty-printed as `serde_json::to_string_pretty` would,
 /// and a newline.
 fn write_shard_to(to: impl std::io::Write, out: &ShardOut<'_, '_>) -> std::io::Result<()> {
@@ -584,6 +686,9 @@ pub struct ShardHeader {
     pub lens: Option<LensSpec>,
     /// Each family's definition and shard header.
     pub families: Vec<FamilyHeader>,
+    /// The file's format.
+    #[serde(skip)]
+    pub format: ShardFormat,
 }
 
 /// One family of a [`ShardHeader`].
@@ -637,6 +742,104 @@ fn reader(path: &Path) -> anyhow::Result<std::io::BufReader<std::fs::File>> {
     Ok(std::io::BufReader::with_capacity(1 << 16, f))
 }
 
+/// The format of a shard file.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShardFormat {
+    /// The shard document, pretty-printed JSON.
+    #[default]
+    Json,
+    /// An Arrow IPC file ([`alignlab_sweep::columnar`]).
+    Arrow,
+}
+
+impl ShardFormat {
+    /// `json` or `arrow`, as `--shard-format` takes it.
+    ///
+    /// # Errors
+    /// Anything else, naming `--shard-format`.
+    pub fn parse(s: &str) -> anyhow::Result<Self> {
+        match s {
+            "json" => Ok(Self::Json),
+            "arrow" => Ok(Self::Arrow),
+            _ => Err(BadInput(format!(
+                "--shard-format = {s:?}: expected arrow (compact, columnar) or json"
+            ))
+            .into()),
+        }
+    }
+
+    /// The shard file's extension (and the format's name).
+    #[must_use]
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Json => "json",
+            Self::Arrow => "arrow",
+        }
+    }
+}
+
+/// Whether the file at `path` starts as an Arrow IPC file.
+fn is_arrow(path: &Path) -> anyhow::Result<bool> {
+    use std::io::Read as _;
+    let mut f = std::fs::File::open(path)
+        .map_err(|e| BadInput(format!("cannot read {}: {e}", path.display())))?;
+    let mut start = [0u8; 6];
+    let mut n = 0;
+    while n < start.len() {
+        match f.read(&mut start[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(BadInput(format!("cannot read {}: {e}", path.display())).into()),
+        }
+    }
+    Ok(alignlab_sweep::columnar::is_columnar(&start[..n]))
+}
+
+fn columnar_reader(
+    path: &Path,
+) -> anyhow::Result<alignlab_sweep::columnar::ColumnarReader<std::io::BufReader<std::fs::File>>> {
+    alignlab_sweep::columnar::ColumnarReader::open(reader(path)?).map_err(|e| {
+        BadInput(format!(
+            "{}: not a shard of `alignlab sweep --shard I/N` ({e})",
+            path.display()
+        ))
+        .into()
+    })
+}
+
+/// The header of the shard file at `path`, JSON or Arrow.
+fn read_header(path: &Path) -> anyhow::Result<ShardHeader> {
+    if !is_arrow(path)? {
+        let mut de = serde_json::Deserializer::from_reader(reader(path)?);
+        return ShardHeader::deserialize(&mut de)
+            .and_then(|f| de.end().map(|()| f))
+            .map_err(|e| not_a_shard(path, &e));
+    }
+    let rd = columnar_reader(path)?;
+    let mut h: ShardHeader =
+        serde_json::from_str(rd.header()).map_err(|e| not_a_shard(path, &e))?;
+    let layout = rd.families();
+    if layout.len() != h.families.len()
+        || layout
+            .iter()
+            .zip(&h.families)
+            .any(|(l, f)| l.name != f.name)
+    {
+        return Err(BadInput(format!(
+            "{}: not a shard of `alignlab sweep --shard I/N` (its columns hold other families than its header names)",
+            path.display()
+        ))
+        .into());
+    }
+    for (f, l) in h.families.iter_mut().zip(layout) {
+        f.shard.count = l.rows;
+    }
+    h.format = ShardFormat::Arrow;
+    Ok(h)
+}
+
 fn not_a_shard(path: &Path, e: &serde_json::Error) -> anyhow::Error {
     BadInput(format!(
         "{}: not a shard of `alignlab sweep --shard I/N` ({e})",
@@ -653,10 +856,7 @@ fn not_a_shard(path: &Path, e: &serde_json::Error) -> anyhow::Error {
 pub fn shard_headers(paths: &[PathBuf]) -> anyhow::Result<Vec<(PathBuf, ShardHeader)>> {
     let mut files: Vec<(PathBuf, ShardHeader)> = Vec::with_capacity(paths.len());
     for p in paths {
-        let mut de = serde_json::Deserializer::from_reader(reader(p)?);
-        let f = ShardHeader::deserialize(&mut de)
-            .and_then(|f| de.end().map(|()| f))
-            .map_err(|e| not_a_shard(p, &e))?;
+        let f = read_header(p)?;
         if f.analysis != "sweep_shard" {
             return Err(BadInput(format!(
                 "{}: analysis = {:?}, expected \"sweep_shard\"",
@@ -912,6 +1112,25 @@ pub fn merge_family(
             csv: csv.as_deref_mut(),
             error: None,
         };
+        if f.format == ShardFormat::Arrow {
+            let mut rd = columnar_reader(path)?;
+            let rows = rd.evaluations(family).map_err(|e| {
+                BadInput(format!(
+                    "{}: not a shard of `alignlab sweep --shard I/N` ({e})",
+                    path.display()
+                ))
+            })?;
+            for e in rows {
+                let e = e.map_err(|e| {
+                    BadInput(format!(
+                        "{}: not a shard of `alignlab sweep --shard I/N` ({e})",
+                        path.display()
+                    ))
+                })?;
+                sink.take(e)?;
+            }
+            continue;
+        }
         let mut de = serde_json::Deserializer::from_reader(reader(path)?);
         let r = FileSeed(&mut sink).deserialize(&mut de);
         if let Some(e) = sink.error.take() {
