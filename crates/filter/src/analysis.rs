@@ -935,7 +935,7 @@ fn finish(
     mc_rms_histories: Vec<crate::StateSeries>,
 ) -> Result<FilterAnalysis, FilterError> {
     let states = scenario.model.states();
-    let (single, single_truth) = one_run(scenario, schemes, &truth, mc, 0, true)?;
+    let (single, single_truth) = one_run(scenario, schemes, truth, mc, 0, true)?;
     let mut earlier: Vec<(String, StateSet, Bound)> = Vec::new();
     let mut linear: Vec<(String, LinearError)> = Vec::new();
     let mut parts: Vec<JointParts> = Vec::new();
@@ -946,7 +946,7 @@ fn finish(
         let set = s.state_set(states)?;
         let idx = set.indices();
         let (bound, consider, info, mm, x0) =
-            covariance_analysis(scenario, s, &truth, &earlier, &at)?;
+            covariance_analysis(scenario, s, truth, &earlier, at)?;
         let prediction = if process_noise {
             // Filled in below, jointly over every scheme (J5, J6).
             LinearPrediction::empty()
@@ -1021,7 +1021,7 @@ fn finish(
             &consider,
             &outcomes,
             j,
-            &outcome(&single[j], t_end, &weights)?,
+            &outcome(&single[j], t_end, weights)?,
         )?;
         reports.push(SchemeReport {
             name: s.name.clone(),
@@ -1050,9 +1050,9 @@ fn finish(
         });
         if process_noise {
             let x1 = s
-                .frame_of(&at, &scenario.truth)
-                .to_virtual(&at, truth.final_state());
-            let (residuals, final_offset) = mismatch_inputs(&info, &truth, &x1);
+                .frame_of(at, &scenario.truth)
+                .to_virtual(at, truth.final_state());
+            let (residuals, final_offset) = mismatch_inputs(&info, truth, &x1);
             parts.push(JointParts {
                 info,
                 bound: bound.clone(),
@@ -1095,14 +1095,14 @@ fn finish(
             );
         }
     }
-    let run0_truth = single_truth.as_ref().unwrap_or(&truth);
-    let histories = single.iter().map(|r| history(r, run0_truth, &at)).collect();
-    let bound_histories = crate::series::bound_histories(scenario, schemes, &truth, &at)?;
+    let run0_truth = single_truth.as_ref().unwrap_or(truth);
+    let histories = single.iter().map(|r| history(r, run0_truth, at)).collect();
+    let bound_histories = crate::series::bound_histories(scenario, schemes, truth, at)?;
     Ok(FilterAnalysis {
         report: FilterReport {
             monte_carlo: *mc,
             schemes: reports,
-            frame: frame_summary(scenario, &truth, &at)?,
+            frame: frame_summary(scenario, truth, at)?,
         },
         histories,
         mc_rms_histories,

@@ -127,6 +127,7 @@ pub struct MonteCarloPart {
 ///
 /// # Errors
 /// As [`crate::monte_carlo`]; [`FilterError::InvalidCount`] for blocks past the last.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn monte_carlo_part(
     scenario: &FilterSetup,
     schemes: &[Scheme],
