@@ -688,6 +688,40 @@ struct JointParts {
     final_offset: Vec<f64>,
 }
 
+/// The error budget of the target for one scheme (T5), when it estimates every term of it.
+fn target_budget(
+    scenario: &FilterSetup,
+    target: &alignlab_model::Target,
+    scheme: &Scheme,
+    info: &InformationAnalysis,
+    bound: &Bound,
+    report: &crate::target::TargetReport,
+) -> Result<Option<crate::target::ErrorBudget>, FilterError> {
+    let states = scenario.model.states();
+    let set = bound.estimated;
+    let Ok(ce) = crate::target::estimated_weights(target, set, states, scheme.frame) else {
+        return Ok(None);
+    };
+    let mut c = vec![0.0; states.len()];
+    for (&i, w) in set.indices().iter().zip(&ce) {
+        c[i] = *w;
+    }
+    let shares = info.target_budget(
+        set,
+        &scenario.prior_sigma,
+        &|dt| scenario.process_noise_over(dt),
+        &c,
+    )?;
+    Ok(Some(crate::target::ErrorBudget::from_shares(
+        &shares,
+        states,
+        scenario.model.outputs(),
+        set,
+        report.bound.map_or(f64::NAN, |b| b * b),
+        &report.consider,
+    )))
+}
+
 /// The prior-mean error d = prior mean − truth (the scheme's frame).
 fn prior_error(scenario: &FilterSetup, x0: &[f64]) -> Vec<f64> {
     scenario
@@ -1011,7 +1045,7 @@ fn finish(
             scenario.noise_sigma(),
             scenario.filter_substeps,
         )?;
-        let target_report = crate::target::report(
+        let mut target_report = crate::target::report(
             target,
             states,
             s.frame,
@@ -1023,6 +1057,7 @@ fn finish(
             j,
             &outcome(&single[j], t_end, weights)?,
         )?;
+        target_report.budget = target_budget(scenario, target, s, &info, &bound, &target_report)?;
         reports.push(SchemeReport {
             name: s.name.clone(),
             frame: s.frame,

@@ -68,7 +68,7 @@ use crate::fixed;
 use crate::scenario::check_length;
 use alignlab_model::state::name_list;
 use alignlab_model::{AlignmentModel, PlatformModel, State, StateSet, propagate_step, with_model};
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::{DMatrix, DVector, SMatrix};
 
 /// The information of all the model's states along one nominal trajectory (matrices and
 /// vectors in the model's state and output order).
@@ -615,4 +615,118 @@ impl InformationAnalysis {
 #[must_use]
 pub fn is_positive_definite(p: &DMatrix<f64>) -> bool {
     scaled_cholesky(p).is_some()
+}
+
+/// The final variance of a linear functional $c^TX(t_N)$ of the estimated states, split by
+/// source through the closed-loop recursion of the linearised filter
+/// ([`InformationAnalysis::target_budget`]), SI, in the model's state and output order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SourceShares {
+    /// Per state of the model: the share of its prior (0 for a held state).
+    pub prior: Vec<f64>,
+    /// Per state of the model: the share of its process noise (0 for a held state).
+    pub process_noise: Vec<f64>,
+    /// Per output of the model: the share of its measurement noise.
+    pub measurement_noise: Vec<f64>,
+    /// $c^TP_Nc$ of the Riccati recursion the gains come from.
+    pub riccati_variance: f64,
+}
+
+impl SourceShares {
+    /// The sum of every share.
+    #[must_use]
+    pub fn total(&self) -> f64 {
+        self.prior
+            .iter()
+            .chain(&self.process_noise)
+            .chain(&self.measurement_noise)
+            .sum()
+    }
+}
+
+impl InformationAnalysis {
+    /// The error budget of $c^TX(t_N)$ (`c` one weight per state of the model, zero on the
+    /// held ones) for the estimated subset `estimated`: the shares of each state's prior,
+    /// each state's process noise and each output's measurement noise in its final
+    /// variance, exact for the linearised filter of [`Self::posterior`].
+    ///
+    /// With the gains $K_k$ of that recursion the estimation error obeys the closed loop
+    /// $e_k = (I - K_kH_k)(\Psi_{k,k-1}e_{k-1} - w_k) + K_kv_k$, so
+    /// $c^Te_N = \lambda_0^Te_0 + \sum_k \big(-\mu_k^Tw_k + \lambda_k^TK_kv_k\big)$ with
+    /// $\lambda_N = c$, $\mu_k = (I - K_kH_k)^T\lambda_k$, $\lambda_{k-1} = \Psi_{k,k-1}^T\mu_k$.
+    /// The sources are independent, so the final variance is the sum of
+    /// $\sigma_{0,i}^2\lambda_{0,i}^2$ (prior of state i), $\sum_k q_{k,i}\mu_{k,i}^2$ (process
+    /// noise of state i) and $\sum_k r\,(\lambda_k^TK_k)_o^2$ (noise of output o). The Joseph
+    /// form of the recursion is exact for any gain, so the shares sum to its $c^TP_Nc$ to
+    /// round-off (returned beside them for the check).
+    ///
+    /// # Errors
+    /// As [`Self::posterior`]; [`FilterError::WrongLength`] for weights that do not fit the
+    /// model.
+    pub fn target_budget(
+        &self,
+        estimated: StateSet,
+        prior_sigma: &[f64],
+        process_noise: &dyn Fn(f64) -> Vec<f64>,
+        c: &[f64],
+    ) -> Result<SourceShares, FilterError> {
+        check_length("target weights", c, self.states)?;
+        let nx = self.states.len();
+        let mut gains: Vec<DMatrix<f64>> = Vec::with_capacity(self.sample_times.len());
+        let mut last = DMatrix::<f64>::zeros(nx, nx);
+        self.posterior_recursion(estimated, prior_sigma, process_noise, &mut |p, k| {
+            gains.push(k.clone());
+            last.copy_from(p);
+        })?;
+        let mask: Vec<bool> = (0..nx).map(|i| estimated.contains_position(i)).collect();
+        let lam_n = DVector::from_fn(nx, |i, _| if mask[i] { c[i] } else { 0.0 });
+        let riccati_variance = (lam_n.transpose() * &last * &lam_n)[(0, 0)];
+        let r = self.noise_sigma * self.noise_sigma;
+        let ny = self.output_jacobians.first().map_or(0, DMatrix::nrows);
+        let mut prior = vec![0.0; nx];
+        let mut process = vec![0.0; nx];
+        let mut measurement = vec![0.0; ny];
+        let mut lam = lam_n;
+        let mut f = DMatrix::<f64>::identity(nx, nx);
+        let mut q_dt = f64::NAN;
+        let mut q = vec![0.0; nx];
+        for k in (0..self.sample_times.len()).rev() {
+            let t_prev = if k == 0 {
+                0.0
+            } else {
+                self.sample_times[k - 1]
+            };
+            let dt = self.sample_times[k] - t_prev;
+            if dt != q_dt {
+                q = process_noise(dt);
+                q_dt = dt;
+            }
+            let gain = &gains[k];
+            let h = &self.output_jacobians[k];
+            let lk = gain.transpose() * &lam;
+            for (o, m) in measurement.iter_mut().enumerate() {
+                *m += r * lk[o] * lk[o];
+            }
+            // μ = (I − K H)ᵀ λ = λ − Hᵀ (Kᵀ λ).
+            let mu = &lam - h.transpose() * &lk;
+            for i in (0..nx).filter(|&i| mask[i]) {
+                process[i] += q[i] * mu[i] * mu[i];
+            }
+            for (row, &d) in self.dynamic.iter().enumerate() {
+                for col in 0..nx {
+                    f[(d, col)] = self.step_jacobians[k][(row, col)];
+                }
+            }
+            lam = f.transpose() * mu;
+        }
+        for i in (0..nx).filter(|&i| mask[i]) {
+            prior[i] = prior_sigma[i] * prior_sigma[i] * lam[i] * lam[i];
+        }
+        Ok(SourceShares {
+            prior,
+            process_noise: process,
+            measurement_noise: measurement,
+            riccati_variance,
+        })
+    }
 }

@@ -66,6 +66,7 @@ pub use analysis::{
 pub use ekf::{Covariance, EkfConfig, EkfRun, EkfTrace, run_ekf};
 pub use error::FilterError;
 pub use frame::{FrameResiduals, FrameStates, VirtualFrame, exact_virtual_state};
+pub use information::SourceShares;
 pub use information::{Bound, InformationAnalysis, information_analysis};
 pub use innovations::{InnovationStats, innovation_stats};
 pub use noise_fit::{NoiseFit, fit_density};
@@ -74,7 +75,7 @@ pub use scenario::{
 };
 pub use scheme::{HeldState, HeldValue, Scheme, SchemeFrame, SchemeRun, run_schemes};
 pub use series::{MonteCarloPart, StateSeries, run_blocks, shard_blocks};
-pub use target::TargetReport;
+pub use target::{BudgetShare, BudgetSource, ErrorBudget, TargetReport};
 pub use truth::{
     Measurements, TruthTrajectory, measure, noise_free, run_rng, simulate_noisy_truth,
     simulate_truth,

@@ -18,7 +18,13 @@
 //!   of freedom, its average against the 95 % interval of [`crate::nees_interval`] with one
 //!   state, (T3);
 //! - **consider budget**: each omitted state's final-time error carried to the target,
-//!   $c_e^T b_c$, and the model-mismatch term likewise, (T4).
+//!   $c_e^T b_c$, and the model-mismatch term likewise, (T4);
+//! - **error budget**: the final variance $c_e^TP_Nc_e$ split into the shares of each
+//!   estimated state's prior, each state's process noise and each output's measurement
+//!   noise, carried through the closed-loop recursion of the linearised filter with its own
+//!   gains, so the shares sum to the Riccati variance to round-off
+//!   ([`crate::InformationAnalysis::target_budget`]); the consider terms beside it as
+//!   variances, (T5).
 //!
 //! A scheme that holds a term of the target instead of estimating it has no number for it:
 //! the target's estimate would carry the held value's error, which no bound above covers. The
@@ -78,6 +84,126 @@ pub struct TargetReport {
     /// Final-time error of the target caused by each omitted state and by the model
     /// mismatch, in the order of the scheme's consider budget (T4).
     pub consider: Vec<(String, f64)>,
+    /// The target's final variance split by source (T5); absent when the scheme holds a term
+    /// of the target (and in documents written before the budget existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub budget: Option<ErrorBudget>,
+}
+
+/// What a share of the error budget comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BudgetSource {
+    /// The prior of one estimated state (its initial uncertainty).
+    Prior,
+    /// The process noise driving one estimated state.
+    ProcessNoise,
+    /// The measurement noise of one output.
+    MeasurementNoise,
+    /// A state the scheme holds instead of estimating, off by its stated amount, or the
+    /// model mismatch: the square of its consider term (T4), beside the bound, not in it.
+    Held,
+}
+
+/// One source's share of the target's final variance.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct BudgetShare {
+    /// What kind of source.
+    pub source: BudgetSource,
+    /// The state (prior, process noise, held), output (measurement noise) or
+    /// `model_mismatch` it belongs to.
+    pub name: String,
+    /// Its share of the variance, in the target's SI unit squared (rad² for an angle).
+    pub variance: f64,
+    /// The share as a fraction of [`ErrorBudget::total_variance`].
+    pub fraction: f64,
+}
+
+/// The error budget of the target (T5): its final variance split into the shares of each
+/// estimated state's prior, each state's process noise and each output's measurement noise,
+/// exact for the linearised filter ([`crate::InformationAnalysis::target_budget`]), and the
+/// held states' consider terms beside it.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct ErrorBudget {
+    /// The sum of the prior, process-noise and measurement-noise shares.
+    pub total_variance: f64,
+    /// $c^TP_Nc$ of the Riccati recursion whose gains the budget carries the sources
+    /// through; equal to `total_variance` to round-off.
+    pub riccati_variance: f64,
+    /// The square of the reported bound (the Fisher bound without process noise, equal to
+    /// the Riccati variance in exact arithmetic; the Riccati posterior with it).
+    pub bound_variance: f64,
+    /// Prior shares of every estimated state, then process-noise shares of the states it
+    /// drives, then measurement-noise shares of every output, in the model's orders.
+    pub shares: Vec<BudgetShare>,
+    /// The held states' and the model mismatch's consider terms as variances (not part of
+    /// `total_variance`; their fraction is against it).
+    pub held: Vec<BudgetShare>,
+}
+
+impl ErrorBudget {
+    /// The budget from the source shares of the model's `states` and `outputs` (the
+    /// estimated subset `set`), the bound variance and the target's consider terms.
+    #[must_use]
+    pub fn from_shares(
+        shares: &crate::information::SourceShares,
+        states: &[State],
+        outputs: &[alignlab_model::Output],
+        set: StateSet,
+        bound_variance: f64,
+        consider: &[(String, f64)],
+    ) -> Self {
+        let total = shares.total();
+        let frac = |v: f64| if total > 0.0 { v / total } else { 0.0 };
+        let share = |source, name: &str, variance: f64| BudgetShare {
+            source,
+            name: name.to_owned(),
+            variance,
+            fraction: frac(variance),
+        };
+        let mut out = Vec::new();
+        for (i, s) in states.iter().enumerate().filter(|(_, s)| set.contains(**s)) {
+            out.push(share(BudgetSource::Prior, s.name(), shares.prior[i]));
+        }
+        for (i, s) in states.iter().enumerate().filter(|(_, s)| set.contains(**s)) {
+            if shares.process_noise[i] > 0.0 {
+                out.push(share(
+                    BudgetSource::ProcessNoise,
+                    s.name(),
+                    shares.process_noise[i],
+                ));
+            }
+        }
+        for (o, y) in outputs.iter().enumerate() {
+            out.push(share(
+                BudgetSource::MeasurementNoise,
+                y.name(),
+                shares.measurement_noise.get(o).copied().unwrap_or(0.0),
+            ));
+        }
+        let held = consider
+            .iter()
+            .map(|(k, v)| share(BudgetSource::Held, k, v * v))
+            .collect();
+        Self {
+            total_variance: total,
+            riccati_variance: shares.riccati_variance,
+            bound_variance,
+            shares: out,
+            held,
+        }
+    }
+
+    /// The sum of the shares of one kind.
+    #[must_use]
+    pub fn sum_of(&self, source: BudgetSource) -> f64 {
+        self.shares
+            .iter()
+            .chain(&self.held)
+            .filter(|s| s.source == source)
+            .map(|s| s.variance)
+            .sum()
+    }
 }
 
 /// The weights c restricted to the estimated states `set` (in its order), or the target's
@@ -251,6 +377,7 @@ pub(crate) fn report(
                 bound: None,
                 nees: None,
                 consider: Vec::new(),
+                budget: None,
             });
         }
     };
@@ -312,5 +439,6 @@ pub(crate) fn report(
             states: 1,
         }),
         consider,
+        budget: None,
     })
 }

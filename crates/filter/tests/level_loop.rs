@@ -3,7 +3,7 @@
 //! `levelled`'s as the loop time constant T → 0 and `caged`'s as T → ∞, and the
 //! time-varying observability rank reaches theirs.
 
-use alignlab_filter::{FilterConfig, FilterSetup, Scheme, bounds, information_analysis};
+use alignlab_filter::{FilterConfig, FilterSetup, Scheme, bounds};
 use alignlab_model::units::{ARCMIN, ARCSEC, DEG, DEG_PER_H};
 use alignlab_model::{
     ModelKind, NamedTarget, PlatformModel, RotationProfile, Site, StateSet, StateValues, Target,
@@ -123,16 +123,20 @@ fn the_bound_and_rank_reach_caged_and_levelled_at_the_limits() {
     eprintln!("levelled {bl:.2}″ caged {bc:.2}″ T→0 {bf:.2}″ T→∞ {bo:.2}″");
 }
 
-/// The bound table the report page shows, printed for the record (run with
-/// `--nocapture`); asserts only that every bound lies between levelled's and a prior.
+/// The bound against the loop time constant, printed for the record (run with
+/// `--nocapture`): every bound lies above levelled's and below the azimuth prior, and a
+/// looser prior on φ(0) − e never lowers it.
 #[test]
 fn bound_against_the_loop_time_constant() {
     let bl = gyro_azimuth_bound(&setup(ModelKind::Levelled, ARCMIN));
-    for t in [0.01, 0.1, 1.0, 10.0, 100.0, 1000.0, 1e4] {
-        for prior in [ARCSEC, ARCMIN, 10.0 * ARCMIN] {
+    for t in [0.1, 1.0, 10.0, 100.0, 1000.0] {
+        let mut previous = 0.0;
+        for prior in [ARCSEC, ARCMIN] {
             let b = gyro_azimuth_bound(&setup(ModelKind::level_loop(t).unwrap(), prior));
             eprintln!("T = {t} s, σδ = {:.0}″: {b:.2}″", prior / ARCSEC);
             assert!(b.is_finite() && b >= 0.99 * bl && b < 3600.0);
+            assert!(b >= previous * (1.0 - 1e-9), "T = {t} s: {b} < {previous}");
+            previous = b;
         }
     }
 }

@@ -921,6 +921,9 @@ pub fn text(r: &FilterOutput) -> String {
             }
         );
         let _ = writeln!(out, "  {}", target_text(&rep.target));
+        for line in budget_text(&rep.target) {
+            let _ = writeln!(out, "    {line}");
+        }
     }
     if below_interval && !s.monte_carlo.randomize_prior {
         let _ = writeln!(out);
@@ -990,6 +993,101 @@ pub fn target_text(t: &TargetReport) -> String {
             ""
         }
     )
+}
+
+/// The lines of a scheme's error budget of its target (none when the scheme holds a term of
+/// it): each source group's share of σ², its largest contributors with √share in the
+/// target's unit, the sum check, and the held states' consider terms beside the bound.
+#[must_use]
+pub fn budget_text(t: &TargetReport) -> Vec<String> {
+    use alignlab_filter::BudgetSource;
+    let Some(b) = &t.budget else {
+        return Vec::new();
+    };
+    let unit = t.target.display_unit();
+    let root = |v: f64| num(unit.from_si(v.max(0.0).sqrt()));
+    let pct = |f: f64| format!("{} %", num(100.0 * f));
+    let symbol = |name: &str| {
+        let state = State::catalogue().iter().find(|s| s.name() == name);
+        let output = [alignlab_model::Output::DIx, alignlab_model::Output::DIz]
+            .into_iter()
+            .find(|o| o.name() == name);
+        state
+            .map(|s| s.symbol())
+            .or(output.map(|o| o.symbol()))
+            .unwrap_or(name)
+            .to_owned()
+    };
+    let mut out = vec![format!(
+        "error budget of σ²({}) ({}: √share, % of σ²):",
+        t.target.symbol(),
+        unit.symbol()
+    )];
+    for (source, label) in [
+        (BudgetSource::Prior, "priors"),
+        (BudgetSource::ProcessNoise, "process noise"),
+        (BudgetSource::MeasurementNoise, "measurement noise"),
+    ] {
+        let mut items: Vec<_> = b.shares.iter().filter(|s| s.source == source).collect();
+        if items.is_empty() {
+            continue;
+        }
+        let total: f64 = items.iter().map(|s| s.variance).sum();
+        items.sort_by(|a, c| c.variance.total_cmp(&a.variance));
+        let shown: Vec<String> = items
+            .iter()
+            .filter(|s| s.fraction >= 0.01)
+            .take(6)
+            .map(|s| {
+                format!(
+                    "{} {} ({})",
+                    symbol(&s.name),
+                    root(s.variance),
+                    pct(s.fraction)
+                )
+            })
+            .collect();
+        let rest = items.len() - shown.len();
+        let frac = if b.total_variance > 0.0 {
+            total / b.total_variance
+        } else {
+            0.0
+        };
+        out.push(format!(
+            "  {label} {} ({}){}{}",
+            root(total),
+            pct(frac),
+            if shown.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", shown.join(", "))
+            },
+            if rest > 0 && !shown.is_empty() {
+                format!(" (+{rest} below 1 %)")
+            } else {
+                String::new()
+            }
+        ));
+    }
+    out.push(format!(
+        "  sum {} = bound σ {} (σ² sum against the bound² {:.1e}, against the Riccati recursion {:.1e})",
+        root(b.total_variance),
+        root(b.bound_variance),
+        (b.total_variance / b.bound_variance - 1.0).abs(),
+        (b.total_variance / b.riccati_variance - 1.0).abs()
+    ));
+    if !b.held.is_empty() {
+        let held: Vec<String> = b
+            .held
+            .iter()
+            .map(|s| format!("{} {}", symbol(&s.name), root(s.variance)))
+            .collect();
+        out.push(format!(
+            "  held, beside the bound (consider terms): {}",
+            held.join(", ")
+        ));
+    }
+    out
 }
 
 pub use super::WrittenFigure;
@@ -1337,7 +1435,61 @@ pub fn csv_files(run: &FilterRun) -> Vec<Csv> {
     };
     let rms = series_csv("filter_mc_rms.csv", "rms", &run.output.mc_rms_histories);
     let bound = series_csv("filter_bound.csv", "bound", &run.output.bound_histories);
-    vec![hist, summary, rms, bound, target_csv(run)]
+    vec![hist, summary, rms, bound, target_csv(run), budget_csv(run)]
+}
+
+/// `filter_budget.csv`: one row per scheme and source of the target's error budget.
+fn budget_csv(run: &FilterRun) -> Csv {
+    let mut csv = Csv::new(
+        "filter_budget.csv",
+        &[
+            "scheme",
+            "model",
+            "target",
+            "unit",
+            "source",
+            "name",
+            "sqrt_variance",
+            "fraction",
+        ],
+    );
+    let model = run.output.model.name();
+    for r in &run.output.schemes {
+        let t = &r.report.target;
+        let Some(b) = &t.budget else {
+            continue;
+        };
+        let unit = t.target.display_unit();
+        for s in b.shares.iter().chain(&b.held) {
+            let source = match s.source {
+                alignlab_filter::BudgetSource::Prior => "prior",
+                alignlab_filter::BudgetSource::ProcessNoise => "process_noise",
+                alignlab_filter::BudgetSource::MeasurementNoise => "measurement_noise",
+                alignlab_filter::BudgetSource::Held => "held",
+            };
+            csv.row(&[
+                Cell::Text(&r.report.name),
+                Cell::Text(model),
+                Cell::Text(&t.target.name),
+                Cell::Text(unit.ascii()),
+                Cell::Text(source),
+                Cell::Text(&s.name),
+                Cell::Num(unit.from_si(s.variance.max(0.0).sqrt())),
+                Cell::Num(s.fraction),
+            ]);
+        }
+        csv.row(&[
+            Cell::Text(&r.report.name),
+            Cell::Text(model),
+            Cell::Text(&t.target.name),
+            Cell::Text(unit.ascii()),
+            Cell::Text("total"),
+            Cell::Text(""),
+            Cell::Num(unit.from_si(b.total_variance.max(0.0).sqrt())),
+            Cell::Num(1.0),
+        ]);
+    }
+    csv
 }
 
 /// `filter_target.csv`: one row per scheme, the target's numbers in its unit.
