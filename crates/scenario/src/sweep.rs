@@ -366,25 +366,59 @@ pub(crate) fn embedded_filter(
     crate::filter::resolve(&as_filter, site, model, files).map_err(|e| prefix_key(e, prefix))
 }
 
+/// The `kind` of a `[[sweep.family]]`: a closed list, so that every match on it is checked
+/// by the compiler (no fallback family).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FamilyKind {
+    Ramp,
+    Sinusoidal,
+    Piecewise,
+    Indexing,
+    Reversing,
+    Revolutions,
+}
+
+impl FamilyKind {
+    /// Every kind, by its name in the file.
+    const ALL: [(&'static str, Self); 6] = [
+        ("ramp", Self::Ramp),
+        ("sinusoidal", Self::Sinusoidal),
+        ("piecewise", Self::Piecewise),
+        ("indexing", Self::Indexing),
+        ("reversing", Self::Reversing),
+        ("revolutions", Self::Revolutions),
+    ];
+
+    fn parse(name: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, k)| *k)
+    }
+
+    /// The keys a family of this kind takes (beyond kind, ranges and search).
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            Self::Ramp | Self::Sinusoidal => &["revolutions"],
+            Self::Piecewise => &["levels", "durations_s", "transition_s", "revolutions"],
+            Self::Indexing => &["positions", "transition_s"],
+            Self::Reversing => &["cycles", "transition_s"],
+            Self::Revolutions => &[],
+        }
+    }
+}
+
 fn family(
     raw: &RawFamily,
     key: &str,
     constraints: &Constraints,
 ) -> Result<(Family, String), ScenarioError> {
-    let allowed: &[&str] = match raw.kind.as_str() {
-        "ramp" | "sinusoidal" => &["revolutions"],
-        "piecewise" => &["levels", "durations_s", "transition_s", "revolutions"],
-        "indexing" => &["positions", "transition_s"],
-        "reversing" => &["cycles", "transition_s"],
-        "revolutions" => &[],
-        other => {
-            return Err(ScenarioError::invalid(
-                format!("{key}.kind"),
-                "one of ramp, sinusoidal, piecewise, indexing, reversing, revolutions",
-                format!("{other:?}"),
-            ));
-        }
+    let Some(kind) = FamilyKind::parse(&raw.kind) else {
+        let names: Vec<&str> = FamilyKind::ALL.iter().map(|(n, _)| *n).collect();
+        return Err(ScenarioError::invalid(
+            format!("{key}.kind"),
+            format!("one of {}", names.join(", ")),
+            format!("{:?}", raw.kind),
+        ));
     };
+    let allowed = kind.keys();
     let present = [
         ("revolutions", raw.revolutions.is_some()),
         ("levels", raw.levels.is_some()),
@@ -441,10 +475,10 @@ fn family(
             message: format!("missing; kind = {:?} needs {name}", raw.kind),
         })
     };
-    Ok(match raw.kind.as_str() {
-        "ramp" => (Family::Ramp { revolutions }, "ramp".into()),
-        "sinusoidal" => (Family::Sinusoidal { revolutions }, "sinusoidal".into()),
-        "piecewise" => {
+    Ok(match kind {
+        FamilyKind::Ramp => (Family::Ramp { revolutions }, "ramp".into()),
+        FamilyKind::Sinusoidal => (Family::Sinusoidal { revolutions }, "sinusoidal".into()),
+        FamilyKind::Piecewise => {
             let levels = count(
                 &format!("{key}.levels"),
                 Some(need("levels", raw.levels)?),
@@ -474,7 +508,7 @@ fn family(
                 format!("piecewise {levels}-level"),
             )
         }
-        "indexing" => {
+        FamilyKind::Indexing => {
             let n = need("positions", raw.positions)?;
             let positions = u32::try_from(count(&format!("{key}.positions"), Some(n), 2, 2, 64)?)
                 .map_err(|_| {
@@ -488,7 +522,7 @@ fn family(
                 format!("indexing {positions}-position"),
             )
         }
-        "reversing" => {
+        FamilyKind::Reversing => {
             let c = raw.cycles.unwrap_or(1);
             let cycles = u32::try_from(count(&format!("{key}.cycles"), Some(c), 1, 1, 100)?)
                 .map_err(|_| ScenarioError::invalid(format!("{key}.cycles"), "1 to 100", c))?;
@@ -500,7 +534,7 @@ fn family(
                 format!("reversing ×{cycles}"),
             )
         }
-        _ => (Family::Revolutions, "revolutions".into()),
+        FamilyKind::Revolutions => (Family::Revolutions, "revolutions".into()),
     })
 }
 
