@@ -145,6 +145,91 @@ fn target_section(out: &crate::cmd::filter::FilterOutput) -> anyhow::Result<Stri
     }
     md.push_str(&t.to_markdown());
     md.push('\n');
+    md.push_str(&budget_section(out)?);
+    Ok(md)
+}
+
+/// The error budget of the target per scheme, as the document carries it: each source
+/// group's √share of σ² and its fraction, the largest prior shares, and the sum check.
+fn budget_section(out: &crate::cmd::filter::FilterOutput) -> anyhow::Result<String> {
+    use alignlab_filter::BudgetSource;
+    let target = &out.target;
+    let unit = target.display_unit();
+    if out.schemes.iter().all(|r| r.report.target.budget.is_none()) {
+        return Ok(String::new());
+    }
+    let mut md = format!(
+        "### Error budget of {} under model `{}`\n\nThe bound's σ² of τ split by source, exact \
+         for the linearised filter: each prior, process noise and measurement noise carried \
+         through the closed loop with the filter's own gains, so the shares sum to σ² (the last \
+         column: the relative difference of the sum from the bound², round-off). Each entry is \
+         √share in {} and its fraction of σ². Held states are not in the bound; their consider \
+         terms are in the consider budget below.\n\n",
+        target.label(),
+        out.model.name(),
+        unit.symbol()
+    );
+    let mut t = Table::new([
+        "Scheme",
+        "Priors",
+        "Largest prior shares",
+        "Process noise",
+        "Measurement noise",
+        "Σ shares / bound² − 1",
+    ])
+    .with_align(&[
+        Align::Left,
+        Align::Right,
+        Align::Left,
+        Align::Right,
+        Align::Right,
+        Align::Right,
+    ]);
+    for r in &out.schemes {
+        let Some(b) = &r.report.target.budget else {
+            continue;
+        };
+        let share = |v: f64| {
+            let f = if b.total_variance > 0.0 {
+                v / b.total_variance
+            } else {
+                0.0
+            };
+            format!(
+                "{} ({} %)",
+                format_compact(unit.from_si(v.max(0.0).sqrt()), 4),
+                format_compact(100.0 * f, 3)
+            )
+        };
+        let mut priors: Vec<_> = b
+            .shares
+            .iter()
+            .filter(|s| s.source == BudgetSource::Prior)
+            .collect();
+        priors.sort_by(|a, c| c.variance.total_cmp(&a.variance));
+        let largest: Vec<String> = priors
+            .iter()
+            .take(3)
+            .filter(|s| s.fraction >= 0.01)
+            .map(|s| {
+                let sym = State::catalogue()
+                    .iter()
+                    .find(|x| x.name() == s.name)
+                    .map_or(s.name.as_str(), |x| x.symbol());
+                format!("{sym} {}", share(s.variance))
+            })
+            .collect();
+        t.push_row([
+            r.report.name.clone(),
+            share(b.sum_of(BudgetSource::Prior)),
+            largest.join(", "),
+            share(b.sum_of(BudgetSource::ProcessNoise)),
+            share(b.sum_of(BudgetSource::MeasurementNoise)),
+            format!("{:.1e}", b.total_variance / b.bound_variance - 1.0),
+        ])?;
+    }
+    md.push_str(&t.to_markdown());
+    md.push('\n');
     Ok(md)
 }
 
