@@ -437,7 +437,8 @@ pub enum SweepCommand {
     after_help = "Examples:\n  alignlab sweep plan analyses/sweep-ramp.toml --shards 64 --dir ramp-slurm\n  alignlab sweep plan big.toml --task-minutes 30 --cpus-per-task 8 --dir big\n  alignlab sweep plan big.toml --dir big --missing"
 )]
 pub struct PlanArgs {
-    /// The sweep's analysis file (TOML); the tasks read it at its absolute path.
+    /// The analysis file (TOML: a sweep, or a filter study for `filter plan`); the tasks
+    /// read it at its absolute path.
     pub file: PathBuf,
     /// Split into N shards (one array task each).
     #[arg(long, value_name = "N")]
@@ -453,7 +454,7 @@ pub struct PlanArgs {
     /// CPUs per task (sbatch --cpus-per-task; the task's threads).
     #[arg(long, default_value_t = 1, value_name = "CPUS")]
     pub cpus_per_task: usize,
-    /// The plan folder: scripts, shards/, logs/, and the merged sweep.json.
+    /// The plan folder: scripts, shards/, logs/, and the merged sweep.json or filter.json.
     #[arg(long, default_value = "slurm", value_name = "DIR")]
     pub dir: PathBuf,
     /// The alignlab command on the cluster's nodes.

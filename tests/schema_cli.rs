@@ -197,6 +197,39 @@ fn sweep_shard_and_merge_outputs_match_their_schemas() {
 }
 
 #[test]
+fn filter_shards_and_their_merge_match_their_schemas() {
+    let dir = temp_dir("schema-mc-shards");
+    let file = dir.join("mc.toml");
+    std::fs::write(
+        &file,
+        "analysis = \"filter\"\nmodel = \"printed\"\nlatitude_deg = 45.0\n[profile]\nkind = \"ramp\"\n\
+         initial_rate_deg_s = 0.5\nacceleration_deg_s2 = 0.002777777777777778\n[filter]\nduration_s = 30.0\n\
+         [filter.monte_carlo]\nruns = 128\nseed = 2\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let mut shards = Vec::new();
+    for i in 1..=2 {
+        let spec = format!("{i}/2");
+        let shard = json(&["filter", f, "--shard", spec.as_str(), "-q"]);
+        assert_valid("filter_shard", &shard, &format!("filter shard {spec}"));
+        let p = dir.join(format!("mc{i}.json"));
+        std::fs::write(&p, serde_json::to_string(&shard).unwrap()).unwrap();
+        shards.push(p);
+    }
+    let merged = json(&[
+        "filter",
+        "merge",
+        f,
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--json",
+    ]);
+    assert_valid("filter", &merged, "filter merge");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn sweep_with_every_family_and_the_lens_study_matches_its_schema() {
     let mut args = vec!["sweep", "analyses/sweep-families.toml", "--json", "-q"];
     let sets = [

@@ -24,7 +24,7 @@ use serde_json::Value;
 
 /// A document with a schema: the `--json` output of a command (`sweep merge` writes the
 /// `sweep` document; `sweep --shard I/N` writes `sweep_shard`). The analysis kinds' come from
-/// the registry ([`crate::kinds::KINDS`]); the tools' (`sweep_shard`, `models`, `allan`,
+/// the registry ([`crate::kinds::KINDS`]); the tools' (`sweep_shard`, `filter_shard`, `models`, `allan`,
 /// `estimate`) are listed in [`TOOL_DOCUMENTS`].
 #[derive(Clone, Copy)]
 pub struct Document {
@@ -50,10 +50,17 @@ pub const SWEEP_SHARD: Document = Document::of::<crate::cmd::sweep_stream::Shard
     "alignlab sweep FILE --shard I/N --json",
 );
 
+/// The `filter --shard I/N` document.
+pub const FILTER_SHARD: Document = Document::of::<crate::cmd::filter::FilterShard>(
+    "filter_shard",
+    "alignlab filter FILE --shard I/N",
+);
+
 /// The documents of the commands that run no analysis kind, after the kinds' in
 /// [`Document::all`].
-pub const TOOL_DOCUMENTS: [Document; 4] = [
+pub const TOOL_DOCUMENTS: [Document; 5] = [
     SWEEP_SHARD,
+    FILTER_SHARD,
     Document {
         has_analysis: false,
         ..Document::of::<Vec<alignlab_model::ModelInfo>>("models", "alignlab models --json")

@@ -343,7 +343,7 @@ pub struct FilterAnalysis {
 }
 
 /// The final results of one scheme in one run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct RunOutcome {
     /// Final error of every state (0 for held ones; model order).
     pub error: Vec<f64>,

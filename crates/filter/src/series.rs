@@ -106,7 +106,7 @@ pub fn shard_blocks(
 /// A slice of a Monte Carlo (whole blocks of runs): what one shard computes and a merge
 /// needs. Merged in block order ([`combine_parts`]) the parts give the outcomes and the RMS
 /// series of the unsharded Monte Carlo bit for bit.
-#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize, schemars::JsonSchema)]
 pub struct MonteCarloPart {
     /// Runs of the whole Monte Carlo.
     pub runs: usize,

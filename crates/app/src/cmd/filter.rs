@@ -380,7 +380,7 @@ fn study(
 
 /// The document of `alignlab filter FILE --shard I/N`: the Monte Carlo parts of one shard,
 /// for every truth premise of the study (SI units; floats printed exactly).
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, JsonSchema)]
 pub struct FilterShard {
     /// Always "filter_shard".
     pub analysis: String,
@@ -402,7 +402,7 @@ pub struct FilterShard {
 }
 
 /// One truth premise of a [`FilterShard`].
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize, JsonSchema)]
 pub struct FilterShardGroup {
     /// The truth premise (`platform` or `gyro_axes`).
     pub transport_frame: String,
