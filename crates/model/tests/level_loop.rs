@@ -90,15 +90,15 @@ proptest! {
             let mut xp = x;
             xp[j] += h;
             let (f1, y1) = (m.rates(&xp, &k), m.outputs(&xp, &k));
-            for i in 0..3 {
-                let fd = (f1[i] - lin.f[i]) / h;
+            for (i, (&a, &b)) in f1.iter().zip(lin.f.iter()).enumerate().take(3) {
+                let fd = (a - b) / h;
                 // The loop term K·δ makes f large at short T: round-off relative to it.
-                let tol = 1e-10 * (1.0 + lin.df[(i, j)].abs()) + 4.0 * f64::EPSILON * lin.f[i].abs() / h;
+                let tol = 1e-10 * (1.0 + lin.df[(i, j)].abs()) + 4.0 * f64::EPSILON * b.abs() / h;
                 prop_assert!((fd - lin.df[(i, j)]).abs() < tol, "f{i} x{j}: {fd} {}", lin.df[(i, j)]);
             }
-            for i in 0..2 {
-                let fd = (y1[i] - lin.h[i]) / h;
-                let tol = 1e-10 * (1.0 + lin.dh[(i, j)].abs()) + 4.0 * f64::EPSILON * lin.h[i].abs() / h;
+            for (i, (&a, &b)) in y1.iter().zip(lin.h.iter()).enumerate().take(2) {
+                let fd = (a - b) / h;
+                let tol = 1e-10 * (1.0 + lin.dh[(i, j)].abs()) + 4.0 * f64::EPSILON * b.abs() / h;
                 prop_assert!((fd - lin.dh[(i, j)]).abs() < tol, "h{i} x{j}: {fd} {}", lin.dh[(i, j)]);
             }
         }
