@@ -27,6 +27,10 @@ pub struct InnovationStats {
     pub outputs: usize,
     /// Mean NIS (m for a consistent filter).
     pub nis_mean: f64,
+    /// Each sample's NIS νᵀS⁻¹ν, in order (not in the JSON: a CSV column).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub nis: Vec<f64>,
     /// Its 95 % interval.
     pub nis_interval: (f64, f64),
     /// Whether the mean NIS is inside it.
@@ -75,6 +79,7 @@ pub fn innovation_stats(
     let m = innovations[0].len();
     let mut whitened: Vec<Vec<f64>> = vec![Vec::with_capacity(n); m];
     let (mut nis_sum, mut ll) = (0.0, 0.0);
+    let mut nis_each = Vec::with_capacity(n);
     for (k, (nu, s)) in innovations.iter().zip(covariances).enumerate() {
         if nu.len() != m || s.len() != m * m {
             return Err(FilterError::WrongLength {
@@ -98,6 +103,7 @@ pub fn innovation_stats(
         let nis = e.norm_squared();
         let log_det: f64 = l.diagonal().iter().map(|d| 2.0 * d.ln()).sum();
         nis_sum += nis;
+        nis_each.push(nis);
         ll -= 0.5 * (log_det + nis + m as f64 * (2.0 * std::f64::consts::PI).ln());
         for (i, w) in whitened.iter_mut().enumerate() {
             w.push(e[i]);
@@ -130,6 +136,7 @@ pub fn innovation_stats(
         samples: n,
         outputs: m,
         nis_mean,
+        nis: nis_each,
         nis_interval,
         nis_inside: (nis_interval.0..=nis_interval.1).contains(&nis_mean),
         log_likelihood: ll,

@@ -405,14 +405,13 @@ pub fn run(
             innovation_sigma: trace
                 .innovation_covariances
                 .iter()
-                .map(|s| vec![s[0].max(0.0).sqrt(), s[3].max(0.0).sqrt()])
+                .map(|s| {
+                    (0..OUTPUTS.len())
+                        .map(|o| s[o * OUTPUTS.len() + o].max(0.0).sqrt())
+                        .collect()
+                })
                 .collect(),
-            nis: trace
-                .innovations
-                .iter()
-                .zip(&trace.innovation_covariances)
-                .map(|(v, s)| nis_of(v, s))
-                .collect(),
+            nis: innovations.nis.clone(),
         };
         fits.push(ModelFit {
             model: fs.model.name().to_owned(),
@@ -441,12 +440,6 @@ pub fn run(
         most_likely,
     };
     Ok(out)
-}
-
-/// νᵀS⁻¹ν of a 2-output innovation (S row-major).
-fn nis_of(v: &[f64], s: &[f64]) -> f64 {
-    let det = s[0] * s[3] - s[1] * s[2];
-    (v[0] * (s[3] * v[0] - s[1] * v[1]) + v[1] * (s[0] * v[1] - s[2] * v[0])) / det
 }
 
 /// `estimate_history.csv` (estimates, σ and the Cramér-Rao σ of every model against time)
